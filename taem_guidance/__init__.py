@@ -1,0 +1,1 @@
+"""TAEM maximum-range guidance: prediction, optimization, control laws and the ROS nodes."""

@@ -1,0 +1,37 @@
+"""The ``taem`` command: offline simulation, optimization, analysis, recording tools and the launcher.
+
+Each subcommand lives in its own module of ``taem_guidance.commands`` exposing
+``add_parser(subparsers)``, which registers the subcommand and sets ``func(args) -> int``.
+Errors the user can fix (bad input, missing files) are raised as ``UsageError`` and printed as
+one line on stderr with exit status 2, never as a traceback.
+"""
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from taem_guidance.commands import COMMAND_MODULES, UsageError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="taem", description="X-34 TAEM maximum-range guidance tools.")
+    subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for module in COMMAND_MODULES:
+        module.add_parser(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except UsageError as error:
+        print(f"taem {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

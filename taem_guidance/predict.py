@@ -1,0 +1,151 @@
+"""Trajectory prediction in energy height: from any state down to the A&L-interface energy.
+
+This is the onboard prediction model of the guidance and the thesis's Traj.m: the equations of
+motion of ``taem_sim.dynamics`` (the same code the simulator flies) integrated over energy
+height with a fixed-step classical Runge-Kutta scheme. Fixed steps, aligned with the profile's
+nodes, make the final range a smooth function of the node values (ode45's adaptive steps make
+it noisy, which is what cost fmincon its thousands of evaluations), and let a whole batch of
+profiles -- every finite-difference perturbation of a gradient -- be integrated as one
+vectorized pass. ``test/test_predict.py`` proves the scheme against ``scipy.integrate.solve_ivp``.
+
+The law flown is named by a ``ControlLaw`` value and evaluated over a batch of B states with
+``batch_params``, a (B, P) array (one row per trajectory), and ``shared_params``, a 1-D array
+common to all. (A law id rather than a function argument, because numba cannot cache functions
+that take functions.)
+"""
+
+from dataclasses import dataclass
+from enum import IntEnum
+
+import numpy as np
+from numba import njit
+
+from taem_guidance.profile import deviation_at
+from taem_sim.aero import alpha_star_deg
+from taem_sim.dynamics import altitude_from_energy_ft, energy_rates, flight_condition
+
+# 500 ft steps put the max-L/D range within 1 ft of the step-converged value (test_predict.py).
+DEFAULT_MAX_STEP_FT = 500.0
+
+
+class ControlLaw(IntEnum):
+    """Laws the predictor can fly; batch and shared parameters as each law's function documents."""
+
+    PROFILE = 0
+
+
+@njit(cache=True)
+def profile_law(energy_ft, velocity_fps, flight_path_angle_rad, altitude_ft, mach, deviations_deg, node_energies_ft):
+    """alpha = alpha*(Mach) + dalpha(e): the open-loop profile (max L/D when the deviations are zero)."""
+    return alpha_star_deg(mach) + deviation_at(energy_ft, node_energies_ft, deviations_deg)
+
+
+@njit(cache=True)
+def alpha_command_deg(law, energy_ft, velocity_fps, flight_path_angle_rad, altitude_ft, mach, batch_params,
+                      shared_params):
+    """Angle of attack (deg) that ``law`` (a ControlLaw value) commands for a batch of states."""
+    return profile_law(energy_ft, velocity_fps, flight_path_angle_rad, altitude_ft, mach, batch_params, shared_params)
+
+
+@njit(cache=True)
+def _rates(law, energy_ft, velocity_fps, gamma_rad, batch_params, shared_params):
+    altitude_ft = altitude_from_energy_ft(energy_ft, velocity_fps)
+    mach, _, _, _ = flight_condition(velocity_fps, altitude_ft)
+    alpha_deg = alpha_command_deg(law, energy_ft, velocity_fps, gamma_rad, altitude_ft, mach, batch_params,
+                                  shared_params)
+    return energy_rates(energy_ft, velocity_fps, gamma_rad, alpha_deg)
+
+
+@njit(cache=True)
+def _integrate(law, energy_grid_ft, initial_states, batch_params, shared_params):
+    """RK4 over the descending ``energy_grid_ft``; states are rows (V, gamma, R, t), history (K, B, 4)."""
+    steps = energy_grid_ft.size
+    batch = initial_states.shape[0]
+    history = np.empty((steps, batch, 4))
+    history[0] = initial_states
+    v = initial_states[:, 0].copy()
+    g = initial_states[:, 1].copy()
+    r = initial_states[:, 2].copy()
+    t = initial_states[:, 3].copy()
+    for k in range(steps - 1):
+        e = energy_grid_ft[k]
+        de = energy_grid_ft[k + 1] - e
+        half = 0.5 * de
+        k1v, k1g, k1r, k1t = _rates(law, e, v, g, batch_params, shared_params)
+        k2v, k2g, k2r, k2t = _rates(law, e + half, v + half * k1v, g + half * k1g, batch_params, shared_params)
+        k3v, k3g, k3r, k3t = _rates(law, e + half, v + half * k2v, g + half * k2g, batch_params, shared_params)
+        k4v, k4g, k4r, k4t = _rates(law, e + de, v + de * k3v, g + de * k3g, batch_params, shared_params)
+        sixth = de / 6.0
+        v = v + sixth * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+        g = g + sixth * (k1g + 2.0 * k2g + 2.0 * k3g + k4g)
+        r = r + sixth * (k1r + 2.0 * k2r + 2.0 * k3r + k4r)
+        t = t + sixth * (k1t + 2.0 * k2t + 2.0 * k3t + k4t)
+        history[k + 1, :, 0] = v
+        history[k + 1, :, 1] = g
+        history[k + 1, :, 2] = r
+        history[k + 1, :, 3] = t
+    return history
+
+
+def energy_grid_ft(initial_energy_ft: float, final_energy_ft: float, node_energies_ft: np.ndarray | None = None,
+                   max_step_ft: float = DEFAULT_MAX_STEP_FT) -> np.ndarray:
+    """Descending energy grid from e_0 to e_f whose steps are at most ``max_step_ft`` and which
+    contains every node energy inside (e_f, e_0), so that no step straddles a kink of the profile."""
+    breaks = [initial_energy_ft, final_energy_ft]
+    if node_energies_ft is not None:
+        breaks += [e for e in node_energies_ft if final_energy_ft < e < initial_energy_ft]
+    breaks = np.unique(np.asarray(breaks, dtype=float))[::-1]
+    pieces = [np.linspace(high, low, int(np.ceil((high - low) / max_step_ft)) + 1)[:-1]
+              for high, low in zip(breaks[:-1], breaks[1:])]
+    return np.concatenate(pieces + [np.array([final_energy_ft])])
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Predicted states along the energy grid for a batch of B trajectories (arrays of shape (K, B))."""
+
+    energy_height_ft: np.ndarray
+    velocity_fps: np.ndarray
+    flight_path_angle_rad: np.ndarray
+    range_ft: np.ndarray
+    time_s: np.ndarray
+
+    @property
+    def altitude_ft(self) -> np.ndarray:
+        return altitude_from_energy_ft(self.energy_height_ft[:, None], self.velocity_fps)
+
+    def final(self, index: int = 0) -> dict:
+        """Final state of trajectory ``index``: velocity_fps, altitude_ft, flight_path_angle_rad, range_ft, time_s."""
+        return {
+            "velocity_fps": float(self.velocity_fps[-1, index]),
+            "altitude_ft": float(self.altitude_ft[-1, index]),
+            "flight_path_angle_rad": float(self.flight_path_angle_rad[-1, index]),
+            "range_ft": float(self.range_ft[-1, index]),
+            "time_s": float(self.time_s[-1, index]),
+        }
+
+
+def integrate(law: ControlLaw, initial_energy_ft: float, final_energy_ft: float, initial_states: np.ndarray,
+              batch_params: np.ndarray, shared_params: np.ndarray, node_energies_ft: np.ndarray | None = None,
+              max_step_ft: float = DEFAULT_MAX_STEP_FT) -> Trajectory:
+    """Integrate a batch of trajectories flying ``law`` from e_0 down to e_f.
+
+    ``initial_states`` has shape (B, 4): V (ft/s), gamma (rad), range (ft), time (s).
+    """
+    grid = energy_grid_ft(initial_energy_ft, final_energy_ft, node_energies_ft, max_step_ft)
+    history = _integrate(int(law), grid, np.ascontiguousarray(initial_states, dtype=float),
+                         np.ascontiguousarray(batch_params, dtype=float), np.ascontiguousarray(shared_params, dtype=float))
+    return Trajectory(grid, history[:, :, 0], history[:, :, 1], history[:, :, 2], history[:, :, 3])
+
+
+def predict_profile(initial_energy_ft: float, final_energy_ft: float, initial_state: np.ndarray,
+                    node_energies_ft: np.ndarray, deviations_deg: np.ndarray,
+                    max_step_ft: float = DEFAULT_MAX_STEP_FT) -> Trajectory:
+    """Fly one or many alpha profiles (``deviations_deg`` of shape (N,) or (B, N)) from one state.
+
+    ``initial_state`` is (V ft/s, gamma rad, range ft, time s).
+    """
+    deviations = np.atleast_2d(np.asarray(deviations_deg, dtype=float))
+    states = np.tile(np.asarray(initial_state, dtype=float), (deviations.shape[0], 1))
+    return integrate(ControlLaw.PROFILE, initial_energy_ft, final_energy_ft, states, deviations,
+                     np.asarray(node_energies_ft, dtype=float), node_energies_ft, max_step_ft)

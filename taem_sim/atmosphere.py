@@ -1,0 +1,71 @@
+"""Atmosphere models (App. B.9, atmos.m): density, speed of sound and density gradient.
+
+Both models take altitude in ft and return English units, vectorized over numpy arrays (a scalar
+works too). The functions are compiled with numba so the optimizer's batched predictions can call
+them from compiled loops; they are ordinary numpy code otherwise (``NUMBA_DISABLE_JIT=1``).
+"""
+
+import numpy as np
+from numba import njit
+
+from taem_sim.constants import FT_TO_M, M_TO_FT
+
+# Piecewise-thermal layers (atmos.m, after Nelson pp. 14-19), SI: base altitude (m), base
+# temperature (K), base density (kg/m^3), lapse rate (K/m).
+_LAYER_BASE_M = np.array([0.0, 11e3, 20e3, 32e3, 47e3])
+_LAYER_TEMPERATURE_K = np.array([288.15, 216.65, 216.65, 228.65, 270.65])
+_LAYER_DENSITY_KG_M3 = np.array([1.225, 3.639e-1, 8.803e-2, 1.332e-2, 1.427e-3])
+_LAYER_LAPSE_K_PER_M = np.array([-6.5e-3, 0.0, 1e-3, 2.8e-3, 0.0])
+_GAS_CONSTANT_J_KG_K = 287.0
+_HEAT_CAPACITY_RATIO = 1.400253219
+_GRAVITY_MPS2 = 9.806
+# atmos.m converts density with the ratio of the two sea-level densities rather than the exact
+# slug/ft^3 factor; kept so the trajectories match the thesis to the foot.
+_DENSITY_SI_TO_SLUG_FT3 = 2.3769e-3 / 1.225
+
+# Exponential model (atmos.m, atmosflag = 1).
+EXPONENTIAL_SEA_LEVEL_DENSITY_SLUG_FT3 = 0.00237717347417292
+EXPONENTIAL_SCALE_HEIGHT_FT = 30500.0
+
+
+@njit(cache=True)
+def piecewise_thermal(altitude_ft):
+    """Density (slug/ft^3), speed of sound (ft/s) and d(density)/dh (slug/ft^4) at ``altitude_ft``.
+
+    Lapse-rate layers with breaks at 0, 11, 20, 32 and 47 km; below sea level the first layer is
+    extrapolated, as in atmos.m.
+    """
+    h_m = altitude_ft * FT_TO_M
+    layer = np.maximum(np.searchsorted(_LAYER_BASE_M, h_m, side="right") - 1, 0)
+    base_m = _LAYER_BASE_M[layer]
+    base_temperature_k = _LAYER_TEMPERATURE_K[layer]
+    base_density = _LAYER_DENSITY_KG_M3[layer]
+    lapse = _LAYER_LAPSE_K_PER_M[layer]
+    dh_m = h_m - base_m
+    is_gradient = lapse != 0.0
+    safe_lapse = np.where(is_gradient, lapse, 1.0)
+    exponent = -(1.0 + _GRAVITY_MPS2 / (_GAS_CONSTANT_J_KG_K * safe_lapse))
+    temperature_k = base_temperature_k + lapse * dh_m
+    ratio = temperature_k / base_temperature_k
+    density_gradient_layer = base_density * ratio**exponent
+    ddensity_gradient_layer = base_density * exponent * ratio ** (exponent - 1.0) / base_temperature_k * lapse
+    isothermal_decay = np.exp(-_GRAVITY_MPS2 * dh_m / (_GAS_CONSTANT_J_KG_K * base_temperature_k))
+    density_isothermal = base_density * isothermal_decay
+    ddensity_isothermal = -_GRAVITY_MPS2 / (_GAS_CONSTANT_J_KG_K * base_temperature_k) * density_isothermal
+    density_si = np.where(is_gradient, density_gradient_layer, density_isothermal)
+    ddensity_si = np.where(is_gradient, ddensity_gradient_layer, ddensity_isothermal)
+    sound_speed_mps = np.sqrt(_HEAT_CAPACITY_RATIO * _GAS_CONSTANT_J_KG_K * temperature_k)
+    density = density_si * _DENSITY_SI_TO_SLUG_FT3
+    density_gradient = ddensity_si * _DENSITY_SI_TO_SLUG_FT3 * FT_TO_M
+    return density, sound_speed_mps * M_TO_FT, density_gradient
+
+
+@njit(cache=True)
+def exponential(altitude_ft):
+    """Density (slug/ft^3) and d(density)/dh (slug/ft^4) of the exponential atmosphere.
+
+    rho = rho0 exp(-h / H) with rho0 = 0.00237717 slug/ft^3 and H = 30,500 ft. It has no
+    temperature, hence no speed of sound: it serves the constant-drag-polar analyses only.
+    """
+    density = EXPONENTIAL_SEA_LEVEL_DENSITY_SLUG_FT3 * np.exp(-altitude_ft / EXPONENTIAL_SCALE_HEIGHT_FT)
+    return density, -density / EXPONENTIAL_SCALE_HEIGHT_FT
