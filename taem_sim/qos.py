@@ -1,0 +1,52 @@
+"""Topic names and QoS profiles of the TAEM stack: the one place they live.
+
+Every node (simulator, guidance, recorder) and every test imports these, so a
+publisher and its subscribers can never disagree on a name or on a policy.
+
+Why each profile looks the way it does:
+
+* STATE_QOS / COMMAND_QOS: reliable, keep-last. The lockstep simulator waits
+  for the command that answers each state, so a dropped state or command would
+  stall a step until the lockstep timeout; reliable delivery avoids that. Only
+  the newest samples matter to a controller, hence keep-last with a small
+  depth rather than keep-all.
+* PLAN_QOS: reliable + transient_local, depth 1. A plan is the guidance
+  node's latest decision; a late joiner (the recorder, a test) must get the
+  active plan at once instead of waiting for the next solve.
+* STATUS_QOS: reliable keep-last, periodic health; a late joiner waits one
+  period.
+* SUMMARY_QOS: reliable + transient_local, depth 1. The flight summary is
+  published once at the end; a subscriber that joins after the flight still
+  receives it.
+* CLOCK_QOS: reliable keep-last 10 on the publisher. rclpy's own /clock
+  subscriber (use_sim_time) is best-effort depth 1, which is compatible with a
+  reliable publisher; other reliable subscribers (recorders) get every tick.
+"""
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+CLOCK_TOPIC = '/clock'
+STATE_TOPIC = '/taem/state'
+COMMAND_TOPIC = '/taem/alpha_command'
+PLAN_TOPIC = '/taem/plan'
+STATUS_TOPIC = '/taem/guidance_status'
+SUMMARY_TOPIC = '/taem/flight_summary'
+
+
+def _reliable(depth: int, *, latched: bool = False) -> QoSProfile:
+    """Reliable keep-last profile; ``latched`` adds transient_local durability."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=(DurabilityPolicy.TRANSIENT_LOCAL if latched
+                    else DurabilityPolicy.VOLATILE),
+    )
+
+
+STATE_QOS = _reliable(10)
+COMMAND_QOS = _reliable(10)
+PLAN_QOS = _reliable(1, latched=True)
+STATUS_QOS = _reliable(10)
+SUMMARY_QOS = _reliable(1, latched=True)
+CLOCK_QOS = _reliable(10)
