@@ -56,7 +56,7 @@ def _rates(law, energy_ft, velocity_fps, gamma_rad, batch_params, shared_params)
     return energy_rates(energy_ft, velocity_fps, gamma_rad, alpha_deg)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)  # releases the GIL so a solve in a worker thread never stalls a node's callbacks
 def _integrate(law, energy_grid_ft, initial_states, batch_params, shared_params):
     """RK4 over the descending ``energy_grid_ft``; states are rows (V, gamma, R, t), history (K, B, 4)."""
     steps = energy_grid_ft.size
