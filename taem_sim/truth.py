@@ -1,0 +1,190 @@
+"""The truth vehicle: the X-34 flown in time, as a flight test (or the simulator node) sees it.
+
+Fixed-step classical Runge-Kutta in time on ``dynamics.time_rates``, with the command held over
+each step (zero-order hold, like a flight computer's output) and the flown alpha following it
+through the lag and rate limit of ``Dispersions`` (solved exactly over the step, so a short time
+constant never makes the step unstable). Winds, scale factors and density enter through
+``time_rates``' explicit arguments.
+
+The flight ends at the A&L-interface energy height or on ground contact, whichever comes first;
+the last step is shortened to land exactly on it (a root of the step length, found with Brent's
+method on the RK4 step itself), which is how a flight test would report the interface state.
+
+Commands are limited to [ALPHA_MIN_DEG, ALPHA_MAX_DEG]; a non-finite command is refused and the
+previous one held, so the vehicle is never without a sane command.
+
+Units: ft, ft/s, rad for gamma, deg for alpha, s (the flight model's).
+"""
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import IntEnum
+
+import numpy as np
+from numba import njit
+from scipy.optimize import brentq
+
+from taem_sim.aero import alpha_star_deg
+from taem_sim.case import FlightCase
+from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG
+from taem_sim.dispersions import Dispersions, alpha_response_deg, wind_at
+from taem_sim.dynamics import energy_height_ft, flight_condition, time_rates
+
+DEFAULT_STEP_S = 0.05
+# A flight that neither reaches the interface nor the ground in this time is stopped: only
+# strong wind shear (energy gained from the air) could make the glide last that long.
+DEFAULT_MAX_FLIGHT_TIME_S = 3600.0
+# Brent's method on the final step's length: a nanosecond is far below any reported digit.
+_END_TOLERANCE_S = 1e-9
+
+
+class EndReason(IntEnum):
+    """Why a flight ended (the values are FlightSummary's END_* constants)."""
+
+    INTERFACE_ENERGY = 0
+    GROUND_CONTACT = 1
+    TIME_LIMIT = 2
+
+
+@dataclass(frozen=True)
+class TruthState:
+    """State of the truth vehicle; V and gamma relative to the air, range over the ground."""
+
+    time_s: float
+    velocity_fps: float
+    flight_path_angle_rad: float
+    altitude_ft: float
+    range_ft: float
+    alpha_deg: float             # flown, not commanded
+    energy_height_ft: float
+    mach: float
+    dynamic_pressure_psf: float  # with the dispersed density
+
+
+def _truth_state(time_s: float, velocity_fps: float, flight_path_angle_rad: float, altitude_ft: float,
+                 range_ft: float, alpha_deg: float, density_scale: float) -> TruthState:
+    mach, dynamic_pressure_psf, _, _ = flight_condition(velocity_fps, altitude_ft, density_scale)
+    return TruthState(float(time_s), float(velocity_fps), float(flight_path_angle_rad), float(altitude_ft),
+                      float(range_ft), float(alpha_deg), float(energy_height_ft(velocity_fps, altitude_ft)),
+                      float(mach), float(dynamic_pressure_psf))
+
+
+@njit(cache=True)
+def _stage(v, g, h, alpha_deg, surface_fps, shear_per_s, spacing_ft, noise_fps, lift_scale, drag_scale,
+           density_scale):
+    tailwind_fps, tailwind_gradient_per_s = wind_at(h, surface_fps, shear_per_s, spacing_ft, noise_fps)
+    return time_rates(v, g, h, alpha_deg, tailwind_fps, tailwind_gradient_per_s, lift_scale, drag_scale,
+                      density_scale)
+
+
+@njit(cache=True)
+def rk4_step(v, g, h, r, alpha_start_deg, alpha_command_deg, dt, time_constant_s, rate_limit_deg_s,
+             surface_fps, shear_per_s, spacing_ft, noise_fps, lift_scale, drag_scale, density_scale):
+    """One RK4 step of length ``dt`` (s) with the command held; returns (V, gamma, h, R, alpha flown at the end)."""
+    a1 = alpha_response_deg(alpha_start_deg, alpha_command_deg, 0.0, time_constant_s, rate_limit_deg_s)
+    a2 = alpha_response_deg(alpha_start_deg, alpha_command_deg, 0.5 * dt, time_constant_s, rate_limit_deg_s)
+    a4 = alpha_response_deg(alpha_start_deg, alpha_command_deg, dt, time_constant_s, rate_limit_deg_s)
+    half = 0.5 * dt
+    k1v, k1g, k1h, k1r = _stage(v, g, h, a1, surface_fps, shear_per_s, spacing_ft, noise_fps, lift_scale,
+                                drag_scale, density_scale)
+    k2v, k2g, k2h, k2r = _stage(v + half * k1v, g + half * k1g, h + half * k1h, a2, surface_fps, shear_per_s,
+                                spacing_ft, noise_fps, lift_scale, drag_scale, density_scale)
+    k3v, k3g, k3h, k3r = _stage(v + half * k2v, g + half * k2g, h + half * k2h, a2, surface_fps, shear_per_s,
+                                spacing_ft, noise_fps, lift_scale, drag_scale, density_scale)
+    k4v, k4g, k4h, k4r = _stage(v + dt * k3v, g + dt * k3g, h + dt * k3h, a4, surface_fps, shear_per_s,
+                                spacing_ft, noise_fps, lift_scale, drag_scale, density_scale)
+    sixth = dt / 6.0
+    return (v + sixth * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
+            g + sixth * (k1g + 2.0 * k2g + 2.0 * k3g + k4g),
+            h + sixth * (k1h + 2.0 * k2h + 2.0 * k3h + k4h),
+            r + sixth * (k1r + 2.0 * k2r + 2.0 * k3r + k4r),
+            a4)
+
+
+def limit_alpha_deg(alpha_deg: float) -> float:
+    """The command clipped to the aerodynamic data's range [ALPHA_MIN_DEG, ALPHA_MAX_DEG]."""
+    return min(max(float(alpha_deg), ALPHA_MIN_DEG), ALPHA_MAX_DEG)
+
+
+def max_ld_alpha_deg(state: TruthState) -> float:
+    """alpha*(Mach), the max-L/D law: the vehicle's own backup when guidance is silent."""
+    return float(alpha_star_deg(state.mach))
+
+
+class TruthVehicle:
+    """The dispersed vehicle flown step by step from a ``FlightCase`` to its A&L interface.
+
+    ``command(alpha_deg)`` sets the held command, ``step()`` advances one step (the final step is
+    shortened to end exactly at the interface energy or the ground). The initial flown alpha and
+    the initial command are alpha*(Mach) at the initial state.
+    """
+
+    def __init__(self, case: FlightCase, dispersions: Dispersions = Dispersions(), step_s: float = DEFAULT_STEP_S,
+                 max_flight_time_s: float = DEFAULT_MAX_FLIGHT_TIME_S) -> None:
+        if not (math.isfinite(step_s) and step_s > 0.0):
+            raise ValueError(f"step_s must be a finite number > 0 s, got {step_s!r}")
+        if not (math.isfinite(max_flight_time_s) and max_flight_time_s > 0.0):
+            raise ValueError(f"max_flight_time_s must be a finite number > 0 s, got {max_flight_time_s!r}")
+        self.case = case
+        self.dispersions = dispersions
+        self.step_s = float(step_s)
+        self.max_flight_time_s = float(max_flight_time_s)
+        self.wind = dispersions.wind_profile()
+        self.final_energy_ft = case.final_energy_ft
+        self.steps = 0
+        self.end_reason: EndReason | None = None
+        mach, _, _, _ = flight_condition(case.velocity_fps, case.altitude_ft, dispersions.density_scale)
+        alpha_deg = limit_alpha_deg(alpha_star_deg(mach))
+        self.state = _truth_state(0.0, case.velocity_fps, case.flight_path_angle_rad, case.altitude_ft, 0.0,
+                                  alpha_deg, dispersions.density_scale)
+        self.alpha_command_deg = alpha_deg
+
+    def command(self, alpha_deg: float) -> bool:
+        """Hold ``alpha_deg`` (limited to the alpha range) from now on; a non-finite value is refused (False)."""
+        if not math.isfinite(alpha_deg):
+            return False
+        self.alpha_command_deg = limit_alpha_deg(alpha_deg)
+        return True
+
+    def _advance(self, dt: float) -> TruthState:
+        s, d, w = self.state, self.dispersions, self.wind
+        v, g, h, r, alpha = rk4_step(
+            s.velocity_fps, s.flight_path_angle_rad, s.altitude_ft, s.range_ft, s.alpha_deg, self.alpha_command_deg,
+            dt, float(d.alpha_time_constant_s), float(d.alpha_rate_limit_deg_s), w.surface_tailwind_fps,
+            w.tailwind_shear_per_s, w.node_spacing_ft, w.noise_fps, float(d.lift_scale), float(d.drag_scale),
+            float(d.density_scale))
+        # Time from the step count, not accumulated: the steps stay on an exact grid.
+        return _truth_state(self.steps * self.step_s + dt, v, g, h, r, alpha, d.density_scale)
+
+    def _shortened(self, margin: Callable[[TruthState], float]) -> TruthState:
+        """The state after the part of the step at which ``margin`` (positive at its start) reaches zero."""
+        dt = brentq(lambda t: margin(self._advance(t)), 0.0, self.step_s, xtol=_END_TOLERANCE_S)
+        return self._advance(dt)
+
+    def step(self) -> TruthState:
+        """Fly one step with the held command; returns the new state (also ``self.state``)."""
+        if self.end_reason is not None:
+            raise RuntimeError(f"the flight has ended ({self.end_reason.name}); no more steps")
+        new = self._advance(self.step_s)
+        ends = []
+        if new.energy_height_ft <= self.final_energy_ft:
+            ends.append((self._shortened(lambda x: x.energy_height_ft - self.final_energy_ft),
+                         EndReason.INTERFACE_ENERGY))
+        if new.altitude_ft <= 0.0:
+            ends.append((self._shortened(lambda x: x.altitude_ft), EndReason.GROUND_CONTACT))
+        if ends:
+            new, self.end_reason = min(ends, key=lambda end: end[0].time_s)
+        elif new.time_s >= self.max_flight_time_s:
+            self.end_reason = EndReason.TIME_LIMIT
+        self.state = new
+        self.steps += 1
+        return new
+
+
+def fly(vehicle: TruthVehicle, law: Callable[[TruthState], float] = max_ld_alpha_deg) -> TruthState:
+    """Fly ``vehicle`` to the end of its flight, commanding ``law(state)`` before every step."""
+    while vehicle.end_reason is None:
+        vehicle.command(law(vehicle.state))
+        vehicle.step()
+    return vehicle.state
