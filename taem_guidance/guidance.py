@@ -1,0 +1,739 @@
+"""Receding-horizon guidance: every decision of the guidance node, without ROS.
+
+The node (``guidance_node.py``) only translates messages; this module decides:
+
+* which states to trust (``state_problem``): finite, inside the model's flight envelope;
+* when to plan: from the first valid state, then every ``replan_period_s`` of sim time, and at
+  once when the active plan is dropped; a solve runs in ``SolveWorker``'s thread (one at a time,
+  a ``cancel`` event, a wall-clock watchdog, late results discarded), warm-started from the last
+  good plan, so the command path never waits for the optimizer;
+* which plans to fly (``candidate_problem``, ``plan_problem``): converged, finite, predicting at
+  least the max-L/D range, not older than ``plan_max_age_s``, and only while the vehicle stays
+  inside the plan's envelope (energy within its node span, velocity and flight-path angle within
+  limits of the plan's own prediction at the current energy);
+* which law commands (``GuidanceCore.command_for``): the plan, alpha = alpha*(Mach) + dalpha(e)
+  (``predict.profile_law``), or else the fallback law (max L/D, or the CDPQEG feedback law of
+  ``laws``), always finite and limited to [-6, 21] deg; from the last valid state when the newest
+  one is invalid or the state input has gone stale (no valid state for ``state_timeout_s`` of
+  wall time).
+
+Wall time (staleness, solve limits) is passed in by the caller as ``time.monotonic()`` seconds;
+sim time comes from the states' stamps. Units: ft, ft/s, rad, deg for alpha (as the flight
+model); the ROS parameters are SI and are converted in ``GuidanceSettings.from_parameters``.
+"""
+
+import math
+import queue
+import threading
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
+from enum import Enum, IntEnum
+
+import numpy as np
+
+from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, max_ld_alpha_deg, qeg_alpha_command_deg
+from taem_guidance.optimize import OptimizationResult, OptimizationStatus, OptimizerOptions, optimize_range
+from taem_guidance.predict import predict_profile, profile_law
+from taem_sim.case import ALTITUDE_RANGE_FT, FLIGHT_PATH_ANGLE_RANGE_DEG, VELOCITY_RANGE_FPS
+from taem_sim.constants import (
+    ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, FT_TO_M, INTERFACE_ALTITUDE_FT, INTERFACE_VELOCITY_FPS, M_TO_FT,
+)
+from taem_sim.dynamics import energy_height_ft, flight_condition
+
+# A plan needs some energy left to shape: below this span above the interface the optimizer has
+# too little trajectory to work with (two predictor steps), and the fallback finishes the glide.
+MIN_PLANNING_SPAN_FT = 1000.0
+# The watchdog gives the optimizer this long beyond its own time limit (it checks the limit only
+# between trajectory batches) before it cancels the solve and discards whatever comes later.
+WATCHDOG_GRACE_S = 1.0
+# The injected "hang" fault sleeps this many solve time limits, ignoring the cancel event.
+HANG_FAULT_LIMITS = 3.0
+# A plan must predict at least the max-L/D range from the same state, less this round-off margin.
+RANGE_MARGIN_FT = 1.0
+
+
+class CommandSource(IntEnum):
+    """Which law produced a command; the values are AlphaCommand.SOURCE_*."""
+
+    OPTIMAL_PLAN = 0
+    MAX_LD = 1
+    CDPQEG = 2
+    CVQEG = 3
+
+
+class FallbackLaw(Enum):
+    """The law flown when no usable plan exists (parameter ``fallback_law``)."""
+
+    MAX_LD = "max_ld"
+    CDPQEG = "cdpqeg"
+
+    @property
+    def source(self) -> CommandSource:
+        return CommandSource.MAX_LD if self is FallbackLaw.MAX_LD else CommandSource.CDPQEG
+
+
+class SolverFault(Enum):
+    """Fault injection for tests (parameter ``solver_fault``); NONE in flight."""
+
+    NONE = "none"
+    RAISE = "raise"   # the solver raises InjectedSolverFault
+    HANG = "hang"     # the solver ignores cancel and runs HANG_FAULT_LIMITS time limits before solving
+
+
+class InjectedSolverFault(RuntimeError):
+    """Raised by the solver when ``solver_fault`` is ``raise``."""
+
+
+class SettingsError(ValueError):
+    """A parameter value that is not allowed; the message names the parameter and what is allowed."""
+
+
+# -- parameters -------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One ROS parameter of the guidance node: the node declares it from this, the core validates it."""
+
+    name: str
+    default: float | int | str
+    unit: str
+    description: str
+    low: float | None = None
+    high: float | None = None
+    choices: tuple[str, ...] = ()
+    read_only: bool = False
+
+    def problem(self, value: object) -> str | None:
+        """Why ``value`` is not allowed, or None."""
+        if isinstance(self.default, str):
+            if value not in self.choices:
+                return f"{self.name} = {value!r} is not allowed; choose one of {', '.join(self.choices)}"
+            return None
+        wanted = int if isinstance(self.default, int) else float
+        if isinstance(value, bool) or not isinstance(value, wanted if wanted is int else (int, float)):
+            return f"{self.name} must be {'an integer' if wanted is int else 'a number'}, got {value!r}"
+        if not (math.isfinite(value) and self.low <= value <= self.high):
+            unit = f" {self.unit}" if self.unit else ""
+            return f"{self.name} = {value!r}{unit} is outside the allowed range [{self.low:g}, {self.high:g}]{unit}"
+        return None
+
+
+PARAMETERS: tuple[ParameterSpec, ...] = (
+    ParameterSpec("replan_period_s", 60.0, "s", "sim time between solves (the first starts at the first valid state)",
+                  1.0, 3600.0),
+    ParameterSpec("control_rate_hz", 10.0, "Hz", "rate of the steady-clock command timer (commands keep flowing "
+                  "when sim time stops); every fresh state is also answered at once", 1.0, 100.0),
+    ParameterSpec("node_count", 17, "", "alpha-deviation nodes of each plan, evenly spaced in energy height", 2, 65),
+    ParameterSpec("solve_time_limit_s", 10.0, "s", "wall-clock limit of one solve; the watchdog cancels it "
+                  f"{WATCHDOG_GRACE_S:g} s later and discards a late result", 0.1, 600.0),
+    ParameterSpec("max_iterations", 200, "", "SLSQP iteration limit of one solve", 1, 10000),
+    ParameterSpec("fallback_law", FallbackLaw.MAX_LD.value, "", "law flown without a usable plan: max_ld (alpha of "
+                  "maximum L/D) or cdpqeg (constant-dynamic-pressure QEG feedback law)",
+                  choices=tuple(law.value for law in FallbackLaw)),
+    ParameterSpec("lambda_cl_per_s", DEFAULT_LAMBDA_CL_PER_S, "1/s", "closed-loop pole of the CDPQEG fallback's "
+                  "flight-path-angle feedback (must be negative: stable)", -10.0, -1e-4),
+    ParameterSpec("state_timeout_s", 1.0, "s", "wall time without a valid state after which the state is stale "
+                  "(then the fallback law flies from the last valid state)", 0.05, 60.0),
+    ParameterSpec("interface_velocity_mps", INTERFACE_VELOCITY_FPS * FT_TO_M, "m/s",
+                  "velocity of the A&L interface (with its altitude, the final energy height of every plan)",
+                  VELOCITY_RANGE_FPS[0] * FT_TO_M, VELOCITY_RANGE_FPS[1] * FT_TO_M, read_only=True),
+    ParameterSpec("interface_altitude_m", INTERFACE_ALTITUDE_FT * FT_TO_M, "m", "altitude of the A&L interface",
+                  ALTITUDE_RANGE_FT[0] * FT_TO_M, ALTITUDE_RANGE_FT[1] * FT_TO_M, read_only=True),
+    ParameterSpec("plan_max_age_s", 180.0, "s", "sim time after the plan's state beyond which a plan is dropped",
+                  1.0, 3600.0),
+    ParameterSpec("plan_envelope_velocity_mps", 30.0, "m/s", "largest |V - V_plan(e)| (the plan's predicted "
+                  "velocity at the current energy) before the plan is dropped", 0.1, 300.0),
+    ParameterSpec("plan_envelope_flight_path_angle_rad", 0.05, "rad", "largest |gamma - gamma_plan(e)| before the "
+                  "plan is dropped", 1e-3, 1.0),
+    ParameterSpec("solver_fault", SolverFault.NONE.value, "", "FAULT INJECTION FOR TESTS ONLY: none (flight), raise "
+                  "(every solve raises), hang (every solve ignores cancel and overruns its time limit "
+                  f"{HANG_FAULT_LIMITS:g}-fold)", choices=tuple(fault.value for fault in SolverFault)),
+)
+PARAMETER_DEFAULTS: dict[str, object] = {spec.name: spec.default for spec in PARAMETERS}
+_SPECS = {spec.name: spec for spec in PARAMETERS}
+
+
+@dataclass(frozen=True)
+class GuidanceSettings:
+    """Validated settings of the guidance core, in the flight model's units."""
+
+    replan_period_s: float
+    control_rate_hz: float
+    node_count: int
+    solve_time_limit_s: float
+    max_iterations: int
+    fallback_law: FallbackLaw
+    lambda_cl_per_s: float
+    state_timeout_s: float
+    final_energy_ft: float
+    plan_max_age_s: float
+    plan_envelope_velocity_fps: float
+    plan_envelope_flight_path_angle_rad: float
+    solver_fault: SolverFault
+
+    @classmethod
+    def from_parameters(cls, values: Mapping[str, object]) -> "GuidanceSettings":
+        """Settings from ROS parameter values (SI, names of ``PARAMETERS``); SettingsError lists every problem."""
+        missing = [name for name in _SPECS if name not in values]
+        problems = [f"missing parameter {name}" for name in missing]
+        problems += [p for name, spec in _SPECS.items() if name in values and (p := spec.problem(values[name]))]
+        if problems:
+            raise SettingsError("; ".join(problems))
+        velocity_fps = float(values["interface_velocity_mps"]) * M_TO_FT
+        altitude_ft = float(values["interface_altitude_m"]) * M_TO_FT
+        return cls(
+            replan_period_s=float(values["replan_period_s"]),
+            control_rate_hz=float(values["control_rate_hz"]),
+            node_count=int(values["node_count"]),
+            solve_time_limit_s=float(values["solve_time_limit_s"]),
+            max_iterations=int(values["max_iterations"]),
+            fallback_law=FallbackLaw(values["fallback_law"]),
+            lambda_cl_per_s=float(values["lambda_cl_per_s"]),
+            state_timeout_s=float(values["state_timeout_s"]),
+            final_energy_ft=float(energy_height_ft(velocity_fps, altitude_ft)),
+            plan_max_age_s=float(values["plan_max_age_s"]),
+            plan_envelope_velocity_fps=float(values["plan_envelope_velocity_mps"]) * M_TO_FT,
+            plan_envelope_flight_path_angle_rad=float(values["plan_envelope_flight_path_angle_rad"]),
+            solver_fault=SolverFault(values["solver_fault"]),
+        )
+
+    @property
+    def optimizer_options(self) -> OptimizerOptions:
+        return OptimizerOptions(node_count=self.node_count, max_iterations=self.max_iterations,
+                                time_limit_s=self.solve_time_limit_s)
+
+
+def default_settings() -> GuidanceSettings:
+    return GuidanceSettings.from_parameters(PARAMETER_DEFAULTS)
+
+
+# -- states -----------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class VehicleSample:
+    """One received vehicle state in the flight model's units; ``stamp_ns`` is its sim-time stamp."""
+
+    stamp_ns: int
+    velocity_fps: float
+    flight_path_angle_rad: float
+    altitude_ft: float
+    range_ft: float
+    time_s: float
+
+    @classmethod
+    def from_si(cls, stamp_ns: int, velocity_mps: float, flight_path_angle_rad: float, altitude_m: float,
+                downrange_m: float, time_since_start_s: float) -> "VehicleSample":
+        return cls(int(stamp_ns), velocity_mps * M_TO_FT, flight_path_angle_rad, altitude_m * M_TO_FT,
+                   downrange_m * M_TO_FT, time_since_start_s)
+
+    @property
+    def stamp_s(self) -> float:
+        return self.stamp_ns * 1e-9
+
+    @property
+    def energy_ft(self) -> float:
+        return float(energy_height_ft(self.velocity_fps, self.altitude_ft))
+
+    @property
+    def mach(self) -> float:
+        return float(flight_condition(np.array([self.velocity_fps]), np.array([self.altitude_ft]))[0][0])
+
+    @property
+    def predictor_state(self) -> np.ndarray:
+        """(V ft/s, gamma rad, range ft, time s), the state vector of ``predict``/``optimize``."""
+        return np.array([self.velocity_fps, self.flight_path_angle_rad, self.range_ft, self.time_s])
+
+
+def state_problem(sample: VehicleSample) -> str | None:
+    """Why a state must not be flown from (not finite, outside the model's envelope), or None."""
+    values = {"velocity": sample.velocity_fps, "flight-path angle": sample.flight_path_angle_rad,
+              "altitude": sample.altitude_ft, "downrange": sample.range_ft, "time since start": sample.time_s}
+    bad = [name for name, value in values.items() if not math.isfinite(value)]
+    if bad:
+        return f"not finite: {', '.join(bad)}"
+    limits = (("velocity", sample.velocity_fps, VELOCITY_RANGE_FPS, "ft/s"),
+              ("altitude", sample.altitude_ft, ALTITUDE_RANGE_FT, "ft"),
+              ("flight-path angle", sample.flight_path_angle_rad / DEG_TO_RAD, FLIGHT_PATH_ANGLE_RANGE_DEG, "deg"))
+    for name, value, (low, high), unit in limits:
+        if not low <= value <= high:
+            return f"{name} {value:.6g} {unit} outside [{low:g}, {high:g}] {unit}"
+    return None
+
+
+# -- laws -------------------------------------------------------------------------------------
+
+def limit_alpha_deg(alpha_deg: float) -> float:
+    """alpha limited to the aerodynamic data's range [-6, 21] deg."""
+    return min(max(alpha_deg, ALPHA_MIN_DEG), ALPHA_MAX_DEG)
+
+
+def fallback_alpha_deg(law: FallbackLaw, sample: VehicleSample, lambda_cl_per_s: float) -> float:
+    """Angle of attack (deg) of the fallback ``law`` at ``sample`` (a valid state)."""
+    if law is FallbackLaw.CDPQEG:
+        return float(qeg_alpha_command_deg(QegMode.CDPQEG, sample.velocity_fps, sample.flight_path_angle_rad,
+                                           sample.altitude_ft, lambda_cl_per_s))
+    return float(max_ld_alpha_deg(sample.mach))
+
+
+# -- plans ------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Candidate:
+    """A finished solve: the optimizer's result and, if it has a finite profile, that profile's
+    predicted velocity and flight-path angle over energy (ascending) and the max-L/D range from
+    the same state, for the acceptance and envelope checks."""
+
+    state: VehicleSample
+    result: OptimizationResult
+    predicted_energy_ft: np.ndarray
+    predicted_velocity_fps: np.ndarray
+    predicted_flight_path_angle_rad: np.ndarray
+    max_ld_range_ft: float
+
+
+@dataclass(frozen=True)
+class Plan:
+    """An accepted candidate with its id (1, 2, ... in the order accepted)."""
+
+    plan_id: int
+    candidate: Candidate
+
+    @property
+    def state(self) -> VehicleSample:
+        return self.candidate.state
+
+    @property
+    def result(self) -> OptimizationResult:
+        return self.candidate.result
+
+    def alpha_deg(self, sample: VehicleSample) -> float:
+        """alpha*(Mach) + dalpha(e) of the plan at ``sample`` (``predict.profile_law``)."""
+        result = self.result
+        alpha = profile_law(sample.energy_ft, np.array([sample.velocity_fps]),
+                            np.array([sample.flight_path_angle_rad]), np.array([sample.altitude_ft]),
+                            np.array([sample.mach]), np.ascontiguousarray(result.deviations_deg[None, :]),
+                            np.ascontiguousarray(result.node_energies_ft))
+        return float(alpha[0])
+
+    def predicted_at(self, energy_ft: float) -> tuple[float, float]:
+        """The plan's predicted (V ft/s, gamma rad) at ``energy_ft``."""
+        c = self.candidate
+        return (float(np.interp(energy_ft, c.predicted_energy_ft, c.predicted_velocity_fps)),
+                float(np.interp(energy_ft, c.predicted_energy_ft, c.predicted_flight_path_angle_rad)))
+
+
+def plan_problem(plan: Plan, sample: VehicleSample, settings: GuidanceSettings) -> str | None:
+    """Why ``plan`` must not command at ``sample``: too old, or the state is outside its envelope."""
+    age_s = sample.stamp_s - plan.state.stamp_s
+    if age_s > settings.plan_max_age_s:
+        return f"plan {plan.plan_id} is {age_s:.1f} s old (limit {settings.plan_max_age_s:g} s)"
+    nodes = plan.result.node_energies_ft
+    energy = sample.energy_ft
+    if not nodes[0] <= energy <= nodes[-1]:
+        return (f"energy height {energy * FT_TO_M:.1f} m outside plan {plan.plan_id}'s span "
+                f"[{nodes[0] * FT_TO_M:.1f}, {nodes[-1] * FT_TO_M:.1f}] m")
+    velocity_fps, gamma_rad = plan.predicted_at(energy)
+    velocity_error = abs(sample.velocity_fps - velocity_fps)
+    if velocity_error > settings.plan_envelope_velocity_fps:
+        return (f"velocity {velocity_error * FT_TO_M:.1f} m/s off plan {plan.plan_id} "
+                f"(limit {settings.plan_envelope_velocity_fps * FT_TO_M:.3g} m/s)")
+    gamma_error = abs(sample.flight_path_angle_rad - gamma_rad)
+    if gamma_error > settings.plan_envelope_flight_path_angle_rad:
+        return (f"flight-path angle {gamma_error:.4f} rad off plan {plan.plan_id} "
+                f"(limit {settings.plan_envelope_flight_path_angle_rad:.3g} rad)")
+    return None
+
+
+def candidate_problem(candidate: Candidate) -> str | None:
+    """Why a finished solve is not a plan to fly, or None (the state check comes separately)."""
+    result = candidate.result
+    if result.status != OptimizationStatus.CONVERGED:
+        return f"solve ended {result.status.name}: {result.message}"
+    finals = (result.range_ft, result.final_velocity_fps, result.final_altitude_ft,
+              result.final_flight_path_angle_rad, result.flight_time_s)
+    if not (all(math.isfinite(v) for v in finals) and np.all(np.isfinite(result.deviations_deg))
+            and np.all(np.isfinite(candidate.predicted_velocity_fps))):
+        return "converged plan has non-finite values"
+    if result.range_ft < candidate.max_ld_range_ft - RANGE_MARGIN_FT:
+        return (f"converged plan predicts {result.range_ft * FT_TO_M:.0f} m, less than max L/D "
+                f"({candidate.max_ld_range_ft * FT_TO_M:.0f} m)")
+    return None
+
+
+# -- the solve worker -------------------------------------------------------------------------
+
+Solver = Callable[..., OptimizationResult]
+
+
+@dataclass(frozen=True)
+class SolveRequest:
+    """What one solve needs; ``warm_start`` is the last good plan (the optimizer resamples it)."""
+
+    request_id: int
+    state: VehicleSample
+    final_energy_ft: float
+    options: OptimizerOptions
+    warm_start: tuple[np.ndarray, np.ndarray] | None
+    fault: SolverFault
+
+
+def solve_candidate(request: SolveRequest, cancel: threading.Event, solver: Solver = optimize_range) -> Candidate:
+    """Run the solver on ``request`` and predict its profile (the worker thread's job)."""
+    if request.fault is SolverFault.RAISE:
+        raise InjectedSolverFault("solver_fault=raise: injected solver exception")
+    if request.fault is SolverFault.HANG:
+        time.sleep(HANG_FAULT_LIMITS * request.options.time_limit_s)  # deliberately deaf to ``cancel``
+    state = request.state
+    energy_ft = state.energy_ft
+    result = solver(energy_ft, state.predictor_state, request.final_energy_ft, request.options,
+                    request.warm_start, cancel)
+    nodes = np.array([request.final_energy_ft, energy_ft])
+    max_ld = predict_profile(energy_ft, request.final_energy_ft, state.predictor_state, nodes, np.zeros(2))
+    empty = np.empty(0)
+    if not (result.converged and np.all(np.isfinite(result.deviations_deg))):
+        return Candidate(state, result, empty, empty, empty, float(max_ld.range_ft[-1, 0]))
+    flown = predict_profile(energy_ft, request.final_energy_ft, state.predictor_state, result.node_energies_ft,
+                            result.deviations_deg)
+    return Candidate(state, result, flown.energy_height_ft[::-1].copy(), flown.velocity_fps[::-1, 0].copy(),
+                     flown.flight_path_angle_rad[::-1, 0].copy(), float(max_ld.range_ft[-1, 0]))
+
+
+class OutcomeKind(Enum):
+    FINISHED = "finished"     # the job returned a Candidate
+    RAISED = "raised"         # the job raised
+    TIMED_OUT = "timed out"   # the watchdog gave up on it and cancelled it
+    LATE = "late"             # a job the watchdog had given up on returned after all: discarded
+
+
+@dataclass(frozen=True)
+class SolveOutcome:
+    kind: OutcomeKind
+    request: SolveRequest
+    elapsed_s: float
+    candidate: Candidate | None = None
+    error: str = ""
+
+
+class SolveWorker:
+    """Runs one solve at a time in a daemon thread; ``poll`` collects outcomes and enforces the limit.
+
+    ``job(request, cancel)`` runs in the thread. The watchdog (in ``poll``) cancels a solve still
+    running ``WATCHDOG_GRACE_S`` after its time limit and reports it TIMED_OUT; if it returns later
+    its result is reported LATE and never used. A new solve starts only when the thread has ended,
+    so a solver that ignores ``cancel`` delays the next plan but never piles up threads.
+    """
+
+    def __init__(self, job: Callable[[SolveRequest, threading.Event], Candidate]) -> None:
+        self._job = job
+        self._done: queue.SimpleQueue = queue.SimpleQueue()
+        self._thread: threading.Thread | None = None
+        self._cancel = threading.Event()
+        self._request: SolveRequest | None = None
+        self._started_wall_s = 0.0
+        self._abandoned: set[int] = set()
+
+    @property
+    def busy(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    @property
+    def solving(self) -> bool:
+        """A solve is running that the watchdog has not given up on."""
+        return self.busy and self._request is not None
+
+    def start(self, request: SolveRequest, wall_now_s: float) -> bool:
+        """Start ``request`` unless a thread is still running; True if started."""
+        if self.busy:
+            return False
+        self._cancel = threading.Event()
+        self._request = request
+        self._started_wall_s = wall_now_s
+        self._thread = threading.Thread(target=self._run, args=(request, self._cancel),
+                                        name=f"solve-{request.request_id}", daemon=True)
+        self._thread.start()
+        return True
+
+    def _run(self, request: SolveRequest, cancel: threading.Event) -> None:
+        started = time.monotonic()
+        try:
+            candidate = self._job(request, cancel)
+        except Exception as error:  # noqa: BLE001 -- any solver failure becomes an outcome, never a crash
+            self._done.put((request, None, f"{type(error).__name__}: {error}", time.monotonic() - started))
+        else:
+            self._done.put((request, candidate, "", time.monotonic() - started))
+
+    def poll(self, wall_now_s: float) -> list[SolveOutcome]:
+        """Outcomes since the last poll, and a TIMED_OUT one when the running solve is past its limit."""
+        outcomes = []
+        while True:
+            try:
+                request, candidate, error, elapsed_s = self._done.get_nowait()
+            except queue.Empty:
+                break
+            if request.request_id in self._abandoned:
+                self._abandoned.discard(request.request_id)
+                outcomes.append(SolveOutcome(OutcomeKind.LATE, request, elapsed_s, candidate, error))
+                continue
+            self._request = None
+            kind = OutcomeKind.RAISED if candidate is None else OutcomeKind.FINISHED
+            outcomes.append(SolveOutcome(kind, request, elapsed_s, candidate, error))
+        request = self._request
+        if request is not None:
+            elapsed_s = wall_now_s - self._started_wall_s
+            if elapsed_s > request.options.time_limit_s + WATCHDOG_GRACE_S:
+                self._cancel.set()
+                self._abandoned.add(request.request_id)
+                self._request = None
+                outcomes.append(SolveOutcome(OutcomeKind.TIMED_OUT, request, elapsed_s))
+        return outcomes
+
+    def shutdown(self, timeout_s: float = 1.0) -> None:
+        """Cancel the running solve and wait up to ``timeout_s`` for its thread."""
+        self._cancel.set()
+        if self._thread is not None:
+            self._thread.join(timeout_s)
+
+
+# -- the guidance core ------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Command:
+    """An angle-of-attack command answering the state stamped ``state_stamp_ns``."""
+
+    alpha_deg: float
+    source: CommandSource
+    plan_id: int
+    state_stamp_ns: int
+
+
+@dataclass
+class GuidanceCounters:
+    """The counters of GuidanceStatus."""
+
+    plans_accepted: int = 0
+    plans_rejected: int = 0
+    solve_failures: int = 0
+    solve_timeouts: int = 0
+    solve_exceptions: int = 0
+    invalid_states: int = 0
+    stale_states: int = 0
+
+
+@dataclass(frozen=True)
+class StatusSnapshot:
+    active_source: CommandSource
+    active_plan_id: int
+    plan_age_s: float           # sim time since the active plan's state; -1 when none
+    last_solve_time_s: float    # wall time of the last solve that ended (or was given up on)
+    counters: GuidanceCounters
+    state_stale: bool
+    last_event: str
+
+
+@dataclass(frozen=True)
+class Event:
+    text: str
+    warning: bool = False
+
+
+@dataclass(frozen=True)
+class Update:
+    """What the node has to publish after a call into the core."""
+
+    command: Command | None = None
+    new_plan: Plan | None = None
+    events: tuple[Event, ...] = ()
+
+
+@dataclass
+class _Pending:
+    """Output gathered during one call."""
+
+    new_plan: Plan | None = None
+    events: list[Event] = field(default_factory=list)
+
+
+class GuidanceCore:
+    """The guidance node's state machine; call it from one thread (the node's executor)."""
+
+    def __init__(self, settings: GuidanceSettings, solver: Solver = optimize_range) -> None:
+        self._settings = settings
+        self._worker = SolveWorker(lambda request, cancel: solve_candidate(request, cancel, solver))
+        self._plan: Plan | None = None
+        self._last_good_plan: Plan | None = None
+        self._last_valid: VehicleSample | None = None
+        self._last_valid_wall_s: float | None = None
+        self._stale = False
+        self._counters = GuidanceCounters()
+        self._next_plan_id = 1
+        self._next_request_id = 1
+        self._last_request_stamp_s: float | None = None
+        self._replan_now = True
+        self._busy_reported = False
+        self._last_solve_time_s = 0.0
+        self._active_source = settings.fallback_law.source
+        self._last_event = "guidance started, no plan yet"
+
+    @property
+    def settings(self) -> GuidanceSettings:
+        return self._settings
+
+    def update_settings(self, settings: GuidanceSettings) -> None:
+        """New settings; they apply from the next command and the next solve."""
+        self._settings = settings
+
+    @property
+    def plan(self) -> Plan | None:
+        return self._plan
+
+    def on_state(self, sample: VehicleSample, wall_now_s: float) -> Update:
+        """A state arrived: check it, collect solves, maybe start one, and answer it with a command."""
+        pending = _Pending()
+        problem = state_problem(sample)
+        if problem is not None:
+            self._counters.invalid_states += 1
+            self._emit(pending, f"invalid state at t = {sample.stamp_s:.2f} s ignored ({problem}); "
+                                "fallback from the last valid state", warning=True)
+            self._collect(pending, wall_now_s)
+            if self._last_valid is None:
+                return self._update(pending, None)
+            return self._update(pending, self.command_for(self._last_valid, sample.stamp_ns, use_plan=False))
+        self._last_valid = sample
+        self._last_valid_wall_s = wall_now_s
+        if self._stale:
+            self._stale = False
+            self._emit(pending, f"state fresh again at t = {sample.stamp_s:.2f} s")
+        self._collect(pending, wall_now_s)
+        self._check_plan(pending, sample)
+        self._maybe_request(pending, sample, wall_now_s)
+        return self._update(pending, self.command_for(sample, sample.stamp_ns, use_plan=True))
+
+    def on_timer(self, wall_now_s: float) -> Update:
+        """The steady control timer: staleness, solve outcomes, and a command from the last valid state."""
+        pending = _Pending()
+        if (self._last_valid_wall_s is not None and not self._stale
+                and wall_now_s - self._last_valid_wall_s > self._settings.state_timeout_s):
+            self._stale = True
+            self._counters.stale_states += 1
+            self._emit(pending, f"state stale: no valid state for {wall_now_s - self._last_valid_wall_s:.2f} s "
+                                f"(limit {self._settings.state_timeout_s:g} s); fallback from the last valid state",
+                       warning=True)
+        self._collect(pending, wall_now_s)
+        if self._last_valid is None:
+            return self._update(pending, None)
+        return self._update(pending, self.command_for(self._last_valid, self._last_valid.stamp_ns,
+                                                      use_plan=not self._stale))
+
+    def command_for(self, sample: VehicleSample, state_stamp_ns: int, use_plan: bool) -> Command:
+        """The command at ``sample``: the active plan if allowed and usable there, else the fallback law."""
+        plan = self._plan
+        if use_plan and plan is not None and plan_problem(plan, sample, self._settings) is None:
+            alpha = plan.alpha_deg(sample)
+            if math.isfinite(alpha):
+                return Command(limit_alpha_deg(alpha), CommandSource.OPTIMAL_PLAN, plan.plan_id, state_stamp_ns)
+        law = self._settings.fallback_law
+        alpha = fallback_alpha_deg(law, sample, self._settings.lambda_cl_per_s)
+        if not math.isfinite(alpha):
+            law = FallbackLaw.MAX_LD
+            alpha = fallback_alpha_deg(law, sample, self._settings.lambda_cl_per_s)
+        return Command(limit_alpha_deg(alpha), law.source, 0, state_stamp_ns)
+
+    def status(self) -> StatusSnapshot:
+        plan = self._plan
+        age = -1.0
+        if plan is not None and self._last_valid is not None:
+            age = self._last_valid.stamp_s - plan.state.stamp_s
+        return StatusSnapshot(self._active_source, plan.plan_id if plan else 0, age, self._last_solve_time_s,
+                              replace(self._counters), self._stale, self._last_event)
+
+    def shutdown(self) -> None:
+        self._worker.shutdown()
+
+    # -- internals ----------------------------------------------------------------------------
+
+    def _emit(self, pending: _Pending, text: str, warning: bool = False) -> None:
+        pending.events.append(Event(text, warning))
+        self._last_event = text
+
+    def _update(self, pending: _Pending, command: Command | None) -> Update:
+        if command is not None:
+            self._active_source = command.source
+        return Update(command, pending.new_plan, tuple(pending.events))
+
+    def _check_plan(self, pending: _Pending, sample: VehicleSample) -> None:
+        if self._plan is None:
+            return
+        problem = plan_problem(self._plan, sample, self._settings)
+        if problem is not None:
+            self._emit(pending, f"plan {self._plan.plan_id} dropped: {problem}; replanning", warning=True)
+            self._plan = None
+            self._replan_now = True
+
+    def _maybe_request(self, pending: _Pending, sample: VehicleSample, wall_now_s: float) -> None:
+        last = self._last_request_stamp_s
+        # A clock that went backwards (a restarted simulator) also makes a solve due.
+        due = (self._replan_now or last is None or sample.stamp_s < last
+               or sample.stamp_s - last >= self._settings.replan_period_s)
+        if not due or sample.energy_ft - self._settings.final_energy_ft < MIN_PLANNING_SPAN_FT:
+            return
+        settings = self._settings
+        good = self._last_good_plan
+        request = SolveRequest(self._next_request_id, sample, settings.final_energy_ft, settings.optimizer_options,
+                               (good.result.node_energies_ft, good.result.deviations_deg) if good else None,
+                               settings.solver_fault)
+        if not self._worker.start(request, wall_now_s):
+            if not self._busy_reported:
+                self._busy_reported = True
+                self._emit(pending, "replan due but the previous solve has not ended yet; waiting", warning=True)
+            return
+        self._busy_reported = False
+        self._next_request_id += 1
+        self._last_request_stamp_s = sample.stamp_s
+        self._replan_now = False
+
+    def _collect(self, pending: _Pending, wall_now_s: float) -> None:
+        for outcome in self._worker.poll(wall_now_s):
+            self._handle(pending, outcome)
+
+    def _handle(self, pending: _Pending, outcome: SolveOutcome) -> None:
+        t0 = outcome.request.state.stamp_s
+        if outcome.kind is OutcomeKind.LATE:
+            self._emit(pending, f"late result of the solve from t = {t0:.2f} s discarded "
+                                f"(returned after {outcome.elapsed_s:.2f} s)", warning=True)
+            return
+        self._last_solve_time_s = outcome.elapsed_s
+        if outcome.kind is OutcomeKind.TIMED_OUT:
+            self._counters.solve_timeouts += 1
+            self._emit(pending, f"solve from t = {t0:.2f} s still running after {outcome.elapsed_s:.2f} s "
+                                f"(limit {outcome.request.options.time_limit_s:g} s): cancelled, result will be "
+                                "discarded", warning=True)
+            return
+        if outcome.kind is OutcomeKind.RAISED:
+            self._counters.solve_exceptions += 1
+            self._emit(pending, f"solve from t = {t0:.2f} s raised {outcome.error}", warning=True)
+            return
+        candidate = outcome.candidate
+        status = candidate.result.status
+        if status == OptimizationStatus.FAILED:
+            self._counters.solve_failures += 1
+        elif status == OptimizationStatus.TIME_LIMIT:
+            self._counters.solve_timeouts += 1
+        problem = candidate_problem(candidate)
+        if problem is None and self._last_valid is not None:
+            trial = Plan(self._next_plan_id, candidate)
+            problem = plan_problem(trial, self._last_valid, self._settings)
+        if problem is not None:
+            self._counters.plans_rejected += 1
+            self._emit(pending, f"plan from t = {t0:.2f} s rejected: {problem}", warning=True)
+            return
+        plan = Plan(self._next_plan_id, candidate)
+        self._next_plan_id += 1
+        self._counters.plans_accepted += 1
+        self._plan = plan
+        self._last_good_plan = plan
+        pending.new_plan = plan
+        result = candidate.result
+        self._emit(pending, f"plan {plan.plan_id} accepted: from t = {t0:.2f} s, predicted range "
+                            f"{result.range_ft * FT_TO_M:.0f} m (max L/D {candidate.max_ld_range_ft * FT_TO_M:.0f} m), "
+                            f"{result.iterations} iterations in {outcome.elapsed_s:.2f} s")

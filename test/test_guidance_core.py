@@ -1,0 +1,467 @@
+"""The guidance core without ROS: settings, state checks, command selection, plan envelope,
+staleness and the solve worker's life cycle (with fake solvers injected, and the real one)."""
+
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from taem_guidance import guidance
+from taem_guidance.guidance import (
+    PARAMETERS, CommandSource, FallbackLaw, GuidanceCore, GuidanceSettings, InjectedSolverFault, OutcomeKind,
+    SettingsError, SolveRequest, SolverFault, SolveWorker, VehicleSample, default_settings, solve_candidate,
+    state_problem,
+)
+from taem_guidance.laws import QegMode, qeg_alpha_command_deg
+from taem_guidance.optimize import OptimizationResult, OptimizationStatus, OptimizerOptions, optimize_range
+from taem_guidance.predict import predict_profile
+from taem_guidance.profile import node_energies_ft
+from taem_sim.aero import alpha_star_deg
+from taem_sim.case import ALTITUDE_RANGE_FT, FLIGHT_PATH_ANGLE_RANGE_DEG, VELOCITY_RANGE_FPS, FlightCase
+from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, FT_TO_M
+from taem_sim.dynamics import flight_condition
+
+CASE = FlightCase()
+NS = 1_000_000_000
+
+
+def nominal_sample(t_s: float = 0.0, **changes) -> VehicleSample:
+    values = dict(stamp_ns=int(t_s * NS), velocity_fps=CASE.velocity_fps,
+                  flight_path_angle_rad=CASE.flight_path_angle_rad, altitude_ft=CASE.altitude_ft, range_ft=0.0,
+                  time_s=t_s)
+    values.update(changes)
+    return VehicleSample(**values)
+
+
+def settings(**changes) -> GuidanceSettings:
+    values = dict(guidance.PARAMETER_DEFAULTS)
+    values.update(changes)
+    return GuidanceSettings.from_parameters(values)
+
+
+def profile_result(energy_ft, state, final_energy_ft, options, deviation_deg=0.0,
+                   status=OptimizationStatus.CONVERGED) -> OptimizationResult:
+    """What an optimizer returning a constant-deviation profile would report (finals predicted)."""
+    nodes = node_energies_ft(energy_ft, final_energy_ft, options.node_count)
+    deviations = np.full(nodes.size, deviation_deg)
+    final = predict_profile(energy_ft, final_energy_ft, state, nodes, deviations).final()
+    return OptimizationResult(status, "fake", nodes, deviations, final["range_ft"], final["velocity_fps"],
+                              final["altitude_ft"], final["flight_path_angle_rad"], final["time_s"], 3, 10, 0.0)
+
+
+class FakeSolver:
+    """Records its calls; answers with ``profile_result`` (max L/D by default)."""
+
+    def __init__(self, deviation_deg=0.0, status=OptimizationStatus.CONVERGED):
+        self.deviation_deg = deviation_deg
+        self.status = status
+        self.calls = []
+
+    def __call__(self, energy_ft, state, final_energy_ft, options, warm_start, cancel):
+        self.calls.append({"energy_ft": energy_ft, "state": state.copy(), "warm_start": warm_start,
+                           "cancel": cancel})
+        return profile_result(energy_ft, state, final_energy_ft, options, self.deviation_deg, self.status)
+
+
+def run_until(core, predicate, wall_s, timeout_s=10.0):
+    """Call the control timer (at ``wall_s``, real time passing) until ``predicate(update)``."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        update = core.on_timer(wall_s)
+        if predicate(update):
+            return update
+        time.sleep(0.005)
+    raise AssertionError("the core never produced the expected update")
+
+
+def new_plan(update):
+    return update.new_plan is not None
+
+
+def event_containing(text):
+    return lambda update: any(text in event.text for event in update.events)
+
+
+# -- settings ----------------------------------------------------------------------------------
+
+def test_default_settings_target_the_thesis_interface_energy():
+    assert default_settings().final_energy_ft == pytest.approx(CASE.final_energy_ft, abs=1e-6)
+    assert default_settings().node_count == 17
+    assert default_settings().fallback_law is FallbackLaw.MAX_LD
+
+
+def test_every_default_is_inside_its_own_range():
+    for spec in PARAMETERS:
+        assert spec.problem(spec.default) is None, spec.name
+
+
+@pytest.mark.parametrize("name, value, says", [
+    ("lambda_cl_per_s", 0.0, "lambda_cl_per_s = 0.0 1/s is outside the allowed range [-10, -0.0001] 1/s"),
+    ("lambda_cl_per_s", 0.05, "outside the allowed range"),
+    ("replan_period_s", math.nan, "replan_period_s = nan s is outside"),
+    ("node_count", 17.0, "node_count must be an integer"),
+    ("node_count", 1, "node_count = 1 is outside the allowed range [2, 65]"),
+    ("fallback_law", "cvqeg", "fallback_law = 'cvqeg' is not allowed; choose one of max_ld, cdpqeg"),
+    ("solver_fault", "sometimes", "choose one of none, raise, hang"),
+    ("state_timeout_s", "1", "state_timeout_s must be a number"),
+    ("max_iterations", True, "max_iterations must be an integer"),
+])
+def test_invalid_parameter_is_rejected_naming_what_is_allowed(name, value, says):
+    with pytest.raises(SettingsError) as error:
+        settings(**{name: value})
+    assert says in str(error.value)
+
+
+def test_missing_parameter_is_named():
+    values = dict(guidance.PARAMETER_DEFAULTS)
+    del values["state_timeout_s"]
+    with pytest.raises(SettingsError, match="missing parameter state_timeout_s"):
+        GuidanceSettings.from_parameters(values)
+
+
+def test_settings_convert_si_parameters_to_model_units():
+    s = settings(plan_envelope_velocity_mps=3.048, interface_velocity_mps=600 * FT_TO_M,
+                 interface_altitude_m=12000 * FT_TO_M)
+    assert s.plan_envelope_velocity_fps == pytest.approx(10.0)
+    assert s.final_energy_ft == pytest.approx(FlightCase(final_velocity_fps=600, final_altitude_ft=12000)
+                                              .final_energy_ft)
+
+
+# -- states and laws ---------------------------------------------------------------------------
+
+def test_nominal_state_is_valid():
+    assert state_problem(nominal_sample()) is None
+
+
+@pytest.mark.parametrize("changes, says", [
+    ({"velocity_fps": math.nan}, "not finite: velocity"),
+    ({"flight_path_angle_rad": math.inf, "range_ft": -math.inf}, "not finite: flight-path angle, downrange"),
+    ({"time_s": math.nan}, "not finite: time since start"),
+    ({"altitude_ft": -50.0}, "altitude -50 ft outside"),
+    ({"velocity_fps": 5000.0}, "velocity 5000 ft/s outside"),
+    ({"flight_path_angle_rad": -1.2}, "flight-path angle -68.7549 deg outside"),
+])
+def test_invalid_states_are_named(changes, says):
+    assert says in state_problem(nominal_sample(**changes))
+
+
+def test_vehicle_sample_from_si_converts_to_feet():
+    sample = VehicleSample.from_si(5 * NS, 457.2, -0.1, 21336.0, 3048.0, 5.0)
+    assert (sample.velocity_fps, sample.altitude_ft, sample.range_ft) == pytest.approx((1500.0, 70000.0, 10000.0))
+    assert sample.energy_ft == pytest.approx(CASE.initial_energy_ft)
+    assert sample.stamp_s == 5.0
+
+
+def test_without_plan_the_command_is_max_ld_at_the_state_mach():
+    core = GuidanceCore(default_settings(), FakeSolver())
+    sample = nominal_sample()
+    command = core.command_for(sample, 123, use_plan=True)
+    mach = flight_condition(np.array([CASE.velocity_fps]), np.array([CASE.altitude_ft]))[0]
+    assert command.alpha_deg == pytest.approx(float(alpha_star_deg(mach)[0]))
+    assert (command.source, command.plan_id, command.state_stamp_ns) == (CommandSource.MAX_LD, 0, 123)
+
+
+def test_cdpqeg_fallback_flies_the_qeg_feedback_law_with_the_set_pole():
+    core = GuidanceCore(settings(fallback_law="cdpqeg", lambda_cl_per_s=-0.02), FakeSolver())
+    sample = nominal_sample(flight_path_angle_rad=-0.2)
+    command = core.command_for(sample, 0, use_plan=True)
+    expected = qeg_alpha_command_deg(QegMode.CDPQEG, sample.velocity_fps, -0.2, sample.altitude_ft, -0.02)
+    assert command.source is CommandSource.CDPQEG
+    assert command.alpha_deg == pytest.approx(float(expected))
+
+
+@pytest.mark.parametrize("law", list(FallbackLaw))
+def test_fallback_commands_are_finite_and_limited_over_the_whole_state_envelope(law):
+    core = GuidanceCore(settings(fallback_law=law.value), FakeSolver())
+    for velocity in np.linspace(*VELOCITY_RANGE_FPS, 7):
+        for altitude in np.linspace(*ALTITUDE_RANGE_FT, 7):
+            for gamma_deg in np.linspace(*FLIGHT_PATH_ANGLE_RANGE_DEG, 5):
+                sample = nominal_sample(velocity_fps=velocity, altitude_ft=altitude,
+                                        flight_path_angle_rad=gamma_deg * DEG_TO_RAD)
+                alpha = core.command_for(sample, 0, use_plan=True).alpha_deg
+                assert math.isfinite(alpha) and ALPHA_MIN_DEG <= alpha <= ALPHA_MAX_DEG
+
+
+# -- plans -------------------------------------------------------------------------------------
+
+def test_first_valid_state_starts_a_solve_and_its_plan_then_commands():
+    solver = FakeSolver(deviation_deg=0.0)
+    core = GuidanceCore(default_settings(), solver)
+    first = core.on_state(nominal_sample(0.0), wall_now_s=0.0)
+    assert first.command.source is CommandSource.MAX_LD
+    update = run_until(core, new_plan, wall_s=0.1)
+    assert update.new_plan.plan_id == 1
+    assert solver.calls[0]["energy_ft"] == pytest.approx(CASE.initial_energy_ft)
+    assert solver.calls[0]["warm_start"] is None
+    command = core.on_state(nominal_sample(0.1), wall_now_s=0.2).command
+    assert (command.source, command.plan_id) == (CommandSource.OPTIMAL_PLAN, 1)
+    status = core.status()
+    assert (status.active_source, status.active_plan_id, status.counters.plans_accepted) == (
+        CommandSource.OPTIMAL_PLAN, 1, 1)
+    assert status.last_event.startswith("plan 1 accepted")
+
+
+def test_plan_command_is_alpha_star_plus_the_interpolated_deviation():
+    core = GuidanceCore(default_settings())  # the real optimizer
+    start = nominal_sample(0.0)
+    core.on_state(start, 0.0)
+    plan = run_until(core, new_plan, wall_s=0.1, timeout_s=60).new_plan
+    reference = optimize_range(start.energy_ft, start.predictor_state, default_settings().final_energy_ft)
+    assert plan.result.converged
+    assert plan.result.range_ft == pytest.approx(reference.range_ft, rel=1e-9)
+    # Just after the start the energy lies between the top two nodes.
+    later = nominal_sample(1.0, velocity_fps=1499.0, altitude_ft=69880.0)
+    nodes, deviations = plan.result.node_energies_ft, plan.result.deviations_deg
+    deviation = np.interp(later.energy_ft, nodes, deviations)
+    command = core.on_state(later, 0.2).command
+    assert command.source is CommandSource.OPTIMAL_PLAN
+    assert command.alpha_deg == pytest.approx(float(alpha_star_deg(np.array([later.mach]))[0]) + deviation)
+    # The plan's own prediction starts at its state.
+    assert plan.predicted_at(start.energy_ft) == pytest.approx((start.velocity_fps, start.flight_path_angle_rad))
+
+
+def test_replans_every_period_of_sim_time_warm_started_from_the_last_plan():
+    solver = FakeSolver()
+    # Wide envelopes: these made-up states need not follow the plans' predictions.
+    core = GuidanceCore(settings(replan_period_s=60.0, plan_envelope_velocity_mps=300.0,
+                                 plan_envelope_flight_path_angle_rad=1.0), solver)
+    velocity = CASE.velocity_fps
+    for step, t_s in enumerate(np.arange(0.0, 150.0, 10.0)):
+        # Slowly lose energy so that every state lies inside the previous plan's span.
+        sample = nominal_sample(t_s, velocity_fps=velocity - 2.0 * step, altitude_ft=CASE.altitude_ft - 300.0 * step)
+        core.on_state(sample, wall_now_s=t_s)
+        if len(solver.calls) > core.status().counters.plans_accepted:
+            run_until(core, new_plan, wall_s=t_s)
+    assert [call["state"][3] for call in solver.calls] == [0.0, 60.0, 120.0]
+    first_plan_nodes = solver.calls[1]["warm_start"][0]
+    assert first_plan_nodes[-1] == pytest.approx(CASE.initial_energy_ft)
+    assert core.status().counters.plans_accepted == 3
+
+
+def test_plan_worse_than_max_ld_is_rejected():
+    core = GuidanceCore(default_settings(), FakeSolver(deviation_deg=4.0))
+    core.on_state(nominal_sample(), 0.0)
+    update = run_until(core, event_containing("rejected"), wall_s=0.1)
+    assert "less than max L/D" in update.events[-1].text
+    assert core.status().counters.plans_rejected == 1 and core.plan is None
+
+
+@pytest.mark.parametrize("status, counter", [
+    (OptimizationStatus.FAILED, "solve_failures"),
+    (OptimizationStatus.TIME_LIMIT, "solve_timeouts"),
+    (OptimizationStatus.ITERATION_LIMIT, None),
+])
+def test_unconverged_solves_are_rejected_and_counted(status, counter):
+    core = GuidanceCore(default_settings(), FakeSolver(status=status))
+    core.on_state(nominal_sample(), 0.0)
+    update = run_until(core, event_containing("rejected"), wall_s=0.1)
+    assert f"solve ended {status.name}" in update.events[-1].text
+    counters = core.status().counters
+    assert counters.plans_rejected == 1 and counters.plans_accepted == 0
+    if counter:
+        assert getattr(counters, counter) == 1
+    assert core.on_state(nominal_sample(1.0), 0.2).command.source is CommandSource.MAX_LD
+
+
+def accepted_core(solver=None, **changes) -> GuidanceCore:
+    """A core flying plan 1 (max L/D by default) made from the nominal state at t = 0."""
+    core = GuidanceCore(settings(**changes), solver or FakeSolver())
+    core.on_state(nominal_sample(0.0), 0.0)
+    run_until(core, new_plan, wall_s=0.0)
+    return core
+
+
+def test_state_off_the_plan_drops_it_and_replans_at_once():
+    core = accepted_core(plan_envelope_flight_path_angle_rad=0.02)
+    off = nominal_sample(1.0, flight_path_angle_rad=CASE.flight_path_angle_rad - 0.03)
+    update = core.on_state(off, 0.1)
+    assert update.command.source is CommandSource.MAX_LD
+    assert "plan 1 dropped: flight-path angle 0.0300 rad off plan 1 (limit 0.02 rad)" in update.events[0].text
+    assert core.plan is None
+    # ...and a new solve from that state has started.
+    replanned = run_until(core, new_plan, wall_s=0.2).new_plan
+    assert replanned.plan_id == 2 and replanned.state == off
+
+
+def test_velocity_error_beyond_the_envelope_drops_the_plan():
+    core = accepted_core(plan_envelope_velocity_mps=5.0)
+    # Same energy height, 20 ft/s (6.1 m/s) slower than the plan.
+    slower = nominal_sample(1.0, velocity_fps=CASE.velocity_fps - 20.0,
+                            altitude_ft=CASE.altitude_ft - 1.0 + (CASE.velocity_fps**2 - 1480.0**2) / (2 * 32.174))
+    update = core.on_state(slower, 0.1)
+    assert "velocity 6.1 m/s off plan 1 (limit 5 m/s)" in update.events[0].text
+
+
+def test_energy_above_the_plan_span_drops_it():
+    core = accepted_core()
+    update = core.on_state(nominal_sample(1.0, altitude_ft=CASE.altitude_ft + 100.0), 0.1)
+    assert "outside plan 1's span" in update.events[0].text
+
+
+def test_plan_older_than_its_limit_is_dropped():
+    core = accepted_core(plan_max_age_s=30.0, replan_period_s=600.0)
+    sample = nominal_sample(31.0, velocity_fps=CASE.velocity_fps - 1.0)
+    update = core.on_state(sample, 0.1)
+    assert "plan 1 is 31.0 s old (limit 30 s)" in update.events[0].text
+
+
+def test_sim_time_going_backwards_starts_a_new_solve():
+    solver = FakeSolver()
+    core = accepted_core(solver)
+    core.on_state(nominal_sample(-5.0), 0.1)
+    run_until(core, new_plan, wall_s=0.2)
+    assert [call["state"][3] for call in solver.calls] == [0.0, -5.0]
+
+
+# -- invalid and stale states -------------------------------------------------------------------
+
+def test_invalid_state_is_counted_and_answered_from_the_last_valid_state_with_the_fallback():
+    core = accepted_core()
+    valid = nominal_sample(1.0, velocity_fps=CASE.velocity_fps - 1.0)
+    core.on_state(valid, 0.1)
+    update = core.on_state(nominal_sample(2.0, velocity_fps=math.nan), 0.2)
+    expected = core.command_for(valid, 0, use_plan=False).alpha_deg
+    assert update.command.source is CommandSource.MAX_LD
+    assert update.command.alpha_deg == expected
+    assert update.command.state_stamp_ns == 2 * NS  # answers the invalid state, so lockstep goes on
+    assert core.status().counters.invalid_states == 1
+    assert "invalid state at t = 2.00 s ignored (not finite: velocity)" in core.status().last_event
+    # The plan survives one bad sample.
+    assert core.on_state(nominal_sample(3.0, velocity_fps=CASE.velocity_fps - 2.0), 0.3).command.source \
+        is CommandSource.OPTIMAL_PLAN
+
+
+def test_before_any_valid_state_there_is_no_command():
+    core = GuidanceCore(default_settings(), FakeSolver())
+    assert core.on_timer(0.0).command is None
+    assert core.on_state(nominal_sample(velocity_fps=math.inf), 0.0).command is None
+    assert core.status().counters.invalid_states == 1
+
+
+def test_stale_state_flies_the_fallback_from_the_last_valid_state_until_a_fresh_one():
+    core = accepted_core(state_timeout_s=0.5)
+    last = nominal_sample(1.0, velocity_fps=CASE.velocity_fps - 1.0)
+    core.on_state(last, wall_now_s=10.0)
+    assert core.on_timer(10.4).command.source is CommandSource.OPTIMAL_PLAN
+    update = core.on_timer(10.6)
+    assert update.command.source is CommandSource.MAX_LD
+    assert update.command.state_stamp_ns == last.stamp_ns
+    assert update.events[0].text.startswith("state stale: no valid state for 0.60 s")
+    core.on_timer(11.0)
+    status = core.status()
+    assert status.state_stale and status.counters.stale_states == 1  # one episode, counted once
+    fresh = core.on_state(nominal_sample(1.1, velocity_fps=CASE.velocity_fps - 1.1), 11.1)
+    assert fresh.command.source is CommandSource.OPTIMAL_PLAN
+    assert "state fresh again" in fresh.events[0].text
+    assert not core.status().state_stale
+
+
+def test_invalid_states_alone_make_the_input_stale():
+    core = accepted_core(state_timeout_s=0.5)
+    core.on_state(nominal_sample(1.0), 0.0)
+    core.on_state(nominal_sample(1.1, altitude_ft=-10.0), 0.4)
+    assert core.on_timer(0.6).command.source is CommandSource.MAX_LD
+    assert core.status().state_stale
+
+
+# -- the worker: exceptions, overruns, cancellation -----------------------------------------------
+
+def test_solver_exception_is_counted_and_the_fallback_keeps_flying():
+    def raising(*_):
+        raise ZeroDivisionError("boom")
+
+    core = GuidanceCore(default_settings(), raising)
+    core.on_state(nominal_sample(), 0.0)
+    run_until(core, event_containing("raised"), wall_s=0.1)
+    status = core.status()
+    assert status.counters.solve_exceptions == 1
+    assert status.last_event == "solve from t = 0.00 s raised ZeroDivisionError: boom"
+    assert core.on_state(nominal_sample(1.0), 0.2).command.source is CommandSource.MAX_LD
+
+
+def test_solver_past_its_limit_is_cancelled_and_its_late_result_discarded():
+    release = threading.Event()
+    seen_cancel = []
+
+    def deaf(energy_ft, state, final_energy_ft, options, warm_start, cancel):
+        release.wait(10.0)
+        seen_cancel.append(cancel.is_set())
+        return profile_result(energy_ft, state, final_energy_ft, options)
+
+    core = GuidanceCore(settings(solve_time_limit_s=2.0, replan_period_s=5.0, state_timeout_s=60.0), deaf)
+    core.on_state(nominal_sample(0.0), 0.0)
+    assert core.on_timer(2.9).events == ()  # within limit + grace
+    update = core.on_timer(3.1)
+    assert "still running after 3.10 s (limit 2 s): cancelled" in update.events[0].text
+    assert core.status().counters.solve_timeouts == 1
+    # Due again, but the thread has not ended: no second thread.
+    waiting = core.on_state(nominal_sample(6.0, velocity_fps=1499.0), 3.2)
+    assert "previous solve has not ended yet" in waiting.events[0].text
+    release.set()
+    late = run_until(core, event_containing("late result"), wall_s=3.3)
+    assert late.new_plan is None and core.plan is None and seen_cancel == [True]
+    assert core.status().counters.plans_accepted == 0
+    # Free again: the next state starts a solve whose plan is accepted.
+    core.on_state(nominal_sample(6.1, velocity_fps=1498.0), 3.4)
+    assert run_until(core, new_plan, wall_s=3.5).new_plan.plan_id == 1
+
+
+def test_worker_runs_one_solve_at_a_time_and_shutdown_cancels_it():
+    started = threading.Event()
+
+    def waits_for_cancel(request, cancel):
+        started.set()
+        cancel.wait(10.0)
+        raise RuntimeError("cancelled")
+
+    worker = SolveWorker(waits_for_cancel)
+    request = SolveRequest(1, nominal_sample(), CASE.final_energy_ft, OptimizerOptions(), None, SolverFault.NONE)
+    assert worker.start(request, 0.0)
+    started.wait(5.0)
+    assert not worker.start(request, 0.1)
+    worker.shutdown(timeout_s=5.0)
+    assert not worker.busy
+    (outcome,) = worker.poll(0.2)
+    assert outcome.kind is OutcomeKind.RAISED and outcome.error == "RuntimeError: cancelled"
+
+
+def test_injected_raise_fault_raises_before_solving():
+    request = SolveRequest(1, nominal_sample(), CASE.final_energy_ft, OptimizerOptions(), None, SolverFault.RAISE)
+    solver = FakeSolver()
+    with pytest.raises(InjectedSolverFault, match="solver_fault=raise"):
+        solve_candidate(request, threading.Event(), solver)
+    assert solver.calls == []
+
+
+def test_injected_hang_fault_overruns_the_limit_ignoring_cancel():
+    options = OptimizerOptions(time_limit_s=0.1)
+    request = SolveRequest(1, nominal_sample(), CASE.final_energy_ft, options, None, SolverFault.HANG)
+    cancel = threading.Event()
+    cancel.set()
+    solver = FakeSolver()
+    started = time.monotonic()
+    solve_candidate(request, cancel, solver)
+    assert time.monotonic() - started >= guidance.HANG_FAULT_LIMITS * 0.1
+    assert len(solver.calls) == 1 and solver.calls[0]["cancel"].is_set()
+
+
+def test_core_with_raise_fault_counts_exceptions():
+    core = GuidanceCore(settings(solver_fault="raise"), FakeSolver())
+    core.on_state(nominal_sample(), 0.0)
+    run_until(core, event_containing("InjectedSolverFault"), wall_s=0.1)
+    assert core.status().counters.solve_exceptions == 1
+
+
+def test_no_solve_is_started_with_too_little_energy_left():
+    solver = FakeSolver()
+    core = GuidanceCore(default_settings(), solver)
+    final = default_settings().final_energy_ft
+    # 500 ft of energy above the interface, at 539 ft/s.
+    sample = nominal_sample(velocity_fps=539.0, altitude_ft=final + 500.0 - 539.0**2 / (2 * 32.174),
+                            flight_path_angle_rad=-0.1)
+    assert core.on_state(sample, 0.0).command.source is CommandSource.MAX_LD
+    time.sleep(0.05)
+    core.on_timer(0.1)
+    assert solver.calls == []
