@@ -1,0 +1,118 @@
+"""taem_guidance.predict: the fixed-step RK4 in energy height against scipy's solve_ivp on the same
+equations, its order of convergence, and batched integration against one-at-a-time."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from taem_guidance.predict import DEFAULT_MAX_STEP_FT, predict_profile
+from taem_guidance.profile import node_energies_ft
+from taem_sim.aero import alpha_star_deg
+from taem_sim.case import FlightCase
+from taem_sim.dynamics import altitude_from_energy_ft, energy_rates, flight_condition
+
+CASE = FlightCase()
+INITIAL_STATE = np.array([CASE.velocity_fps, CASE.flight_path_angle_rad, 0.0, 0.0])
+NODES_17 = node_energies_ft(CASE.initial_energy_ft, CASE.final_energy_ft, 17)
+# A profile that exercises every node: up to +-1.5 deg of deviation from max L/D, 1.5 periods.
+DEVIATIONS_17_DEG = 1.5 * np.sin(np.linspace(0.0, 3.0 * np.pi, 17))
+
+
+def _reference_final_state(initial_energy_ft, final_energy_ft, node_energies, deviations_deg, rtol=1e-10):
+    """(V, gamma, R, t) at e_f by DOP853 on taem_sim.dynamics.energy_rates, alpha = alpha* + dalpha(e).
+
+    The deviation is interpolated with np.interp (held beyond the end nodes, as lininterp.m), not
+    with the predictor's own code. At rtol 1e-10 DOP853 and RK45 agree to 0.005 ft in range.
+    """
+    def rates(energy_ft, state):
+        velocity, gamma = state[0:1], state[1:2]
+        mach, _, _, _ = flight_condition(velocity, altitude_from_energy_ft(energy_ft, velocity))
+        alpha_deg = alpha_star_deg(mach) + np.interp(energy_ft, node_energies, deviations_deg)
+        return np.concatenate(energy_rates(energy_ft, velocity, gamma, alpha_deg))
+
+    solution = solve_ivp(rates, (initial_energy_ft, final_energy_ft), INITIAL_STATE, method="DOP853", rtol=rtol,
+                         atol=1e-9)
+    assert solution.success
+    return solution.y[:, -1]
+
+
+def _rk4_final_state(final_energy_ft, node_energies, deviations_deg, max_step_ft=DEFAULT_MAX_STEP_FT):
+    trajectory = predict_profile(CASE.initial_energy_ft, final_energy_ft, INITIAL_STATE, node_energies,
+                                 deviations_deg, max_step_ft)
+    return np.array([trajectory.velocity_fps[-1, 0], trajectory.flight_path_angle_rad[-1, 0],
+                     trajectory.range_ft[-1, 0], trajectory.time_s[-1, 0]])
+
+
+# (node energies, deviations): max L/D on the grid of `taem simulate` (nodes at e_f and e_0 only) and
+# on the 17-node grid of the optimizer, and a 17-node profile with non-zero deviations.
+PROFILES = {
+    "max-ld": (np.array([CASE.final_energy_ft, CASE.initial_energy_ft]), np.zeros(2)),
+    "max-ld, 17 nodes": (NODES_17, np.zeros(17)),
+    "17-node profile": (NODES_17, DEVIATIONS_17_DEG),
+}
+
+
+@pytest.fixture(scope="module")
+def references():
+    return {name: _reference_final_state(CASE.initial_energy_ft, CASE.final_energy_ft, *profile)
+            for name, profile in PROFILES.items()}
+
+
+@pytest.mark.parametrize("profile", PROFILES)
+def test_rk4_with_default_step_agrees_with_solve_ivp(references, profile):
+    """500-ft steps vs DOP853 at rtol 1e-10. Measured differences in range: -0.91 ft (max L/D as
+    `taem simulate` flies it), +0.24 ft (max L/D on 17 nodes), +1.01 ft (17-node profile); time
+    at most 0.0022 s, velocity 0.018 ft/s, gamma 3.0e-5 rad. Tolerances: 1.5 ft, 0.005 s,
+    0.05 ft/s, 1e-4 rad."""
+    reference = references[profile]
+    velocity, gamma, range_ft, time_s = _rk4_final_state(CASE.final_energy_ft, *PROFILES[profile])
+    print(f"\n{profile}: range {range_ft:.3f} ft, reference {reference[2]:.3f} ft, difference "
+          f"{range_ft - reference[2]:+.3f} ft, time {time_s - reference[3]:+.2e} s, velocity "
+          f"{velocity - reference[0]:+.2e} ft/s, gamma {gamma - reference[1]:+.2e} rad")
+    assert range_ft == pytest.approx(reference[2], abs=1.5)
+    assert time_s == pytest.approx(reference[3], abs=0.005)
+    assert velocity == pytest.approx(reference[0], abs=0.05)
+    assert gamma == pytest.approx(reference[1], abs=1e-4)
+
+
+@pytest.mark.parametrize("profile", PROFILES)
+def test_rk4_range_error_shrinks_as_step_squared_across_mach_kinks(references, profile):
+    """Over the whole flight the error is not fourth order: alpha*(Mach) and the Mach blend of the
+    aerodynamics have kinks at the 14 Mach nodes, with which no energy grid can align,
+    so each crossing leaves an O(h^2) error of either sign. Measured |range error| / h^2 at
+    h = 500, 250, 125, 62.5 ft: at most 7.6e-6 ft^-1, the sign changing between halvings (max
+    L/D: -0.91, +0.06, +0.11, -0.013 ft); pinned at 1e-5 h^2 (2.5 ft at 500 ft, 0.04 ft at 62.5)."""
+    for step_ft in (500.0, 250.0, 125.0, 62.5):
+        _, _, range_ft, _ = _rk4_final_state(CASE.final_energy_ft, *PROFILES[profile], step_ft)
+        assert abs(range_ft - references[profile][2]) <= 1e-5 * step_ft**2, step_ft
+
+
+def test_rk4_is_fourth_order_inside_one_mach_interval():
+    """From TAEM start down 4,000 ft of energy the Mach number stays in [1.47, 1.55], inside one
+    interval of the model: no kink, and halving the step divides the range and time errors by
+    16.0 (measured 16.00-16.05 at 1000 -> 500 -> 250 -> 125 ft). Richardson ratios of successive
+    differences, tolerance [15, 17]."""
+    final_energy_ft = CASE.initial_energy_ft - 4000.0
+    nodes = np.array([final_energy_ft, CASE.initial_energy_ft])
+    finals = np.array([_rk4_final_state(final_energy_ft, nodes, np.zeros(2), step_ft)
+                       for step_ft in (1000.0, 500.0, 250.0, 125.0)])
+    differences = np.diff(finals, axis=0)
+    ratios = differences[:-1] / differences[1:]
+    for column in (2, 3):  # range, time
+        assert np.all((15.0 <= ratios[:, column]) & (ratios[:, column] <= 17.0)), ratios[:, column]
+
+
+def test_batched_profiles_equal_profiles_integrated_alone():
+    """The optimizer's finite-difference gradient integrates all perturbations as one batch: each
+    row must be exactly the trajectory it would be alone (bit-identical: measured 0 difference;
+    numba compiles without fastmath, and no operation mixes rows)."""
+    deviations = np.random.default_rng(7).uniform(-2.0, 2.0, (18, 17))
+    deviations[0] = 0.0
+    batch = predict_profile(CASE.initial_energy_ft, CASE.final_energy_ft, INITIAL_STATE, NODES_17, deviations)
+    for i, row in enumerate(deviations):
+        alone = predict_profile(CASE.initial_energy_ft, CASE.final_energy_ft, INITIAL_STATE, NODES_17, row)
+        np.testing.assert_array_equal(batch.velocity_fps[:, i], alone.velocity_fps[:, 0])
+        np.testing.assert_array_equal(batch.flight_path_angle_rad[:, i], alone.flight_path_angle_rad[:, 0])
+        np.testing.assert_array_equal(batch.range_ft[:, i], alone.range_ft[:, 0])
+        np.testing.assert_array_equal(batch.time_s[:, i], alone.time_s[:, 0])
+    assert np.ptp(batch.range_ft[-1]) > 1e4  # the rows really are different trajectories
