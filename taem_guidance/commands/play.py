@@ -1,0 +1,113 @@
+"""``taem play``: republish a flight recording live, with its recorded timing and its /clock.
+
+Messages go out in log-time order at the recorded intervals divided by ``--rate``, as the CDR
+bytes that were recorded (no re-serialization). The recorded /clock is republished with the rest,
+so a node running with use_sim_time sees the flight as if it were live. Each topic is published
+with the profile its live publisher uses (``taem_sim.qos``), or, for other topics, with the
+reliability and durability the recording says its publishers offered.
+"""
+
+import argparse
+import time
+from pathlib import Path
+
+from taem_guidance.commands import UsageError
+from taem_guidance.recording import RecordedMessage, RecordingError, TopicInfo, load_recording
+
+ACK_TIMEOUT_S = 2.0   # how long to wait at the end for reliable subscribers to acknowledge
+MAX_SLEEP_S = 0.1     # sleep in slices so Ctrl-C is handled promptly
+
+
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser("play", help="republish a recording with its timing and /clock",
+                                   description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("file", type=Path, help="MCAP recording")
+    parser.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1: recorded timing)")
+    parser.add_argument("--topics", nargs="+", metavar="TOPIC", help="republish only these topics")
+    parser.add_argument("--loop", action="store_true", help="start again at the end until interrupted")
+    parser.add_argument("--delay", type=float, default=0.5,
+                        help="s to wait after creating the publishers, for subscribers to discover them "
+                             "(default 0.5)")
+    parser.set_defaults(func=run)
+
+
+def playback_offsets_s(messages: list[RecordedMessage], rate: float) -> list[float]:
+    """Wall-clock offset (s) of each message from the first: recorded log-time intervals / rate."""
+    if not messages:
+        return []
+    first_ns = messages[0].log_time_ns
+    return [(message.log_time_ns - first_ns) / 1e9 / rate for message in messages]
+
+
+def _sleep_until(deadline: float) -> None:
+    while (remaining := deadline - time.monotonic()) > 0:
+        time.sleep(min(remaining, MAX_SLEEP_S))
+
+
+def _playback_qos(info: TopicInfo):
+    """The profile to republish ``info.topic`` with."""
+    from rclpy.qos import QoSProfile
+
+    from taem_guidance.recorder_node import REPUBLISH_DEPTH, TAEM_TOPICS, recorded_qos
+
+    if info.topic in TAEM_TOPICS:
+        return TAEM_TOPICS[info.topic][1]
+    return recorded_qos(info.offered_qos_profiles, REPUBLISH_DEPTH) or QoSProfile(depth=REPUBLISH_DEPTH)
+
+
+def run(args: argparse.Namespace) -> int:
+    if not args.rate > 0:
+        raise UsageError(f"--rate must be positive, got {args.rate:g}")
+    if not args.delay >= 0:
+        raise UsageError(f"--delay must be zero or positive, got {args.delay:g}")
+    try:
+        recording = load_recording(args.file)
+    except RecordingError as error:
+        raise UsageError(str(error)) from None
+    selected = set(args.topics) if args.topics else set(recording.topics)
+    unknown = sorted(selected - set(recording.topics))
+    if unknown:
+        raise UsageError(f"{', '.join(unknown)} not in {args.file}; it has {', '.join(sorted(recording.topics))}")
+    # Stable sort: messages with equal log times keep the order they were received in.
+    messages = sorted((m for m in recording.messages if m.topic in selected), key=lambda m: m.log_time_ns)
+    if not messages:
+        raise UsageError(f"{args.file} has no messages on {', '.join(sorted(selected))}")
+    offsets_s = playback_offsets_s(messages, args.rate)
+
+    # Imported here, not at the top: `taem` starts without ROS for every other subcommand.
+    import rclpy
+    from rclpy.duration import Duration
+    from rclpy.qos import ReliabilityPolicy
+
+    from taem_guidance.recorder_node import message_class
+
+    rclpy.init(args=[])
+    try:
+        node = rclpy.create_node("player")
+        try:
+            publishers = {}
+            for topic in sorted(selected):
+                info = recording.topics[topic]
+                try:
+                    msg_type = message_class(info.type_name)
+                except RecordingError as error:
+                    raise UsageError(f"cannot republish {topic}: {error}") from None
+                publishers[topic] = node.create_publisher(msg_type, topic, _playback_qos(info))
+            time.sleep(args.delay)
+            while True:
+                start = time.monotonic()
+                for message, offset_s in zip(messages, offsets_s):
+                    _sleep_until(start + offset_s)
+                    publishers[message.topic].publish(message.data)
+                if not args.loop:
+                    break
+            for publisher in publishers.values():
+                if publisher.qos_profile.reliability == ReliabilityPolicy.RELIABLE:
+                    publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
+            print(f"played {len(messages)} messages on {len(publishers)} topics "
+                  f"({offsets_s[-1]:.3f} s at rate {args.rate:g}) from {args.file}", flush=True)
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    return 0

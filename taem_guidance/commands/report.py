@@ -1,0 +1,32 @@
+"""``taem report``: figures and a summary of a recorded flight (PNG, summary.json, summary.md)."""
+
+import argparse
+from pathlib import Path
+
+from taem_guidance.commands import UsageError
+from taem_guidance.recording import RecordingError, decoded_messages, load_recording
+
+
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser("report", help="figures and summary of a recorded flight", description=__doc__)
+    parser.add_argument("file", type=Path, help="MCAP recording of a flight")
+    parser.add_argument("--out", type=Path, required=True, help="directory to write the report into (created)")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    # Imported here, not at the top: matplotlib and numba take a while, other subcommands need neither.
+    from taem_guidance.report import REPORT_TYPES, ReportError, flight_data, write_report
+
+    if args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"--out {args.out} exists and is not a directory")
+    try:
+        recording = load_recording(args.file)
+        definitions = {info.type_name: info.definition for info in recording.topics.values()}
+        data = flight_data(((message.type_name, decoded) for message, decoded in
+                            decoded_messages(recording, set(REPORT_TYPES))), definitions)
+    except (RecordingError, ReportError) as error:
+        raise UsageError(str(error)) from None
+    for path in write_report(data, args.out, title=args.file.stem):
+        print(path)
+    return 0

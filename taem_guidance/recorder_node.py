@@ -1,0 +1,291 @@
+"""recorder_node: records the TAEM topics and /clock of a flight to an MCAP file (rosbag2 layout).
+
+Parameters (all read-only once the node runs):
+
+* ``output_path`` (string): the file to create; default ``flight_<UTC date>_<time>.mcap`` in the
+  working directory. An existing file is never overwritten.
+* ``topics`` (string array): topics to record; default every ``/taem/*`` topic plus ``/clock``,
+  found by graph discovery, repeated every ``discovery_period`` so late publishers are caught.
+* ``discovery_period`` (s, wall clock), ``flush_period`` (s, wall clock: the open chunk is closed
+  and written through at least this often, which bounds what a SIGKILL loses), ``chunk_size``
+  (bytes of messages after which a chunk is closed early).
+
+Subscriptions are raw: the CDR bytes are stored as received. The node always runs on sim time
+(``use_sim_time`` true): log time = sim time of receipt, publish time = the message's header stamp
+(the clock value for /clock). SIGINT or SIGTERM closes the file with its summary and index.
+
+The rclpy side of recording (QoS <-> rosbag2 YAML, message classes by type name, the QoS each
+topic is subscribed and republished with) lives here too; ``taem play`` and ``taem topics`` use it.
+"""
+
+import datetime
+import importlib
+import sys
+from dataclasses import dataclass
+from functools import partial
+from pathlib import Path
+
+import rclpy
+import yaml
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
+
+from taem_guidance.recording import (
+    DEFAULT_CHUNK_SIZE_BYTES, MessageType, RecordingError, RecordingWriter, TopicInfo, full_message_definition,
+    leading_stamp_ns, starts_with_stamp,
+)
+from taem_sim.qos import (
+    CLOCK_QOS, CLOCK_TOPIC, COMMAND_QOS, COMMAND_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_QOS,
+    STATUS_TOPIC, SUMMARY_QOS, SUMMARY_TOPIC,
+)
+
+# The TAEM topics: type and the profile their publishers use (taem_sim.qos). Known in advance, so
+# the recorder subscribes at once instead of waiting for discovery to name their types.
+TAEM_TOPICS: dict[str, tuple[str, QoSProfile]] = {
+    CLOCK_TOPIC: ("rosgraph_msgs/msg/Clock", CLOCK_QOS),
+    STATE_TOPIC: ("taem_msgs/msg/VehicleState", STATE_QOS),
+    COMMAND_TOPIC: ("taem_msgs/msg/AlphaCommand", COMMAND_QOS),
+    PLAN_TOPIC: ("taem_msgs/msg/GuidancePlan", PLAN_QOS),
+    STATUS_TOPIC: ("taem_msgs/msg/GuidanceStatus", STATUS_QOS),
+    SUMMARY_TOPIC: ("taem_msgs/msg/FlightSummary", SUMMARY_QOS),
+}
+DISCOVERED_PREFIX = "/taem/"
+# A recorder must not lose samples when its callbacks lag a fast (lockstep) simulator: the reader
+# queue is much deeper than the publishers' keep-last depth.
+RECORD_DEPTH = 1000
+REPUBLISH_DEPTH = 10
+
+
+# ---------------------------------------------------------------------------------------------
+# rclpy side of recording, shared with taem play / taem topics
+# ---------------------------------------------------------------------------------------------
+
+def message_class(type_name: str) -> type:
+    """The Python class of ``pkg/msg/Type`` (imports ``pkg.msg``)."""
+    message_type = MessageType.parse(type_name)
+    try:
+        module = importlib.import_module(f"{message_type.package}.msg")
+        return getattr(module, message_type.name)
+    except (ImportError, AttributeError):
+        raise RecordingError(f"message type {type_name} is not installed (no {message_type.package}.msg."
+                             f"{message_type.name})") from None
+
+
+def _duration_dict(duration: Duration) -> dict[str, int]:
+    seconds, nanoseconds = divmod(duration.nanoseconds, 1_000_000_000)
+    return {"sec": seconds, "nsec": nanoseconds}
+
+
+def qos_to_dict(profile: QoSProfile) -> dict:
+    """One entry of rosbag2's ``offered_qos_profiles`` YAML (Jazzy: policy names in lower case)."""
+    return {
+        "history": profile.history.name.lower(), "depth": profile.depth,
+        "reliability": profile.reliability.name.lower(), "durability": profile.durability.name.lower(),
+        "deadline": _duration_dict(profile.deadline), "lifespan": _duration_dict(profile.lifespan),
+        "liveliness": profile.liveliness.name.lower(),
+        "liveliness_lease_duration": _duration_dict(profile.liveliness_lease_duration),
+        "avoid_ros_namespace_conventions": profile.avoid_ros_namespace_conventions,
+    }
+
+
+def offered_qos_yaml(endpoints) -> str:
+    """rosbag2's ``offered_qos_profiles`` text for a topic's publishers (graph endpoint infos)."""
+    return yaml.safe_dump([qos_to_dict(endpoint.qos_profile) for endpoint in endpoints], sort_keys=False) \
+        if endpoints else ""
+
+
+def _policy(enum_type, value, default):
+    """An rclpy QoS policy from a YAML value (name or number); ``default`` when unusable."""
+    try:
+        return enum_type[value.upper()] if isinstance(value, str) else enum_type(value)
+    except (KeyError, ValueError, AttributeError):
+        return default
+
+
+def recorded_qos(offered_qos_profiles: str, depth: int) -> QoSProfile | None:
+    """A profile matching what the recorded publishers offered: their reliability and durability
+    when all agree, keep-last ``depth``. None if the recording says nothing usable."""
+    try:
+        entries = yaml.safe_load(offered_qos_profiles) if offered_qos_profiles else None
+    except yaml.YAMLError:
+        return None
+    if not isinstance(entries, list) or not entries or not all(isinstance(e, dict) for e in entries):
+        return None
+    reliabilities = {_policy(ReliabilityPolicy, e.get("reliability"), ReliabilityPolicy.RELIABLE) for e in entries}
+    durabilities = {_policy(DurabilityPolicy, e.get("durability"), DurabilityPolicy.VOLATILE) for e in entries}
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        reliability=reliabilities.pop() if len(reliabilities) == 1 else ReliabilityPolicy.BEST_EFFORT,
+        durability=durabilities.pop() if len(durabilities) == 1 else DurabilityPolicy.VOLATILE)
+
+
+def adapted_qos(endpoints, depth: int) -> QoSProfile:
+    """A subscription profile compatible with every publisher (as ``ros2 topic echo`` adapts):
+    reliable only if all offer reliable, transient_local only if all offer it."""
+    offered = [endpoint.qos_profile for endpoint in endpoints]
+    all_reliable = bool(offered) and all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+    all_latched = bool(offered) and all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if all_reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if all_latched else DurabilityPolicy.VOLATILE,
+        liveliness=LivelinessPolicy.AUTOMATIC)
+
+
+def with_depth(profile: QoSProfile, depth: int) -> QoSProfile:
+    """``profile`` with keep-last ``depth`` (reliability and durability kept)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=profile.reliability,
+                      durability=profile.durability)
+
+
+# ---------------------------------------------------------------------------------------------
+# The node
+# ---------------------------------------------------------------------------------------------
+
+@dataclass
+class _RecordedTopic:
+    """A topic being recorded: what its channel will say, and the channel once registered."""
+
+    type_name: str
+    definition: str
+    stamped: bool           # publish time = the stamp the message starts with
+    channel: int | None = None
+
+
+class RecorderNode(Node):
+    """Subscribes raw to the recorded topics and writes every message to a RecordingWriter."""
+
+    def __init__(self):
+        # Log times are sim times: a recording of a simulated flight is timed by the simulator.
+        super().__init__("recorder", parameter_overrides=[Parameter("use_sim_time", value=True)])
+        read_only = partial(ParameterDescriptor, read_only=True)
+        self.declare_parameter("output_path", "", read_only(description="MCAP file to create"))
+        # Typed without a default: unset means "discover" (its value is then None).
+        requested = self.declare_parameter("topics", Parameter.Type.STRING_ARRAY, read_only(
+            description="topics to record; default /taem/* and /clock by discovery")).value
+        self.declare_parameter("discovery_period", 0.5, read_only(description="s, wall clock"))
+        self.declare_parameter("flush_period", 1.0, read_only(description="s, wall clock, chunk close period"))
+        self.declare_parameter("chunk_size", DEFAULT_CHUNK_SIZE_BYTES, read_only(description="bytes"))
+        self.add_on_set_parameters_callback(self._refuse_changes)
+
+        output_path = self.get_parameter("output_path").value or \
+            datetime.datetime.now(datetime.UTC).strftime("flight_%Y%m%d_%H%M%S.mcap")
+        discovery_period_s = self.get_parameter("discovery_period").value
+        flush_period_s = self.get_parameter("flush_period").value
+        chunk_size = self.get_parameter("chunk_size").value
+        for name, value in (("discovery_period", discovery_period_s), ("flush_period", flush_period_s),
+                            ("chunk_size", chunk_size)):
+            if not value > 0:
+                raise ValueError(f"parameter {name} must be positive, got {value}")
+        if requested is not None and (not requested or not all(t.startswith("/") for t in requested)):
+            raise ValueError(f"parameter topics must list absolute topic names (/name), got {requested}")
+        self._requested = set(requested) if requested is not None else None
+
+        self._topics: dict[str, _RecordedTopic] = {}
+        self._closed = False
+        # The TAEM types are installed with this package: a missing one is an error at startup.
+        known = {topic: (type_name, profile) for topic, (type_name, profile) in TAEM_TOPICS.items()
+                 if self._wanted(topic)}
+        recorded = {topic: self._recorded_topic(type_name) for topic, (type_name, _) in known.items()}
+        self._writer = RecordingWriter(Path(output_path), chunk_size_bytes=chunk_size)
+        self.get_logger().info(f"recording to {self._writer.path}")
+        for topic, (type_name, profile) in known.items():
+            self._subscribe(topic, recorded[topic], with_depth(profile, RECORD_DEPTH))
+
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(discovery_period_s, self._discover, clock=steady)
+        self.create_timer(flush_period_s, self._writer.flush, clock=steady)
+        self._discover()
+
+    @property
+    def output_path(self) -> Path:
+        return self._writer.path
+
+    def _refuse_changes(self, parameters) -> SetParametersResult:
+        return SetParametersResult(successful=False, reason="recorder parameters cannot change while recording")
+
+    def _wanted(self, topic: str) -> bool:
+        if self._requested is not None:
+            return topic in self._requested
+        return topic == CLOCK_TOPIC or topic.startswith(DISCOVERED_PREFIX)
+
+    @staticmethod
+    def _recorded_topic(type_name: str) -> _RecordedTopic:
+        definition = full_message_definition(type_name)
+        return _RecordedTopic(type_name, definition, starts_with_stamp(type_name, definition))
+
+    def _discover(self) -> None:
+        """Subscribe to wanted topics that have appeared, once a publisher says what it offers."""
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._topics or not self._wanted(topic):
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if len(types) != 1 or not publishers:
+                continue  # no publisher yet, or an ambiguous type: the graph settles it later
+            try:
+                self._subscribe(topic, self._recorded_topic(types[0]), adapted_qos(publishers, RECORD_DEPTH))
+            except RecordingError as error:
+                self.get_logger().warning(f"not recording {topic}: {error}", once=True)
+
+    def _subscribe(self, topic: str, recorded: _RecordedTopic, profile: QoSProfile) -> None:
+        msg_type = message_class(recorded.type_name)
+        self.create_subscription(msg_type, topic, partial(self._on_message, topic), profile, raw=True)
+        self._topics[topic] = recorded
+
+    def _channel(self, topic: str) -> int:
+        """Channel of ``topic``, registered at its first message, when its publishers are known."""
+        recorded = self._topics[topic]
+        if recorded.channel is None:
+            publishers = [p for p in self.get_publishers_info_by_topic(topic) if p.topic_type == recorded.type_name]
+            hashes = {str(p.topic_type_hash) for p in publishers}
+            recorded.channel = self._writer.add_topic(TopicInfo(
+                topic=topic, type_name=recorded.type_name, definition=recorded.definition,
+                offered_qos_profiles=offered_qos_yaml(publishers),
+                type_hash=hashes.pop() if len(hashes) == 1 else ""))
+        return recorded.channel
+
+    def _on_message(self, topic: str, data: bytes) -> None:
+        if self._closed:
+            return
+        log_time_ns = self.get_clock().now().nanoseconds
+        stamp = leading_stamp_ns(data) if self._topics[topic].stamped else None
+        self._writer.write(self._channel(topic), data, log_time_ns, log_time_ns if stamp is None else stamp)
+
+    def close(self) -> str:
+        """Write the summary and index and close the file; returns what was recorded, as one line.
+
+        (Said by the caller on stdout: after a SIGINT/SIGTERM the context, and so /rosout, is gone.)
+        """
+        if not self._closed:
+            self._closed = True
+            self._writer.close()
+        channels = sum(recorded.channel is not None for recorded in self._topics.values())
+        return f"recorded {self._writer.message_count} messages on {channels} topics to {self._writer.path}"
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = RecorderNode()
+    except (RecordingError, ValueError) as error:
+        print(f"recorder_node: error: {error}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        print(f"recorder_node: {node.close()}", flush=True)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

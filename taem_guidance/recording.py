@@ -1,0 +1,573 @@
+"""Flight recordings as MCAP files in rosbag2's layout: writing, reading, recovery. No rclpy here.
+
+The layout is the one rosbag2's MCAP storage plugin writes (so ``ros2 bag``, Foxglove, ``rosbags``
+and ``mcap_ros2`` read our files), described in rosbag2's docs/message_definition_encoding.md and
+the MCAP ``ros2`` profile:
+
+* file profile ``ros2``; one schema per message type, named ``pkg/msg/Type``, encoding
+  ``ros2msg``: the type's .msg text, then each dependency's text after a line of 80 ``=`` and a
+  line ``MSG: pkg/Type`` (dependencies depth-first, each once, in sorted order per message);
+* one channel per topic, message encoding ``cdr``, metadata ``offered_qos_profiles`` (rosbag2's
+  YAML, may be empty) and ``topic_type_hash`` (``RIHS01_...``, may be empty);
+* messages carry the CDR bytes as received; log time = receipt time, publish time = the header
+  stamp where the type starts with one.
+
+Chunks are lz4-compressed (mcap-python writes zstd only with the ``zstandard`` package, which is
+not installed here; every reader here reads lz4). They are closed by ``RecordingWriter.flush`` and
+by size, never by mcap's own trigger, so every closed chunk also reaches the operating system at
+once: a recorder killed with SIGKILL leaves a file readable up to its last closed chunk, and
+``recover_recording`` rewrites that readable part as a complete file.
+"""
+
+import importlib.util
+import os
+import struct
+import sys
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from enum import Enum
+from pathlib import Path
+
+from mcap.exceptions import McapError
+from mcap.records import Channel, Chunk, Footer, Header, Message, Schema
+from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.writer import CompressionType, Writer
+from mcap_ros2.decoder import DecoderFactory
+
+ROS2_PROFILE = "ros2"
+SCHEMA_ENCODING = "ros2msg"
+MESSAGE_ENCODING = "cdr"
+DEFINITION_SEPARATOR = "=" * 80
+QOS_METADATA_KEY = "offered_qos_profiles"
+TYPE_HASH_METADATA_KEY = "topic_type_hash"
+LIBRARY = "taem_guidance.recording"
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+# Uncompressed message bytes after which a chunk is closed. Small enough that little is lost when
+# the recorder dies; the recorder also closes chunks on a wall-clock period.
+DEFAULT_CHUNK_SIZE_BYTES = 256 * 1024
+
+PRIMITIVE_TYPES = frozenset({
+    "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32",
+    "int64", "uint64", "string", "wstring",
+})
+# Types whose first field is a stamp that serves as the message's publish time.
+STAMP_TYPES = frozenset({"std_msgs/Header", "builtin_interfaces/Time"})
+_CDR_LITTLE_ENDIAN = {0: False, 1: True}  # second byte of the CDR encapsulation header
+
+
+class RecordingError(Exception):
+    """A recording that cannot be read or written as asked; the message says which file and why."""
+
+
+# ---------------------------------------------------------------------------------------------
+# Message definitions
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class MessageType:
+    """A ROS 2 message type: package and name (``std_msgs``, ``Header``)."""
+
+    package: str
+    name: str
+
+    @classmethod
+    def parse(cls, text: str, package_context: str = "") -> "MessageType":
+        """``pkg/msg/Type``, ``pkg/Type``, or ``Type`` relative to ``package_context``."""
+        parts = text.split("/")
+        if len(parts) == 3 and parts[1] == "msg":
+            parts = [parts[0], parts[2]]
+        if len(parts) == 1 and package_context:
+            parts = [package_context, parts[0]]
+        if len(parts) != 2 or not all(part.isidentifier() for part in parts):
+            raise RecordingError(f"message type {text!r} is not of the form pkg/msg/Type")
+        return cls(*parts)
+
+    @property
+    def resource_name(self) -> str:
+        """``pkg/msg/Type``: the schema name and the type as the ROS graph reports it."""
+        return f"{self.package}/msg/{self.name}"
+
+    @property
+    def short_name(self) -> str:
+        """``pkg/Type``: the name after ``MSG:`` in a ros2msg dependency section."""
+        return f"{self.package}/{self.name}"
+
+
+def _definition_lines(text: str) -> Iterator[tuple[str, str]]:
+    """(type, rest) of each field or constant line of a .msg text, comments removed."""
+    for line in text.splitlines():
+        content = line.split("#", 1)[0].strip()
+        if content:
+            field_type, _, rest = content.partition(" ")
+            yield field_type, rest.strip()
+
+
+def _base_type(field_type: str) -> str:
+    """The element type of a field type: ``float64[]`` -> ``float64``, ``string<=8`` -> ``string``."""
+    return field_type.split("[", 1)[0].split("<=", 1)[0]
+
+
+def field_types(definition: str, package_context: str) -> list[MessageType]:
+    """Message types of the (non-constant) fields of one .msg text, in order, primitives left out."""
+    types = []
+    for field_type, rest in _definition_lines(definition):
+        base = _base_type(field_type)
+        if base not in PRIMITIVE_TYPES and "=" not in rest:
+            types.append(MessageType.parse(base, package_context))
+    return types
+
+
+def message_constants(definition: str) -> dict[str, int | float | str]:
+    """Constants (``uint8 SOURCE_MAX_LD=1``) of the first (root) section of a ros2msg text."""
+    root = definition.split(DEFINITION_SEPARATOR, 1)[0]
+    constants: dict[str, int | float | str] = {}
+    for line in root.splitlines():
+        field_type, _, rest = line.strip().partition(" ")
+        name, equals, value = rest.partition("=")
+        if not equals or field_type.startswith("#"):
+            continue
+        base = _base_type(field_type)
+        value = value.strip() if base in ("string", "wstring") else value.split("#", 1)[0].strip()
+        if base in ("float32", "float64"):
+            constants[name.strip()] = float(value)
+        elif base in ("string", "wstring"):
+            constants[name.strip()] = value.strip("'\"")
+        elif base == "bool":
+            constants[name.strip()] = int(value.lower() in ("true", "1"))
+        else:
+            constants[name.strip()] = int(value, 0)
+    return constants
+
+
+def package_share_directory(package: str) -> Path:
+    """Share directory of an installed ROS package, the one holding its ``msg/*.msg`` files.
+
+    Looked up like ament_index does (``$AMENT_PREFIX_PATH/share/<pkg>``) and, because the venv is
+    used without sourcing a setup script, next to the package's Python module (a rosidl package
+    installs its module under ``<prefix>/lib/pythonX.Y/site-packages`` and its .msg files under
+    ``<prefix>/share/<pkg>``) and in this interpreter's prefix.
+    """
+    candidates = [Path(prefix) / "share" / package
+                  for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if prefix]
+    spec = importlib.util.find_spec(package)
+    if spec is not None and spec.submodule_search_locations:
+        module_dir = Path(next(iter(spec.submodule_search_locations)))
+        if len(module_dir.parents) > 3:
+            candidates.append(module_dir.parents[3] / "share" / package)
+    candidates.append(Path(sys.prefix) / "share" / package)
+    for candidate in candidates:
+        if (candidate / "msg").is_dir():
+            return candidate
+    raise RecordingError(f"no message definitions of package {package!r} found (looked in "
+                         f"{', '.join(str(c) for c in candidates)}); is it installed (make build)?")
+
+
+def full_message_definition(type_name: str,
+                            share_directory: Callable[[str], Path] = package_share_directory) -> str:
+    """The ros2msg schema text of ``type_name`` (``pkg/msg/Type``) with all its dependencies.
+
+    ``share_directory(package)`` gives the directory holding ``msg/<Type>.msg``.
+    """
+    seen: set[MessageType] = set()
+
+    def text_of(message_type: MessageType) -> str:
+        path = share_directory(message_type.package) / "msg" / f"{message_type.name}.msg"
+        try:
+            return path.read_text()
+        except OSError as error:
+            raise RecordingError(f"no definition of {message_type.resource_name}: cannot read {path} "
+                                 f"({error.strerror})") from None
+
+    def with_dependencies(message_type: MessageType) -> str:
+        text = text_of(message_type)
+        for dependency in sorted(set(field_types(text, message_type.package)), key=lambda t: t.short_name):
+            if dependency not in seen:
+                seen.add(dependency)
+                text += f"\n{DEFINITION_SEPARATOR}\nMSG: {dependency.short_name}\n{with_dependencies(dependency)}"
+        return text
+
+    return with_dependencies(MessageType.parse(type_name))
+
+
+def starts_with_stamp(type_name: str, definition: str) -> bool:
+    """Whether the type's first field is a std_msgs/Header or a builtin_interfaces/Time."""
+    root_type = MessageType.parse(type_name)
+    root = definition.split(DEFINITION_SEPARATOR, 1)[0]
+    for field_type, rest in _definition_lines(root):
+        if "=" in rest:
+            continue  # a constant, not a field
+        base = _base_type(field_type)
+        return (base not in PRIMITIVE_TYPES and field_type == base
+                and MessageType.parse(base, root_type.package).short_name in STAMP_TYPES)
+    return False
+
+
+def leading_stamp_ns(cdr: bytes) -> int | None:
+    """The stamp (ns) a CDR message starts with (a Header or a Time as first field), None if unreadable.
+
+    CDR: a 4-byte encapsulation header (its second byte says the byte order), then the Time's
+    int32 sec and uint32 nanosec.
+    """
+    if len(cdr) < 12 or cdr[1] not in _CDR_LITTLE_ENDIAN:
+        return None
+    seconds, nanoseconds = struct.unpack_from("<iI" if _CDR_LITTLE_ENDIAN[cdr[1]] else ">iI", cdr, 4)
+    return seconds * 1_000_000_000 + nanoseconds
+
+
+# ---------------------------------------------------------------------------------------------
+# Writing
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class TopicInfo:
+    """What a recording stores about one topic (one MCAP channel)."""
+
+    topic: str
+    type_name: str                  # pkg/msg/Type
+    definition: str                 # ros2msg text with dependencies
+    offered_qos_profiles: str = ""  # rosbag2's YAML list of the publishers' QoS, "" when unknown
+    type_hash: str = ""             # RIHS01_<sha256 hex>, "" when unknown
+
+    def channel_metadata(self) -> dict[str, str]:
+        return {QOS_METADATA_KEY: self.offered_qos_profiles, TYPE_HASH_METADATA_KEY: self.type_hash}
+
+
+class RecordingWriter:
+    """Writes a flight recording; ``flush`` closes the open chunk and hands it to the OS.
+
+    The file is created new (an existing file is never overwritten). Use as a context manager or
+    call ``close``, which writes the summary section (schemas, channels, statistics, indexes).
+    """
+
+    def __init__(self, path: Path, chunk_size_bytes: int = DEFAULT_CHUNK_SIZE_BYTES, library: str = LIBRARY):
+        if chunk_size_bytes <= 0:
+            raise ValueError(f"chunk_size_bytes must be positive, got {chunk_size_bytes}")
+        try:
+            self._file = open(path, "xb")
+        except FileExistsError:
+            raise RecordingError(f"{path} already exists; choose a new file name") from None
+        except OSError as error:
+            raise RecordingError(f"cannot create {path}: {error.strerror}") from None
+        self.path = Path(path)
+        self._chunk_size_bytes = chunk_size_bytes
+        # sys.maxsize: mcap's own size trigger never fires, flush() closes every chunk.
+        self._mcap = Writer(self._file, chunk_size=sys.maxsize, compression=CompressionType.LZ4)
+        self._mcap.start(profile=ROS2_PROFILE, library=library)
+        self._schema_ids: dict[str, int] = {}
+        self._channel_ids: dict[str, int] = {}
+        self._sequences: dict[int, int] = {}
+        self._open_chunk_bytes = 0
+        self._closed = False
+        self.message_count = 0
+
+    def add_topic(self, topic: TopicInfo) -> int:
+        """Register a topic (and its type's schema, once per type); returns its channel id."""
+        if topic.topic in self._channel_ids:
+            raise RecordingError(f"topic {topic.topic} is already recorded")
+        schema_id = self._schema_ids.get(topic.type_name)
+        if schema_id is None:
+            schema_id = self._mcap.register_schema(topic.type_name, SCHEMA_ENCODING, topic.definition.encode())
+            self._schema_ids[topic.type_name] = schema_id
+        channel_id = self._mcap.register_channel(topic.topic, MESSAGE_ENCODING, schema_id, topic.channel_metadata())
+        self._channel_ids[topic.topic] = channel_id
+        self._sequences[channel_id] = 0
+        return channel_id
+
+    def write(self, channel_id: int, data: bytes, log_time_ns: int, publish_time_ns: int) -> None:
+        """Add one message; closes the chunk once it holds ``chunk_size_bytes`` of messages."""
+        self._sequences[channel_id] += 1
+        self._mcap.add_message(channel_id, log_time=log_time_ns, data=data, publish_time=publish_time_ns,
+                               sequence=self._sequences[channel_id])
+        self.message_count += 1
+        self._open_chunk_bytes += len(data)
+        if self._open_chunk_bytes >= self._chunk_size_bytes:
+            self.flush()
+
+    def flush(self) -> None:
+        """Close the open chunk (if it has messages) and pass everything written to the OS."""
+        self._mcap.flush()
+        self._open_chunk_bytes = 0
+
+    def close(self) -> None:
+        """Write the summary section and the footer, and close the file. Idempotent."""
+        if not self._closed:
+            self._closed = True
+            self._mcap.finish()
+            self._file.close()
+
+    def __enter__(self) -> "RecordingWriter":
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+
+# ---------------------------------------------------------------------------------------------
+# Reading and recovery
+# ---------------------------------------------------------------------------------------------
+
+class ReadEnd(Enum):
+    """How reading a recording ended."""
+
+    COMPLETE = "complete"    # footer reached: a properly closed file
+    TRUNCATED = "truncated"  # the data stopped in the middle of a record (recorder killed)
+    DAMAGED = "damaged"      # a record could not be parsed; nothing after it can be trusted
+
+
+@dataclass(frozen=True)
+class RecordedMessage:
+    """One message as stored: the CDR bytes and the two times (ns)."""
+
+    topic: str
+    type_name: str
+    log_time_ns: int
+    publish_time_ns: int
+    data: bytes
+
+
+@dataclass
+class ReadReport:
+    """What reading a recording found, filled in while ``RecordingReader.messages`` runs."""
+
+    end: ReadEnd | None = None
+    detail: str = ""               # why reading stopped, when not COMPLETE
+    messages: int = 0              # messages read
+    chunks: int = 0                # chunks read
+    damaged_chunks: int = 0        # chunks skipped: bad CRC or undecompressable, framing intact
+    orphan_messages: int = 0       # messages skipped: their channel record was lost
+    readable_bytes: int = 0        # offset up to which the file was read
+
+
+class RecordingReader:
+    """Reads a recording in file order, record by record, as far as it can be read.
+
+    Opening checks that the file exists, is not empty, is MCAP and has the ``ros2`` profile
+    (``RecordingError`` otherwise). ``messages()`` then yields every message it can read and never
+    raises on a damaged or truncated file: it stops at the first record it cannot frame, skips
+    chunks whose content is damaged, and says what it found in ``report``.
+    """
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        if not self.path.exists():
+            raise RecordingError(f"{self.path} does not exist")
+        if not self.path.is_file():
+            raise RecordingError(f"{self.path} is not a file")
+        self.size_bytes = self.path.stat().st_size
+        if self.size_bytes == 0:
+            raise RecordingError(f"{self.path} is empty")
+        with open(self.path, "rb") as stream:
+            magic = stream.read(len(MCAP_MAGIC))
+            if magic != MCAP_MAGIC:
+                raise RecordingError(f"{self.path} is not an MCAP file (it does not start with the MCAP magic)")
+            try:
+                header = next(StreamReader(stream, skip_magic=True, record_size_limit=self.size_bytes).records)
+            except (McapError, struct.error, ValueError):
+                header = None
+        if not isinstance(header, Header):
+            raise RecordingError(f"{self.path} is damaged: no MCAP header record after the magic")
+        if header.profile != ROS2_PROFILE:
+            raise RecordingError(f"{self.path} has MCAP profile {header.profile!r}; only {ROS2_PROFILE!r} "
+                                 "(ROS 2 / rosbag2) recordings are supported")
+        self.library = header.library
+        self.schemas: dict[int, Schema] = {}
+        self.channels: dict[int, Channel] = {}
+        self.report = ReadReport()
+
+    def topics(self) -> dict[str, TopicInfo]:
+        """The topics whose channel records have been read so far (all of them after ``messages()``)."""
+        infos = {}
+        for channel in self.channels.values():
+            schema = self.schemas.get(channel.schema_id)
+            infos[channel.topic] = TopicInfo(
+                topic=channel.topic, type_name=schema.name if schema else "",
+                definition=schema.data.decode(errors="replace") if schema else "",
+                offered_qos_profiles=channel.metadata.get(QOS_METADATA_KEY, ""),
+                type_hash=channel.metadata.get(TYPE_HASH_METADATA_KEY, ""))
+        return infos
+
+    def _content(self, record) -> Iterator[RecordedMessage]:
+        """Take in one record read from the file or a chunk; yield it if it is a message."""
+        if isinstance(record, Schema):
+            self.schemas[record.id] = record
+        elif isinstance(record, Channel):
+            self.channels[record.id] = record
+        elif isinstance(record, Footer):
+            self.report.end = ReadEnd.COMPLETE
+        elif isinstance(record, Message):
+            channel = self.channels.get(record.channel_id)
+            if channel is None:
+                self.report.orphan_messages += 1
+                return
+            schema = self.schemas.get(channel.schema_id)
+            self.report.messages += 1
+            yield RecordedMessage(channel.topic, schema.name if schema else "", record.log_time,
+                                  record.publish_time, record.data)
+
+    def messages(self) -> Iterator[RecordedMessage]:
+        """Every readable message in file order (the order the recorder received them)."""
+        report = self.report = ReadReport()
+        with open(self.path, "rb") as stream:
+            records = StreamReader(stream, emit_chunks=True, validate_crcs=False,
+                                   record_size_limit=self.size_bytes).records
+            while report.end is None:
+                try:
+                    record = next(records)
+                except StopIteration:
+                    report.end = ReadEnd.COMPLETE
+                    break
+                except McapError as error:
+                    # EndOfFile included: the file stops inside a record.
+                    at_end = stream.tell() >= self.size_bytes
+                    report.end = ReadEnd.TRUNCATED if at_end else ReadEnd.DAMAGED
+                    report.detail = str(error) or type(error).__name__
+                    break
+                except (struct.error, ValueError) as error:
+                    report.end, report.detail = ReadEnd.DAMAGED, str(error)
+                    break
+                contents = [record]
+                if isinstance(record, Chunk):
+                    contents = self._chunk_contents(record, at_end=stream.tell() >= self.size_bytes)
+                    if report.end is not None:
+                        break
+                report.readable_bytes = stream.tell()
+                for content in contents:
+                    yield from self._content(content)
+
+    def _chunk_contents(self, chunk: Chunk, at_end: bool) -> list:
+        """The records of a chunk; [] for a damaged chunk, which ends reading if it is the cut-off tail."""
+        try:
+            contents = breakup_chunk(chunk, validate_crc=True)
+        # Decompressors raise their own types on garbage, so any error means a damaged chunk.
+        # mcap returns a short read at the end of the file as a short chunk: that is the truncated
+        # tail. Elsewhere the framing (and what follows) is intact and only this chunk is skipped.
+        except Exception as error:  # noqa: BLE001
+            if at_end:
+                self.report.end, self.report.detail = ReadEnd.TRUNCATED, "the last chunk is cut off"
+            else:
+                self.report.damaged_chunks += 1
+                self.report.detail = f"chunk before byte {self.report.readable_bytes}: {error}"
+            return []
+        self.report.chunks += 1
+        return contents
+
+    def describe_end(self) -> str:
+        """One line on how reading ended, for error messages."""
+        report = self.report
+        read = f"{report.messages} messages in {report.chunks} chunks"
+        if report.end is ReadEnd.TRUNCATED:
+            return (f"{self.path} ends without the MCAP footer after {read} (the recorder was not stopped "
+                    f"cleanly: killed?)")
+        if report.end is ReadEnd.DAMAGED:
+            return f"{self.path} is damaged at byte {report.readable_bytes} after {read}: {report.detail}"
+        if report.damaged_chunks or report.orphan_messages:
+            return (f"{self.path} has {report.damaged_chunks} damaged chunks and {report.orphan_messages} "
+                    f"messages without a channel ({report.detail})")
+        return f"{self.path}: {read}, complete"
+
+    @property
+    def intact(self) -> bool:
+        """After ``messages()``: the file was complete and nothing in it was skipped."""
+        report = self.report
+        return report.end is ReadEnd.COMPLETE and not report.damaged_chunks and not report.orphan_messages
+
+
+@dataclass
+class Recording:
+    """A whole recording in memory: its topics and its messages in file order."""
+
+    path: Path
+    library: str
+    topics: dict[str, TopicInfo]
+    messages: list[RecordedMessage] = field(default_factory=list)
+
+    def message_counts(self) -> dict[str, int]:
+        counts = dict.fromkeys(self.topics, 0)
+        for message in self.messages:
+            counts[message.topic] += 1
+        return counts
+
+    def log_time_span_ns(self) -> tuple[int, int]:
+        """(first, last) log time, (0, 0) without messages."""
+        if not self.messages:
+            return 0, 0
+        times = [message.log_time_ns for message in self.messages]
+        return min(times), max(times)
+
+
+def decoded_messages(recording: Recording, type_names: set[str]) -> Iterator[tuple[RecordedMessage, object]]:
+    """The messages of ``type_names``, decoded by mcap_ros2 from the recording's own schemas
+    (no ROS runtime needed): objects with the message's field names as attributes."""
+    factory = DecoderFactory()
+    decoders = {}
+    for schema_id, info in enumerate(recording.topics.values(), start=1):
+        if info.type_name in type_names and info.type_name not in decoders:
+            schema = Schema(id=schema_id, name=info.type_name, encoding=SCHEMA_ENCODING, data=info.definition.encode())
+            try:
+                decoders[info.type_name] = factory.decoder_for(MESSAGE_ENCODING, schema)
+            except (McapError, ValueError) as error:
+                raise RecordingError(f"{recording.path}: cannot parse the schema of {info.type_name}: {error}") from None
+    for message in recording.messages:
+        decoder = decoders.get(message.type_name)
+        if decoder is not None:
+            try:
+                yield message, decoder(message.data)
+            except (McapError, ValueError, struct.error, IndexError) as error:
+                raise RecordingError(f"{recording.path}: a {message.type_name} message on {message.topic} at "
+                                     f"log time {message.log_time_ns} ns does not decode: {error}") from None
+
+
+RECOVER_HINT = "`taem mcap recover IN OUT` rewrites its readable part as a complete file"
+
+
+def load_recording(path: Path, topics: set[str] | None = None) -> Recording:
+    """Read a complete recording (only ``topics`` if given); ``RecordingError`` if it is not intact."""
+    reader = RecordingReader(path)
+    messages = [message for message in reader.messages() if topics is None or message.topic in topics]
+    if not reader.intact:
+        raise RecordingError(f"{reader.describe_end()}; {RECOVER_HINT}")
+    return Recording(reader.path, reader.library, reader.topics(), messages)
+
+
+@dataclass(frozen=True)
+class RecoveryResult:
+    """What ``recover_recording`` read and wrote."""
+
+    messages: int
+    topics: int
+    input_end: ReadEnd
+    damaged_chunks: int
+    orphan_messages: int
+    lost_tail_bytes: int          # bytes after the last readable record of the input
+
+
+def recover_recording(source: Path, destination: Path) -> RecoveryResult:
+    """Rewrite every readable message of ``source`` into a new, complete recording ``destination``.
+
+    Reads chunk by chunk, skips damaged chunks, stops at a truncated or unparseable tail. The
+    destination must not exist; it is removed again if writing fails.
+    """
+    reader = RecordingReader(source)
+    channel_ids: dict[str, int] = {}
+    writer = RecordingWriter(destination, library=reader.library or LIBRARY)  # refuses an existing file
+    try:
+        for message in reader.messages():
+            channel_id = channel_ids.get(message.topic)
+            if channel_id is None:
+                channel_id = channel_ids[message.topic] = writer.add_topic(reader.topics()[message.topic])
+            writer.write(channel_id, message.data, message.log_time_ns, message.publish_time_ns)
+        # Topics whose channel survived without messages are kept too.
+        for topic, info in reader.topics().items():
+            if topic not in channel_ids and info.type_name:
+                channel_ids[topic] = writer.add_topic(info)
+        writer.close()
+    except BaseException:
+        writer.close()
+        Path(destination).unlink(missing_ok=True)
+        raise
+    report = reader.report
+    lost_tail_bytes = 0 if report.end is ReadEnd.COMPLETE else reader.size_bytes - report.readable_bytes
+    return RecoveryResult(messages=writer.message_count, topics=len(channel_ids), input_end=report.end,
+                          damaged_chunks=report.damaged_chunks, orphan_messages=report.orphan_messages,
+                          lost_tail_bytes=lost_tail_bytes)

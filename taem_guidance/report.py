@@ -1,0 +1,396 @@
+"""Flight report from a recording: histories in the thesis's units, figures, and a summary.
+
+Input: decoded messages (any objects with the taem_msgs field names, e.g. from
+``mcap_ros2``), told apart by type name, so topic remappings do not matter. Output:
+
+* ``energy_profiles.png``: V, h, gamma, alpha with alpha*(Mach), alpha - alpha*, qbar, Mach and
+  range against energy height, as thesis Figs. 3.6-3.12 (e grows to the right, so the flight
+  runs right to left);
+* ``time_histories.png``: the same against time since TAEM start;
+* ``guidance_timeline.png``: which law was flying (AlphaCommand.source) over time, plan arrivals
+  marked (GuidancePlan, by status), and each plan's solve time;
+* ``summary.json`` (ft and SI) and ``summary.md``.
+
+Plots are in ft, ft/s, deg, psf (the thesis's units); the messages are SI (REP 103).
+"""
+
+import json
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only, never a display
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from taem_guidance.recording import message_constants  # noqa: E402
+from taem_sim.aero import alpha_star_deg  # noqa: E402
+from taem_sim.constants import FT_TO_M, M_TO_FT, PSF_TO_PA, RAD_TO_DEG  # noqa: E402
+
+STATE_TYPE = "taem_msgs/msg/VehicleState"
+COMMAND_TYPE = "taem_msgs/msg/AlphaCommand"
+PLAN_TYPE = "taem_msgs/msg/GuidancePlan"
+SUMMARY_TYPE = "taem_msgs/msg/FlightSummary"
+REPORT_TYPES = (STATE_TYPE, COMMAND_TYPE, PLAN_TYPE, SUMMARY_TYPE)
+
+FIGURE_DPI = 100
+PROFILE_FIGSIZE_IN = (12.0, 14.0)
+TIMELINE_FIGSIZE_IN = (12.0, 7.0)
+FIGURE_NAMES = ("energy_profiles.png", "time_histories.png", "guidance_timeline.png")
+
+
+class ReportError(Exception):
+    """The messages cannot make a report (e.g. no vehicle state at all)."""
+
+
+def _stamp_s(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def _constant_names(definition: str, prefix: str) -> dict[int, str]:
+    """{value: NAME} of the constants ``PREFIX_NAME`` of a message definition (from the recording)."""
+    return {value: name[len(prefix):] for name, value in message_constants(definition).items()
+            if name.startswith(prefix) and isinstance(value, int)}
+
+
+@dataclass(frozen=True)
+class StateHistory:
+    """VehicleState messages as arrays in the thesis's units; time since TAEM start."""
+
+    time_s: np.ndarray
+    velocity_fps: np.ndarray
+    flight_path_angle_deg: np.ndarray
+    altitude_ft: np.ndarray
+    downrange_ft: np.ndarray
+    energy_height_ft: np.ndarray
+    mach: np.ndarray
+    dynamic_pressure_psf: np.ndarray
+    alpha_deg: np.ndarray
+
+    @property
+    def alpha_star_deg(self) -> np.ndarray:
+        """alpha of maximum L/D at the recorded Mach (AeroX34AlphaStar.m)."""
+        return alpha_star_deg(self.mach)
+
+
+@dataclass(frozen=True)
+class CommandHistory:
+    """AlphaCommand messages: time since TAEM start, alpha, and the law (source) of each."""
+
+    time_s: np.ndarray
+    alpha_deg: np.ndarray
+    source: np.ndarray
+
+
+@dataclass(frozen=True)
+class PlanHistory:
+    """GuidancePlan messages, one entry per plan received."""
+
+    time_s: np.ndarray
+    plan_id: np.ndarray
+    status: np.ndarray
+    solve_time_s: np.ndarray
+    predicted_range_ft: np.ndarray
+
+
+@dataclass(frozen=True)
+class FlightEnd:
+    """The FlightSummary message in both unit systems."""
+
+    end_reason: str
+    range_ft: float
+    flight_time_s: float
+    final_velocity_fps: float
+    final_altitude_ft: float
+    final_flight_path_angle_deg: float
+    final_energy_height_ft: float
+    target_velocity_fps: float
+    target_altitude_ft: float
+    target_energy_height_ft: float
+    steps: int
+    command_timeouts: int
+
+
+@dataclass(frozen=True)
+class FlightData:
+    """Everything a report needs, plus the names of the message constants (from the schemas)."""
+
+    states: StateHistory
+    commands: CommandHistory
+    plans: PlanHistory
+    end: FlightEnd | None
+    source_names: dict[int, str]
+    status_names: dict[int, str]
+
+
+def flight_data(messages: Iterable[tuple[str, object]], definitions: dict[str, str]) -> FlightData:
+    """Collect (type name, decoded message) pairs into histories.
+
+    ``definitions`` are the ros2msg texts by type name (the recording's schemas), read for the
+    SOURCE_*, STATUS_* and END_* constant names. Times of commands and plans are their header
+    stamps made relative to TAEM start (first state's stamp minus its time_since_start).
+    """
+    by_type: dict[str, list] = {name: [] for name in REPORT_TYPES}
+    for type_name, message in messages:
+        if type_name in by_type:
+            by_type[type_name].append(message)
+    states = by_type[STATE_TYPE]
+    if not states:
+        raise ReportError(f"no {STATE_TYPE} messages: nothing to report")
+    start_s = _stamp_s(states[0].header.stamp) - states[0].time_since_start
+
+    def column(items, read, scale=1.0):
+        return np.array([read(item) for item in items], dtype=float) * scale
+
+    state_history = StateHistory(
+        time_s=column(states, lambda s: s.time_since_start),
+        velocity_fps=column(states, lambda s: s.velocity, M_TO_FT),
+        flight_path_angle_deg=column(states, lambda s: s.flight_path_angle, RAD_TO_DEG),
+        altitude_ft=column(states, lambda s: s.altitude, M_TO_FT),
+        downrange_ft=column(states, lambda s: s.downrange, M_TO_FT),
+        energy_height_ft=column(states, lambda s: s.energy_height, M_TO_FT),
+        mach=column(states, lambda s: s.mach),
+        dynamic_pressure_psf=column(states, lambda s: s.dynamic_pressure, 1.0 / PSF_TO_PA),
+        alpha_deg=column(states, lambda s: s.alpha, RAD_TO_DEG))
+    commands = by_type[COMMAND_TYPE]
+    command_history = CommandHistory(
+        time_s=column(commands, lambda c: _stamp_s(c.header.stamp) - start_s),
+        alpha_deg=column(commands, lambda c: c.alpha, RAD_TO_DEG),
+        source=np.array([c.source for c in commands], dtype=int))
+    plans = by_type[PLAN_TYPE]
+    plan_history = PlanHistory(
+        time_s=column(plans, lambda p: _stamp_s(p.header.stamp) - start_s),
+        plan_id=np.array([p.plan_id for p in plans], dtype=int),
+        status=np.array([p.status for p in plans], dtype=int),
+        solve_time_s=column(plans, lambda p: p.solve_time),
+        predicted_range_ft=column(plans, lambda p: p.predicted_range, M_TO_FT))
+
+    summaries = by_type[SUMMARY_TYPE]
+    end_names = _constant_names(definitions.get(SUMMARY_TYPE, ""), "END_")
+    end = None
+    if summaries:
+        last = summaries[-1]
+        end = FlightEnd(
+            end_reason=end_names.get(last.end_reason, str(last.end_reason)), range_ft=last.range * M_TO_FT,
+            flight_time_s=last.flight_time, final_velocity_fps=last.final_velocity * M_TO_FT,
+            final_altitude_ft=last.final_altitude * M_TO_FT,
+            final_flight_path_angle_deg=last.final_flight_path_angle * RAD_TO_DEG,
+            final_energy_height_ft=last.final_energy_height * M_TO_FT,
+            target_velocity_fps=last.target_velocity * M_TO_FT, target_altitude_ft=last.target_altitude * M_TO_FT,
+            target_energy_height_ft=last.target_energy_height * M_TO_FT, steps=last.steps,
+            command_timeouts=last.command_timeouts)
+    return FlightData(state_history, command_history, plan_history, end,
+                      source_names=_constant_names(definitions.get(COMMAND_TYPE, ""), "SOURCE_"),
+                      status_names=_constant_names(definitions.get(PLAN_TYPE, ""), "STATUS_"))
+
+
+# ---------------------------------------------------------------------------------------------
+# Summary
+# ---------------------------------------------------------------------------------------------
+
+def _end_time_s(data: FlightData) -> float:
+    return data.end.flight_time_s if data.end else float(data.states.time_s[-1])
+
+
+def time_on_each_law_s(data: FlightData) -> dict[str, float]:
+    """Seconds each law was flying: each command holds until the next, the last until the flight ends."""
+    commands = data.commands
+    if commands.time_s.size == 0:
+        return {}
+    order = np.argsort(commands.time_s, kind="stable")
+    times = commands.time_s[order]
+    held = np.diff(np.append(times, max(_end_time_s(data), times[-1])))
+    totals: dict[str, float] = {}
+    for source, seconds in zip(commands.source[order], held):
+        name = data.source_names.get(int(source), str(source))
+        totals[name] = totals.get(name, 0.0) + float(seconds)
+    return totals
+
+
+def _length(feet: float) -> dict[str, float]:
+    return {"ft": feet, "m": feet * FT_TO_M}
+
+
+def flight_summary(data: FlightData) -> dict:
+    """The numbers of the report, in ft (thesis) and SI. ``source`` says where the end state comes
+    from: the FlightSummary message, or the last VehicleState when the recording has none."""
+    states, plans, end = data.states, data.plans, data.end
+    if end:
+        final = {"velocity_fps": end.final_velocity_fps, "altitude_ft": end.final_altitude_ft,
+                 "flight_path_angle_deg": end.final_flight_path_angle_deg,
+                 "energy_height_ft": end.final_energy_height_ft}
+        target = {"velocity_fps": end.target_velocity_fps, "altitude_ft": end.target_altitude_ft,
+                  "energy_height_ft": end.target_energy_height_ft}
+        miss = {key: final[key] - target[key] for key in target}
+    else:
+        final = {"velocity_fps": float(states.velocity_fps[-1]), "altitude_ft": float(states.altitude_ft[-1]),
+                 "flight_path_angle_deg": float(states.flight_path_angle_deg[-1]),
+                 "energy_height_ft": float(states.energy_height_ft[-1])}
+        target = miss = None
+
+    def si(values: dict | None) -> dict | None:
+        if values is None:
+            return None
+        converted = dict(values)
+        for key, value in values.items():
+            if key.endswith("_fps"):
+                converted[key[:-4] + "_mps"] = value * FT_TO_M
+            elif key.endswith("_ft"):
+                converted[key[:-3] + "_m"] = value * FT_TO_M
+        return converted
+
+    range_ft = end.range_ft if end else float(states.downrange_ft[-1])
+    solve = plans.solve_time_s
+    by_status: dict[str, int] = {}
+    for status in plans.status:
+        name = data.status_names.get(int(status), str(status))
+        by_status[name] = by_status.get(name, 0) + 1
+    by_source: dict[str, int] = {}
+    for source in data.commands.source:
+        name = data.source_names.get(int(source), str(source))
+        by_source[name] = by_source.get(name, 0) + 1
+    return {
+        "end_state_from": "FlightSummary" if end else "last VehicleState (no FlightSummary recorded)",
+        "end_reason": end.end_reason if end else None,
+        "range": _length(range_ft),
+        "flight_time_s": _end_time_s(data),
+        "final": si(final),
+        "target": si(target),
+        "final_minus_target": si(miss),
+        "states": int(states.time_s.size),
+        "plans": {"count": int(plans.plan_id.size), "replans": max(int(plans.plan_id.size) - 1, 0),
+                  "by_status": by_status},
+        "solve_time_s": {"min": float(solve.min()), "median": float(np.median(solve)), "max": float(solve.max())}
+        if solve.size else None,
+        "time_on_law_s": time_on_each_law_s(data),
+        "commands": {"count": int(data.commands.source.size), "by_source": by_source},
+        "steps": end.steps if end else None,
+        "command_timeouts": end.command_timeouts if end else None,
+    }
+
+
+def summary_markdown(summary: dict, title: str) -> str:
+    """A short human-readable version of ``flight_summary``."""
+    final, target, miss = summary["final"], summary["target"], summary["final_minus_target"]
+    lines = [f"# Flight report: {title}", "",
+             f"- Range: **{summary['range']['ft']:,.1f} ft** ({summary['range']['m']:,.1f} m)",
+             f"- Flight time: {summary['flight_time_s']:.2f} s; end: {summary['end_reason'] or 'not recorded'} "
+             f"(end state from {summary['end_state_from']})",
+             f"- Plans: {summary['plans']['count']} ({summary['plans']['replans']} replans) "
+             + ", ".join(f"{k} {v}" for k, v in summary["plans"]["by_status"].items())]
+    if summary["solve_time_s"]:
+        solve = summary["solve_time_s"]
+        lines.append(f"- Solve time: min {solve['min']:.3f} s, median {solve['median']:.3f} s, max {solve['max']:.3f} s")
+    lines.append(f"- Commands: {summary['commands']['count']}; time on each law: "
+                 + (", ".join(f"{k} {v:.2f} s" for k, v in summary["time_on_law_s"].items()) or "none"))
+    lines += ["", "| | velocity (ft/s) | altitude (ft) | energy height (ft) | flight-path angle (deg) |",
+              "|---|---|---|---|---|",
+              f"| final | {final['velocity_fps']:.1f} | {final['altitude_ft']:.1f} | {final['energy_height_ft']:.1f} "
+              f"| {final['flight_path_angle_deg']:.2f} |"]
+    if target:
+        lines += [f"| A&L target | {target['velocity_fps']:.1f} | {target['altitude_ft']:.1f} "
+                  f"| {target['energy_height_ft']:.1f} | |",
+                  f"| final - target | {miss['velocity_fps']:+.1f} | {miss['altitude_ft']:+.1f} "
+                  f"| {miss['energy_height_ft']:+.1f} | |"]
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------------------------------
+# Figures
+# ---------------------------------------------------------------------------------------------
+
+_FLOWN = {"linewidth": 1.4}
+_REFERENCE = {"linewidth": 1.0, "linestyle": "--", "color": "k"}
+
+
+def _profile_panels(data: FlightData) -> list[tuple[str, list[tuple[np.ndarray, str, dict]]]]:
+    """(y label, [(values, legend, line style)]) of each panel of the two history figures."""
+    s = data.states
+    return [
+        ("Velocity, V (ft/s)", [(s.velocity_fps, "", _FLOWN)]),
+        ("Altitude, h (ft)", [(s.altitude_ft, "", _FLOWN)]),
+        ("Flight-path angle, γ (deg)", [(s.flight_path_angle_deg, "", _FLOWN)]),
+        ("Angle of attack, α (deg)", [(s.alpha_deg, "α flown", _FLOWN),
+                                      (s.alpha_star_deg, "α*(Mach), max L/D", _REFERENCE)]),
+        ("α − α*(Mach) (deg)", [(s.alpha_deg - s.alpha_star_deg, "", _FLOWN)]),
+        ("Dynamic pressure, q̄ (psf)", [(s.dynamic_pressure_psf, "", _FLOWN)]),
+        ("Mach number, M", [(s.mach, "", _FLOWN)]),
+        ("Range, R (ft)", [(s.downrange_ft, "", _FLOWN)]),
+    ]
+
+
+def _history_figure(data: FlightData, x: np.ndarray, x_label: str, title: str, path: Path) -> None:
+    figure, axes = plt.subplots(4, 2, figsize=PROFILE_FIGSIZE_IN, sharex=True, layout="constrained")
+    for axis, (label, series) in zip(axes.flat, _profile_panels(data)):
+        for values, legend, style in series:
+            axis.plot(x, values, label=legend or None, **style)
+        axis.set_ylabel(label)
+        axis.grid(True, alpha=0.3)
+        if any(legend for _, legend, _ in series):
+            axis.legend(loc="best", fontsize=9)
+    for axis in axes[-1]:
+        axis.set_xlabel(x_label)
+    figure.suptitle(title)
+    figure.savefig(path, dpi=FIGURE_DPI)
+    plt.close(figure)
+
+
+def _timeline_figure(data: FlightData, title: str, path: Path) -> None:
+    commands, plans = data.commands, data.plans
+    figure, (law_axis, alpha_axis, solve_axis) = plt.subplots(
+        3, 1, figsize=TIMELINE_FIGSIZE_IN, sharex=True, layout="constrained", height_ratios=[1.2, 1.5, 1.0])
+    names = data.source_names or {int(v): str(v) for v in np.unique(commands.source)}
+    if commands.time_s.size:
+        order = np.argsort(commands.time_s, kind="stable")
+        law_axis.step(commands.time_s[order], commands.source[order], where="post", color="k", linewidth=1.5)
+        alpha_axis.plot(commands.time_s[order], commands.alpha_deg[order], label="α commanded", linewidth=1.2)
+    else:
+        law_axis.text(0.5, 0.5, "no AlphaCommand recorded (without commands the simulator flies its max-L/D backup)",
+                      transform=law_axis.transAxes, ha="center", va="center")
+        law_axis.set_yticks([])
+    if names:
+        levels = sorted(names)
+        law_axis.set_yticks(levels, [names[level] for level in levels])
+        law_axis.set_ylim(min(levels) - 0.5, max(levels) + 0.5)
+    law_axis.set_ylabel("Law flying")
+    alpha_axis.plot(data.states.time_s, data.states.alpha_deg, label="α flown", linewidth=1.0, alpha=0.8)
+    alpha_axis.plot(data.states.time_s, data.states.alpha_star_deg, label="α*(Mach)", **_REFERENCE)
+    alpha_axis.set_ylabel("Angle of attack (deg)")
+    alpha_axis.legend(loc="best", fontsize=9)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for index, status in enumerate(sorted(set(plans.status.tolist()))):
+        arrived = plans.status == status
+        label = f"plan arrived: {data.status_names.get(status, status)}"
+        for axis in (law_axis, alpha_axis):
+            for time_s in plans.time_s[arrived]:
+                axis.axvline(time_s, color=colors[(index + 2) % len(colors)], linewidth=0.8, alpha=0.6)
+        solve_axis.plot(plans.time_s[arrived], plans.solve_time_s[arrived], "o",
+                        color=colors[(index + 2) % len(colors)], label=label)
+    if plans.time_s.size:
+        solve_axis.legend(loc="best", fontsize=9)
+    else:
+        solve_axis.text(0.5, 0.5, "no GuidancePlan recorded", transform=solve_axis.transAxes, ha="center")
+    solve_axis.set_ylabel("Solve time (s)")
+    solve_axis.set_xlabel("Time since TAEM start, t (s)")
+    for axis in (law_axis, alpha_axis, solve_axis):
+        axis.grid(True, alpha=0.3)
+    figure.suptitle(title)
+    figure.savefig(path, dpi=FIGURE_DPI)
+    plt.close(figure)
+
+
+def write_report(data: FlightData, out_dir: Path, title: str) -> list[Path]:
+    """Write the figures, summary.json and summary.md into ``out_dir`` (created); returns the paths."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = [out_dir / name for name in FIGURE_NAMES]
+    _history_figure(data, data.states.energy_height_ft, "Energy height, e (ft)  [flight runs right to left]",
+                    f"{title}: profiles against energy height", paths[0])
+    _history_figure(data, data.states.time_s, "Time since TAEM start, t (s)", f"{title}: time histories", paths[1])
+    _timeline_figure(data, f"{title}: guidance timeline", paths[2])
+    summary = flight_summary(data)
+    summary_path, markdown_path = out_dir / "summary.json", out_dir / "summary.md"
+    summary_path.write_text(json.dumps(summary, indent=2) + "\n")
+    markdown_path.write_text(summary_markdown(summary, title))
+    return paths + [summary_path, markdown_path]
