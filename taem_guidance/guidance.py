@@ -7,10 +7,11 @@ The node (``guidance_node.py``) only translates messages; this module decides:
   once when the active plan is dropped; a solve runs in ``SolveWorker``'s thread (one at a time,
   a ``cancel`` event, a wall-clock watchdog, late results discarded), warm-started from the last
   good plan, so the command path never waits for the optimizer;
-* which plans to fly (``candidate_problem``, ``plan_problem``): converged, finite, predicting at
-  least the max-L/D range, not older than ``plan_max_age_s``, and only while the vehicle stays
-  inside the plan's envelope (energy within its node span, velocity and flight-path angle within
-  limits of the plan's own prediction at the current energy);
+* which plans to fly (``make_plan``, ``plan_problem``): converged, finite, predicting from the
+  state where the vehicle is when the result arrives at least the max-L/D range from there, not
+  older than ``plan_max_age_s``, and only while the vehicle stays inside the plan's envelope
+  (energy within its node span, velocity and flight-path angle within limits of that prediction
+  at the current energy);
 * which law commands (``GuidanceCore.command_for``): the plan, alpha = alpha*(Mach) + dalpha(e)
   (``predict.profile_law``), or else the fallback law (max L/D, or the CDPQEG feedback law of
   ``laws``), always finite and limited to [-6, 21] deg; from the last valid state when the newest
@@ -49,7 +50,8 @@ MIN_PLANNING_SPAN_FT = 1000.0
 WATCHDOG_GRACE_S = 1.0
 # The injected "hang" fault sleeps this many solve time limits, ignoring the cancel event.
 HANG_FAULT_LIMITS = 3.0
-# A plan must predict at least the max-L/D range from the same state, less this round-off margin.
+# A plan must predict at least the max-L/D range from the same state (on the same energy grid),
+# less this round-off margin.
 RANGE_MARGIN_FT = 1.0
 
 
@@ -279,33 +281,63 @@ def fallback_alpha_deg(law: FallbackLaw, sample: VehicleSample, lambda_cl_per_s:
 # -- plans ------------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
-class Candidate:
-    """A finished solve: the optimizer's result and, if it has a finite profile, that profile's
-    predicted velocity and flight-path angle over energy (ascending) and the max-L/D range from
-    the same state, for the acceptance and envelope checks."""
+class Prediction:
+    """A profile flown by the onboard predictor from one state down to the interface energy:
+    V and gamma over ascending energy height, and the final state."""
 
-    state: VehicleSample
-    result: OptimizationResult
-    predicted_energy_ft: np.ndarray
-    predicted_velocity_fps: np.ndarray
-    predicted_flight_path_angle_rad: np.ndarray
-    max_ld_range_ft: float
+    energy_ft: np.ndarray
+    velocity_fps: np.ndarray
+    flight_path_angle_rad: np.ndarray
+    range_ft: float
+    final_velocity_fps: float
+    final_altitude_ft: float
+    final_flight_path_angle_rad: float
+    flight_time_s: float
+
+    @property
+    def finite(self) -> bool:
+        return bool(np.all(np.isfinite(self.velocity_fps)) and np.all(np.isfinite(self.flight_path_angle_rad))
+                    and math.isfinite(self.range_ft) and math.isfinite(self.flight_time_s))
+
+
+def predict_from(sample: VehicleSample, final_energy_ft: float, node_energies_ft: np.ndarray,
+                 deviations_deg: np.ndarray) -> Prediction:
+    """Fly the profile (``predict.predict_profile``) from ``sample`` to ``final_energy_ft``."""
+    flown = predict_profile(sample.energy_ft, final_energy_ft, sample.predictor_state, node_energies_ft,
+                            deviations_deg)
+    final = flown.final()
+    return Prediction(flown.energy_height_ft[::-1].copy(), flown.velocity_fps[::-1, 0].copy(),
+                      flown.flight_path_angle_rad[::-1, 0].copy(), final["range_ft"], final["velocity_fps"],
+                      final["altitude_ft"], final["flight_path_angle_rad"], final["time_s"])
+
+
+def max_ld_range_ft(sample: VehicleSample, final_energy_ft: float, node_energies_ft: np.ndarray) -> float:
+    """Range (ft) of max L/D (zero deviations) flown from ``sample``, on the energy grid of the
+    profile with ``node_energies_ft`` (so that the two differ by the profile, not by the grid)."""
+    return predict_from(sample, final_energy_ft, node_energies_ft, np.zeros(node_energies_ft.size)).range_ft
+
+
+class PlanRejected(ValueError):
+    """A finished solve that is not a plan to fly; the message says why."""
 
 
 @dataclass(frozen=True)
 class Plan:
-    """An accepted candidate with its id (1, 2, ... in the order accepted)."""
+    """An accepted solve: the optimizer's profile, solved from ``state``, with its prediction
+    re-anchored at ``anchor``, the last valid state when the solve's result arrived.
+
+    Sim time passes while a solve runs (a lot of it in a faster-than-real-time lockstep), so the
+    vehicle is no longer where the solve started; the plan is a profile in energy height and is
+    flown from wherever the vehicle is, so its expected trajectory, the reference of the envelope
+    check, and its comparison with max L/D are those from the anchor.
+    """
 
     plan_id: int
-    candidate: Candidate
-
-    @property
-    def state(self) -> VehicleSample:
-        return self.candidate.state
-
-    @property
-    def result(self) -> OptimizationResult:
-        return self.candidate.result
+    state: VehicleSample
+    result: OptimizationResult
+    anchor: VehicleSample
+    prediction: Prediction
+    max_ld_range_ft: float
 
     def alpha_deg(self, sample: VehicleSample) -> float:
         """alpha*(Mach) + dalpha(e) of the plan at ``sample`` (``predict.profile_law``)."""
@@ -318,9 +350,34 @@ class Plan:
 
     def predicted_at(self, energy_ft: float) -> tuple[float, float]:
         """The plan's predicted (V ft/s, gamma rad) at ``energy_ft``."""
-        c = self.candidate
-        return (float(np.interp(energy_ft, c.predicted_energy_ft, c.predicted_velocity_fps)),
-                float(np.interp(energy_ft, c.predicted_energy_ft, c.predicted_flight_path_angle_rad)))
+        p = self.prediction
+        return (float(np.interp(energy_ft, p.energy_ft, p.velocity_fps)),
+                float(np.interp(energy_ft, p.energy_ft, p.flight_path_angle_rad)))
+
+
+def make_plan(plan_id: int, state: VehicleSample, result: OptimizationResult, anchor: VehicleSample,
+              final_energy_ft: float) -> Plan:
+    """The plan of a solve from ``state``, anchored at ``anchor``; PlanRejected says why there is none.
+
+    A plan must have converged, be finite, still span the anchor's energy, and predict from the
+    anchor at least the range that max L/D would reach from there.
+    """
+    if result.status != OptimizationStatus.CONVERGED:
+        raise PlanRejected(f"solve ended {result.status.name}: {result.message}")
+    if not (np.all(np.isfinite(result.deviations_deg)) and np.all(np.isfinite(result.node_energies_ft))):
+        raise PlanRejected("converged plan has non-finite node values")
+    nodes = result.node_energies_ft
+    if not final_energy_ft < anchor.energy_ft <= nodes[-1]:
+        raise PlanRejected(f"the vehicle's energy height {anchor.energy_ft * FT_TO_M:.1f} m is outside the plan's "
+                           f"span ({final_energy_ft * FT_TO_M:.1f}, {nodes[-1] * FT_TO_M:.1f}] m")
+    prediction = predict_from(anchor, final_energy_ft, nodes, result.deviations_deg)
+    if not prediction.finite:
+        raise PlanRejected("the plan's prediction from the current state is not finite")
+    max_ld_ft = max_ld_range_ft(anchor, final_energy_ft, nodes)
+    if prediction.range_ft < max_ld_ft - RANGE_MARGIN_FT:
+        raise PlanRejected(f"from t = {anchor.stamp_s:.2f} s the plan predicts {prediction.range_ft * FT_TO_M:.0f} m, "
+                           f"less than max L/D ({max_ld_ft * FT_TO_M:.0f} m)")
+    return Plan(plan_id, state, result, anchor, prediction, max_ld_ft)
 
 
 def plan_problem(plan: Plan, sample: VehicleSample, settings: GuidanceSettings) -> str | None:
@@ -328,11 +385,13 @@ def plan_problem(plan: Plan, sample: VehicleSample, settings: GuidanceSettings) 
     age_s = sample.stamp_s - plan.state.stamp_s
     if age_s > settings.plan_max_age_s:
         return f"plan {plan.plan_id} is {age_s:.1f} s old (limit {settings.plan_max_age_s:g} s)"
-    nodes = plan.result.node_energies_ft
+    # Above its top node a plan knows nothing; below the interface (the flight's last state) its
+    # profile holds the last node's value, as ``profile.deviation_at`` does.
+    top_ft = plan.result.node_energies_ft[-1]
     energy = sample.energy_ft
-    if not nodes[0] <= energy <= nodes[-1]:
-        return (f"energy height {energy * FT_TO_M:.1f} m outside plan {plan.plan_id}'s span "
-                f"[{nodes[0] * FT_TO_M:.1f}, {nodes[-1] * FT_TO_M:.1f}] m")
+    if energy > top_ft:
+        return (f"energy height {energy * FT_TO_M:.1f} m above plan {plan.plan_id}'s span "
+                f"(top node {top_ft * FT_TO_M:.1f} m)")
     velocity_fps, gamma_rad = plan.predicted_at(energy)
     velocity_error = abs(sample.velocity_fps - velocity_fps)
     if velocity_error > settings.plan_envelope_velocity_fps:
@@ -342,22 +401,6 @@ def plan_problem(plan: Plan, sample: VehicleSample, settings: GuidanceSettings) 
     if gamma_error > settings.plan_envelope_flight_path_angle_rad:
         return (f"flight-path angle {gamma_error:.4f} rad off plan {plan.plan_id} "
                 f"(limit {settings.plan_envelope_flight_path_angle_rad:.3g} rad)")
-    return None
-
-
-def candidate_problem(candidate: Candidate) -> str | None:
-    """Why a finished solve is not a plan to fly, or None (the state check comes separately)."""
-    result = candidate.result
-    if result.status != OptimizationStatus.CONVERGED:
-        return f"solve ended {result.status.name}: {result.message}"
-    finals = (result.range_ft, result.final_velocity_fps, result.final_altitude_ft,
-              result.final_flight_path_angle_rad, result.flight_time_s)
-    if not (all(math.isfinite(v) for v in finals) and np.all(np.isfinite(result.deviations_deg))
-            and np.all(np.isfinite(candidate.predicted_velocity_fps))):
-        return "converged plan has non-finite values"
-    if result.range_ft < candidate.max_ld_range_ft - RANGE_MARGIN_FT:
-        return (f"converged plan predicts {result.range_ft * FT_TO_M:.0f} m, less than max L/D "
-                f"({candidate.max_ld_range_ft * FT_TO_M:.0f} m)")
     return None
 
 
@@ -378,29 +421,19 @@ class SolveRequest:
     fault: SolverFault
 
 
-def solve_candidate(request: SolveRequest, cancel: threading.Event, solver: Solver = optimize_range) -> Candidate:
-    """Run the solver on ``request`` and predict its profile (the worker thread's job)."""
+def run_solver(request: SolveRequest, cancel: threading.Event, solver: Solver = optimize_range) -> OptimizationResult:
+    """The worker thread's job: ``solver`` on ``request``, with the injected fault if any."""
     if request.fault is SolverFault.RAISE:
         raise InjectedSolverFault("solver_fault=raise: injected solver exception")
     if request.fault is SolverFault.HANG:
         time.sleep(HANG_FAULT_LIMITS * request.options.time_limit_s)  # deliberately deaf to ``cancel``
     state = request.state
-    energy_ft = state.energy_ft
-    result = solver(energy_ft, state.predictor_state, request.final_energy_ft, request.options,
-                    request.warm_start, cancel)
-    nodes = np.array([request.final_energy_ft, energy_ft])
-    max_ld = predict_profile(energy_ft, request.final_energy_ft, state.predictor_state, nodes, np.zeros(2))
-    empty = np.empty(0)
-    if not (result.converged and np.all(np.isfinite(result.deviations_deg))):
-        return Candidate(state, result, empty, empty, empty, float(max_ld.range_ft[-1, 0]))
-    flown = predict_profile(energy_ft, request.final_energy_ft, state.predictor_state, result.node_energies_ft,
-                            result.deviations_deg)
-    return Candidate(state, result, flown.energy_height_ft[::-1].copy(), flown.velocity_fps[::-1, 0].copy(),
-                     flown.flight_path_angle_rad[::-1, 0].copy(), float(max_ld.range_ft[-1, 0]))
+    return solver(state.energy_ft, state.predictor_state, request.final_energy_ft, request.options,
+                  request.warm_start, cancel)
 
 
 class OutcomeKind(Enum):
-    FINISHED = "finished"     # the job returned a Candidate
+    FINISHED = "finished"     # the job returned an OptimizationResult
     RAISED = "raised"         # the job raised
     TIMED_OUT = "timed out"   # the watchdog gave up on it and cancelled it
     LATE = "late"             # a job the watchdog had given up on returned after all: discarded
@@ -411,7 +444,7 @@ class SolveOutcome:
     kind: OutcomeKind
     request: SolveRequest
     elapsed_s: float
-    candidate: Candidate | None = None
+    result: OptimizationResult | None = None
     error: str = ""
 
 
@@ -424,7 +457,7 @@ class SolveWorker:
     so a solver that ignores ``cancel`` delays the next plan but never piles up threads.
     """
 
-    def __init__(self, job: Callable[[SolveRequest, threading.Event], Candidate]) -> None:
+    def __init__(self, job: Callable[[SolveRequest, threading.Event], OptimizationResult]) -> None:
         self._job = job
         self._done: queue.SimpleQueue = queue.SimpleQueue()
         self._thread: threading.Thread | None = None
@@ -457,27 +490,27 @@ class SolveWorker:
     def _run(self, request: SolveRequest, cancel: threading.Event) -> None:
         started = time.monotonic()
         try:
-            candidate = self._job(request, cancel)
+            result = self._job(request, cancel)
         except Exception as error:  # noqa: BLE001 -- any solver failure becomes an outcome, never a crash
             self._done.put((request, None, f"{type(error).__name__}: {error}", time.monotonic() - started))
         else:
-            self._done.put((request, candidate, "", time.monotonic() - started))
+            self._done.put((request, result, "", time.monotonic() - started))
 
     def poll(self, wall_now_s: float) -> list[SolveOutcome]:
         """Outcomes since the last poll, and a TIMED_OUT one when the running solve is past its limit."""
         outcomes = []
         while True:
             try:
-                request, candidate, error, elapsed_s = self._done.get_nowait()
+                request, result, error, elapsed_s = self._done.get_nowait()
             except queue.Empty:
                 break
             if request.request_id in self._abandoned:
                 self._abandoned.discard(request.request_id)
-                outcomes.append(SolveOutcome(OutcomeKind.LATE, request, elapsed_s, candidate, error))
+                outcomes.append(SolveOutcome(OutcomeKind.LATE, request, elapsed_s, result, error))
                 continue
             self._request = None
-            kind = OutcomeKind.RAISED if candidate is None else OutcomeKind.FINISHED
-            outcomes.append(SolveOutcome(kind, request, elapsed_s, candidate, error))
+            kind = OutcomeKind.RAISED if result is None else OutcomeKind.FINISHED
+            outcomes.append(SolveOutcome(kind, request, elapsed_s, result, error))
         request = self._request
         if request is not None:
             elapsed_s = wall_now_s - self._started_wall_s
@@ -559,7 +592,7 @@ class GuidanceCore:
 
     def __init__(self, settings: GuidanceSettings, solver: Solver = optimize_range) -> None:
         self._settings = settings
-        self._worker = SolveWorker(lambda request, cancel: solve_candidate(request, cancel, solver))
+        self._worker = SolveWorker(lambda request, cancel: run_solver(request, cancel, solver))
         self._plan: Plan | None = None
         self._last_good_plan: Plan | None = None
         self._last_valid: VehicleSample | None = None
@@ -713,27 +746,24 @@ class GuidanceCore:
             self._counters.solve_exceptions += 1
             self._emit(pending, f"solve from t = {t0:.2f} s raised {outcome.error}", warning=True)
             return
-        candidate = outcome.candidate
-        status = candidate.result.status
-        if status == OptimizationStatus.FAILED:
+        result = outcome.result
+        if result.status == OptimizationStatus.FAILED:
             self._counters.solve_failures += 1
-        elif status == OptimizationStatus.TIME_LIMIT:
+        elif result.status == OptimizationStatus.TIME_LIMIT:
             self._counters.solve_timeouts += 1
-        problem = candidate_problem(candidate)
-        if problem is None and self._last_valid is not None:
-            trial = Plan(self._next_plan_id, candidate)
-            problem = plan_problem(trial, self._last_valid, self._settings)
-        if problem is not None:
+        try:
+            plan = make_plan(self._next_plan_id, outcome.request.state, result, self._last_valid,
+                             outcome.request.final_energy_ft)
+        except PlanRejected as rejection:
             self._counters.plans_rejected += 1
-            self._emit(pending, f"plan from t = {t0:.2f} s rejected: {problem}", warning=True)
+            self._emit(pending, f"plan from t = {t0:.2f} s rejected: {rejection}", warning=True)
             return
-        plan = Plan(self._next_plan_id, candidate)
         self._next_plan_id += 1
         self._counters.plans_accepted += 1
         self._plan = plan
         self._last_good_plan = plan
         pending.new_plan = plan
-        result = candidate.result
-        self._emit(pending, f"plan {plan.plan_id} accepted: from t = {t0:.2f} s, predicted range "
-                            f"{result.range_ft * FT_TO_M:.0f} m (max L/D {candidate.max_ld_range_ft * FT_TO_M:.0f} m), "
-                            f"{result.iterations} iterations in {outcome.elapsed_s:.2f} s")
+        self._emit(pending, f"plan {plan.plan_id} accepted: solved from t = {t0:.2f} s, flown from "
+                            f"t = {plan.anchor.stamp_s:.2f} s, predicted range "
+                            f"{plan.prediction.range_ft * FT_TO_M:.0f} m (max L/D {plan.max_ld_range_ft * FT_TO_M:.0f} "
+                            f"m), {result.iterations} iterations in {outcome.elapsed_s:.2f} s")

@@ -11,7 +11,7 @@ import pytest
 from taem_guidance import guidance
 from taem_guidance.guidance import (
     PARAMETERS, CommandSource, FallbackLaw, GuidanceCore, GuidanceSettings, InjectedSolverFault, OutcomeKind,
-    SettingsError, SolveRequest, SolverFault, SolveWorker, VehicleSample, default_settings, solve_candidate,
+    SettingsError, SolveRequest, SolverFault, SolveWorker, VehicleSample, default_settings, run_solver,
     state_problem,
 )
 from taem_guidance.laws import QegMode, qeg_alpha_command_deg
@@ -240,10 +240,51 @@ def test_replans_every_period_of_sim_time_warm_started_from_the_last_plan():
     assert core.status().counters.plans_accepted == 3
 
 
+class ReleasedSolver(FakeSolver):
+    """A FakeSolver that answers only once ``release`` is set."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.release = threading.Event()
+
+    def __call__(self, *args):
+        self.release.wait(10.0)
+        return super().__call__(*args)
+
+
+def test_a_plan_arriving_late_is_anchored_where_the_vehicle_is_then():
+    solver = ReleasedSolver()
+    core = GuidanceCore(default_settings(), solver)
+    core.on_state(nominal_sample(0.0), 0.0)
+    moved = nominal_sample(5.0, velocity_fps=1490.0, altitude_ft=69500.0, flight_path_angle_rad=-0.15,
+                           range_ft=7400.0)
+    core.on_state(moved, 0.5)
+    solver.release.set()
+    plan = run_until(core, new_plan, wall_s=0.6).new_plan
+    assert plan.state.stamp_s == 0.0 and plan.anchor == moved
+    assert plan.predicted_at(moved.energy_ft) == pytest.approx((1490.0, -0.15))
+    nodes, deviations = plan.result.node_energies_ft, plan.result.deviations_deg
+    flown = predict_profile(moved.energy_ft, CASE.final_energy_ft, moved.predictor_state, nodes, deviations)
+    assert plan.prediction.range_ft == pytest.approx(flown.final()["range_ft"], rel=1e-6)
+    assert plan.max_ld_range_ft == pytest.approx(flown.final()["range_ft"], rel=1e-6)  # the fake plan is max L/D
+
+
+def test_a_plan_that_arrives_when_the_vehicle_is_above_its_span_is_rejected():
+    solver = ReleasedSolver()
+    core = GuidanceCore(default_settings(), solver)
+    core.on_state(nominal_sample(0.0), 0.0)
+    core.on_state(nominal_sample(5.0, altitude_ft=CASE.altitude_ft + 200.0), 0.5)
+    solver.release.set()
+    update = run_until(core, event_containing("rejected"), wall_s=0.6)
+    assert "outside the plan's span" in update.events[-1].text
+    assert core.status().counters.plans_rejected == 1
+
+
 def test_plan_worse_than_max_ld_is_rejected():
     core = GuidanceCore(default_settings(), FakeSolver(deviation_deg=4.0))
     core.on_state(nominal_sample(), 0.0)
     update = run_until(core, event_containing("rejected"), wall_s=0.1)
+    assert "from t = 0.00 s the plan predicts" in update.events[-1].text
     assert "less than max L/D" in update.events[-1].text
     assert core.status().counters.plans_rejected == 1 and core.plan is None
 
@@ -297,7 +338,17 @@ def test_velocity_error_beyond_the_envelope_drops_the_plan():
 def test_energy_above_the_plan_span_drops_it():
     core = accepted_core()
     update = core.on_state(nominal_sample(1.0, altitude_ft=CASE.altitude_ft + 100.0), 0.1)
-    assert "outside plan 1's span" in update.events[0].text
+    assert "above plan 1's span" in update.events[0].text
+
+
+def test_the_last_state_below_the_interface_energy_is_still_flown_on_the_plan():
+    core = accepted_core(plan_max_age_s=3600.0, plan_envelope_velocity_mps=300.0)
+    final = default_settings().final_energy_ft
+    below = nominal_sample(800.0, velocity_fps=539.0, altitude_ft=final - 1.0 - 539.0**2 / (2 * 32.174),
+                           flight_path_angle_rad=-0.1)
+    update = core.on_state(below, 0.1)
+    assert update.events == ()
+    assert update.command.source is CommandSource.OPTIMAL_PLAN
 
 
 def test_plan_older_than_its_limit_is_dropped():
@@ -431,7 +482,7 @@ def test_injected_raise_fault_raises_before_solving():
     request = SolveRequest(1, nominal_sample(), CASE.final_energy_ft, OptimizerOptions(), None, SolverFault.RAISE)
     solver = FakeSolver()
     with pytest.raises(InjectedSolverFault, match="solver_fault=raise"):
-        solve_candidate(request, threading.Event(), solver)
+        run_solver(request, threading.Event(), solver)
     assert solver.calls == []
 
 
@@ -442,7 +493,7 @@ def test_injected_hang_fault_overruns_the_limit_ignoring_cancel():
     cancel.set()
     solver = FakeSolver()
     started = time.monotonic()
-    solve_candidate(request, cancel, solver)
+    run_solver(request, cancel, solver)
     assert time.monotonic() - started >= guidance.HANG_FAULT_LIMITS * 0.1
     assert len(solver.calls) == 1 and solver.calls[0]["cancel"].is_set()
 

@@ -1,0 +1,20 @@
+# Parameters of guidance_node (taem_guidance/guidance_node.py); these are its defaults.
+# Meaning, units and allowed ranges: taem_guidance.guidance.PARAMETERS (and the README table).
+# test/test_guidance_node.py checks that this file and the declared defaults agree.
+guidance_node:
+  ros__parameters:
+    use_sim_time: true
+    replan_period_s: 60.0            # s of sim time between solves
+    control_rate_hz: 10.0            # Hz, steady-clock command timer
+    node_count: 17                   # alpha-deviation nodes per plan
+    solve_time_limit_s: 10.0         # s of wall time per solve (watchdog 1 s later)
+    max_iterations: 200              # SLSQP iterations per solve
+    fallback_law: max_ld             # max_ld | cdpqeg
+    lambda_cl_per_s: -0.05           # 1/s, CDPQEG fallback's closed-loop pole
+    state_timeout_s: 1.0             # s of wall time without a valid state -> stale
+    interface_velocity_mps: 164.2872 # m/s (539 ft/s), A&L interface
+    interface_altitude_m: 3048.0     # m (10,000 ft), A&L interface
+    plan_max_age_s: 180.0            # s of sim time after the plan's state
+    plan_envelope_velocity_mps: 30.0 # m/s, largest |V - V_plan(e)|
+    plan_envelope_flight_path_angle_rad: 0.05  # rad, largest |gamma - gamma_plan(e)|
+    solver_fault: none               # TESTS ONLY: none | raise | hang

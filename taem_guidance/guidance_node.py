@@ -1,0 +1,193 @@
+"""guidance_node: receding-horizon maximum-range guidance of the X-34 TAEM glide, as a ROS 2 node.
+
+Subscribes  /taem/state            VehicleState (SI)
+Publishes   /taem/alpha_command    AlphaCommand: at once for every state received (the simulator's
+                                   lockstep waits for it) and at control_rate_hz on a steady (wall)
+                                   clock, so commands keep flowing when sim time stops
+            /taem/plan             GuidancePlan, each accepted plan (latched)
+            /taem/guidance_status  GuidanceStatus, every STATUS_PERIOD_S of wall time and on events
+
+A thin translator: every decision (which states to trust, when to solve, which plan or fallback
+law commands) is made by ``taem_guidance.guidance.GuidanceCore``; this node converts messages and
+parameters (SI) to the core's units and back. Parameters: ``taem_guidance.guidance.PARAMETERS``
+(also config/guidance_node.yaml); ``use_sim_time`` is true unless set otherwise.
+"""
+
+import sys
+import time
+
+import rclpy
+from builtin_interfaces.msg import Time
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from taem_msgs.msg import AlphaCommand, GuidancePlan, GuidanceStatus, VehicleState
+
+from taem_guidance.guidance import (
+    PARAMETERS, GuidanceCore, GuidanceSettings, ParameterSpec, Plan, SettingsError, Update, VehicleSample,
+)
+from taem_sim.constants import DEG_TO_RAD, FT_TO_M
+from taem_sim.qos import (
+    COMMAND_QOS, COMMAND_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC,
+)
+
+STATUS_PERIOD_S = 1.0
+NS_PER_S = 1_000_000_000
+
+
+def parameter_descriptor(spec: ParameterSpec) -> ParameterDescriptor:
+    """ROS descriptor of ``spec``: description with unit, range or allowed values."""
+    unit = f" [{spec.unit}]" if spec.unit else ""
+    descriptor = ParameterDescriptor(description=spec.description + unit, read_only=spec.read_only)
+    if spec.choices:
+        descriptor.additional_constraints = "one of: " + ", ".join(spec.choices)
+    elif isinstance(spec.default, int):
+        descriptor.integer_range = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
+    else:
+        descriptor.floating_point_range = [FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high),
+                                                              step=0.0)]
+    return descriptor
+
+
+def _time_msg(stamp_ns: int) -> Time:
+    seconds, nanoseconds = divmod(stamp_ns, NS_PER_S)
+    return Time(sec=seconds, nanosec=nanoseconds)
+
+
+class GuidanceNode(Node):
+    """Parameters, then publishers, subscription and timers; the core decides."""
+
+    def __init__(self) -> None:
+        super().__init__("guidance_node")
+        for spec in PARAMETERS:
+            self.declare_parameter(spec.name, spec.default, parameter_descriptor(spec))
+        self._core = GuidanceCore(GuidanceSettings.from_parameters(self._parameter_values()))
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+
+        self._command_pub = self.create_publisher(AlphaCommand, COMMAND_TOPIC, COMMAND_QOS)
+        self._plan_pub = self.create_publisher(GuidancePlan, PLAN_TOPIC, PLAN_QOS)
+        self._status_pub = self.create_publisher(GuidanceStatus, STATUS_TOPIC, STATUS_QOS)
+        self.create_subscription(VehicleState, STATE_TOPIC, self._on_state, STATE_QOS)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._control_timer = self.create_timer(1.0 / self._core.settings.control_rate_hz, self._on_control_timer,
+                                                clock=steady)
+        self.create_timer(STATUS_PERIOD_S, self._publish_status, clock=steady)
+        self.get_logger().info(f"guidance started: {self._core.settings}")
+        self._publish_status()
+
+    # -- parameters ---------------------------------------------------------------------------
+
+    def _parameter_values(self, changes: list[Parameter] = ()) -> dict[str, object]:
+        values = {spec.name: self.get_parameter(spec.name).value for spec in PARAMETERS}
+        values.update({p.name: p.value for p in changes if p.name in values})
+        return values
+
+    def _validate_parameters(self, changes: list[Parameter]) -> SetParametersResult:
+        try:
+            GuidanceSettings.from_parameters(self._parameter_values(changes))
+        except SettingsError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, changes: list[Parameter]) -> None:
+        settings = GuidanceSettings.from_parameters(self._parameter_values())
+        self._core.update_settings(settings)
+        self._control_timer.timer_period_ns = round(NS_PER_S / settings.control_rate_hz)
+        names = ", ".join(f"{p.name}={p.value}" for p in changes)
+        self.get_logger().info(f"parameters set: {names}")
+
+    # -- callbacks ----------------------------------------------------------------------------
+
+    def _on_state(self, msg: VehicleState) -> None:
+        stamp_ns = msg.header.stamp.sec * NS_PER_S + msg.header.stamp.nanosec
+        sample = VehicleSample.from_si(stamp_ns, msg.velocity, msg.flight_path_angle, msg.altitude, msg.downrange,
+                                       msg.time_since_start)
+        self._publish(self._core.on_state(sample, time.monotonic()))
+
+    def _on_control_timer(self) -> None:
+        self._publish(self._core.on_timer(time.monotonic()))
+
+    # -- publishing ---------------------------------------------------------------------------
+
+    def _publish(self, update: Update) -> None:
+        now = self.get_clock().now().to_msg()
+        command = update.command
+        if command is not None:
+            msg = AlphaCommand(alpha=command.alpha_deg * DEG_TO_RAD, source=int(command.source),
+                               plan_id=command.plan_id, state_stamp=_time_msg(command.state_stamp_ns))
+            msg.header.stamp = now
+            self._command_pub.publish(msg)
+        if update.new_plan is not None:
+            self._plan_pub.publish(self._plan_message(update.new_plan, now))
+        logger = self.get_logger()
+        for event in update.events:
+            # Two call sites: an rclpy logging call site keeps the severity of its first call.
+            if event.warning:
+                logger.warning(event.text)
+            else:
+                logger.info(event.text)
+        if update.events:
+            self._publish_status()
+
+    @staticmethod
+    def _plan_message(plan: Plan, stamp: Time) -> GuidancePlan:
+        """The plan in SI; the predicted end state is that of flying it from where it was accepted."""
+        result, prediction = plan.result, plan.prediction
+        msg = GuidancePlan(
+            plan_id=plan.plan_id, status=int(result.status), message=result.message,
+            state_stamp=_time_msg(plan.state.stamp_ns),
+            energy_nodes=(result.node_energies_ft * FT_TO_M).tolist(),
+            alpha_deviation_nodes=(result.deviations_deg * DEG_TO_RAD).tolist(),
+            predicted_range=prediction.range_ft * FT_TO_M,
+            predicted_final_velocity=prediction.final_velocity_fps * FT_TO_M,
+            predicted_final_altitude=prediction.final_altitude_ft * FT_TO_M,
+            predicted_final_flight_path_angle=prediction.final_flight_path_angle_rad,
+            predicted_flight_time=prediction.flight_time_s,
+            solve_time=result.solve_time_s, iterations=result.iterations)
+        msg.header.stamp = stamp
+        return msg
+
+    def _publish_status(self) -> None:
+        status = self._core.status()
+        counters = status.counters
+        msg = GuidanceStatus(
+            active_source=int(status.active_source), active_plan_id=status.active_plan_id,
+            plan_age=status.plan_age_s, last_solve_time=status.last_solve_time_s,
+            plans_accepted=counters.plans_accepted, plans_rejected=counters.plans_rejected,
+            solve_failures=counters.solve_failures, solve_timeouts=counters.solve_timeouts,
+            solve_exceptions=counters.solve_exceptions, invalid_states=counters.invalid_states,
+            stale_states=counters.stale_states, state_stale=status.state_stale, last_event=status.last_event)
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._status_pub.publish(msg)
+
+    def shutdown(self) -> None:
+        self._core.shutdown()
+
+
+def main(args: list[str] | None = None) -> int:
+    args = sys.argv if args is None else args
+    # use_sim_time defaults to true; later --ros-args (the caller's) still override it.
+    rclpy.init(args=[args[0], "--ros-args", "-p", "use_sim_time:=true", *args[1:]])
+    try:
+        node = GuidanceNode()
+    except (SettingsError, InvalidParameterValueException, InvalidParameterTypeException) as error:
+        print(f"guidance_node: error: {error}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
