@@ -20,18 +20,27 @@ from enum import IntEnum
 import numpy as np
 from numba import njit
 
+from taem_guidance.laws import QegMode, qeg_alpha_command_kernel
 from taem_guidance.profile import deviation_at
 from taem_sim.aero import alpha_star_deg
 from taem_sim.dynamics import altitude_from_energy_ft, energy_rates, flight_condition
 
 # 500 ft steps put the max-L/D range within 1 ft of the step-converged value (test_predict.py).
 DEFAULT_MAX_STEP_FT = 500.0
+# The QEG feedback of EOM.m is stiff (its gain works out about 57 times the pole-placed one, see
+# taem_guidance.laws): RK4 on 500 ft steps goes unstable for lambda_CL <= -0.02 1/s. 25 ft steps
+# put the QEG ranges within ~10 ft of the step-converged values for lambda_CL in [-0.06, -0.01]
+# and in open loop (test_laws.py).
+QEG_MAX_STEP_FT = 25.0
 
 
 class ControlLaw(IntEnum):
     """Laws the predictor can fly; batch and shared parameters as each law's function documents."""
 
     PROFILE = 0
+    # A QEG law's value is its QegMode's, so the law id is the mode.
+    CVQEG = int(QegMode.CVQEG)
+    CDPQEG = int(QegMode.CDPQEG)
 
 
 @njit(cache=True)
@@ -40,10 +49,25 @@ def profile_law(energy_ft, velocity_fps, flight_path_angle_rad, altitude_ft, mac
     return alpha_star_deg(mach) + deviation_at(energy_ft, node_energies_ft, deviations_deg)
 
 
+def qeg_shared_params(lambda_cl_per_s: float, feedback: bool) -> np.ndarray:
+    """``shared_params`` of the QEG laws: [lambda_CL (1/s), 1 for feedback or 0 for K_gamma = 0]."""
+    return np.array([float(lambda_cl_per_s), 1.0 if feedback else 0.0])
+
+
+@njit(cache=True)
+def qeg_law(mode, velocity_fps, flight_path_angle_rad, altitude_ft, shared_params):
+    """The QEG control system of ``mode`` (a QegMode value, as a plain int) with ``shared_params`` from
+    ``qeg_shared_params``; no batch parameters (see ``taem_guidance.laws.qeg_alpha_command_deg``)."""
+    return qeg_alpha_command_kernel(mode, velocity_fps, flight_path_angle_rad, altitude_ft, shared_params[0],
+                                    shared_params[1] != 0.0)
+
+
 @njit(cache=True)
 def alpha_command_deg(law, energy_ft, velocity_fps, flight_path_angle_rad, altitude_ft, mach, batch_params,
                       shared_params):
     """Angle of attack (deg) that ``law`` (a ControlLaw value) commands for a batch of states."""
+    if law == ControlLaw.CVQEG or law == ControlLaw.CDPQEG:
+        return qeg_law(law, velocity_fps, flight_path_angle_rad, altitude_ft, shared_params)
     return profile_law(energy_ft, velocity_fps, flight_path_angle_rad, altitude_ft, mach, batch_params, shared_params)
 
 

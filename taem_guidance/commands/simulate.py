@@ -1,31 +1,53 @@
-"""``taem simulate``: fly a control law offline from a flight case to the A&L-interface energy."""
+"""``taem simulate``: fly a control law offline from a flight case to the A&L-interface energy.
+
+cvqeg and cdpqeg start at their own quasi-equilibrium flight-path angle at (V0, h0), as RangeSim.m
+does, unless --gamma0-deg is given; the other controllers start at -7.56 deg (Table 3.1) unless
+it is given.
+"""
 
 import argparse
+import dataclasses
 import json
+import math
 
 import numpy as np
 
 from taem_guidance.commands import UsageError
 from taem_guidance.commands.case_args import add_case_arguments, case_from_args
-from taem_guidance.predict import ControlLaw, integrate, Trajectory
+from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, solve_qeg
+from taem_guidance.predict import QEG_MAX_STEP_FT, ControlLaw, integrate, qeg_shared_params, Trajectory
 from taem_sim.case import FlightCase
-from taem_sim.constants import RAD_TO_DEG
+from taem_sim.constants import NOMINAL_FLIGHT_PATH_ANGLE_DEG, RAD_TO_DEG
 from taem_sim.dynamics import flight_condition
 
-CONTROLLERS = ("max-ld",)
+CONTROLLERS = ("max-ld", "cvqeg", "cdpqeg")
+_QEG_LAWS = {"cvqeg": ControlLaw.CVQEG, "cdpqeg": ControlLaw.CDPQEG}
 
 
 def add_parser(subparsers) -> None:
     parser = subparsers.add_parser("simulate", help="fly a control law offline (energy-height integration)",
                                    description=__doc__)
     add_case_arguments(parser)
+    # No default: each controller picks its own initial flight-path angle (see the module docstring).
+    parser.set_defaults(gamma0_deg=None)
     parser.add_argument("--controller", choices=CONTROLLERS, default="max-ld", help="control law to fly")
+    qeg = parser.add_argument_group("quasi-equilibrium glide (cvqeg, cdpqeg; thesis Sec. 4.4)")
+    qeg.add_argument("--lambda-cl", type=float, default=None, metavar="PER_S",
+                     help=f"closed-loop eigenvalue the flight-path-angle gain is placed for, 1/s, negative "
+                          f"(default {DEFAULT_LAMBDA_CL_PER_S:g})")
+    qeg.add_argument("--open-loop", action="store_true",
+                     help="fly the QEG reference angle of attack alone (K_gamma = 0, thesis Figs. 4.9-4.16)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     parser.set_defaults(func=run)
 
 
-def fly(case: FlightCase, controller: str) -> Trajectory:
-    """The trajectory of ``controller`` from ``case``."""
+def fly(case: FlightCase, controller: str, lambda_cl_per_s: float = DEFAULT_LAMBDA_CL_PER_S,
+        feedback: bool = True) -> Trajectory:
+    """The trajectory of ``controller`` from ``case``; ``lambda_cl_per_s`` and ``feedback`` set the QEG laws."""
+    if controller in _QEG_LAWS:
+        state = np.array([[case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0]])
+        return integrate(_QEG_LAWS[controller], case.initial_energy_ft, case.final_energy_ft, state, np.zeros((1, 0)),
+                         qeg_shared_params(lambda_cl_per_s, feedback), max_step_ft=QEG_MAX_STEP_FT)
     if controller == "max-ld":
         nodes = np.array([case.final_energy_ft, case.initial_energy_ft])
         state = np.array([[case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0]])
@@ -69,6 +91,42 @@ def check_flight(case: FlightCase, trajectory: Trajectory) -> None:
         f"(a start high and slow, or a zoom climb)")
 
 
+def case_for(args: argparse.Namespace) -> FlightCase:
+    """The flight case of the flags, with the controller's own initial flight-path angle if none is given."""
+    if args.gamma0_deg is not None:
+        return case_from_args(args)
+    case = case_from_args(argparse.Namespace(**{**vars(args), "gamma0_deg": NOMINAL_FLIGHT_PATH_ANGLE_DEG}))
+    if args.controller not in _QEG_LAWS:
+        return case
+    mode = QegMode(int(_QEG_LAWS[args.controller]))
+    gamma_rad = float(solve_qeg(mode, case.velocity_fps, case.altitude_ft).flight_path_angle_rad)
+    if not math.isfinite(gamma_rad):
+        raise UsageError(f"the {mode.name} conditions have no solution at V0 = {case.velocity_fps:g} ft/s, "
+                         f"h0 = {case.altitude_ft:g} ft, so there is no QEG initial flight-path angle: "
+                         f"give --gamma0-deg")
+    try:
+        return dataclasses.replace(case, flight_path_angle_deg=gamma_rad * RAD_TO_DEG)
+    except ValueError as error:
+        raise UsageError(f"{mode.name} initial flight-path angle: {error}; give --gamma0-deg") from None
+
+
+def qeg_settings(args: argparse.Namespace) -> tuple[float, bool]:
+    """(lambda_CL 1/s, feedback) of the QEG flags, checked against the controller."""
+    if args.controller not in _QEG_LAWS:
+        if args.lambda_cl is not None or args.open_loop:
+            raise UsageError(f"--lambda-cl and --open-loop apply to {' and '.join(_QEG_LAWS)} only, "
+                             f"not to {args.controller}")
+        return DEFAULT_LAMBDA_CL_PER_S, True
+    if args.lambda_cl is None:
+        return DEFAULT_LAMBDA_CL_PER_S, not args.open_loop
+    if args.open_loop:
+        raise UsageError("--lambda-cl places the feedback gain and --open-loop removes it (K_gamma = 0): give one")
+    if not (math.isfinite(args.lambda_cl) and args.lambda_cl < 0.0):
+        raise UsageError(f"--lambda-cl must be a negative number of 1/s (a stable closed-loop pole), got "
+                         f"{args.lambda_cl:g}; for K_gamma = 0 use --open-loop")
+    return args.lambda_cl, True
+
+
 def summary(case: FlightCase, controller: str, trajectory: Trajectory) -> dict:
     final = trajectory.final()
     return {
@@ -84,8 +142,9 @@ def summary(case: FlightCase, controller: str, trajectory: Trajectory) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    case = case_from_args(args)
-    trajectory = fly(case, args.controller)
+    lambda_cl_per_s, feedback = qeg_settings(args)
+    case = case_for(args)
+    trajectory = fly(case, args.controller, lambda_cl_per_s, feedback)
     check_flight(case, trajectory)
     result = summary(case, args.controller, trajectory)
     if args.json:
@@ -95,6 +154,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"controller        {result['controller']}")
     print(f"range             {result['range_ft']:12.1f} ft")
     print(f"flight time       {result['time_s']:12.1f} s")
+    print(f"initial gamma     {result['initial']['flight_path_angle_deg']:12.2f} deg")
     print(f"final velocity    {final['velocity_fps']:12.1f} ft/s")
     print(f"final altitude    {final['altitude_ft']:12.1f} ft")
     print(f"final gamma       {final['flight_path_angle_deg']:12.2f} deg")
