@@ -1,0 +1,495 @@
+"""The receding-horizon maximum-range optimizer (thesis Sec. 3.1; App. B.1 RangeOpt.m, B.3, B.6).
+
+From any state (V, gamma, R, t) at energy height e_0, find the angle-of-attack deviations
+dalpha_i (deg) at N nodes evenly spaced in energy from the A&L-interface energy e_f to e_0
+(``profile.node_energies_ft``) that maximize the predicted range at e_f, flying
+alpha(e) = alpha*(Mach) + dalpha(e) through ``predict.predict_profile``. SLSQP
+(``scipy.optimize.minimize``) solves the nonlinear program; the thesis used fmincon.
+
+Side constraints. RangeOpt.m bounds node i by ``-6 - AeroX34AlphaStar(e_pts(i))`` and
+``21 - AeroX34AlphaStar(e_pts(i))``, passing the node's *energy* (~1e4-1e5 ft) as the Mach number;
+alpha* clamps to its Mach-2.5 value and every node gets the same box [-17.26, 9.74] deg. That is
+not the stated intent (Eq. 3.5, MODEL.md): -6 <= alpha*(Mach at the node) + dalpha_i <= 21 deg.
+The Mach number at a node is only known once the trajectory is flown, so here the intent is
+met in two parts:
+
+* a box on each dalpha_i that every feasible point satisfies whatever the Mach number:
+  [-6 - max alpha*, 21 - min alpha*] = [-17.26, 17.55] deg over the Mach range of the model
+  (``DEVIATION_BOUNDS_DEG``); it keeps SLSQP's steps inside the region where the model is
+  meaningful without cutting off any profile Eq. 3.5 allows;
+* a nonlinear inequality constraint on the flown alpha at each node along the predicted
+  trajectory, alpha*(M(e_i)) + dalpha_i in [-6, 21] deg, whose Jacobian comes from the same
+  finite-difference batch as the objective's.
+
+As in the thesis, alpha between nodes is not constrained (it rarely leaves the range, and the
+polynomial model extrapolates smoothly); the optimum of the nominal case uses neither limit.
+
+Gradients. The predictor integrates on a fixed energy grid aligned with the nodes, so the final
+range is smooth to about 1e-9 relative and forward differences with a 1e-6 deg step give
+gradients to ~1e-6 relative. The nominal profile and its N perturbations are integrated as ONE
+batch of N + 1 trajectories; the fixed cost of an integration dominates that of a batch member
+(18 trajectories cost about 1.5 times one), so every new point SLSQP asks about is evaluated with
+its whole batch, and the objective, the constraints and all their Jacobians at that point are
+read from it.
+
+Scaling. The range enters SLSQP in thousands of feet: the first quasi-Newton step (identity
+Hessian) is then the gradient in kft/deg, a few degrees, the size of the optimal deviations, and
+SLSQP's tolerance of 1e-6 means the range changes by less than 1e-3 ft at convergence. With the
+thesis's -R/1e5 the first steps are 100 times too short and SLSQP needs about twice the
+iterations.
+
+Terminal constraints (Eqs. 3.2-3.4, nonlcon.m) are equality constraints on the predicted final
+state; path limits are inequality constraints at every point of the predicted trajectory on the
+dynamic pressure (``dynamics.flight_condition``) and the load factor n = L/W
+(``dynamics.aerodynamic_forces``).
+
+The guidance node runs the solve in a worker thread: a set ``cancel`` event or the passing of
+the time limit stops it at the next trajectory evaluation with status TIME_LIMIT, and a failure
+of the solve (a non-finite prediction, an SLSQP failure) returns status FAILED with the reason.
+Only CONVERGED results are plans to fly.
+"""
+
+import math
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import IntEnum
+
+import numpy as np
+from scipy.optimize import minimize
+
+from taem_guidance.predict import DEFAULT_MAX_STEP_FT, Trajectory, energy_grid_ft, predict_profile
+from taem_guidance.profile import node_energies_ft, resample
+from taem_sim.aero import MACH_NODES, alpha_star_deg
+from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, GRAVITY_FPS2, RAD_TO_DEG, WEIGHT_LBF
+from taem_sim.dynamics import aerodynamic_forces, altitude_from_energy_ft, energy_height_ft, flight_condition
+
+# alpha* is piecewise linear in the clamped Mach number, so its extremes sit at the Mach nodes.
+_ALPHA_STAR_AT_NODES_DEG = alpha_star_deg(MACH_NODES)
+DEVIATION_BOUNDS_DEG = (ALPHA_MIN_DEG - float(_ALPHA_STAR_AT_NODES_DEG.max()),
+                        ALPHA_MAX_DEG - float(_ALPHA_STAR_AT_NODES_DEG.min()))
+
+# Range in kft in the objective (see the module docstring); SLSQP's tolerance then means 1e-3 ft.
+RANGE_SCALE_FT = 1000.0
+SLSQP_TOLERANCE = 1e-6
+# Forward-difference step: truncation and round-off errors are both ~1e-6 of the gradient here.
+FINITE_DIFFERENCE_STEP_DEG = 1e-6
+
+# Constraint units, chosen so that one unit costs about as much range as one degree of a node
+# moves it; SLSQP's tolerance on constraint violation is SLSQP_TOLERANCE in these units.
+ALTITUDE_SCALE_FT = 1000.0
+VELOCITY_SCALE_FPS = 10.0
+FLIGHT_PATH_ANGLE_SCALE_DEG = 1.0
+DYNAMIC_PRESSURE_SCALE_PSF = 10.0
+LOAD_FACTOR_SCALE = 0.1
+
+# Both final altitude and final velocity may be given only if they agree with the final energy
+# height to this much (they are then one constraint, h_f = e_f - V_f^2 / 2g).
+TERMINAL_ENERGY_TOLERANCE_FT = 1.0
+
+
+class OptimizationStatus(IntEnum):
+    """Outcome of a solve; the values are GuidancePlan.STATUS_*."""
+
+    CONVERGED = 0
+    ITERATION_LIMIT = 1
+    TIME_LIMIT = 2
+    FAILED = 3
+
+
+def _require_finite(name: str, value: float | None) -> None:
+    if value is not None and not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+
+
+@dataclass(frozen=True)
+class TerminalConstraints:
+    """Final-state equality constraints at the A&L-interface energy (thesis Eqs. 3.2-3.4); None = free."""
+
+    altitude_ft: float | None = None
+    velocity_fps: float | None = None
+    flight_path_angle_deg: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("altitude_ft", "velocity_fps", "flight_path_angle_deg"):
+            _require_finite(f"terminal {name}", getattr(self, name))
+        if self.altitude_ft is not None and self.altitude_ft < 0.0:
+            raise ValueError(f"terminal altitude_ft must be >= 0 ft (the ground), got {self.altitude_ft:g}")
+        if self.velocity_fps is not None and self.velocity_fps <= 0.0:
+            raise ValueError(f"terminal velocity_fps must be > 0 ft/s, got {self.velocity_fps:g}")
+        if self.flight_path_angle_deg is not None and not -90.0 < self.flight_path_angle_deg < 90.0:
+            raise ValueError("terminal flight_path_angle_deg must be strictly between -90 and 90 deg, "
+                             f"got {self.flight_path_angle_deg:g}")
+
+    def check_against(self, final_energy_ft: float) -> None:
+        """Raise ValueError if the targets cannot lie on the final energy height e_f = h + V^2 / 2g."""
+        if self.altitude_ft is not None and self.altitude_ft >= final_energy_ft:
+            raise ValueError(f"terminal altitude {self.altitude_ft:g} ft must be below the final energy height "
+                             f"{final_energy_ft:.1f} ft (h = e_f - V^2/2g with V > 0)")
+        if self.velocity_fps is not None:
+            kinetic_ft = self.velocity_fps ** 2 / (2.0 * GRAVITY_FPS2)
+            if kinetic_ft > final_energy_ft:
+                raise ValueError(f"terminal velocity {self.velocity_fps:g} ft/s needs more than the final energy "
+                                 f"height {final_energy_ft:.1f} ft (V <= sqrt(2 g e_f) = "
+                                 f"{math.sqrt(2.0 * GRAVITY_FPS2 * final_energy_ft):.1f} ft/s)")
+        if self.altitude_ft is not None and self.velocity_fps is not None:
+            energy_ft = float(energy_height_ft(self.velocity_fps, self.altitude_ft))
+            if abs(energy_ft - final_energy_ft) > TERMINAL_ENERGY_TOLERANCE_FT:
+                raise ValueError(
+                    f"terminal altitude {self.altitude_ft:g} ft and velocity {self.velocity_fps:g} ft/s have energy "
+                    f"height {energy_ft:.1f} ft, not the final {final_energy_ft:.1f} ft: give one of them, or both "
+                    f"consistent within {TERMINAL_ENERGY_TOLERANCE_FT:g} ft")
+
+
+@dataclass(frozen=True)
+class PathLimits:
+    """Inequality limits along the whole predicted trajectory; None = unlimited."""
+
+    max_dynamic_pressure_psf: float | None = None
+    max_load_factor: float | None = None
+
+    def __post_init__(self) -> None:
+        _require_finite("max_dynamic_pressure_psf", self.max_dynamic_pressure_psf)
+        _require_finite("max_load_factor", self.max_load_factor)
+        if self.max_dynamic_pressure_psf is not None and self.max_dynamic_pressure_psf <= 0.0:
+            raise ValueError(f"max_dynamic_pressure_psf must be > 0 psf, got {self.max_dynamic_pressure_psf:g}")
+        if self.max_load_factor is not None and self.max_load_factor < 1.0:
+            raise ValueError("max_load_factor must be >= 1 (a glider needs about 1 g of lift to pull out), "
+                             f"got {self.max_load_factor:g}")
+
+
+@dataclass(frozen=True)
+class OptimizerOptions:
+    """Settings of one solve: node count, SLSQP iteration and wall-time limits, predictor step, constraints."""
+
+    node_count: int = 17
+    max_iterations: int = 200
+    time_limit_s: float = 30.0
+    max_step_ft: float = DEFAULT_MAX_STEP_FT
+    terminal: TerminalConstraints | None = None
+    path: PathLimits | None = None
+
+    def __post_init__(self) -> None:
+        if isinstance(self.node_count, bool) or not isinstance(self.node_count, (int, np.integer)) \
+                or self.node_count < 1:
+            raise ValueError(f"node_count must be an integer >= 1, got {self.node_count!r}")
+        if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, (int, np.integer)) \
+                or self.max_iterations < 1:
+            raise ValueError(f"max_iterations must be an integer >= 1, got {self.max_iterations!r}")
+        _require_finite("time_limit_s", self.time_limit_s)
+        if self.time_limit_s <= 0.0:
+            raise ValueError(f"time_limit_s must be > 0 s, got {self.time_limit_s:g}")
+        _require_finite("max_step_ft", self.max_step_ft)
+        if self.max_step_ft <= 0.0:
+            raise ValueError(f"max_step_ft must be > 0 ft, got {self.max_step_ft:g}")
+        if self.terminal is not None and not isinstance(self.terminal, TerminalConstraints):
+            raise ValueError(f"terminal must be a TerminalConstraints or None, got {type(self.terminal).__name__}")
+        if self.path is not None and not isinstance(self.path, PathLimits):
+            raise ValueError(f"path must be a PathLimits or None, got {type(self.path).__name__}")
+
+
+@dataclass(frozen=True)
+class OptimizationResult:
+    """A solve's outcome and the plan it found; only a CONVERGED plan is to be flown.
+
+    The predicted quantities are those of flying the returned plan (``predict_profile``) from the
+    initial state: range and time include the initial range and time.
+    """
+
+    status: OptimizationStatus
+    message: str
+    node_energies_ft: np.ndarray
+    deviations_deg: np.ndarray
+    range_ft: float
+    final_velocity_fps: float
+    final_altitude_ft: float
+    final_flight_path_angle_rad: float
+    flight_time_s: float
+    iterations: int
+    evaluations: int
+    solve_time_s: float
+
+    @property
+    def converged(self) -> bool:
+        return self.status == OptimizationStatus.CONVERGED
+
+
+class _Stop(Exception):
+    """Ends the solve from inside SLSQP's callbacks with a status and a reason."""
+
+    def __init__(self, status: OptimizationStatus, message: str) -> None:
+        super().__init__(message)
+        self.status = status
+
+
+# A constraint family maps a batch trajectory and its (B, N) deviations to values of shape (m, B),
+# feasible when zero (equality) or non-negative (inequality).
+_ConstraintFunction = Callable[[Trajectory, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class _Sample:
+    """One batch: the nominal trajectory (column 0) and its forward-difference perturbations.
+
+    An invalid sample (a trajectory outside the model's envelope) has no derivatives.
+    """
+
+    trajectory: Trajectory
+    valid: bool
+    objective: float
+    objective_gradient: np.ndarray | None
+    constraint_values: tuple[np.ndarray, ...]
+    constraint_jacobians: tuple[np.ndarray, ...] | None
+
+
+# What SLSQP is told about a trial point whose trajectory leaves the envelope: an infinite
+# objective (with finite constraint values, so the L1 merit function is infinite whatever the
+# penalty weights), on which its line search backtracks -- the step shrinks 10x per trial --
+# instead of being steered by a meaningless prediction.
+_INVALID_OBJECTIVE = math.inf
+
+
+def _inside_envelope(trajectory: Trajectory) -> bool:
+    """Whether every trajectory of the batch stays where energy-height prediction means something.
+
+    V -> 0 is the singularity of the formulation (de/dt = -D V / m g), and from states of almost
+    no drag one fixed energy step jumps to loops and reversals (|gamma| of thousands of degrees)
+    instead of failing; a glide to the A&L interface has neither.
+    """
+    return bool(np.all(trajectory.velocity_fps > 0.0)
+                and np.all(np.abs(trajectory.flight_path_angle_rad) < 0.5 * math.pi)
+                and np.all(np.isfinite(trajectory.range_ft[-1])) and np.all(np.isfinite(trajectory.time_s[-1])))
+
+
+class _RangeProblem:
+    """The nonlinear program of one solve, every quantity at a point read from one cached batch."""
+
+    def __init__(self, energy_height_ft: float, state: np.ndarray, final_energy_ft: float, nodes_ft: np.ndarray,
+                 options: OptimizerOptions, cancel: threading.Event | None, deadline_s: float) -> None:
+        self.energy_height_ft = energy_height_ft
+        self.state = state
+        self.final_energy_ft = final_energy_ft
+        self.nodes_ft = nodes_ft
+        self.max_step_ft = options.max_step_ft
+        self.cancel = cancel
+        self.deadline_s = deadline_s
+        self.trajectories = 0
+        self._last: tuple[bytes, _Sample] | None = None
+        # The points SLSQP asked for derivatives at: its iterates (x, sample), the last one and a count.
+        self.iterate: tuple[np.ndarray, _Sample] | None = None
+        self.iterates = 0
+        self.grid_ft = energy_grid_ft(energy_height_ft, final_energy_ft, nodes_ft, options.max_step_ft)
+        # The grid contains every node energy (predict.energy_grid_ft).
+        self.node_index = np.array([int(np.argmin(np.abs(self.grid_ft - e))) for e in nodes_ft])
+        self.equalities: list[_ConstraintFunction] = []
+        self.inequalities: list[_ConstraintFunction] = [self._node_alpha_margins]
+        terminal = options.terminal
+        if terminal is not None:
+            if terminal.altitude_ft is not None:
+                self.equalities.append(self._final_altitude_error(terminal.altitude_ft))
+            elif terminal.velocity_fps is not None:
+                self.equalities.append(self._final_velocity_error(terminal.velocity_fps))
+            if terminal.flight_path_angle_deg is not None:
+                self.equalities.append(self._final_flight_path_angle_error(terminal.flight_path_angle_deg))
+        path = options.path
+        if path is not None:
+            if path.max_dynamic_pressure_psf is not None:
+                self.inequalities.append(self._dynamic_pressure_margins(path.max_dynamic_pressure_psf))
+            if path.max_load_factor is not None:
+                self.inequalities.append(self._load_factor_margins(path.max_load_factor))
+
+    # -- constraint families -------------------------------------------------------------------
+
+    def _node_alpha_margins(self, trajectory: Trajectory, deviations: np.ndarray) -> np.ndarray:
+        """Eq. 3.5 at the nodes along the trajectory: alpha - (-6) >= 0 and 21 - alpha >= 0 (deg)."""
+        velocity = trajectory.velocity_fps[self.node_index]
+        altitude = altitude_from_energy_ft(trajectory.energy_height_ft[self.node_index, None], velocity)
+        mach = flight_condition(velocity.ravel(), altitude.ravel())[0].reshape(velocity.shape)
+        alpha = alpha_star_deg(mach.ravel()).reshape(velocity.shape) + deviations.T
+        return np.vstack([alpha - ALPHA_MIN_DEG, ALPHA_MAX_DEG - alpha])
+
+    @staticmethod
+    def _final_altitude_error(target_ft: float) -> _ConstraintFunction:
+        return lambda trajectory, _: (trajectory.altitude_ft[-1:] - target_ft) / ALTITUDE_SCALE_FT
+
+    @staticmethod
+    def _final_velocity_error(target_fps: float) -> _ConstraintFunction:
+        return lambda trajectory, _: (trajectory.velocity_fps[-1:] - target_fps) / VELOCITY_SCALE_FPS
+
+    @staticmethod
+    def _final_flight_path_angle_error(target_deg: float) -> _ConstraintFunction:
+        return lambda trajectory, _: (trajectory.flight_path_angle_rad[-1:] * RAD_TO_DEG - target_deg) \
+            / FLIGHT_PATH_ANGLE_SCALE_DEG
+
+    @staticmethod
+    def _dynamic_pressure_margins(limit_psf: float) -> _ConstraintFunction:
+        def margins(trajectory: Trajectory, _: np.ndarray) -> np.ndarray:
+            # The initial point is given, not decided: it is left out (see optimize_range).
+            velocity = trajectory.velocity_fps[1:]
+            altitude = trajectory.altitude_ft[1:]
+            qbar = flight_condition(velocity.ravel(), altitude.ravel())[1].reshape(velocity.shape)
+            return (limit_psf - qbar) / DYNAMIC_PRESSURE_SCALE_PSF
+        return margins
+
+    def _load_factor_margins(self, limit: float) -> _ConstraintFunction:
+        # Deviation at every grid point = weights @ node deviations (linear between nodes, ends held).
+        weights = np.column_stack([np.interp(self.grid_ft, self.nodes_ft, unit) for unit in np.eye(self.nodes_ft.size)])
+
+        def margins(trajectory: Trajectory, deviations: np.ndarray) -> np.ndarray:
+            velocity = trajectory.velocity_fps.ravel()
+            altitude = trajectory.altitude_ft.ravel()
+            mach = flight_condition(velocity, altitude)[0]
+            alpha = alpha_star_deg(mach) + (weights @ deviations.T).ravel()
+            lift = aerodynamic_forces(velocity, altitude, alpha)[0]
+            return (limit - lift.reshape(trajectory.velocity_fps.shape) / WEIGHT_LBF) / LOAD_FACTOR_SCALE
+        return margins
+
+    # -- evaluation ----------------------------------------------------------------------------
+
+    def sample(self, x: np.ndarray, interruptible: bool = True) -> _Sample:
+        """The batch at ``x`` (cached for the last point, which SLSQP asks about several times)."""
+        key = x.tobytes()
+        if self._last is not None and self._last[0] == key:
+            return self._last[1]
+        if interruptible:
+            if self.cancel is not None and self.cancel.is_set():
+                raise _Stop(OptimizationStatus.TIME_LIMIT, "cancelled")
+            if time.perf_counter() > self.deadline_s:
+                raise _Stop(OptimizationStatus.TIME_LIMIT, "time limit reached")
+        count = x.size
+        deviations = np.tile(x, (count + 1, 1))
+        deviations[1:] += FINITE_DIFFERENCE_STEP_DEG * np.eye(count)
+        trajectory = predict_profile(self.energy_height_ft, self.final_energy_ft, self.state, self.nodes_ft,
+                                     deviations, self.max_step_ft)
+        self.trajectories += count + 1
+        functions = self.equalities + self.inequalities
+        if not _inside_envelope(trajectory):
+            zeros = tuple(np.zeros(function(trajectory, deviations).shape[0]) for function in functions)
+            result = _Sample(trajectory, False, _INVALID_OBJECTIVE, None, zeros, None)
+        else:
+            def split(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                return values[:, 0], (values[:, 1:] - values[:, :1]) / FINITE_DIFFERENCE_STEP_DEG
+
+            objective, gradient = split(-trajectory.range_ft[-1:] / RANGE_SCALE_FT)
+            constraints = [split(function(trajectory, deviations)) for function in functions]
+            result = _Sample(trajectory, True, float(objective[0]), gradient[0], tuple(c[0] for c in constraints),
+                             tuple(c[1] for c in constraints))
+        self._last = (key, result)
+        return result
+
+    def accept(self, x: np.ndarray, interruptible: bool = True) -> _Sample:
+        """The batch at an iterate ``x`` (SLSQP wants derivatives there), which must be inside the envelope."""
+        sample = self.sample(x, interruptible)
+        if not sample.valid:
+            raise _Stop(OptimizationStatus.FAILED, "the predicted trajectory leaves the model's envelope (velocity "
+                                                   "not positive, |flight-path angle| >= 90 deg, or not finite)")
+        if self.iterate is None or not np.array_equal(self.iterate[0], x):
+            self.iterate = (x.copy(), sample)
+            self.iterates += 1
+        return sample
+
+    def scipy_constraints(self) -> list[dict]:
+        """The constraints in scipy's dict form, each reading its value and Jacobian from the batch."""
+        offset = len(self.equalities)
+        entries = [("eq", i) for i in range(offset)] + [("ineq", offset + i) for i in range(len(self.inequalities))]
+        return [{"type": kind,
+                 "fun": lambda x, i=i: self.sample(x).constraint_values[i],
+                 "jac": lambda x, i=i: self.accept(x).constraint_jacobians[i]}
+                for kind, i in entries]
+
+
+def _result(status: OptimizationStatus, message: str, problem: _RangeProblem, sample: _Sample, x: np.ndarray,
+            iterations: int, started_s: float) -> OptimizationResult:
+    final = sample.trajectory.final(0)
+    return OptimizationResult(status, message, problem.nodes_ft.copy(), x.copy(), final["range_ft"],
+                              final["velocity_fps"], final["altitude_ft"], final["flight_path_angle_rad"],
+                              final["time_s"], iterations, problem.trajectories, time.perf_counter() - started_s)
+
+
+def _check_arguments(energy_height_ft: float, state: np.ndarray, final_energy_ft: float,
+                     options: OptimizerOptions) -> None:
+    if not (math.isfinite(energy_height_ft) and math.isfinite(final_energy_ft)):
+        raise ValueError(f"energy heights must be finite, got e0 = {energy_height_ft!r}, ef = {final_energy_ft!r}")
+    if energy_height_ft <= final_energy_ft:
+        raise ValueError(f"the energy height {energy_height_ft:.1f} ft must be above the final energy height "
+                         f"{final_energy_ft:.1f} ft: an unpowered glider only loses energy")
+    if state.shape != (4,) or not np.all(np.isfinite(state)):
+        raise ValueError(f"state must be 4 finite numbers (V ft/s, gamma rad, range ft, time s), got {state!r}")
+    if state[0] <= 0.0 or abs(state[1]) >= 0.5 * math.pi:
+        raise ValueError(f"state needs V > 0 and |gamma| < 90 deg, got V = {state[0]:g} ft/s, "
+                         f"gamma = {state[1] * RAD_TO_DEG:g} deg")
+    if options.terminal is not None:
+        options.terminal.check_against(final_energy_ft)
+
+
+def _initial_deviations(nodes_ft: np.ndarray, warm_start: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
+    if warm_start is None:
+        return np.zeros(nodes_ft.size)
+    old_nodes, old_deviations = (np.asarray(a, dtype=float) for a in warm_start)
+    if old_nodes.ndim != 1 or old_nodes.shape != old_deviations.shape or old_nodes.size == 0:
+        raise ValueError("warm_start must be (node_energies_ft, deviations_deg), two 1-D arrays of the same "
+                         f"non-zero length, got shapes {old_nodes.shape} and {old_deviations.shape}")
+    if not (np.all(np.isfinite(old_nodes)) and np.all(np.isfinite(old_deviations))
+            and np.all(np.diff(old_nodes) > 0.0)):
+        raise ValueError("warm_start node energies must be finite and increasing and its deviations finite")
+    return np.clip(resample(old_nodes, old_deviations, nodes_ft), *DEVIATION_BOUNDS_DEG)
+
+
+# SLSQP's exit modes that are not failures (scipy.optimize._slsqp_py).
+_SLSQP_STATUS = {0: OptimizationStatus.CONVERGED, 9: OptimizationStatus.ITERATION_LIMIT}
+
+
+def optimize_range(energy_height_ft: float, state: np.ndarray, final_energy_ft: float,
+                   options: OptimizerOptions = OptimizerOptions(),
+                   warm_start: tuple[np.ndarray, np.ndarray] | None = None,
+                   cancel: threading.Event | None = None) -> OptimizationResult:
+    """Maximize the range at ``final_energy_ft`` from ``state`` = (V ft/s, gamma rad, range ft, time s).
+
+    ``warm_start`` is a previous plan (node_energies_ft, deviations_deg), resampled onto the new
+    nodes; without it the solve starts from max L/D (zero deviations). A set ``cancel`` or the
+    time limit ends the solve with TIME_LIMIT at the next evaluation. Invalid arguments
+    (e.g. terminal targets that do not lie on the final energy height) raise ValueError; anything
+    going wrong during the solve gives status FAILED with the reason, never an exception.
+    """
+    started_s = time.perf_counter()
+    state = np.asarray(state, dtype=float)
+    energy_height_ft = float(energy_height_ft)
+    final_energy_ft = float(final_energy_ft)
+    _check_arguments(energy_height_ft, state, final_energy_ft, options)
+    nodes_ft = node_energies_ft(energy_height_ft, final_energy_ft, options.node_count)
+    x0 = _initial_deviations(nodes_ft, warm_start)
+    problem = _RangeProblem(energy_height_ft, state, final_energy_ft, nodes_ft, options, cancel,
+                            started_s + options.time_limit_s)
+    try:
+        if options.path is not None and options.path.max_dynamic_pressure_psf is not None:
+            initial_qbar = float(flight_condition(state[0], altitude_from_energy_ft(energy_height_ft, state[0]))[1])
+            if initial_qbar > options.path.max_dynamic_pressure_psf:
+                raise _Stop(OptimizationStatus.FAILED,
+                            f"the initial dynamic pressure {initial_qbar:.1f} psf already exceeds the limit "
+                            f"{options.path.max_dynamic_pressure_psf:g} psf")
+        problem.accept(x0)
+        solution = minimize(lambda x: problem.sample(x).objective, x0,
+                            jac=lambda x: problem.accept(x).objective_gradient, method="SLSQP",
+                            bounds=[DEVIATION_BOUNDS_DEG] * nodes_ft.size, constraints=problem.scipy_constraints(),
+                            options={"maxiter": options.max_iterations, "ftol": SLSQP_TOLERANCE})
+        x = np.asarray(solution.x, dtype=float)
+        status = _SLSQP_STATUS.get(int(solution.status), OptimizationStatus.FAILED)
+        return _result(status, f"SLSQP: {solution.message}", problem, problem.accept(x, interruptible=False), x,
+                       int(solution.nit), started_s)
+    except _Stop as stop:
+        status, message = stop.status, str(stop)
+    except Exception as error:  # noqa: BLE001 -- the worker must get a status, not a traceback
+        status, message = OptimizationStatus.FAILED, f"{type(error).__name__}: {error}"
+    if problem.iterate is None:
+        return _failure(status, message, nodes_ft, x0, problem, started_s)
+    # A stopped solve reports its last iterate (the initial profile at least), flagged as not converged.
+    x, sample = problem.iterate
+    return _result(status, message, problem, sample, x, problem.iterates - 1, started_s)
+
+
+def _failure(status: OptimizationStatus, message: str, nodes_ft: np.ndarray, x0: np.ndarray,
+             problem: _RangeProblem, started_s: float) -> OptimizationResult:
+    """A result with no plan worth flying: the starting profile and NaN predictions."""
+    return OptimizationResult(status, message, nodes_ft.copy(), x0.copy(), math.nan, math.nan, math.nan, math.nan,
+                              math.nan, 0, problem.trajectories, time.perf_counter() - started_s)

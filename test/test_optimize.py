@@ -1,0 +1,253 @@
+"""taem_guidance.optimize: the thesis's optimum ranges (Sec. 3.2), warm starts from later states,
+stopping on cancel and time limit, the side, terminal and path constraints, and option validation.
+
+Ranges are compared with max L/D flown by the same predictor (zero deviations), so the
+improvements are those of the thesis's Figs. 3.3-3.4 on this model.
+"""
+
+import threading
+
+import numpy as np
+import pytest
+
+from taem_guidance.optimize import (
+    DEVIATION_BOUNDS_DEG, OptimizationStatus, OptimizerOptions, PathLimits, TerminalConstraints, optimize_range,
+)
+from taem_guidance.predict import Trajectory, predict_profile
+from taem_sim.aero import alpha_star_deg
+from taem_sim.case import FlightCase
+from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, RAD_TO_DEG, WEIGHT_LBF
+from taem_sim.dynamics import aerodynamic_forces, flight_condition
+
+CASE = FlightCase()
+INITIAL_STATE = np.array([CASE.velocity_fps, CASE.flight_path_angle_rad, 0.0, 0.0])
+E0, EF = CASE.initial_energy_ft, CASE.final_energy_ft
+
+
+def _max_ld_range_ft() -> float:
+    return predict_profile(E0, EF, INITIAL_STATE, np.array([EF, E0]), np.zeros(2)).final()["range_ft"]
+
+
+def _fly(result, initial_energy_ft=E0, state=INITIAL_STATE) -> Trajectory:
+    return predict_profile(initial_energy_ft, EF, state, result.node_energies_ft, result.deviations_deg)
+
+
+def _state_at(trajectory: Trajectory, energy_ft: float) -> tuple[float, np.ndarray]:
+    """(energy, state) at the grid point of ``trajectory`` nearest ``energy_ft`` (grids contain the nodes)."""
+    k = int(np.argmin(np.abs(trajectory.energy_height_ft - energy_ft)))
+    return float(trajectory.energy_height_ft[k]), np.array([
+        trajectory.velocity_fps[k, 0], trajectory.flight_path_angle_rad[k, 0], trajectory.range_ft[k, 0],
+        trajectory.time_s[k, 0]])
+
+
+def _alpha_along(trajectory: Trajectory, result) -> np.ndarray:
+    """Angle of attack (deg) flown at each grid point, from np.interp rather than the predictor's code."""
+    mach = flight_condition(trajectory.velocity_fps[:, 0], trajectory.altitude_ft[:, 0])[0]
+    return alpha_star_deg(mach) + np.interp(trajectory.energy_height_ft, result.node_energies_ft,
+                                            result.deviations_deg)
+
+
+@pytest.fixture(scope="module")
+def optimum_17():
+    return optimize_range(E0, INITIAL_STATE, EF, OptimizerOptions(node_count=17))
+
+
+def test_17_nodes_from_zero_improve_on_max_ld_as_in_the_thesis(optimum_17):
+    # Thesis: +3.10 % (fmincon, ode45); a straight scipy port 524,782.5 ft. At least +3.05 %.
+    assert optimum_17.status == OptimizationStatus.CONVERGED and optimum_17.converged
+    improvement_pct = 100.0 * (optimum_17.range_ft / _max_ld_range_ft() - 1.0)
+    assert improvement_pct >= 3.05
+    # Thesis: 816.9 s of flight for the 17-node optimum; within 2 s.
+    assert optimum_17.flight_time_s == pytest.approx(816.9, abs=2.0)
+
+
+def test_65_nodes_with_inherited_initials_reach_the_thesis_range(optimum_17):
+    # Thesis: 525,093.4 ft with inherited initials; at least 525,000 ft.
+    result = optimize_range(E0, INITIAL_STATE, EF, OptimizerOptions(node_count=65),
+                            warm_start=(optimum_17.node_energies_ft, optimum_17.deviations_deg))
+    assert result.converged
+    assert result.range_ft >= 525_000.0
+    assert result.range_ft > optimum_17.range_ft
+
+
+def test_reported_prediction_is_that_of_the_returned_plan(optimum_17):
+    # The batch's nominal row and a lone integration of the plan agree to round-off (1e-6 ft, s, rad).
+    final = _fly(optimum_17).final()
+    assert optimum_17.range_ft == pytest.approx(final["range_ft"], abs=1e-6)
+    assert optimum_17.flight_time_s == pytest.approx(final["time_s"], abs=1e-6)
+    assert optimum_17.final_velocity_fps == pytest.approx(final["velocity_fps"], abs=1e-6)
+    assert optimum_17.final_altitude_ft == pytest.approx(final["altitude_ft"], abs=1e-6)
+    assert optimum_17.final_flight_path_angle_rad == pytest.approx(final["flight_path_angle_rad"], abs=1e-9)
+    assert optimum_17.evaluations >= 18 * (optimum_17.iterations + 1)
+
+
+@pytest.mark.parametrize("node_index", [15, 8])
+def test_warm_start_from_a_later_state_needs_fewer_iterations(optimum_17, node_index):
+    # Fly the plan to one of its nodes, then re-solve over the remaining energy (17 new nodes).
+    energy_ft, state = _state_at(_fly(optimum_17), optimum_17.node_energies_ft[node_index])
+    cold = optimize_range(energy_ft, state, EF)
+    warm = optimize_range(energy_ft, state, EF, warm_start=(optimum_17.node_energies_ft, optimum_17.deviations_deg))
+    assert cold.converged and warm.converged
+    assert warm.iterations < cold.iterations
+    # Same optimum either way (to 0.5 ft), and the range includes the range already flown.
+    assert warm.range_ft == pytest.approx(cold.range_ft, abs=0.5)
+    assert warm.range_ft > state[2] and warm.flight_time_s > state[3]
+    assert warm.node_energies_ft[0] == EF and warm.node_energies_ft[-1] == energy_ft
+
+
+def test_solve_with_cancel_already_set_stops_without_a_plan():
+    cancel = threading.Event()
+    cancel.set()
+    result = optimize_range(E0, INITIAL_STATE, EF, cancel=cancel)
+    assert result.status == OptimizationStatus.TIME_LIMIT and not result.converged
+    assert np.isnan(result.range_ft)
+    assert result.evaluations == 0
+
+
+def test_tiny_time_limit_stops_with_time_limit():
+    result = optimize_range(E0, INITIAL_STATE, EF, OptimizerOptions(time_limit_s=1e-6))
+    assert result.status == OptimizationStatus.TIME_LIMIT and not result.converged
+    assert "time limit" in result.message
+
+
+def test_cancel_during_a_solve_stops_it_at_the_next_evaluation():
+    cancel = threading.Event()
+    evaluations = []
+
+    def cancel_after_three_batches(*args, **kwargs):
+        evaluations.append(1)
+        if len(evaluations) == 3:
+            cancel.set()
+        return predict_profile(*args, **kwargs)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr("taem_guidance.optimize.predict_profile", cancel_after_three_batches)
+        result = optimize_range(E0, INITIAL_STATE, EF, cancel=cancel)
+    assert result.status == OptimizationStatus.TIME_LIMIT and result.message == "cancelled"
+    assert len(evaluations) == 3 and result.evaluations == 3 * 18
+    # The last accepted iterate is reported with its prediction, flagged as not converged.
+    assert result.range_ft == pytest.approx(_fly(result).final()["range_ft"], abs=1e-6)
+
+
+def test_iteration_limit_is_reported():
+    result = optimize_range(E0, INITIAL_STATE, EF, OptimizerOptions(max_iterations=3))
+    assert result.status == OptimizationStatus.ITERATION_LIMIT and not result.converged
+    assert result.iterations == 3
+
+
+def test_prediction_failure_is_a_failed_status_not_an_exception():
+    # 150 ft/s at ~104,600 ft: almost no dynamic pressure, the energy steps leave the envelope.
+    result = optimize_range(E0, np.array([150.0, 0.0, 0.0, 0.0]), EF)
+    assert result.status == OptimizationStatus.FAILED and not result.converged
+    assert "envelope" in result.message
+
+
+def test_terminal_altitude_constraint_is_met(optimum_17):
+    # The A&L interface: 10,000 ft (hence 539 ft/s on the final energy), met to 0.01 ft.
+    result = optimize_range(E0, INITIAL_STATE, EF, OptimizerOptions(terminal=TerminalConstraints(altitude_ft=10000.0)))
+    assert result.converged
+    final = _fly(result).final()
+    assert final["altitude_ft"] == pytest.approx(10000.0, abs=0.01)
+    assert final["velocity_fps"] == pytest.approx(539.0, abs=0.01)
+    assert result.range_ft < optimum_17.range_ft  # the free optimum ends near 11,700 ft
+
+
+def test_terminal_altitude_and_flight_path_angle_are_met_together():
+    terminal = TerminalConstraints(altitude_ft=10000.0, velocity_fps=539.0, flight_path_angle_deg=-10.0)
+    result = optimize_range(E0, INITIAL_STATE, EF, OptimizerOptions(terminal=terminal))
+    assert result.converged
+    assert result.final_altitude_ft == pytest.approx(10000.0, abs=0.01)
+    assert result.final_flight_path_angle_rad * RAD_TO_DEG == pytest.approx(-10.0, abs=1e-4)
+
+
+def test_load_factor_limit_holds_along_the_trajectory(optimum_17):
+    # The free optimum pulls about 1.59 g; limited to 1.1 g at every grid point (to 1e-6 g).
+    result = optimize_range(E0, INITIAL_STATE, EF, OptimizerOptions(path=PathLimits(max_load_factor=1.1)))
+    assert result.converged
+    trajectory = _fly(result)
+    velocity, altitude = trajectory.velocity_fps[:, 0], trajectory.altitude_ft[:, 0]
+    load_factor = aerodynamic_forces(velocity, altitude, _alpha_along(trajectory, result))[0] / WEIGHT_LBF
+    assert load_factor.max() <= 1.1 + 1e-6
+    assert result.range_ft < optimum_17.range_ft
+
+
+def test_dynamic_pressure_limit_holds_from_a_later_state(optimum_17):
+    # From 86,000 ft of energy (81 psf) the free optimum climbs back to ~146 psf; limit 130 psf.
+    energy_ft, state = _state_at(_fly(optimum_17), 86_000.0)
+    def max_qbar_psf(result) -> float:
+        trajectory = _fly(result, energy_ft, state)
+        return float(flight_condition(trajectory.velocity_fps[:, 0], trajectory.altitude_ft[:, 0])[1].max())
+
+    free = optimize_range(energy_ft, state, EF)
+    assert max_qbar_psf(free) > 140.0
+    result = optimize_range(energy_ft, state, EF, OptimizerOptions(path=PathLimits(max_dynamic_pressure_psf=130.0)))
+    assert result.converged
+    assert max_qbar_psf(result) <= 130.0 + 1e-4
+    assert result.range_ft < free.range_ft
+
+
+def test_dynamic_pressure_limit_below_the_initial_one_fails_with_the_reason():
+    result = optimize_range(E0, INITIAL_STATE, EF, OptimizerOptions(path=PathLimits(max_dynamic_pressure_psf=120.0)))
+    assert result.status == OptimizationStatus.FAILED
+    assert "initial dynamic pressure 154.8 psf" in result.message
+
+
+def test_side_constraint_holds_on_the_flown_alpha_at_the_nodes():
+    # A -60 deg dive: the optimum pulls up at alpha = 21 deg at the first nodes, where alpha* is
+    # ~9.6 deg -- beyond the thesis's box (dalpha <= 9.74 deg) and at the limit of Eq. 3.5.
+    state = np.array([CASE.velocity_fps, -60.0 * DEG_TO_RAD, 0.0, 0.0])
+    result = optimize_range(E0, state, EF)
+    assert result.converged
+    trajectory = _fly(result, E0, state)
+    nodes = [int(np.argmin(np.abs(trajectory.energy_height_ft - e))) for e in result.node_energies_ft]
+    alpha_at_nodes = _alpha_along(trajectory, result)[nodes]
+    assert alpha_at_nodes.min() >= ALPHA_MIN_DEG - 1e-6 and alpha_at_nodes.max() <= ALPHA_MAX_DEG + 1e-6
+    assert alpha_at_nodes[-1] == pytest.approx(ALPHA_MAX_DEG, abs=1e-6)
+    assert result.deviations_deg.max() > 9.74 + 1.0
+
+
+def test_deviation_box_is_implied_by_the_alpha_limits_at_any_mach():
+    mach = np.linspace(0.0, 3.0, 3001)
+    assert DEVIATION_BOUNDS_DEG[0] == pytest.approx(ALPHA_MIN_DEG - alpha_star_deg(mach).max(), abs=1e-12)
+    assert DEVIATION_BOUNDS_DEG[1] == pytest.approx(ALPHA_MAX_DEG - alpha_star_deg(mach).min(), abs=1e-12)
+
+
+def test_one_node_is_a_constant_offset_that_beats_max_ld():
+    result = optimize_range(E0, INITIAL_STATE, EF, OptimizerOptions(node_count=1))
+    assert result.converged and result.node_energies_ft.tolist() == [E0]
+    assert result.range_ft > _max_ld_range_ft()
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda: OptimizerOptions(node_count=0), "node_count must be an integer >= 1"),
+    (lambda: OptimizerOptions(max_iterations=0), "max_iterations must be an integer >= 1"),
+    (lambda: OptimizerOptions(time_limit_s=0.0), "time_limit_s must be > 0"),
+    (lambda: OptimizerOptions(max_step_ft=float("nan")), "max_step_ft must be a finite number"),
+    (lambda: TerminalConstraints(flight_path_angle_deg=95.0), "strictly between -90 and 90 deg"),
+    (lambda: TerminalConstraints(altitude_ft=-1.0), "altitude_ft must be >= 0"),
+    (lambda: TerminalConstraints(velocity_fps=0.0), "velocity_fps must be > 0"),
+    (lambda: PathLimits(max_dynamic_pressure_psf=-5.0), "max_dynamic_pressure_psf must be > 0"),
+    (lambda: PathLimits(max_load_factor=0.8), "max_load_factor must be >= 1"),
+])
+def test_infeasible_options_are_refused_at_construction(make, message):
+    with pytest.raises(ValueError, match=message):
+        make()
+
+
+@pytest.mark.parametrize("terminal, message", [
+    (TerminalConstraints(altitude_ft=20000.0), "must be below the final energy height 14514.8 ft"),
+    (TerminalConstraints(velocity_fps=1000.0), "needs more than the final energy height"),
+    (TerminalConstraints(altitude_ft=10000.0, velocity_fps=600.0), "give one of them"),
+])
+def test_terminal_targets_off_the_final_energy_are_refused(terminal, message):
+    with pytest.raises(ValueError, match=message):
+        optimize_range(E0, INITIAL_STATE, EF, OptimizerOptions(terminal=terminal))
+
+
+def test_bad_arguments_are_refused():
+    with pytest.raises(ValueError, match="must be above the final energy height"):
+        optimize_range(EF - 1.0, INITIAL_STATE, EF)
+    with pytest.raises(ValueError, match="state must be 4 finite numbers"):
+        optimize_range(E0, INITIAL_STATE[:3], EF)
+    with pytest.raises(ValueError, match="warm_start must be"):
+        optimize_range(E0, INITIAL_STATE, EF, warm_start=(np.array([EF, E0]), np.zeros(3)))
