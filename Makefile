@@ -86,7 +86,10 @@ $(MSGS_STAMP): $(VENV_STAMP) tools/venv_workspace_hook.py $(shell find msg_defs 
 	$(VPY) tools/venv_workspace_hook.py install --workspace $(ROOT)
 	touch $@
 
+# numba checks only the defining file of a cached function, not the kernels it
+# inlines from other modules, so any source change drops every cached kernel.
 $(PKG_STAMP): $(MSGS_STAMP) $(PKG_SOURCES)
+	find taem_sim taem_guidance -name '*.nbi' -delete -o -name '*.nbc' -delete
 	$(COLCON_ENV) $(COLCON_BUILD) --packages-select taem_guidance
 	touch $@
 
