@@ -62,6 +62,7 @@ from scipy.optimize import minimize
 from taem_guidance.predict import DEFAULT_MAX_STEP_FT, Trajectory, energy_grid_ft, predict_profile
 from taem_guidance.profile import node_energies_ft, resample
 from taem_sim.aero import MACH_NODES, alpha_star_deg
+from taem_sim.case import FlightCase
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, GRAVITY_FPS2, RAD_TO_DEG, WEIGHT_LBF
 from taem_sim.dynamics import aerodynamic_forces, altitude_from_energy_ft, energy_height_ft, flight_condition
 
@@ -493,3 +494,11 @@ def _failure(status: OptimizationStatus, message: str, nodes_ft: np.ndarray, x0:
     """A result with no plan worth flying: the starting profile and NaN predictions."""
     return OptimizationResult(status, message, nodes_ft.copy(), x0.copy(), math.nan, math.nan, math.nan, math.nan,
                               math.nan, 0, problem.trajectories, time.perf_counter() - started_s)
+
+
+def optimize_case(case: FlightCase, options: OptimizerOptions = OptimizerOptions(),
+                  warm_start: OptimizationResult | None = None) -> OptimizationResult:
+    """``optimize_range`` from the initial state of ``case`` (range and time zero), optionally from a previous plan."""
+    state = np.array([case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0])
+    start = None if warm_start is None else (warm_start.node_energies_ft, warm_start.deviations_deg)
+    return optimize_range(case.initial_energy_ft, state, case.final_energy_ft, options, warm_start=start)

@@ -5,11 +5,13 @@ Ranges are compared with max L/D flown by the same predictor (zero deviations), 
 improvements are those of the thesis's Figs. 3.3-3.4 on this model.
 """
 
+import json
 import threading
 
 import numpy as np
 import pytest
 
+from taem_guidance.cli import main
 from taem_guidance.optimize import (
     DEVIATION_BOUNDS_DEG, OptimizationStatus, OptimizerOptions, PathLimits, TerminalConstraints, optimize_range,
 )
@@ -251,3 +253,62 @@ def test_bad_arguments_are_refused():
         optimize_range(E0, INITIAL_STATE[:3], EF)
     with pytest.raises(ValueError, match="warm_start must be"):
         optimize_range(E0, INITIAL_STATE, EF, warm_start=(np.array([EF, E0]), np.zeros(3)))
+
+
+# -- the command line ---------------------------------------------------------------------------
+
+def _taem_json(capsys, *args: str) -> tuple[int, dict]:
+    status = main([*args, "--json"])
+    return status, json.loads(capsys.readouterr().out)
+
+
+def test_taem_optimize_json_reports_the_plan_and_the_improvement(capsys, optimum_17):
+    status, report = _taem_json(capsys, "optimize", "--nodes", "17")
+    assert status == 0 and report["converged"] and report["status"] == "CONVERGED"
+    assert report["nodes"] == 17 and len(report["energy_nodes_ft"]) == len(report["dalpha_deg"]) == 17
+    assert report["range_ft"] == pytest.approx(optimum_17.range_ft, abs=1e-6)
+    assert report["max_ld_range_ft"] == pytest.approx(_max_ld_range_ft(), abs=1e-6)
+    assert report["improvement_pct"] == pytest.approx(100.0 * (report["range_ft"] / report["max_ld_range_ft"] - 1.0))
+    for key in ("solve_time_s", "iterations", "evaluations", "flight_time_s", "final_altitude_ft"):
+        assert key in report
+
+
+def test_taem_optimize_warm_start_and_terminal_flags(capsys):
+    status, report = _taem_json(capsys, "optimize", "--nodes", "9", "--warm-start-from", "5",
+                                "--final-altitude-ft", "10000")
+    assert status == 0 and report["warm_start"]["nodes"] == 5 and report["warm_start"]["converged"]
+    assert report["final_altitude_ft"] == pytest.approx(10000.0, abs=0.01)
+
+
+def test_taem_optimize_exits_1_when_the_solve_does_not_converge(capsys):
+    status, report = _taem_json(capsys, "optimize", "--nodes", "17", "--max-iterations", "2")
+    assert status == 1 and report["status"] == "ITERATION_LIMIT" and not report["converged"]
+
+
+def test_taem_optimize_table(capsys):
+    assert main(["optimize", "--nodes", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "CONVERGED" in out and "improvement" in out and out.count("\n") > 10
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--nodes", "0"], "--nodes must be a whole number of nodes >= 1"),
+    (["--warm-start-from", "0"], "--warm-start-from must be a whole number of nodes >= 1"),
+    (["--max-load-factor", "0.5"], "max_load_factor must be >= 1"),
+    (["--max-qbar-psf", "-1"], "max_dynamic_pressure_psf must be > 0"),
+    (["--final-gamma-deg", "120"], "strictly between -90 and 90 deg"),
+    (["--final-altitude-ft", "20000"], "must be below the final energy height"),
+    (["--time-limit-s", "0"], "time_limit_s must be > 0"),
+])
+def test_taem_optimize_refuses_bad_input_in_one_line(capsys, args, message):
+    assert main(["optimize", *args]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("taem optimize: error: ") and message in err and err.count("\n") == 1
+
+
+def test_taem_simulate_optimal_flies_the_optimized_plan(capsys, optimum_17):
+    status, report = _taem_json(capsys, "simulate", "--controller", "optimal", "--nodes", "17")
+    assert status == 0 and report["controller"] == "optimal"
+    assert report["range_ft"] == pytest.approx(optimum_17.range_ft, abs=1e-6)
+    assert main(["simulate", "--controller", "max-ld", "--nodes", "5"]) == 2
+    assert "--nodes applies to optimal only" in capsys.readouterr().err

@@ -10,14 +10,10 @@ import argparse
 import json
 import math
 
-import numpy as np
-
 from taem_guidance.commands import UsageError
 from taem_guidance.commands.case_args import add_case_arguments, case_from_args
 from taem_guidance.commands.simulate import fly
-from taem_guidance.optimize import (
-    OptimizationResult, OptimizerOptions, PathLimits, TerminalConstraints, optimize_range,
-)
+from taem_guidance.optimize import OptimizationResult, OptimizerOptions, PathLimits, TerminalConstraints, optimize_case
 from taem_guidance.predict import DEFAULT_MAX_STEP_FT
 from taem_sim.case import FlightCase
 from taem_sim.constants import RAD_TO_DEG
@@ -64,11 +60,9 @@ def options_from_args(args: argparse.Namespace, node_count: int) -> OptimizerOpt
 
 def solve(case: FlightCase, options: OptimizerOptions,
           warm_start: OptimizationResult | None = None) -> OptimizationResult:
-    """The optimum from the initial state of ``case``, optionally starting from a previous plan."""
-    state = np.array([case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0])
-    start = None if warm_start is None else (warm_start.node_energies_ft, warm_start.deviations_deg)
+    """``optimize_case``, with arguments the optimizer refuses reported as a usage error."""
     try:
-        return optimize_range(case.initial_energy_ft, state, case.final_energy_ft, options, warm_start=start)
+        return optimize_case(case, options, warm_start)
     except ValueError as error:
         raise UsageError(str(error)) from None
 

@@ -2,7 +2,8 @@
 
 cvqeg and cdpqeg start at their own quasi-equilibrium flight-path angle at (V0, h0), as RangeSim.m
 does, unless --gamma0-deg is given; the other controllers start at -7.56 deg (Table 3.1) unless
-it is given.
+it is given. optimal first solves for the maximum-range profile over --nodes nodes from max L/D
+(``taem_guidance.optimize``), then flies it; it refuses to fly a solve that did not converge.
 """
 
 import argparse
@@ -15,12 +16,13 @@ import numpy as np
 from taem_guidance.commands import UsageError
 from taem_guidance.commands.case_args import add_case_arguments, case_from_args
 from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, solve_qeg
-from taem_guidance.predict import QEG_MAX_STEP_FT, ControlLaw, integrate, qeg_shared_params, Trajectory
+from taem_guidance.optimize import OptimizerOptions, optimize_case
+from taem_guidance.predict import QEG_MAX_STEP_FT, ControlLaw, integrate, predict_profile, qeg_shared_params, Trajectory
 from taem_sim.case import FlightCase
 from taem_sim.constants import NOMINAL_FLIGHT_PATH_ANGLE_DEG, RAD_TO_DEG
 from taem_sim.dynamics import flight_condition
 
-CONTROLLERS = ("max-ld", "cvqeg", "cdpqeg")
+CONTROLLERS = ("max-ld", "cvqeg", "cdpqeg", "optimal")
 _QEG_LAWS = {"cvqeg": ControlLaw.CVQEG, "cdpqeg": ControlLaw.CDPQEG}
 
 
@@ -37,13 +39,28 @@ def add_parser(subparsers) -> None:
                           f"(default {DEFAULT_LAMBDA_CL_PER_S:g})")
     qeg.add_argument("--open-loop", action="store_true",
                      help="fly the QEG reference angle of attack alone (K_gamma = 0, thesis Figs. 4.9-4.16)")
+    optimal = parser.add_argument_group("optimal (thesis Sec. 3)")
+    optimal.add_argument("--nodes", type=int, default=None,
+                         help=f"control nodes of the optimized profile (default {OptimizerOptions().node_count})")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     parser.set_defaults(func=run)
 
 
 def fly(case: FlightCase, controller: str, lambda_cl_per_s: float = DEFAULT_LAMBDA_CL_PER_S,
-        feedback: bool = True) -> Trajectory:
-    """The trajectory of ``controller`` from ``case``; ``lambda_cl_per_s`` and ``feedback`` set the QEG laws."""
+        feedback: bool = True, node_count: int = OptimizerOptions().node_count) -> Trajectory:
+    """The trajectory of ``controller`` from ``case``; ``lambda_cl_per_s`` and ``feedback`` set the QEG laws,
+    ``node_count`` the optimal profile."""
+    if controller == "optimal":
+        try:
+            plan = optimize_case(case, OptimizerOptions(node_count=node_count))
+        except ValueError as error:
+            raise UsageError(str(error)) from None
+        if not plan.converged:
+            raise UsageError(f"the {node_count}-node range optimization did not converge ({plan.status.name}: "
+                             f"{plan.message}); there is no optimal profile to fly")
+        state = np.array([case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0])
+        return predict_profile(case.initial_energy_ft, case.final_energy_ft, state, plan.node_energies_ft,
+                               plan.deviations_deg)
     if controller in _QEG_LAWS:
         state = np.array([[case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0]])
         return integrate(_QEG_LAWS[controller], case.initial_energy_ft, case.final_energy_ft, state, np.zeros((1, 0)),
@@ -141,10 +158,24 @@ def summary(case: FlightCase, controller: str, trajectory: Trajectory) -> dict:
     }
 
 
+def node_count_setting(args: argparse.Namespace) -> int:
+    """The node count of the optimal controller, checked against the controller."""
+    if args.controller != "optimal":
+        if args.nodes is not None:
+            raise UsageError(f"--nodes applies to optimal only, not to {args.controller}")
+        return OptimizerOptions().node_count
+    if args.nodes is None:
+        return OptimizerOptions().node_count
+    if args.nodes < 1:
+        raise UsageError(f"--nodes must be a whole number of nodes >= 1, got {args.nodes}")
+    return args.nodes
+
+
 def run(args: argparse.Namespace) -> int:
     lambda_cl_per_s, feedback = qeg_settings(args)
+    node_count = node_count_setting(args)
     case = case_for(args)
-    trajectory = fly(case, args.controller, lambda_cl_per_s, feedback)
+    trajectory = fly(case, args.controller, lambda_cl_per_s, feedback, node_count)
     check_flight(case, trajectory)
     result = summary(case, args.controller, trajectory)
     if args.json:

@@ -1,0 +1,89 @@
+"""Wall time of the range optimizer on the nominal case (Table 3.1), against the thesis and a straight port.
+
+Repeats each solve after a warm-up (the first call in a process loads the compiled predictor) and
+prints the median and the minimum: the machine may be shared, and the minimum is the least
+disturbed run. Rows: 17 and 65 nodes from zero deviations, and the thesis's "inherited initials"
+chain 1, 2, 3, 5, 9, 17, 33, 65 nodes, whose cumulative time is what the thesis's 274.3 s for 65
+nodes measures (Fig. 3.5). References: the thesis (MATLAB fmincon, ode45) and a straight scipy
+port (SLSQP + solve_ivp, 51.6 s for 17 nodes, MODEL.md); targets 0.5 s (17 nodes) and 3 s (65).
+
+OpenBLAS, which scipy's SLSQP calls, starts one thread per core; on a loaded 2-core machine its
+spinning threads slow the solve (and the numba predictor beside it) two- to three-fold. This
+script runs with OPENBLAS_NUM_THREADS=1 unless the variable is already set:
+``OPENBLAS_NUM_THREADS=2 bench/optimizer_speed.py`` measures the default behaviour.
+"""
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy/scipy load OpenBLAS (see above)
+
+import argparse  # noqa: E402
+import statistics  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Callable  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
+
+from taem_guidance.optimize import OptimizationResult, OptimizerOptions, optimize_case  # noqa: E402
+from taem_sim.case import FlightCase  # noqa: E402
+
+INHERITED_CHAIN = (1, 2, 3, 5, 9, 17, 33, 65)
+
+
+@dataclass(frozen=True)
+class Row:
+    label: str
+    run: Callable[[], list[OptimizationResult]]  # one timed unit: its solve times are summed
+    thesis_s: float | None
+    scipy_port_s: float | None
+    target_s: float | None
+
+
+def _zero_initials(case: FlightCase, node_count: int) -> Callable[[], list[OptimizationResult]]:
+    return lambda: [optimize_case(case, OptimizerOptions(node_count=node_count))]
+
+
+def _inherited_chain(case: FlightCase) -> Callable[[], list[OptimizationResult]]:
+    def run() -> list[OptimizationResult]:
+        results: list[OptimizationResult] = []
+        for node_count in INHERITED_CHAIN:
+            previous = results[-1] if results else None
+            results.append(optimize_case(case, OptimizerOptions(node_count=node_count), previous))
+        return results
+    return run
+
+
+def _ratio(reference_s: float | None, measured_s: float) -> str:
+    return "-" if reference_s is None else f"{reference_s / measured_s:,.0f}x"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--repeats", type=int, default=7, help="timed solves per row (after one warm-up)")
+    args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error(f"--repeats must be >= 1, got {args.repeats}")
+    case = FlightCase()
+    rows = [Row("17, zero initials", _zero_initials(case, 17), 62.5, 51.6, 0.5),
+            Row("65, zero initials", _zero_initials(case, 65), None, None, 3.0),
+            Row("65, inherited 1..65 (cumulative)", _inherited_chain(case), 274.3, None, None)]
+    print(f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}, {os.cpu_count()} CPUs, "
+          f"load average {os.getloadavg()[0]:.2f}, {args.repeats} timed runs per row after one warm-up, "
+          f"{time.strftime('%Y-%m-%d %H:%M')}")
+    print("| nodes | median s | min s | iterations | evaluations | range ft | converged | target s "
+          "| thesis s | vs thesis (min) | vs scipy port (min) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for row in rows:
+        row.run()
+        times_s = []
+        for _ in range(args.repeats):
+            results = row.run()
+            times_s.append(sum(result.solve_time_s for result in results))
+        fastest_s = min(times_s)
+        print(f"| {row.label} | {statistics.median(times_s):.3f} | {fastest_s:.3f} "
+              f"| {sum(r.iterations for r in results)} | {sum(r.evaluations for r in results)} "
+              f"| {results[-1].range_ft:,.1f} | {all(r.converged for r in results)} "
+              f"| {row.target_s or '-'} | {row.thesis_s or '-'} | {_ratio(row.thesis_s, fastest_s)} "
+              f"| {_ratio(row.scipy_port_s, fastest_s)} |")
+
+if __name__ == "__main__":
+    main()
