@@ -43,10 +43,15 @@ state; path limits are inequality constraints at every point of the predicted tr
 dynamic pressure (``dynamics.flight_condition``) and the load factor n = L/W
 (``dynamics.aerodynamic_forces``).
 
+Envelope. A trial point whose prediction leaves the region where energy-height integration
+means something (V <= 0, |gamma| >= 90 deg, non-finite) gets an infinite objective, so SLSQP's
+line search backtracks from it; an iterate there ends the solve with FAILED.
+
 The guidance node runs the solve in a worker thread: a set ``cancel`` event or the passing of
-the time limit stops it at the next trajectory evaluation with status TIME_LIMIT, and a failure
-of the solve (a non-finite prediction, an SLSQP failure) returns status FAILED with the reason.
-Only CONVERGED results are plans to fly.
+the time limit stops it at the next trajectory evaluation with status TIME_LIMIT, and any other
+failure (an iterate outside the envelope, an SLSQP failure, an exception) returns status FAILED
+with the reason. A stopped solve reports its last iterate, flagged as not converged: only
+CONVERGED results are plans to fly.
 """
 
 import math
@@ -63,7 +68,7 @@ from taem_guidance.predict import DEFAULT_MAX_STEP_FT, Trajectory, energy_grid_f
 from taem_guidance.profile import node_energies_ft, resample
 from taem_sim.aero import MACH_NODES, alpha_star_deg
 from taem_sim.case import FlightCase
-from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, GRAVITY_FPS2, RAD_TO_DEG, WEIGHT_LBF
+from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, GRAVITY_FPS2, RAD_TO_DEG, WEIGHT_LBF
 from taem_sim.dynamics import aerodynamic_forces, altitude_from_energy_ft, energy_height_ft, flight_condition
 
 # alpha* is piecewise linear in the clamped Mach number, so its extremes sit at the Mach nodes.

@@ -312,3 +312,9 @@ def test_taem_simulate_optimal_flies_the_optimized_plan(capsys, optimum_17):
     assert report["range_ft"] == pytest.approx(optimum_17.range_ft, abs=1e-6)
     assert main(["simulate", "--controller", "max-ld", "--nodes", "5"]) == 2
     assert "--nodes applies to optimal only" in capsys.readouterr().err
+
+
+def test_status_values_are_the_guidance_plan_constants():
+    msg = pytest.importorskip("taem_msgs.msg", reason="taem_msgs is built by `make build`")
+    for status in OptimizationStatus:
+        assert getattr(msg.GuidancePlan, f"STATUS_{status.name}") == status.value
