@@ -27,6 +27,9 @@ PYVER := python3.11
 
 # Never let a ROS process of this project talk beyond the loopback interface.
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+# SLSQP's small dense algebra gains nothing from OpenBLAS threads, and their spinning
+# slows the solve and the nodes beside it 2-3x on a busy 2-core machine (bench/).
+export OPENBLAS_NUM_THREADS ?= 1
 
 VENV_STAMP := $(VENV)/.stamp-venv
 EDITABLE_STAMP := $(VENV)/.stamp-editable
