@@ -114,7 +114,8 @@ def _ft_range_m(bounds_ft: tuple[float, float]) -> dict:
     return {'low': bounds_ft[0] * FT_TO_M, 'high': bounds_ft[1] * FT_TO_M}
 
 
-_GAMMA_RANGE_RAD = {'low': FLIGHT_PATH_ANGLE_RANGE_DEG[0] * DEG_TO_RAD, 'high': FLIGHT_PATH_ANGLE_RANGE_DEG[1] * DEG_TO_RAD}
+_GAMMA_RANGE_RAD = {'low': FLIGHT_PATH_ANGLE_RANGE_DEG[0] * DEG_TO_RAD,
+                    'high': FLIGHT_PATH_ANGLE_RANGE_DEG[1] * DEG_TO_RAD}
 _POSITIVE = {'low': 0.0, 'low_open': True}
 
 PARAMETERS = (
@@ -139,7 +140,8 @@ PARAMETERS = (
     ParameterSpec('real_time_factor', 1.0, 'sim seconds per wall second in real-time mode, 1',
                   high=1e6, runtime=True, **_POSITIVE),
     ParameterSpec('lockstep', False, 'true: after each state, wait for the command answering it '
-                  '(or lockstep_timeout_s) instead of pacing by the wall clock', runtime=True),
+                  '(or lockstep_timeout_s) instead of pacing by the wall clock; the first state also waits '
+                  'for a /taem/state subscriber', runtime=True),
     ParameterSpec('lockstep_timeout_s', 0.5, 'wall-clock wait for the command answering a state in lockstep, s; '
                   'then the held command is flown and the steps counted as command timeouts',
                   high=60.0, runtime=True, **_POSITIVE),
@@ -268,6 +270,7 @@ class SimNode(Node):
         settings = self._settings
         self._vehicle = TruthVehicle(settings.case, settings.dispersions, settings.step_s, settings.max_flight_time_s)
         self._started = False
+        self._listener_wait_s = 0.0                 # lockstep: wall time waited for a state subscriber
         self._next_state_time_s = 0.0
         self._last_state_ns = -1
         self._awaited_state_ns: int | None = None  # lockstep: stamp of the state whose answer is awaited
@@ -349,6 +352,11 @@ class SimNode(Node):
         if self._finished_at_s is not None or settings.paused:
             return
         if not self._started:
+            # In lockstep the first state waits (at most lockstep_timeout_s) for someone to answer it.
+            self._listener_wait_s += elapsed_s
+            if (settings.lockstep and self._state_publisher.get_subscription_count() == 0
+                    and self._listener_wait_s <= settings.lockstep_timeout_s):
+                return
             self._start()
         if settings.lockstep:
             if self._awaited_state_ns is not None and now - self._awaiting_since_s > settings.lockstep_timeout_s:

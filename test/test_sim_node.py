@@ -1,0 +1,291 @@
+"""sim_node as a real process: what it publishes, how it paces and which command it flies.
+
+Every flight here is shortened (the interface energy is set high, ~73 s or ~12 s of sim time
+instead of 783 s) and is also flown offline with ``taem_sim.truth`` from the same parameters:
+the node only translates, so its summary must equal the offline flight to rounding.
+"""
+
+import math
+import signal
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+import yaml
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from taem_msgs.msg import AlphaCommand, FlightSummary, VehicleState
+
+from guidance_probe import GuidanceProbe, stamp_ns
+from taem_sim.aero import alpha_star_deg
+from taem_sim.constants import DEG_TO_RAD, FT_TO_M, GRAVITY_FPS2, PSF_TO_PA
+from taem_sim.dynamics import flight_condition
+from taem_sim.qos import CLOCK_TOPIC, COMMAND_QOS, COMMAND_TOPIC, STATE_TOPIC
+from taem_sim.sim_node import PARAMETERS, settings_from
+from taem_sim.truth import TruthVehicle, max_ld_alpha_deg
+
+pytestmark = pytest.mark.ros
+
+CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'sim_node.yaml'
+# Interface energy 24.6 km instead of 4.4 km: ~73 s of sim time, 1466 steps.
+SHORT = {'interface_altitude_m': 20000.0, 'interface_velocity_mps': 300.0}
+# 29.6 km: ~12 s of sim time, for the flights that wait for lockstep timeouts.
+SHORTER = {'interface_altitude_m': 25000.0, 'interface_velocity_mps': 300.0}
+# Reader side: keep everything (the publishers are reliable keep-last; a deep reader is compatible).
+KEEP_ALL_READER = QoSProfile(depth=100000, reliability=ReliabilityPolicy.RELIABLE)
+PLAN_OFFSET_DEG = 2.0
+
+
+def max_ld_plus_offset_rad(state: VehicleState) -> float:
+    """The in-test guidance: alpha*(Mach) + 2 deg, from the state message alone."""
+    return (float(alpha_star_deg(state.mach)) + PLAN_OFFSET_DEG) * DEG_TO_RAD
+
+
+@dataclass
+class Flight:
+    summary: FlightSummary
+    states: list = field(default_factory=list)
+    clocks: list = field(default_factory=list)
+    returncode: int | None = None
+    log: str = ''
+
+
+def parameter_values(overrides: dict) -> dict:
+    values = {spec.name: spec.default for spec in PARAMETERS}
+    values.update(overrides)
+    return values
+
+
+def ros_args(overrides: dict) -> list[str]:
+    args = ['--ros-args']
+    for name, value in overrides.items():
+        text = str(value).lower() if isinstance(value, bool) else repr(value)
+        args += ['-p', f'{name}:={text}']
+    return args
+
+
+def offline_flight(overrides: dict, law=None) -> tuple[TruthVehicle, int]:
+    """The node's flight, flown with taem_sim.truth: (the vehicle at the end, steps without a timely command).
+
+    ``law`` (state -> alpha deg) is applied at every published state, as an answering guidance
+    would; without it the held initial command, then after command_timeout_s the backup.
+    """
+    settings = settings_from(parameter_values(overrides))
+    vehicle = TruthVehicle(settings.case, settings.dispersions, settings.step_s, settings.max_flight_time_s)
+    steps_per_state = round(settings.state_period_s / settings.step_s)
+    untimely = 0
+    while vehicle.end_reason is None:
+        if law is not None and vehicle.steps % steps_per_state == 0:
+            vehicle.command(law(vehicle.state))
+        elif law is None and vehicle.state.time_s > settings.command_timeout_s:
+            vehicle.command(max_ld_alpha_deg(vehicle.state))
+            untimely += 1
+        vehicle.step()
+    return vehicle, untimely
+
+
+@pytest.fixture
+def probe(rclpy_context):
+    probe = GuidanceProbe(rclpy_context, name='sim_probe')
+    yield probe
+    probe.close()
+
+
+def start(ros_env, log_path: Path, overrides: dict) -> subprocess.Popen:
+    log = open(log_path, 'a')
+    proc = ros_env.popen([ros_env.bin('sim_node'), *ros_args(overrides)], stdout=log, stderr=subprocess.STDOUT)
+    log.close()
+    return proc
+
+
+def sim_discovered(probe) -> bool:
+    """sim_node's state publisher, command subscription and /clock publisher are in the graph.
+
+    By node name: the probe itself also has a state publisher and a command subscription.
+    """
+    node = probe.node
+    return (any(info.node_name == 'sim_node' for info in node.get_publishers_info_by_topic(STATE_TOPIC))
+            and any(info.node_name == 'sim_node' for info in node.get_subscriptions_info_by_topic(COMMAND_TOPIC))
+            and node.count_publishers(CLOCK_TOPIC) > 0)
+
+
+def set_all(probe, **values) -> None:
+    results = probe.set_parameters('sim_node', **values)
+    assert all(result.successful for result in results), [result.reason for result in results]
+
+
+def fly(ros_env, probe, log_path: Path, overrides: dict, answer=None, timeout_s: float = 30.0) -> Flight:
+    """Start sim_node paused, wait for discovery, unpause, record until the summary and the exit.
+
+    ``answer(state) -> alpha rad`` makes the probe a guidance answering every state.
+    """
+    states, clocks = [], []
+    node = probe.node
+    publisher = node.create_publisher(AlphaCommand, COMMAND_TOPIC, COMMAND_QOS)
+
+    def on_state(state: VehicleState) -> None:
+        states.append(state)
+        if answer is not None:
+            command = AlphaCommand(alpha=answer(state), source=AlphaCommand.SOURCE_MAX_LD,
+                                   state_stamp=state.header.stamp)
+            command.header.stamp = state.header.stamp
+            publisher.publish(command)
+
+    state_subscription = node.create_subscription(VehicleState, STATE_TOPIC, on_state, KEEP_ALL_READER)
+    clock_subscription = node.create_subscription(Clock, CLOCK_TOPIC, lambda m: clocks.append(m.clock),
+                                                  KEEP_ALL_READER)
+    count = len(probe.summaries) + 1
+    proc = start(ros_env, log_path, {'paused': True, 'exit_on_finish': True, **overrides})
+    try:
+        # Matched both ways; the probe itself has a state publisher and a command subscription too.
+        assert probe.spin_until(lambda: sim_discovered(probe) and clock_subscription.get_publisher_count() > 0
+                                and state_subscription.get_publisher_count() >= 2
+                                and publisher.get_subscription_count() >= 2, 15.0), 'sim_node not discovered'
+        set_all(probe, paused=False)
+        summary = probe.wait_for_summary(count, timeout_s)
+        # The final state and /clock were published just before the summary, on other topics.
+        end_ns = stamp_ns(summary.header.stamp)
+        probe.spin_until(lambda: states and clocks and stamp_ns(states[-1].header.stamp) == end_ns
+                         and stamp_ns(clocks[-1]) == end_ns, 5.0)
+        proc.wait(10.0)
+    finally:
+        node.destroy_subscription(state_subscription)
+        node.destroy_subscription(clock_subscription)
+        node.destroy_publisher(publisher)
+    return Flight(summary, states, clocks, proc.returncode, log_path.read_text())
+
+
+def test_config_file_lists_every_parameter_with_its_default():
+    configured = yaml.safe_load(CONFIG.read_text())['sim_node']['ros__parameters']
+    assert sorted(configured) == sorted(spec.name for spec in PARAMETERS)
+    for spec in PARAMETERS:
+        assert type(configured[spec.name]) is type(spec.default), spec.name
+        assert configured[spec.name] == pytest.approx(spec.default, rel=1e-12), spec.name
+
+
+def test_without_guidance_the_backup_flies_to_the_interface_with_si_states_and_sim_time(ros_env, probe, tmp_path):
+    overrides = {**SHORT, 'real_time_factor': 200.0}
+    flight = fly(ros_env, probe, tmp_path / 'sim.log', overrides)
+    vehicle, untimely = offline_flight(overrides)
+    final, summary = vehicle.state, flight.summary
+
+    # The flight: the offline truth flight, reported in SI, ended exactly on the interface energy.
+    assert flight.returncode == 0, flight.log
+    assert 'Traceback' not in flight.log
+    assert summary.end_reason == FlightSummary.END_INTERFACE_ENERGY
+    assert summary.range == pytest.approx(final.range_ft * FT_TO_M, rel=1e-12)
+    assert summary.flight_time == pytest.approx(final.time_s, rel=1e-12)
+    assert summary.final_energy_height == pytest.approx(summary.target_energy_height, abs=1e-4)
+    assert summary.target_energy_height == pytest.approx(20000.0 + 300.0**2 / (2 * GRAVITY_FPS2 * FT_TO_M))
+    assert summary.steps == vehicle.steps
+    assert summary.command_timeouts == untimely > 1400
+
+    # States: SI, stamped with sim time, every 0.1 s of it, from the initial state to the final one.
+    states = flight.states
+    first, last = states[0], states[-1]
+    assert (stamp_ns(first.header.stamp), first.time_since_start, first.downrange) == (0, 0.0, 0.0)
+    assert first.velocity == pytest.approx(457.2) and first.altitude == pytest.approx(21336.0)
+    assert first.flight_path_angle == pytest.approx(-7.56 * DEG_TO_RAD)
+    assert last.downrange == summary.range and last.time_since_start == summary.flight_time
+    for state in states:
+        assert stamp_ns(state.header.stamp) == round(state.time_since_start * 1e9)
+        assert state.energy_height == pytest.approx(
+            state.altitude + state.velocity**2 / (2 * GRAVITY_FPS2 * FT_TO_M), rel=1e-12)
+    times = [s.time_since_start for s in states]
+    assert times[1:-1] == pytest.approx([0.1 * k for k in range(1, len(times) - 1)])
+    middle = states[len(states) // 2]
+    mach, qbar_psf, _, _ = flight_condition(middle.velocity / FT_TO_M, middle.altitude / FT_TO_M)
+    assert middle.mach == pytest.approx(mach, rel=1e-12)
+    assert middle.dynamic_pressure == pytest.approx(qbar_psf * PSF_TO_PA, rel=1e-12)
+    assert middle.alpha == pytest.approx(float(alpha_star_deg(middle.mach)) * DEG_TO_RAD, abs=0.01)
+
+    # /clock: every step (the reader keeps all), increasing on the step grid, ending with the flight.
+    clock_ns = [stamp_ns(c) for c in flight.clocks]
+    assert clock_ns == sorted(set(clock_ns))
+    assert clock_ns[:-1] == [50_000_000 * k for k in range(len(clock_ns) - 1)]
+    assert clock_ns[-1] == stamp_ns(summary.header.stamp) == round(summary.flight_time * 1e9)
+    assert len(clock_ns) == summary.steps + 1
+
+
+def test_lockstep_flight_with_an_answering_guidance_is_deterministic(ros_env, probe, tmp_path):
+    overrides = {**SHORT, 'lockstep': True}
+    first = fly(ros_env, probe, tmp_path / 'first.log', overrides, answer=max_ld_plus_offset_rad)
+    second = fly(ros_env, probe, tmp_path / 'second.log', overrides, answer=max_ld_plus_offset_rad)
+    final = offline_flight(overrides, law=lambda s: float(alpha_star_deg(s.mach)) + PLAN_OFFSET_DEG)[0].state
+
+    for flight in (first, second):
+        assert flight.returncode == 0, flight.log
+        assert flight.summary.command_timeouts == 0, flight.log
+        assert flight.summary.end_reason == FlightSummary.END_INTERFACE_ENERGY
+    assert abs(first.summary.range - second.summary.range) < 0.01 * FT_TO_M
+    assert first.summary.range == pytest.approx(final.range_ft * FT_TO_M, rel=1e-9)
+    # The answers were flown: the flown alpha is alpha*(Mach) + 2 deg, not the backup's alpha*.
+    middle = first.states[len(first.states) // 2]
+    assert middle.alpha == pytest.approx(max_ld_plus_offset_rad(middle), abs=0.01)
+
+
+def test_nan_commands_are_ignored(ros_env, probe, tmp_path):
+    overrides = {**SHORT, 'real_time_factor': 200.0}
+    flight = fly(ros_env, probe, tmp_path / 'sim.log', overrides, answer=lambda state: math.nan)
+    vehicle, untimely = offline_flight(overrides)
+    final = vehicle.state
+    assert flight.returncode == 0, flight.log
+    assert flight.summary.range == pytest.approx(final.range_ft * FT_TO_M, rel=1e-12)
+    assert flight.summary.command_timeouts == untimely
+    assert 'ignored non-finite AlphaCommand' in flight.log
+
+
+def test_lockstep_without_answers_steps_on_after_the_timeout_and_counts_it(ros_env, probe, tmp_path):
+    overrides = {**SHORTER, 'lockstep': True, 'lockstep_timeout_s': 0.005}
+    flight = fly(ros_env, probe, tmp_path / 'sim.log', overrides)
+    final = offline_flight(overrides)[0].state
+    assert flight.returncode == 0, flight.log
+    assert flight.summary.range == pytest.approx(final.range_ft * FT_TO_M, rel=1e-12)
+    # Every step is untimely: first the missed answers, after command_timeout_s the backup.
+    assert flight.summary.command_timeouts == flight.summary.steps
+    assert 'stepping on with the held command' in flight.log
+
+
+@pytest.mark.parametrize('overrides, message', [
+    ({'lift_scale': -1.0}, 'lift_scale = -1.0 is not allowed: it must be > 0'),
+    ({'interface_altitude_m': 40000.0}, 'must be below the initial energy height'),
+    ({'state_rate_hz': 50.0}, 'state_rate_hz = 50 is not allowed: at most one state per step'),
+])
+def test_invalid_parameter_at_start_up_exits_with_a_clear_message(ros_env, overrides, message):
+    proc = ros_env.popen([ros_env.bin('sim_node'), *ros_args(overrides)], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 2
+    assert err.startswith('sim_node: invalid parameters: ') and message in err, err
+    assert 'Traceback' not in err + out
+
+
+def test_run_time_parameters_are_validated_and_paused_stops_sim_time(ros_env, probe, tmp_path):
+    states = []
+    subscription = probe.node.create_subscription(VehicleState, STATE_TOPIC, states.append, KEEP_ALL_READER)
+    proc = start(ros_env, tmp_path / 'sim.log', {'paused': True})
+    assert probe.spin_until(lambda: sim_discovered(probe), 15.0), 'sim_node not discovered'
+
+    refused = probe.set_parameters('sim_node', real_time_factor=-1.0)[0]
+    assert not refused.successful
+    assert 'real_time_factor = -1.0 is not allowed: it must be > 0' in refused.reason
+    assert probe.get_parameter('sim_node', 'real_time_factor') == 1.0
+    read_only = probe.set_parameters('sim_node', lift_scale=0.9)[0]
+    assert not read_only.successful and 'read-only' in read_only.reason
+    assert probe.get_parameter('sim_node', 'lift_scale') == 1.0
+
+    probe.spin_for(0.5)
+    assert states == []  # paused from the start: no sim time at all
+    set_all(probe, real_time_factor=20.0, paused=False)
+    assert probe.spin_until(lambda: len(states) >= 5, 10.0)
+    set_all(probe, paused=True)
+    probe.spin_for(0.3)  # states already on the way
+    paused_at = len(states)
+    probe.spin_for(0.5)
+    assert len(states) == paused_at
+    probe.node.destroy_subscription(subscription)
+
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(10.0) == 0
+    assert 'Traceback' not in (tmp_path / 'sim.log').read_text()
