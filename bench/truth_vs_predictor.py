@@ -41,8 +41,8 @@ def main() -> None:
         d_range = final.range_ft - predicted["range_ft"]
         print(f"{step_s:7.2f} {final.range_ft:12.1f} {d_range:11.2f} {d_range / predicted['range_ft']:9.1e} "
               f"{final.time_s:9.3f} {final.time_s - predicted['time_s']:9.4f} "
-              f"{final.velocity_fps - predicted['velocity_fps']:9.4f} {final.altitude_ft - predicted['altitude_ft']:8.3f} "
-              f"{wall_s:7.3f}")
+              f"{final.velocity_fps - predicted['velocity_fps']:9.4f} "
+              f"{final.altitude_ft - predicted['altitude_ft']:8.3f} {wall_s:7.3f}")
     print()
     print("dispersed truth, max L/D commanded every 0.05 s step")
     print(f"{'dispersion':>28} {'range ft':>12} {'vs none %':>10} {'time s':>9}")
