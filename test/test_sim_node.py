@@ -12,17 +12,22 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import pytest
+import rclpy
 import yaml
+from builtin_interfaces.msg import Time
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from taem_msgs.msg import AlphaCommand, FlightSummary, VehicleState
 
-from guidance_probe import GuidanceProbe, stamp_ns
+from conftest import spin_until
 from taem_sim.aero import alpha_star_deg
 from taem_sim.constants import DEG_TO_RAD, FT_TO_M, GRAVITY_FPS2, PSF_TO_PA
 from taem_sim.dynamics import flight_condition
-from taem_sim.qos import CLOCK_TOPIC, COMMAND_QOS, COMMAND_TOPIC, STATE_TOPIC
-from taem_sim.sim_node import PARAMETERS, settings_from
+from taem_sim.qos import CLOCK_TOPIC, COMMAND_QOS, COMMAND_TOPIC, STATE_TOPIC, SUMMARY_QOS, SUMMARY_TOPIC
+from taem_sim.sim_node import NODE_NAME, PARAMETERS, settings_from
 from taem_sim.truth import TruthVehicle, max_ld_alpha_deg
 
 pytestmark = pytest.mark.ros
@@ -35,6 +40,10 @@ SHORTER = {'interface_altitude_m': 25000.0, 'interface_velocity_mps': 300.0}
 # Reader side: keep everything (the publishers are reliable keep-last; a deep reader is compatible).
 KEEP_ALL_READER = QoSProfile(depth=100000, reliability=ReliabilityPolicy.RELIABLE)
 PLAN_OFFSET_DEG = 2.0
+
+
+def stamp_ns(stamp: Time) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 def max_ld_plus_offset_rad(state: VehicleState) -> float:
@@ -85,11 +94,67 @@ def offline_flight(overrides: dict, law=None) -> tuple[TruthVehicle, int]:
     return vehicle, untimely
 
 
-@pytest.fixture
-def probe(rclpy_context):
-    probe = GuidanceProbe(rclpy_context, name='sim_probe')
-    yield probe
-    probe.close()
+class SimProbe:
+    """A node in the test process: records what sim_node publishes, answers states, sets its parameters.
+
+    ``answer(state) -> alpha rad`` makes it a guidance answering every state it receives.
+    """
+
+    def __init__(self, context, answer=None) -> None:
+        self.node = rclpy.create_node('sim_probe', context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.states: list[VehicleState] = []
+        self.clocks: list[Time] = []
+        self.summaries: list[FlightSummary] = []
+        self.answer = answer
+        self.commands = self.node.create_publisher(AlphaCommand, COMMAND_TOPIC, COMMAND_QOS)
+        self.state_subscription = self.node.create_subscription(VehicleState, STATE_TOPIC, self._on_state,
+                                                                KEEP_ALL_READER)
+        self.clock_subscription = self.node.create_subscription(Clock, CLOCK_TOPIC,
+                                                                lambda m: self.clocks.append(m.clock), KEEP_ALL_READER)
+        self.node.create_subscription(FlightSummary, SUMMARY_TOPIC, self.summaries.append, SUMMARY_QOS)
+        self.parameters = AsyncParameterClient(self.node, NODE_NAME)
+
+    def _on_state(self, state: VehicleState) -> None:
+        self.states.append(state)
+        if self.answer is not None:
+            command = AlphaCommand(alpha=self.answer(state), source=AlphaCommand.SOURCE_MAX_LD,
+                                   state_stamp=state.header.stamp)
+            command.header.stamp = state.header.stamp
+            self.commands.publish(command)
+
+    def spin_until(self, predicate, timeout_s: float = 10.0):
+        return spin_until(self.executor, predicate, timeout_s)
+
+    def spin_for(self, seconds: float) -> None:
+        spin_until(self.executor, lambda: False, seconds)
+
+    def wait_for_sim(self) -> None:
+        """Until every topic of sim_node is matched both ways and its parameter services answer."""
+        assert self.spin_until(lambda: self.state_subscription.get_publisher_count() > 0
+                               and self.clock_subscription.get_publisher_count() > 0
+                               and self.commands.get_subscription_count() > 0
+                               and self.parameters.services_are_ready(), 15.0), 'sim_node not discovered'
+
+    def set(self, **values) -> list:
+        """Set sim_node's parameters; the list of SetParametersResult."""
+        future = self.parameters.set_parameters([Parameter(name, value=value) for name, value in values.items()])
+        assert self.spin_until(future.done), f'no answer setting {values}'
+        return future.result().results
+
+    def set_all(self, **values) -> None:
+        results = self.set(**values)
+        assert all(result.successful for result in results), [result.reason for result in results]
+
+    def get(self, name: str):
+        future = self.parameters.get_parameters([name])
+        assert self.spin_until(future.done), f'no answer getting {name}'
+        return parameter_value_to_python(future.result().values[0])
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
 
 
 def start(ros_env, log_path: Path, overrides: dict) -> subprocess.Popen:
@@ -99,61 +164,23 @@ def start(ros_env, log_path: Path, overrides: dict) -> subprocess.Popen:
     return proc
 
 
-def sim_discovered(probe) -> bool:
-    """sim_node's state publisher, command subscription and /clock publisher are in the graph.
-
-    By node name: the probe itself also has a state publisher and a command subscription.
-    """
-    node = probe.node
-    return (any(info.node_name == 'sim_node' for info in node.get_publishers_info_by_topic(STATE_TOPIC))
-            and any(info.node_name == 'sim_node' for info in node.get_subscriptions_info_by_topic(COMMAND_TOPIC))
-            and node.count_publishers(CLOCK_TOPIC) > 0)
-
-
-def set_all(probe, **values) -> None:
-    results = probe.set_parameters('sim_node', **values)
-    assert all(result.successful for result in results), [result.reason for result in results]
-
-
-def fly(ros_env, probe, log_path: Path, overrides: dict, answer=None, timeout_s: float = 30.0) -> Flight:
-    """Start sim_node paused, wait for discovery, unpause, record until the summary and the exit.
-
-    ``answer(state) -> alpha rad`` makes the probe a guidance answering every state.
-    """
-    states, clocks = [], []
-    node = probe.node
-    publisher = node.create_publisher(AlphaCommand, COMMAND_TOPIC, COMMAND_QOS)
-
-    def on_state(state: VehicleState) -> None:
-        states.append(state)
-        if answer is not None:
-            command = AlphaCommand(alpha=answer(state), source=AlphaCommand.SOURCE_MAX_LD,
-                                   state_stamp=state.header.stamp)
-            command.header.stamp = state.header.stamp
-            publisher.publish(command)
-
-    state_subscription = node.create_subscription(VehicleState, STATE_TOPIC, on_state, KEEP_ALL_READER)
-    clock_subscription = node.create_subscription(Clock, CLOCK_TOPIC, lambda m: clocks.append(m.clock),
-                                                  KEEP_ALL_READER)
-    count = len(probe.summaries) + 1
-    proc = start(ros_env, log_path, {'paused': True, 'exit_on_finish': True, **overrides})
+def fly(ros_env, context, log_path: Path, overrides: dict, answer=None, timeout_s: float = 30.0) -> Flight:
+    """Start sim_node paused, wait for discovery, unpause, record until the summary and the exit."""
+    probe = SimProbe(context, answer)
     try:
-        # Matched both ways; the probe itself has a state publisher and a command subscription too.
-        assert probe.spin_until(lambda: sim_discovered(probe) and clock_subscription.get_publisher_count() > 0
-                                and state_subscription.get_publisher_count() >= 2
-                                and publisher.get_subscription_count() >= 2, 15.0), 'sim_node not discovered'
-        set_all(probe, paused=False)
-        summary = probe.wait_for_summary(count, timeout_s)
+        proc = start(ros_env, log_path, {'paused': True, 'exit_on_finish': True, **overrides})
+        probe.wait_for_sim()
+        probe.set_all(paused=False)
+        assert probe.spin_until(lambda: probe.summaries, timeout_s), 'no flight summary'
+        summary = probe.summaries[0]
         # The final state and /clock were published just before the summary, on other topics.
         end_ns = stamp_ns(summary.header.stamp)
-        probe.spin_until(lambda: states and clocks and stamp_ns(states[-1].header.stamp) == end_ns
-                         and stamp_ns(clocks[-1]) == end_ns, 5.0)
+        probe.spin_until(lambda: probe.states and probe.clocks and stamp_ns(probe.states[-1].header.stamp) == end_ns
+                         and stamp_ns(probe.clocks[-1]) == end_ns, 5.0)
         proc.wait(10.0)
     finally:
-        node.destroy_subscription(state_subscription)
-        node.destroy_subscription(clock_subscription)
-        node.destroy_publisher(publisher)
-    return Flight(summary, states, clocks, proc.returncode, log_path.read_text())
+        probe.close()
+    return Flight(summary, probe.states, probe.clocks, proc.returncode, log_path.read_text())
 
 
 def test_config_file_lists_every_parameter_with_its_default():
@@ -164,9 +191,10 @@ def test_config_file_lists_every_parameter_with_its_default():
         assert configured[spec.name] == pytest.approx(spec.default, rel=1e-12), spec.name
 
 
-def test_without_guidance_the_backup_flies_to_the_interface_with_si_states_and_sim_time(ros_env, probe, tmp_path):
+def test_without_guidance_the_backup_flies_to_the_interface_with_si_states_and_sim_time(ros_env, rclpy_context,
+                                                                                       tmp_path):
     overrides = {**SHORT, 'real_time_factor': 200.0}
-    flight = fly(ros_env, probe, tmp_path / 'sim.log', overrides)
+    flight = fly(ros_env, rclpy_context, tmp_path / 'sim.log', overrides)
     vehicle, untimely = offline_flight(overrides)
     final, summary = vehicle.state, flight.summary
 
@@ -208,10 +236,10 @@ def test_without_guidance_the_backup_flies_to_the_interface_with_si_states_and_s
     assert len(clock_ns) == summary.steps + 1
 
 
-def test_lockstep_flight_with_an_answering_guidance_is_deterministic(ros_env, probe, tmp_path):
+def test_lockstep_flight_with_an_answering_guidance_is_deterministic(ros_env, rclpy_context, tmp_path):
     overrides = {**SHORT, 'lockstep': True}
-    first = fly(ros_env, probe, tmp_path / 'first.log', overrides, answer=max_ld_plus_offset_rad)
-    second = fly(ros_env, probe, tmp_path / 'second.log', overrides, answer=max_ld_plus_offset_rad)
+    first = fly(ros_env, rclpy_context, tmp_path / 'first.log', overrides, answer=max_ld_plus_offset_rad)
+    second = fly(ros_env, rclpy_context, tmp_path / 'second.log', overrides, answer=max_ld_plus_offset_rad)
     final = offline_flight(overrides, law=lambda s: float(alpha_star_deg(s.mach)) + PLAN_OFFSET_DEG)[0].state
 
     for flight in (first, second):
@@ -225,9 +253,9 @@ def test_lockstep_flight_with_an_answering_guidance_is_deterministic(ros_env, pr
     assert middle.alpha == pytest.approx(max_ld_plus_offset_rad(middle), abs=0.01)
 
 
-def test_nan_commands_are_ignored(ros_env, probe, tmp_path):
+def test_nan_commands_are_ignored(ros_env, rclpy_context, tmp_path):
     overrides = {**SHORT, 'real_time_factor': 200.0}
-    flight = fly(ros_env, probe, tmp_path / 'sim.log', overrides, answer=lambda state: math.nan)
+    flight = fly(ros_env, rclpy_context, tmp_path / 'sim.log', overrides, answer=lambda state: math.nan)
     vehicle, untimely = offline_flight(overrides)
     final = vehicle.state
     assert flight.returncode == 0, flight.log
@@ -236,9 +264,9 @@ def test_nan_commands_are_ignored(ros_env, probe, tmp_path):
     assert 'ignored non-finite AlphaCommand' in flight.log
 
 
-def test_lockstep_without_answers_steps_on_after_the_timeout_and_counts_it(ros_env, probe, tmp_path):
+def test_lockstep_without_answers_steps_on_after_the_timeout_and_counts_it(ros_env, rclpy_context, tmp_path):
     overrides = {**SHORTER, 'lockstep': True, 'lockstep_timeout_s': 0.005}
-    flight = fly(ros_env, probe, tmp_path / 'sim.log', overrides)
+    flight = fly(ros_env, rclpy_context, tmp_path / 'sim.log', overrides)
     final = offline_flight(overrides)[0].state
     assert flight.returncode == 0, flight.log
     assert flight.summary.range == pytest.approx(final.range_ft * FT_TO_M, rel=1e-12)
@@ -261,30 +289,31 @@ def test_invalid_parameter_at_start_up_exits_with_a_clear_message(ros_env, overr
     assert 'Traceback' not in err + out
 
 
-def test_run_time_parameters_are_validated_and_paused_stops_sim_time(ros_env, probe, tmp_path):
-    states = []
-    subscription = probe.node.create_subscription(VehicleState, STATE_TOPIC, states.append, KEEP_ALL_READER)
-    proc = start(ros_env, tmp_path / 'sim.log', {'paused': True})
-    assert probe.spin_until(lambda: sim_discovered(probe), 15.0), 'sim_node not discovered'
+def test_run_time_parameters_are_validated_and_paused_stops_sim_time(ros_env, rclpy_context, tmp_path):
+    probe = SimProbe(rclpy_context)
+    try:
+        proc = start(ros_env, tmp_path / 'sim.log', {'paused': True})
+        probe.wait_for_sim()
 
-    refused = probe.set_parameters('sim_node', real_time_factor=-1.0)[0]
-    assert not refused.successful
-    assert 'real_time_factor = -1.0 is not allowed: it must be > 0' in refused.reason
-    assert probe.get_parameter('sim_node', 'real_time_factor') == 1.0
-    read_only = probe.set_parameters('sim_node', lift_scale=0.9)[0]
-    assert not read_only.successful and 'read-only' in read_only.reason
-    assert probe.get_parameter('sim_node', 'lift_scale') == 1.0
+        refused = probe.set(real_time_factor=-1.0)[0]
+        assert not refused.successful
+        assert 'real_time_factor = -1.0 is not allowed: it must be > 0' in refused.reason
+        assert probe.get('real_time_factor') == 1.0
+        read_only = probe.set(lift_scale=0.9)[0]
+        assert not read_only.successful and 'read-only' in read_only.reason
+        assert probe.get('lift_scale') == 1.0
 
-    probe.spin_for(0.5)
-    assert states == []  # paused from the start: no sim time at all
-    set_all(probe, real_time_factor=20.0, paused=False)
-    assert probe.spin_until(lambda: len(states) >= 5, 10.0)
-    set_all(probe, paused=True)
-    probe.spin_for(0.3)  # states already on the way
-    paused_at = len(states)
-    probe.spin_for(0.5)
-    assert len(states) == paused_at
-    probe.node.destroy_subscription(subscription)
+        probe.spin_for(0.5)
+        assert probe.states == [] and probe.clocks == []  # paused from the start: no sim time at all
+        probe.set_all(real_time_factor=20.0, paused=False)
+        assert probe.spin_until(lambda: len(probe.states) >= 5, 10.0)
+        probe.set_all(paused=True)
+        probe.spin_for(0.3)  # states already on the way
+        paused_at = len(probe.states), len(probe.clocks)
+        probe.spin_for(0.5)
+        assert (len(probe.states), len(probe.clocks)) == paused_at
+    finally:
+        probe.close()
 
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(10.0) == 0
