@@ -44,8 +44,9 @@ dynamic pressure (``dynamics.flight_condition``) and the load factor n = L/W
 (``dynamics.aerodynamic_forces``).
 
 Envelope. A trial point whose prediction leaves the region where energy-height integration
-means something (V <= 0, |gamma| >= 90 deg, non-finite) gets an infinite objective, so SLSQP's
-line search backtracks from it; an iterate there ends the solve with FAILED.
+means something, or reaches the ground (``predict.Trajectory.breakdown``: V <= 0, |gamma| >= 90
+deg, non-finite, implausible steps, ground contact), gets an infinite objective, so SLSQP's line
+search backtracks from it; an iterate there ends the solve with FAILED, saying where and why.
 
 The guidance node runs the solve in a worker thread: a set ``cancel`` event or the passing of
 the time limit stops it at the next trajectory evaluation with status TIME_LIMIT, and any other
@@ -64,7 +65,7 @@ from enum import IntEnum
 import numpy as np
 from scipy.optimize import minimize
 
-from taem_guidance.predict import DEFAULT_MAX_STEP_FT, Trajectory, energy_grid_ft, predict_profile
+from taem_guidance.predict import DEFAULT_MAX_STEP_FT, Breakdown, Trajectory, energy_grid_ft, predict_profile
 from taem_guidance.profile import node_energies_ft, resample
 from taem_sim.aero import MACH_NODES, alpha_star_deg
 from taem_sim.case import FlightCase
@@ -238,11 +239,12 @@ _ConstraintFunction = Callable[[Trajectory, np.ndarray], np.ndarray]
 class _Sample:
     """One batch: the nominal trajectory (column 0) and its forward-difference perturbations.
 
-    An invalid sample (a trajectory outside the model's envelope) has no derivatives.
+    An invalid sample (a trajectory of the batch leaves the model's envelope: ``breakdown``) has no
+    derivatives.
     """
 
     trajectory: Trajectory
-    valid: bool
+    breakdown: Breakdown | None
     objective: float
     objective_gradient: np.ndarray | None
     constraint_values: tuple[np.ndarray, ...]
@@ -254,18 +256,6 @@ class _Sample:
 # penalty weights), on which its line search backtracks -- the step shrinks 10x per trial --
 # instead of being steered by a meaningless prediction.
 _INVALID_OBJECTIVE = math.inf
-
-
-def _inside_envelope(trajectory: Trajectory) -> bool:
-    """Whether every trajectory of the batch stays where energy-height prediction means something.
-
-    V -> 0 is the singularity of the formulation (de/dt = -D V / m g), and from states of almost
-    no drag one fixed energy step jumps to loops and reversals (|gamma| of thousands of degrees)
-    instead of failing; a glide to the A&L interface has neither.
-    """
-    return bool(np.all(trajectory.velocity_fps > 0.0)
-                and np.all(np.abs(trajectory.flight_path_angle_rad) < 0.5 * math.pi)
-                and np.all(np.isfinite(trajectory.range_ft[-1])) and np.all(np.isfinite(trajectory.time_s[-1])))
 
 
 class _RangeProblem:
@@ -370,16 +360,17 @@ class _RangeProblem:
                                      deviations, self.max_step_ft)
         self.trajectories += count + 1
         functions = self.equalities + self.inequalities
-        if not _inside_envelope(trajectory):
+        breakdown = trajectory.breakdown()
+        if breakdown is not None:
             zeros = tuple(np.zeros(function(trajectory, deviations).shape[0]) for function in functions)
-            result = _Sample(trajectory, False, _INVALID_OBJECTIVE, None, zeros, None)
+            result = _Sample(trajectory, breakdown, _INVALID_OBJECTIVE, None, zeros, None)
         else:
             def split(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
                 return values[:, 0], (values[:, 1:] - values[:, :1]) / FINITE_DIFFERENCE_STEP_DEG
 
             objective, gradient = split(-trajectory.range_ft[-1:] / RANGE_SCALE_FT)
             constraints = [split(function(trajectory, deviations)) for function in functions]
-            result = _Sample(trajectory, True, float(objective[0]), gradient[0], tuple(c[0] for c in constraints),
+            result = _Sample(trajectory, None, float(objective[0]), gradient[0], tuple(c[0] for c in constraints),
                              tuple(c[1] for c in constraints))
         self._last = (key, result)
         return result
@@ -387,9 +378,9 @@ class _RangeProblem:
     def accept(self, x: np.ndarray, interruptible: bool = True) -> _Sample:
         """The batch at an iterate ``x`` (SLSQP wants derivatives there), which must be inside the envelope."""
         sample = self.sample(x, interruptible)
-        if not sample.valid:
-            raise _Stop(OptimizationStatus.FAILED, "the predicted trajectory leaves the model's envelope (velocity "
-                                                   "not positive, |flight-path angle| >= 90 deg, or not finite)")
+        if sample.breakdown is not None:
+            raise _Stop(OptimizationStatus.FAILED, f"the predicted trajectory leaves the model's envelope: "
+                                                   f"{sample.breakdown}")
         if self.iterate is None or not np.array_equal(self.iterate[0], x):
             self.iterate = (x.copy(), sample)
             self.iterates += 1

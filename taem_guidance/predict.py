@@ -14,8 +14,9 @@ common to all. (A law id rather than a function argument, because numba cannot c
 that take functions.)
 """
 
+import math
 from dataclasses import dataclass
-from enum import IntEnum
+from enum import Enum, IntEnum
 
 import numpy as np
 from numba import njit
@@ -32,6 +33,9 @@ DEFAULT_MAX_STEP_FT = 500.0
 # put the QEG ranges within ~10 ft of the step-converged values for lambda_CL in [-0.06, -0.01]
 # and in open loop (test_laws.py).
 QEG_MAX_STEP_FT = 25.0
+# A larger change of velocity (relative) or flight-path angle (rad) in one energy step is no flight.
+MAX_STEP_CHANGE_RELATIVE_VELOCITY = 0.5
+MAX_STEP_CHANGE_FLIGHT_PATH_ANGLE_RAD = 1.0
 
 
 class ControlLaw(IntEnum):
@@ -124,6 +128,44 @@ def energy_grid_ft(initial_energy_ft: float, final_energy_ft: float, node_energi
     return np.concatenate(pieces + [np.array([final_energy_ft])])
 
 
+class BreakdownReason(Enum):
+    """Why a predicted trajectory stops being a glide to the final energy height."""
+
+    # V <= 0, |gamma| >= 90 deg, a non-finite state, or an implausible step (see Trajectory.breakdown).
+    INTEGRATION = "integration"
+    GROUND_CONTACT = "ground contact"
+
+
+@dataclass(frozen=True)
+class Breakdown:
+    """The first point of a predicted trajectory that is not a glide, and why.
+
+    ``step_index`` is that point's index on the energy grid and ``trajectory_index`` the batch
+    column; the states are those of the column at that point, and ``last_valid_*`` those of the
+    point before it (the initial point's own when the initial point is the one that fails).
+    """
+
+    reason: BreakdownReason
+    trajectory_index: int
+    step_index: int
+    energy_height_ft: float
+    altitude_ft: float
+    time_s: float
+    final_energy_height_ft: float
+    last_valid_energy_height_ft: float
+    last_valid_dynamic_pressure_psf: float
+
+    def __str__(self) -> str:
+        if self.reason == BreakdownReason.GROUND_CONTACT:
+            return (f"the vehicle reaches the ground (altitude {self.altitude_ft:.0f} ft at energy height "
+                    f"{self.energy_height_ft:.1f} ft, after {self.time_s:.3g} s) before the A&L-interface energy "
+                    f"height {self.final_energy_height_ft:.1f} ft")
+        where = "at the initial energy height" if self.step_index == 0 else "below energy height"
+        return (f"the energy-height integration breaks down {where} {self.last_valid_energy_height_ft:.1f} ft, "
+                f"where the dynamic pressure is {self.last_valid_dynamic_pressure_psf:.3g} psf: drag too small to "
+                f"glide on energy steps (a start high and slow, or a zoom climb)")
+
+
 @dataclass(frozen=True)
 class Trajectory:
     """Predicted states along the energy grid for a batch of B trajectories (arrays of shape (K, B))."""
@@ -137,6 +179,42 @@ class Trajectory:
     @property
     def altitude_ft(self) -> np.ndarray:
         return altitude_from_energy_ft(self.energy_height_ft[:, None], self.velocity_fps)
+
+    def breakdown(self) -> Breakdown | None:
+        """The first point, over the whole batch, where the prediction stops being a glide; None if none does.
+
+        Energy height serves as the independent variable only while drag dissipates energy at a
+        usable rate (de/dt = -D V / m g): V -> 0 is the singularity of the formulation, and from
+        states of almost no dynamic pressure (a start high and slow, the top of a zoom climb) one
+        fixed energy step jumps to non-physical states -- loops, reversals, |gamma| of thousands
+        of degrees -- instead of failing. A glide to the A&L interface has none of these, and
+        stays above the ground. A point is not a glide when V <= 0, |gamma| >= 90 deg, a state is
+        not finite, the step to it changes V by more than MAX_STEP_CHANGE_RELATIVE_VELOCITY of V
+        or gamma by more than MAX_STEP_CHANGE_FLIGHT_PATH_ANGLE_RAD, or time does not advance
+        (INTEGRATION); or when it is below the ground (GROUND_CONTACT). At the same point an
+        integration breakdown is reported before ground contact, and the lowest batch column first.
+        """
+        velocity = self.velocity_fps
+        gamma = self.flight_path_angle_rad
+        altitude = self.altitude_ft
+        with np.errstate(invalid="ignore"):
+            step_ok = ((np.abs(np.diff(velocity, axis=0)) <= MAX_STEP_CHANGE_RELATIVE_VELOCITY * velocity[:-1])
+                       & (np.abs(np.diff(gamma, axis=0)) <= MAX_STEP_CHANGE_FLIGHT_PATH_ANGLE_RAD)
+                       & (np.diff(self.time_s, axis=0) > 0.0))
+            integrated = ((velocity > 0.0) & (np.abs(gamma) < 0.5 * math.pi) & np.isfinite(velocity)
+                          & np.isfinite(self.range_ft) & np.isfinite(self.time_s))
+            integrated[1:] &= step_ok
+            valid = integrated & (altitude >= 0.0)
+        if valid.all():
+            return None
+        step = int(np.argmin(valid.all(axis=1)))
+        column = int(np.argmin(valid[step]))
+        reason = BreakdownReason.INTEGRATION if not integrated[step, column] else BreakdownReason.GROUND_CONTACT
+        last = max(step - 1, 0)
+        _, dynamic_pressure_psf, _, _ = flight_condition(velocity[last, column], altitude[last, column])
+        return Breakdown(reason, column, step, float(self.energy_height_ft[step]), float(altitude[step, column]),
+                         float(self.time_s[step, column]), float(self.energy_height_ft[-1]),
+                         float(self.energy_height_ft[last]), float(dynamic_pressure_psf))
 
     def final(self, index: int = 0) -> dict:
         """Final state of trajectory ``index``: velocity_fps, altitude_ft, flight_path_angle_rad, range_ft, time_s."""

@@ -19,7 +19,7 @@ from taem_guidance.predict import Trajectory, predict_profile
 from taem_sim.aero import alpha_star_deg
 from taem_sim.case import FlightCase
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, RAD_TO_DEG, WEIGHT_LBF
-from taem_sim.dynamics import aerodynamic_forces, flight_condition
+from taem_sim.dynamics import aerodynamic_forces, energy_height_ft, flight_condition
 
 CASE = FlightCase()
 INITIAL_STATE = np.array([CASE.velocity_fps, CASE.flight_path_angle_rad, 0.0, 0.0])
@@ -141,7 +141,14 @@ def test_prediction_failure_is_a_failed_status_not_an_exception():
     # 150 ft/s at ~104,600 ft: almost no dynamic pressure, the energy steps leave the envelope.
     result = optimize_range(E0, np.array([150.0, 0.0, 0.0, 0.0]), EF)
     assert result.status == OptimizationStatus.FAILED and not result.converged
-    assert "envelope" in result.message
+    assert "envelope" in result.message and "integration breaks down below energy height" in result.message
+
+
+def test_prediction_through_the_ground_is_a_failed_status():
+    # Towards e_f = 155 ft (100 ft/s at the ground) max L/D, the starting profile, goes below h = 0.
+    result = optimize_range(E0, INITIAL_STATE, float(energy_height_ft(100.0, 0.0)))
+    assert result.status == OptimizationStatus.FAILED
+    assert "envelope: the vehicle reaches the ground" in result.message
 
 
 def test_terminal_altitude_constraint_is_met(optimum_17):

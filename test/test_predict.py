@@ -1,15 +1,20 @@
 """taem_guidance.predict: the fixed-step RK4 in energy height against scipy's solve_ivp on the same
-equations, its order of convergence, and batched integration against one-at-a-time."""
+equations, its order of convergence, batched integration against one-at-a-time, and where a
+prediction stops being a glide (``Trajectory.breakdown``)."""
+
+import dataclasses
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from taem_guidance.predict import DEFAULT_MAX_STEP_FT, predict_profile
+from taem_guidance.predict import (
+    DEFAULT_MAX_STEP_FT, BreakdownReason, ControlLaw, integrate, predict_profile,
+)
 from taem_guidance.profile import node_energies_ft
 from taem_sim.aero import alpha_star_deg
 from taem_sim.case import FlightCase
-from taem_sim.dynamics import altitude_from_energy_ft, energy_rates, flight_condition
+from taem_sim.dynamics import altitude_from_energy_ft, energy_height_ft, energy_rates, flight_condition
 
 CASE = FlightCase()
 INITIAL_STATE = np.array([CASE.velocity_fps, CASE.flight_path_angle_rad, 0.0, 0.0])
@@ -116,3 +121,63 @@ def test_batched_profiles_equal_profiles_integrated_alone():
         np.testing.assert_array_equal(batch.range_ft[:, i], alone.range_ft[:, 0])
         np.testing.assert_array_equal(batch.time_s[:, i], alone.time_s[:, 0])
     assert np.ptp(batch.range_ft[-1]) > 1e4  # the rows really are different trajectories
+
+
+def _max_ld(states: np.ndarray, final_energy_ft: float = CASE.final_energy_ft):
+    """Max L/D (zero deviations) from each row of ``states`` at the nominal initial energy."""
+    nodes = np.array([final_energy_ft, CASE.initial_energy_ft])
+    return integrate(ControlLaw.PROFILE, CASE.initial_energy_ft, final_energy_ft, np.atleast_2d(states),
+                     np.zeros((np.atleast_2d(states).shape[0], 2)), nodes, nodes)
+
+
+def test_glide_to_the_interface_has_no_breakdown():
+    assert _max_ld(INITIAL_STATE).breakdown() is None
+
+
+_STEP = 5
+
+
+@pytest.mark.parametrize("field, corrupt", [
+    ("velocity_fps", lambda v, k: -1.0),
+    ("velocity_fps", lambda v, k: np.nan),
+    ("velocity_fps", lambda v, k: 1.6 * v[k - 1]),   # a 60 % jump in one energy step
+    ("flight_path_angle_rad", lambda g, k: 1.6),     # above 90 deg
+    ("flight_path_angle_rad", lambda g, k: g[k - 1] - 1.2),  # a 1.2 rad jump in one step
+    ("time_s", lambda t, k: t[k - 1]),               # time does not advance
+    ("range_ft", lambda r, k: np.inf),
+], ids=["negative V", "NaN V", "V jump", "gamma 90 deg", "gamma jump", "time stalls", "infinite range"])
+def test_breakdown_is_the_first_point_that_is_not_a_glide(field, corrupt):
+    glide = _max_ld(np.vstack([INITIAL_STATE, INITIAL_STATE]))
+    values = getattr(glide, field).copy()
+    values[_STEP, 1] = corrupt(values[:, 1], _STEP)
+    values[_STEP + 1:, 1] = values[_STEP, 1]
+    breakdown = dataclasses.replace(glide, **{field: values}).breakdown()
+    assert breakdown is not None
+    assert (breakdown.reason, breakdown.trajectory_index, breakdown.step_index) == (BreakdownReason.INTEGRATION, 1,
+                                                                                      _STEP)
+    assert breakdown.last_valid_energy_height_ft == glide.energy_height_ft[_STEP - 1]
+    assert str(breakdown).startswith(f"the energy-height integration breaks down below energy height "
+                                     f"{glide.energy_height_ft[_STEP - 1]:.1f} ft, where the dynamic pressure is")
+
+
+def test_breakdown_reports_ground_contact_where_the_glide_goes_below_the_ground():
+    # Max L/D towards e_f = 155 ft (100 ft/s at the ground): the glide reaches h = 0 first.
+    final_energy_ft = float(energy_height_ft(100.0, 0.0))
+    glide = _max_ld(INITIAL_STATE, final_energy_ft)
+    breakdown = glide.breakdown()
+    assert breakdown is not None and breakdown.reason == BreakdownReason.GROUND_CONTACT
+    k = breakdown.step_index
+    altitude = glide.altitude_ft[:, 0]
+    assert altitude[k] < 0.0 <= altitude[:k].min()
+    assert breakdown.altitude_ft == altitude[k] and breakdown.time_s == glide.time_s[k, 0]
+    assert str(breakdown).startswith(f"the vehicle reaches the ground (altitude {altitude[k]:.0f} ft at energy height "
+                                     f"{glide.energy_height_ft[k]:.1f} ft")
+
+
+def test_breakdown_of_a_slow_start_names_its_batch_column_and_low_dynamic_pressure():
+    # 150 ft/s at ~104,600 ft (0.3 psf): one energy step jumps to a non-physical state.
+    states = np.array([INITIAL_STATE, [150.0, 0.0, 0.0, 0.0]])
+    breakdown = _max_ld(states).breakdown()
+    assert breakdown is not None
+    assert (breakdown.reason, breakdown.trajectory_index) == (BreakdownReason.INTEGRATION, 1)
+    assert breakdown.last_valid_dynamic_pressure_psf < 1.0

@@ -20,7 +20,6 @@ from taem_guidance.optimize import OptimizerOptions, optimize_case
 from taem_guidance.predict import QEG_MAX_STEP_FT, ControlLaw, integrate, predict_profile, qeg_shared_params, Trajectory
 from taem_sim.case import FlightCase
 from taem_sim.constants import NOMINAL_FLIGHT_PATH_ANGLE_DEG, RAD_TO_DEG
-from taem_sim.dynamics import flight_condition
 
 CONTROLLERS = ("max-ld", "cvqeg", "cdpqeg", "optimal")
 _QEG_LAWS = {"cvqeg": ControlLaw.CVQEG, "cdpqeg": ControlLaw.CDPQEG}
@@ -73,39 +72,12 @@ def fly(case: FlightCase, controller: str, lambda_cl_per_s: float = DEFAULT_LAMB
     raise UsageError(f"unknown controller {controller!r}; choose from {', '.join(CONTROLLERS)}")
 
 
-# A larger change of velocity (relative) or flight-path angle (rad) in one energy step is no flight.
-_MAX_STEP_CHANGE_RELATIVE_VELOCITY = 0.5
-_MAX_STEP_CHANGE_FLIGHT_PATH_ANGLE_RAD = 1.0
-
-
-def check_flight(case: FlightCase, trajectory: Trajectory) -> None:
-    """Refuse a trajectory that reaches the ground, or where the energy-height integration broke down.
-
-    Energy height serves as the independent variable only while drag dissipates energy at a
-    usable rate: from a state of almost no dynamic pressure (a start high and slow, the top of a
-    zoom climb) one fixed energy step jumps to non-physical states instead of failing.
-    """
-    altitude_ft = trajectory.altitude_ft[:, 0]
-    velocity_fps = trajectory.velocity_fps[:, 0]
-    gamma_rad = trajectory.flight_path_angle_rad[:, 0]
-    time_s = trajectory.time_s[:, 0]
-    step_ok = ((np.abs(np.diff(velocity_fps)) <= _MAX_STEP_CHANGE_RELATIVE_VELOCITY * velocity_fps[:-1])
-               & (np.abs(np.diff(gamma_rad)) <= _MAX_STEP_CHANGE_FLIGHT_PATH_ANGLE_RAD) & (np.diff(time_s) > 0.0))
-    integrated = np.concatenate(([True], step_ok)) & np.isfinite(altitude_ft) & (velocity_fps > 0.0)
-    above_ground = altitude_ft >= 0.0
-    if integrated.all() and above_ground.all():
-        return
-    k = int(np.argmin(integrated & above_ground))
-    if integrated[k]:
-        raise UsageError(
-            f"the vehicle reaches the ground (altitude {altitude_ft[k]:.0f} ft at energy height "
-            f"{trajectory.energy_height_ft[k]:.1f} ft, after {time_s[k]:.3g} s) before the A&L-interface energy "
-            f"height {case.final_energy_ft:.1f} ft")
-    _, dynamic_pressure_psf, _, _ = flight_condition(velocity_fps[k - 1], altitude_ft[k - 1])
-    raise UsageError(
-        f"the energy-height integration breaks down below energy height {trajectory.energy_height_ft[k - 1]:.1f} ft, "
-        f"where the dynamic pressure is {dynamic_pressure_psf:.3g} psf: drag too small to glide on energy steps "
-        f"(a start high and slow, or a zoom climb)")
+def check_flight(trajectory: Trajectory) -> None:
+    """Refuse a trajectory that reaches the ground, or where the energy-height integration broke down
+    (``Trajectory.breakdown``)."""
+    breakdown = trajectory.breakdown()
+    if breakdown is not None:
+        raise UsageError(str(breakdown))
 
 
 def case_for(args: argparse.Namespace) -> FlightCase:
@@ -176,7 +148,7 @@ def run(args: argparse.Namespace) -> int:
     node_count = node_count_setting(args)
     case = case_for(args)
     trajectory = fly(case, args.controller, lambda_cl_per_s, feedback, node_count)
-    check_flight(case, trajectory)
+    check_flight(trajectory)
     result = summary(case, args.controller, trajectory)
     if args.json:
         print(json.dumps(result))
