@@ -4,13 +4,15 @@ Parameters (all read-only once the node runs):
 
 * ``output_path`` (string): the file to create; default ``flight_<UTC date>_<time>.mcap`` in the
   working directory. An existing file is never overwritten.
-* ``topics`` (string array): topics to record; default every ``/taem/*`` topic plus ``/clock``,
-  found by graph discovery, repeated every ``discovery_period`` so late publishers are caught.
+* ``topics`` (string array): topics to record; default every ``/taem/*`` topic plus ``/clock``.
+  The TAEM topics of ``taem_sim.qos`` are subscribed at start-up (their types are known); others
+  are found by graph discovery, repeated every ``discovery_period``, so late publishers are caught.
 * ``discovery_period`` (s, wall clock), ``flush_period`` (s, wall clock: the open chunk is closed
   and written through at least this often, which bounds what a SIGKILL loses), ``chunk_size``
   (bytes of messages after which a chunk is closed early).
 
-Subscriptions are raw: the CDR bytes are stored as received. The node always runs on sim time
+Subscriptions are raw: the CDR bytes are stored as received. Each topic's channel is written at
+its first message, when its publishers' QoS and type hash are known for the channel metadata. The node always runs on sim time
 (``use_sim_time`` true): log time = sim time of receipt, publish time = the message's header stamp
 (the clock value for /clock). SIGINT or SIGTERM closes the file with its summary and index.
 

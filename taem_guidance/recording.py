@@ -21,6 +21,7 @@ once: a recorder killed with SIGKILL leaves a file readable up to its last close
 
 import importlib.util
 import os
+import re
 import struct
 import sys
 from collections.abc import Callable, Iterator
@@ -28,7 +29,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
 
-from mcap.exceptions import McapError
+from mcap.exceptions import McapError, RecordLengthLimitExceeded
 from mcap.records import Channel, Chunk, Footer, Header, Message, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.writer import CompressionType, Writer
@@ -118,25 +119,28 @@ def field_types(definition: str, package_context: str) -> list[MessageType]:
     return types
 
 
+_CONSTANT = re.compile(r"^\s*(\S+)\s+([A-Za-z]\w*)\s*=(.*)$")
+
+
 def message_constants(definition: str) -> dict[str, int | float | str]:
     """Constants (``uint8 SOURCE_MAX_LD=1``) of the first (root) section of a ros2msg text."""
     root = definition.split(DEFINITION_SEPARATOR, 1)[0]
     constants: dict[str, int | float | str] = {}
     for line in root.splitlines():
-        field_type, _, rest = line.strip().partition(" ")
-        name, equals, value = rest.partition("=")
-        if not equals or field_type.startswith("#"):
+        match = _CONSTANT.match(line)
+        if match is None or match[1].startswith("#"):
             continue
-        base = _base_type(field_type)
-        value = value.strip() if base in ("string", "wstring") else value.split("#", 1)[0].strip()
-        if base in ("float32", "float64"):
-            constants[name.strip()] = float(value)
-        elif base in ("string", "wstring"):
-            constants[name.strip()] = value.strip("'\"")
-        elif base == "bool":
-            constants[name.strip()] = int(value.lower() in ("true", "1"))
+        field_type, name, value = match[1], match[2], match[3].strip()
+        if field_type in ("string", "wstring"):
+            constants[name] = value.strip("'\"")  # a string constant runs to the end of the line
+            continue
+        value = value.split("#", 1)[0].strip()
+        if field_type in ("float32", "float64"):
+            constants[name] = float(value)
+        elif field_type == "bool":
+            constants[name] = int(value.lower() in ("true", "1"))
         else:
-            constants[name.strip()] = int(value, 0)
+            constants[name] = int(value, 0)
     return constants
 
 
@@ -417,14 +421,13 @@ class RecordingReader:
                 except StopIteration:
                     report.end = ReadEnd.COMPLETE
                     break
-                except McapError as error:
-                    # EndOfFile included: the file stops inside a record.
-                    at_end = stream.tell() >= self.size_bytes
+                except (McapError, struct.error, ValueError) as error:
+                    # The file stops inside a record: mcap's EndOfFile, a short read that fails to
+                    # unpack, or a record longer than the file (the size limit). Elsewhere a
+                    # record is garbage.
+                    at_end = stream.tell() >= self.size_bytes or isinstance(error, RecordLengthLimitExceeded)
                     report.end = ReadEnd.TRUNCATED if at_end else ReadEnd.DAMAGED
                     report.detail = str(error) or type(error).__name__
-                    break
-                except (struct.error, ValueError) as error:
-                    report.end, report.detail = ReadEnd.DAMAGED, str(error)
                     break
                 contents = [record]
                 if isinstance(record, Chunk):

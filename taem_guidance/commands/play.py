@@ -28,6 +28,8 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--delay", type=float, default=0.5,
                         help="s to wait after creating the publishers, for subscribers to discover them "
                              "(default 0.5)")
+    parser.add_argument("--wait-for-subscribers", type=float, metavar="TIMEOUT",
+                        help="first wait (at most TIMEOUT s) until every republished topic has a subscriber")
     parser.set_defaults(func=run)
 
 
@@ -42,6 +44,15 @@ def playback_offsets_s(messages: list[RecordedMessage], rate: float) -> list[flo
 def _sleep_until(deadline: float) -> None:
     while (remaining := deadline - time.monotonic()) > 0:
         time.sleep(min(remaining, MAX_SLEEP_S))
+
+
+def _wait_for_subscribers(publishers: dict, timeout_s: float) -> None:
+    """Wait until every publisher has a matched subscription; UsageError naming those without."""
+    deadline = time.monotonic() + timeout_s
+    while missing := sorted(topic for topic, publisher in publishers.items() if not publisher.get_subscription_count()):
+        if time.monotonic() >= deadline:
+            raise UsageError(f"no subscriber on {', '.join(missing)} after {timeout_s:g} s")
+        time.sleep(MAX_SLEEP_S)
 
 
 def _playback_qos(info: TopicInfo):
@@ -60,6 +71,8 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--rate must be positive, got {args.rate:g}")
     if not args.delay >= 0:
         raise UsageError(f"--delay must be zero or positive, got {args.delay:g}")
+    if args.wait_for_subscribers is not None and not args.wait_for_subscribers >= 0:
+        raise UsageError(f"--wait-for-subscribers must be zero or positive, got {args.wait_for_subscribers:g}")
     try:
         recording = load_recording(args.file)
     except RecordingError as error:
@@ -93,6 +106,8 @@ def run(args: argparse.Namespace) -> int:
                 except RecordingError as error:
                     raise UsageError(f"cannot republish {topic}: {error}") from None
                 publishers[topic] = node.create_publisher(msg_type, topic, _playback_qos(info))
+            if args.wait_for_subscribers is not None:
+                _wait_for_subscribers(publishers, args.wait_for_subscribers)
             time.sleep(args.delay)
             while True:
                 start = time.monotonic()

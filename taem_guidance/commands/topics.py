@@ -28,7 +28,9 @@ def add_parser(subparsers) -> None:
 
     listing = actions.add_parser("list", help="names (and types) of the topics in the graph")
     listing.add_argument("-t", "--show-types", action="store_true", help="also print each topic's type")
-    listing.add_argument("--wait", type=float, default=1.0, help="s to let discovery run first (default 1)")
+    # Without a ros2 daemon the graph starts empty; a participant whose first announcements were
+    # missed shows up at the next periodic one (3 s in Fast DDS), hence not less than that.
+    listing.add_argument("--wait", type=float, default=3.5, help="s to let discovery run first (default 3.5)")
     listing.set_defaults(func=run_list)
 
     echo = actions.add_parser("echo", help="print the messages of a topic as YAML")

@@ -1,0 +1,352 @@
+"""taem_guidance.recording and ``taem mcap``: files in rosbag2's MCAP layout that two independent
+readers (mcap + mcap_ros2, rosbags) open, decode and agree on; truncated and damaged files read up
+to their last good chunk and recovered whole. No ROS runtime: CDR comes from mcap_ros2's encoder.
+"""
+
+import json
+from pathlib import Path
+
+import pytest
+from mcap.exceptions import EndOfFile
+from mcap.reader import make_reader
+from mcap.records import Message
+from mcap.stream_reader import StreamReader
+from mcap.writer import Writer
+from mcap_ros2._dynamic import serialize_dynamic
+from mcap_ros2.decoder import DecoderFactory
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+
+from conftest import REPO
+from taem_guidance.cli import main as taem
+from taem_guidance.recording import (
+    DEFINITION_SEPARATOR, ReadEnd, RecordingError, RecordingReader, RecordingWriter, TopicInfo, full_message_definition,
+    leading_stamp_ns, load_recording, message_constants, package_share_directory, recover_recording,
+    starts_with_stamp,
+)
+
+TAEM_TYPES = ["taem_msgs/msg/AlphaCommand", "taem_msgs/msg/FlightSummary", "taem_msgs/msg/GuidancePlan",
+              "taem_msgs/msg/GuidanceStatus", "taem_msgs/msg/VehicleState"]
+STATE, PLAN, CLOCK = "taem_msgs/msg/VehicleState", "taem_msgs/msg/GuidancePlan", "rosgraph_msgs/msg/Clock"
+
+
+def share_directory(package: str) -> Path:
+    """taem_msgs from the source tree (no build needed), everything else installed."""
+    return REPO / "msg_defs" if package == "taem_msgs" else package_share_directory(package)
+
+
+def definition(type_name: str) -> str:
+    return full_message_definition(type_name, share_directory)
+
+
+def topic_info(topic: str, type_name: str) -> TopicInfo:
+    return TopicInfo(topic, type_name, definition(type_name))
+
+
+def encoder(type_name: str):
+    return serialize_dynamic(type_name, definition(type_name))[type_name]
+
+
+def state(i: int) -> dict:
+    """A VehicleState with values that identify message ``i``."""
+    return {"header": {"stamp": {"sec": i, "nanosec": 250_000_000}, "frame_id": "taem"},
+            "velocity": 450.0 - i, "flight_path_angle": -0.1 - 0.001 * i, "altitude": 21000.0 - 10 * i,
+            "downrange": 100.0 * i, "energy_height": 31000.0 - 20 * i, "mach": 1.5 - 0.01 * i,
+            "dynamic_pressure": 7000.0 + i, "alpha": 0.1, "time_since_start": float(i)}
+
+
+def plan(i: int) -> dict:
+    return {"header": {"stamp": {"sec": i, "nanosec": 0}, "frame_id": ""}, "plan_id": i, "status": 0,
+            "message": f"plan {i}", "state_stamp": {"sec": i, "nanosec": 0},
+            "energy_nodes": [4000.0, 20000.0, 32000.0], "alpha_deviation_nodes": [0.01 * i, 0.0, -0.02],
+            "predicted_range": 150000.0 + i, "predicted_final_velocity": 164.0,
+            "predicted_final_altitude": 3048.0, "predicted_final_flight_path_angle": -0.1,
+            "predicted_flight_time": 780.0, "solve_time": 0.5, "iterations": 20}
+
+
+def write_flight(path: Path, states: int = 60, flush_every: int = 10, chunk_size_bytes: int = 1 << 20) -> None:
+    """Clock, states (one chunk per ``flush_every`` states) and a plan every 20 states."""
+    encode_state, encode_plan, encode_clock = encoder(STATE), encoder(PLAN), encoder(CLOCK)
+    with RecordingWriter(path, chunk_size_bytes=chunk_size_bytes) as writer:
+        clock = writer.add_topic(topic_info("/clock", CLOCK))
+        states_channel = writer.add_topic(topic_info("/taem/state", STATE))
+        plans = writer.add_topic(topic_info("/taem/plan", PLAN))
+        for i in range(states):
+            stamp_ns = i * 1_000_000_000 + 250_000_000
+            writer.write(clock, encode_clock({"clock": {"sec": i, "nanosec": 250_000_000}}), stamp_ns, stamp_ns)
+            writer.write(states_channel, encode_state(state(i)), stamp_ns, stamp_ns)
+            if i % 20 == 0:
+                writer.write(plans, encode_plan(plan(i)), stamp_ns, i * 1_000_000_000)
+            if (i + 1) % flush_every == 0:
+                writer.flush()
+
+
+def mcap_decoded(path: Path) -> list:
+    with open(path, "rb") as stream:
+        return list(make_reader(stream, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
+
+
+def rosbags_messages(path: Path) -> list[tuple[str, object]]:
+    with AnyReader([path]) as reader:
+        return [(connection.topic, reader.deserialize(raw, connection.msgtype))
+                for connection, _, raw in reader.messages()]
+
+
+# ---------------------------------------------------------------------------------------------
+# Schema text
+# ---------------------------------------------------------------------------------------------
+
+def test_schema_text_is_root_then_each_dependency_once_after_80_equals():
+    text = definition("taem_msgs/msg/AlphaCommand")
+    sections = text.split(f"\n{DEFINITION_SEPARATOR}\n")
+    assert sections[0] == (REPO / "msg_defs/msg/AlphaCommand.msg").read_text()
+    headers = [section.split("\n", 1)[0] for section in sections[1:]]
+    # Header's own Time dependency is already listed: each type appears once.
+    assert headers == ["MSG: builtin_interfaces/Time", "MSG: std_msgs/Header"]
+    assert sections[2].split("\n", 1)[1] == (package_share_directory("std_msgs") / "msg/Header.msg").read_text()
+    assert all(len(line) == 80 for line in text.splitlines() if set(line) == {"="})
+
+
+@pytest.mark.parametrize("type_name", TAEM_TYPES)
+def test_schema_text_hashes_to_the_type_hash_rosidl_generated(type_name):
+    """rosbags computes the REP-2011 type hash from our text; the build computed it from the .msg."""
+    package, _, name = type_name.split("/")
+    description = REPO / "install" / package / "share" / package / "msg" / f"{name}.json"
+    if not description.exists():
+        pytest.skip("taem_msgs not built (make build)")
+    hashes = {h["type_name"]: h["hash_string"] for h in json.loads(description.read_text())["type_hashes"]}
+    typestore = get_typestore(Stores.EMPTY)
+    typestore.register(get_types_from_msg(definition(type_name), type_name))
+    assert typestore.hash_rihs01(type_name) == hashes[type_name]
+
+
+def test_stamp_detection_and_reading():
+    for type_name in TAEM_TYPES + [CLOCK]:
+        assert starts_with_stamp(type_name, definition(type_name)), type_name
+    assert not starts_with_stamp("std_msgs/msg/String", definition("std_msgs/msg/String"))
+    assert not starts_with_stamp("builtin_interfaces/msg/Time", definition("builtin_interfaces/msg/Time"))
+    little = encoder(STATE)(state(7))
+    assert leading_stamp_ns(little) == 7_250_000_000
+    big = b"\x00\x00\x00\x00" + (7).to_bytes(4, "big") + (250_000_000).to_bytes(4, "big")
+    assert leading_stamp_ns(big) == 7_250_000_000
+    assert leading_stamp_ns(b"\x00\x01\x00") is None
+
+
+def test_constants_come_from_the_root_definition():
+    assert message_constants(definition("taem_msgs/msg/AlphaCommand")) == {
+        "SOURCE_OPTIMAL_PLAN": 0, "SOURCE_MAX_LD": 1, "SOURCE_CDPQEG": 2, "SOURCE_CVQEG": 3}
+    assert message_constants(definition(STATE)) == {}
+
+
+def test_unknown_package_or_type_is_a_clear_error():
+    with pytest.raises(RecordingError, match="no message definitions of package 'no_such_msgs'"):
+        full_message_definition("no_such_msgs/msg/Thing")
+    with pytest.raises(RecordingError, match="no definition of std_msgs/msg/NoSuchType"):
+        full_message_definition("std_msgs/msg/NoSuchType")
+    with pytest.raises(RecordingError, match="not of the form pkg/msg/Type"):
+        full_message_definition("VehicleState")
+
+
+# ---------------------------------------------------------------------------------------------
+# Complete files: two independent readers
+# ---------------------------------------------------------------------------------------------
+
+def test_file_has_rosbag2_layout(tmp_path):
+    path = tmp_path / "flight.mcap"
+    write_flight(path, states=30)
+    with open(path, "rb") as stream:
+        reader = make_reader(stream)
+        assert reader.get_header().profile == "ros2"
+        summary = reader.get_summary()
+    assert {s.name: s.encoding for s in summary.schemas.values()} == {CLOCK: "ros2msg", STATE: "ros2msg",
+                                                                      PLAN: "ros2msg"}
+    assert summary.schemas[1].data.decode() == definition(CLOCK)
+    assert {c.topic: c.message_encoding for c in summary.channels.values()} == {
+        "/clock": "cdr", "/taem/state": "cdr", "/taem/plan": "cdr"}
+    assert all(set(c.metadata) == {"offered_qos_profiles", "topic_type_hash"} for c in summary.channels.values())
+    assert summary.statistics.message_count == 30 + 30 + 2
+    assert len(summary.chunk_indexes) == 3 and {c.compression for c in summary.chunk_indexes} == {"lz4"}
+
+
+def test_every_message_decodes_with_mcap_ros2_and_rosbags_to_what_was_written(tmp_path):
+    path = tmp_path / "flight.mcap"
+    write_flight(path, states=25)
+    decoded = mcap_decoded(path)
+    assert len(decoded) == 25 + 25 + 2
+    states = [d.decoded_message for d in decoded if d.channel.topic == "/taem/state"]
+    assert [s.velocity for s in states] == [state(i)["velocity"] for i in range(25)]
+    assert [s.header.stamp.sec for s in states] == list(range(25))
+    plans = [d for d in decoded if d.channel.topic == "/taem/plan"]
+    assert [list(p.decoded_message.alpha_deviation_nodes) for p in plans] == [[0.0, 0.0, -0.02], [0.2, 0.0, -0.02]]
+    assert [p.message.publish_time for p in plans] == [0, 20_000_000_000]
+    assert [p.message.log_time for p in plans] == [250_000_000, 20_250_000_000]
+
+    by_rosbags = rosbags_messages(path)
+    assert [m.velocity for topic, m in by_rosbags if topic == "/taem/state"] == [s.velocity for s in states]
+    assert [m.message for topic, m in by_rosbags if topic == "/taem/plan"] == ["plan 0", "plan 20"]
+    assert [m.clock.sec for topic, m in by_rosbags if topic == "/clock"] == list(range(25))
+
+
+def test_reader_reads_back_topics_and_times(tmp_path):
+    path = tmp_path / "flight.mcap"
+    write_flight(path, states=12)
+    recording = load_recording(path)
+    assert recording.message_counts() == {"/clock": 12, "/taem/state": 12, "/taem/plan": 1}
+    assert recording.topics["/taem/state"].definition == definition(STATE)
+    assert recording.log_time_span_ns() == (250_000_000, 11_250_000_000)
+    assert load_recording(path, topics={"/taem/plan"}).message_counts()["/taem/plan"] == 1
+
+
+def test_writer_closes_chunks_by_size(tmp_path):
+    path = tmp_path / "flight.mcap"
+    write_flight(path, states=40, flush_every=10_000, chunk_size_bytes=1000)
+    with open(path, "rb") as stream:
+        summary = make_reader(stream).get_summary()
+    # ~130 bytes per state and 16 per clock tick: a chunk every ~7 steps, none above the limit by much.
+    assert len(summary.chunk_indexes) > 4
+    assert len(mcap_decoded(path)) == 40 + 40 + 2
+
+
+def test_writer_never_overwrites(tmp_path):
+    path = tmp_path / "flight.mcap"
+    path.write_bytes(b"keep me")
+    with pytest.raises(RecordingError, match="already exists"):
+        RecordingWriter(path)
+    assert path.read_bytes() == b"keep me"
+
+
+# ---------------------------------------------------------------------------------------------
+# Killed recorder, truncation, damage, recovery
+# ---------------------------------------------------------------------------------------------
+
+def killed_recording(tmp_path: Path, flushed: int, unflushed: int) -> Path:
+    """What a SIGKILL leaves: the bytes the writer had handed to the OS, no summary, no footer."""
+    encode_state = encoder(STATE)
+    path = tmp_path / "live.mcap"
+    writer = RecordingWriter(path)
+    channel = writer.add_topic(topic_info("/taem/state", STATE))
+    for i in range(flushed + unflushed):
+        writer.write(channel, encode_state(state(i)), i, i)
+        if i % 10 == 9 and i < flushed:
+            writer.flush()
+    killed = tmp_path / "killed.mcap"
+    killed.write_bytes(path.read_bytes())
+    writer.close()
+    return killed
+
+
+def test_killed_file_reads_to_its_last_chunk_with_mcaps_stream_reader(tmp_path):
+    killed = killed_recording(tmp_path, flushed=30, unflushed=7)
+    messages = []
+    with open(killed, "rb") as stream, pytest.raises(EndOfFile):
+        for record in StreamReader(stream).records:
+            if isinstance(record, Message):
+                messages.append(record)
+    assert len(messages) == 30
+
+
+def test_killed_file_is_refused_with_a_hint_and_recovered_whole(tmp_path, capsys):
+    killed = killed_recording(tmp_path, flushed=30, unflushed=7)
+    with pytest.raises(RecordingError, match="without the MCAP footer after 30 messages.*taem mcap recover"):
+        load_recording(killed)
+    assert taem(["mcap", "info", str(killed)]) == 2
+    assert "taem mcap recover" in capsys.readouterr().err
+
+    recovered = tmp_path / "recovered.mcap"
+    assert taem(["mcap", "recover", str(killed), str(recovered)]) == 0
+    assert capsys.readouterr().out.startswith(f"recovered 30 messages on 1 topics into {recovered}")
+    assert [m.decoded_message.velocity for m in mcap_decoded(recovered)] == [state(i)["velocity"] for i in range(30)]
+    assert len(rosbags_messages(recovered)) == 30
+    assert load_recording(recovered).message_counts() == {"/taem/state": 30}
+
+
+def test_recovery_keeps_exactly_the_complete_chunks_at_every_cut(tmp_path):
+    path = tmp_path / "flight.mcap"
+    write_flight(path, states=40, flush_every=10)
+    data = path.read_bytes()
+    with open(path, "rb") as stream:
+        chunks = make_reader(stream).get_summary().chunk_indexes
+    ends = [c.chunk_start_offset + c.chunk_length for c in chunks]
+    # Each chunk: 10 clock ticks, 10 states, and a plan in chunks 0 and 2.
+    per_chunk = [21, 20, 21, 20]
+    for cut in range(60, ends[-1] + 200, 331):
+        cut_path = tmp_path / f"cut_{cut}.mcap"
+        cut_path.write_bytes(data[:cut])
+        out = tmp_path / f"recovered_{cut}.mcap"
+        result = recover_recording(cut_path, out)
+        expected = sum(n for n, end in zip(per_chunk, ends) if end <= cut)
+        assert result.messages == expected, cut
+        assert result.input_end in (ReadEnd.TRUNCATED, ReadEnd.COMPLETE)
+        assert len(mcap_decoded(out)) == expected
+        if expected:
+            assert len(rosbags_messages(out)) == expected
+
+
+def test_damaged_chunk_is_skipped_and_the_rest_recovered(tmp_path):
+    path = tmp_path / "flight.mcap"
+    write_flight(path, states=40, flush_every=10)
+    with open(path, "rb") as stream:
+        second = make_reader(stream).get_summary().chunk_indexes[1]
+    data = bytearray(path.read_bytes())
+    middle = second.chunk_start_offset + second.chunk_length // 2
+    data[middle:middle + 8] = bytes(8)
+    damaged = tmp_path / "damaged.mcap"
+    damaged.write_bytes(bytes(data))
+
+    reader = RecordingReader(damaged)
+    assert len(list(reader.messages())) == 82 - 20  # the second chunk: 10 ticks, 10 states
+    assert reader.report.damaged_chunks == 1 and reader.report.end is ReadEnd.COMPLETE
+    with pytest.raises(RecordingError, match="1 damaged chunks"):
+        load_recording(damaged)
+    result = recover_recording(damaged, tmp_path / "recovered.mcap")
+    assert (result.messages, result.damaged_chunks) == (62, 1)
+    assert len(rosbags_messages(tmp_path / "recovered.mcap")) == 62
+
+
+# ---------------------------------------------------------------------------------------------
+# Bad input: one clear line, exit 2
+# ---------------------------------------------------------------------------------------------
+
+def _wrong_profile(path: Path) -> None:
+    with open(path, "wb") as stream:
+        writer = Writer(stream)
+        writer.start(profile="", library="test")
+        writer.finish()
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda p: None, "does not exist"),
+    (lambda p: p.write_bytes(b""), "is empty"),
+    (lambda p: p.mkdir(), "is not a file"),
+    (lambda p: p.write_text("time,alpha\n0,5\n"), "is not an MCAP file"),
+    (lambda p: p.write_bytes(b"\x89MCAP0\r\n\x01"), "no MCAP header record"),
+    (_wrong_profile, "has MCAP profile ''"),
+], ids=["missing", "empty", "directory", "csv", "magic-only", "profile"])
+def test_bad_files_give_one_line_and_exit_2(tmp_path, capsys, make, message):
+    path = tmp_path / "bad.mcap"
+    make(path)
+    for command in (["mcap", "info", str(path)], ["mcap", "recover", str(path), str(tmp_path / "out.mcap")],
+                    ["report", str(path), "--out", str(tmp_path / "report")]):
+        assert taem(command) == 2
+        err = capsys.readouterr().err
+        assert message in err and err.count("\n") == 1 and "Traceback" not in err
+    assert not (tmp_path / "out.mcap").exists()
+
+
+def test_recover_refuses_an_existing_output(tmp_path, capsys):
+    path = tmp_path / "flight.mcap"
+    write_flight(path, states=5)
+    assert taem(["mcap", "recover", str(path), str(path)]) == 2
+    assert "already exists" in capsys.readouterr().err
+    assert len(mcap_decoded(path)) == 11
+
+
+def test_info_lists_topics_types_and_counts(tmp_path, capsys):
+    path = tmp_path / "flight.mcap"
+    write_flight(path, states=21)
+    assert taem(["mcap", "info", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "messages    44 on 3 topics" in out
+    assert "log time    0.250 .. 20.250 s (span 20.000 s)" in out
+    lines = {line.split()[0]: line.split()[1:] for line in out.splitlines() if line.startswith("  /")}
+    assert lines == {"/clock": ["21", CLOCK], "/taem/plan": ["2", PLAN], "/taem/state": ["21", STATE]}
