@@ -35,7 +35,7 @@ from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from taem_guidance.recording import (
     DEFAULT_CHUNK_SIZE_BYTES, MessageType, RecordingError, RecordingWriter, TopicInfo, full_message_definition,
@@ -102,11 +102,12 @@ def offered_qos_yaml(endpoints) -> str:
 
 
 def _policy(enum_type, value, default):
-    """An rclpy QoS policy from a YAML value (name or number); ``default`` when unusable."""
+    """An rclpy QoS policy from a YAML value (name or number); ``default`` when unusable or unknown."""
     try:
-        return enum_type[value.upper()] if isinstance(value, str) else enum_type(value)
+        policy = enum_type[value.upper()] if isinstance(value, str) else enum_type(value)
     except (KeyError, ValueError, AttributeError):
         return default
+    return default if policy.name in ("UNKNOWN", "SYSTEM_DEFAULT") else policy
 
 
 def recorded_qos(offered_qos_profiles: str, depth: int) -> QoSProfile | None:
@@ -135,8 +136,7 @@ def adapted_qos(endpoints, depth: int) -> QoSProfile:
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST, depth=depth,
         reliability=ReliabilityPolicy.RELIABLE if all_reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if all_latched else DurabilityPolicy.VOLATILE,
-        liveliness=LivelinessPolicy.AUTOMATIC)
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if all_latched else DurabilityPolicy.VOLATILE)
 
 
 def with_depth(profile: QoSProfile, depth: int) -> QoSProfile:

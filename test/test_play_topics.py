@@ -14,7 +14,9 @@ from conftest import spin_until
 from taem_guidance.cli import main as taem
 from taem_guidance.commands.play import playback_offsets_s
 from taem_guidance.commands.topics import message_to_yaml, rate_statistics
-from taem_guidance.recording import RecordedMessage, RecordingWriter, TopicInfo, full_message_definition
+from taem_guidance.recording import (
+    RecordedMessage, RecordingWriter, TopicInfo, full_message_definition, load_recording,
+)
 
 pytestmark = pytest.mark.ros
 
@@ -79,6 +81,7 @@ def test_play_republishes_in_order_with_the_recorded_clock(ros_env, rclpy_contex
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
+    from rclpy.serialization import deserialize_message
     from taem_msgs.msg import GuidancePlan, VehicleState
     from taem_sim import qos
 
@@ -107,6 +110,9 @@ def test_play_republishes_in_order_with_the_recorded_clock(ros_env, rclpy_contex
     assert player.returncode == 0, err
     assert f"played {2 * TICKS + 1} messages on 3 topics (0.500 s at rate 2)" in out
     assert [m.velocity for m, _ in received] == [400.0 + i for i in range(TICKS)]
+    # Field by field (CDR padding bytes are not defined, so the bytes themselves may differ).
+    recorded = [deserialize_message(m.data, VehicleState) for m in load_recording(path, {"/taem/state"}).messages]
+    assert [m for m, _ in received] == recorded
     assert [(p.plan_id, p.message, list(p.alpha_deviation_nodes)) for p in plans] == [(7, "replayed", [0.5, -0.5])]
     # The listener's clock is the recorded /clock: it runs through the recorded times, ends at the last.
     clock_ns = [now.nanoseconds for _, now in received]

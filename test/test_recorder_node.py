@@ -88,6 +88,24 @@ def make_plan(plan_id: int):
     return plan
 
 
+def test_offered_qos_yaml_round_trips_to_a_playback_profile():
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+    from taem_guidance.recorder_node import qos_to_dict, recorded_qos
+    from taem_sim import qos
+
+    latched = yaml.safe_dump([qos_to_dict(qos.PLAN_QOS)])
+    assert yaml.safe_load(latched)[0]["durability"] == "transient_local"
+    profile = recorded_qos(latched, depth=5)
+    assert (profile.reliability, profile.durability, profile.depth) == (
+        ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL, 5)
+    best_effort = dict(qos_to_dict(qos.STATE_QOS), reliability="best_effort")
+    mixed = recorded_qos(yaml.safe_dump([qos_to_dict(qos.PLAN_QOS), best_effort]), depth=5)
+    assert (mixed.reliability, mixed.durability) == (ReliabilityPolicy.BEST_EFFORT, DurabilityPolicy.VOLATILE)
+    unknown = recorded_qos(yaml.safe_dump([dict(qos_to_dict(qos.STATE_QOS), reliability="unknown")]), depth=5)
+    assert unknown.reliability == ReliabilityPolicy.RELIABLE
+    assert recorded_qos("", 5) is None and recorded_qos("{not: [yaml", 5) is None and recorded_qos("3", 5) is None
+
+
 def test_recorded_file_holds_what_was_published_for_both_readers(ros_env, publisher_node, tmp_path):
     from rclpy.duration import Duration
     from rosgraph_msgs.msg import Clock
