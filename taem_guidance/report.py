@@ -195,7 +195,8 @@ def _end_time_s(data: FlightData) -> float:
 
 
 def time_on_each_law_s(data: FlightData) -> dict[str, float]:
-    """Seconds each law was flying: each command holds until the next, the last until the flight ends."""
+    """Seconds each law was commanded: each command holds until the next, the last until the flight
+    ends. Time before the first command (the simulator's own backup) is not counted."""
     commands = data.commands
     if commands.time_s.size == 0:
         return {}
