@@ -25,7 +25,7 @@ matplotlib.use("Agg")  # files only, never a display
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from taem_guidance.recording import message_constants  # noqa: E402
+from taem_guidance.recording import decoded_messages, load_recording, message_constants  # noqa: E402
 from taem_sim.aero import alpha_star_deg  # noqa: E402
 from taem_sim.constants import FT_TO_M, M_TO_FT, PSF_TO_PA, RAD_TO_DEG  # noqa: E402
 
@@ -380,6 +380,16 @@ def _timeline_figure(data: FlightData, title: str, path: Path) -> None:
     figure.suptitle(title)
     figure.savefig(path, dpi=FIGURE_DPI)
     plt.close(figure)
+
+
+def report_from_recording(recording_path: Path, out_dir: Path, title: str) -> tuple[list[Path], dict]:
+    """Read a flight recording and write its report into ``out_dir``; returns the written paths and
+    the summary. Raises RecordingError or ReportError on a file that cannot be reported."""
+    recording = load_recording(recording_path)
+    definitions = {info.type_name: info.definition for info in recording.topics.values()}
+    data = flight_data(((message.type_name, decoded) for message, decoded in
+                        decoded_messages(recording, set(REPORT_TYPES))), definitions)
+    return write_report(data, out_dir, title), flight_summary(data)
 
 
 def write_report(data: FlightData, out_dir: Path, title: str) -> list[Path]:

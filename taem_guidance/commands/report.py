@@ -4,7 +4,7 @@ import argparse
 from pathlib import Path
 
 from taem_guidance.commands import UsageError
-from taem_guidance.recording import RecordingError, decoded_messages, load_recording
+from taem_guidance.recording import RecordingError
 
 
 def add_parser(subparsers) -> None:
@@ -16,17 +16,14 @@ def add_parser(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     # Imported here, not at the top: matplotlib and numba take a while, other subcommands need neither.
-    from taem_guidance.report import REPORT_TYPES, ReportError, flight_data, write_report
+    from taem_guidance.report import ReportError, report_from_recording
 
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out} exists and is not a directory")
     try:
-        recording = load_recording(args.file)
-        definitions = {info.type_name: info.definition for info in recording.topics.values()}
-        data = flight_data(((message.type_name, decoded) for message, decoded in
-                            decoded_messages(recording, set(REPORT_TYPES))), definitions)
+        paths, _ = report_from_recording(args.file, args.out, title=args.file.stem)
     except (RecordingError, ReportError) as error:
         raise UsageError(str(error)) from None
-    for path in write_report(data, args.out, title=args.file.stem):
+    for path in paths:
         print(path)
     return 0
