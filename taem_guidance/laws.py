@@ -18,6 +18,8 @@ functions accept any array shape (or scalars) and broadcast their arguments agai
 Units: ft, ft/s, lbf, psf, rad for gamma, deg for alpha (as in App. B).
 """
 
+import dataclasses
+import math
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -25,6 +27,7 @@ import numpy as np
 from numba import njit
 
 from taem_sim.aero import POLAR_CL1_PER_DEG, alpha_star_deg, polynomial_coefficients
+from taem_sim.case import FlightCase
 from taem_sim.constants import (
     ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, GRAVITY_FPS2, MASS_SLUG, RAD_TO_DEG, WING_AREA_FT2,
 )
@@ -212,3 +215,21 @@ def qeg_alpha_command_deg(mode: QegMode, velocity_fps, flight_path_angle_rad, al
     alpha = qeg_alpha_command_kernel(int(QegMode(mode)), velocity, gamma, altitude, float(lambda_cl_per_s),
                                      bool(feedback))
     return alpha.reshape(shape)
+
+
+def qeg_initial_case(case: FlightCase, mode: QegMode) -> FlightCase:
+    """``case`` started at the QEG flight-path angle of ``mode`` at its (V0, h0), as RangeSim.m starts the
+    QEG flights (Table 4.2: about -7.56 deg for CDPQEG, -20.3 deg for CVQEG on the nominal case).
+
+    Raises ValueError where the QEG conditions have no solution at (V0, h0) or the angle is not a
+    valid initial flight-path angle.
+    """
+    mode = QegMode(mode)
+    gamma_rad = float(solve_qeg(mode, case.velocity_fps, case.altitude_ft).flight_path_angle_rad)
+    if not math.isfinite(gamma_rad):
+        raise ValueError(f"the {mode.name} conditions have no solution at V0 = {case.velocity_fps:g} ft/s, "
+                         f"h0 = {case.altitude_ft:g} ft, so there is no QEG initial flight-path angle")
+    try:
+        return dataclasses.replace(case, flight_path_angle_deg=gamma_rad * RAD_TO_DEG)
+    except ValueError as error:
+        raise ValueError(f"{mode.name} initial flight-path angle: {error}") from None

@@ -7,7 +7,7 @@ import pytest
 
 from taem_guidance.cli import main
 from taem_guidance.laws import (
-    NO_SOLUTION_ALPHA_DEG, QegMode, max_ld_alpha_deg, qeg_alpha_command_deg, solve_qeg,
+    NO_SOLUTION_ALPHA_DEG, QegMode, max_ld_alpha_deg, qeg_alpha_command_deg, qeg_initial_case, solve_qeg,
 )
 from taem_guidance.predict import QEG_MAX_STEP_FT, ControlLaw, integrate, qeg_shared_params
 from taem_sim.aero import POLAR_CL1_PER_DEG, alpha_star_deg
@@ -44,6 +44,16 @@ def test_qeg_initial_flight_path_angle_matches_thesis(mode, gamma0_deg):
     solution = solve_qeg(mode, CASE.velocity_fps, CASE.altitude_ft)
     assert solution.converged
     assert solution.flight_path_angle_rad * RAD_TO_DEG == pytest.approx(gamma0_deg, abs=1e-3)
+
+
+@pytest.mark.parametrize("mode, gamma0_deg", [(QegMode.CDPQEG, -7.5588), (QegMode.CVQEG, -20.3272)])
+def test_qeg_initial_case_starts_at_the_qeg_flight_path_angle(mode, gamma0_deg):
+    case = qeg_initial_case(CASE, mode)
+    assert case.flight_path_angle_deg == pytest.approx(gamma0_deg, abs=1e-3)
+    assert (case.velocity_fps, case.altitude_ft, case.final_energy_ft) == (CASE.velocity_fps, CASE.altitude_ft,
+                                                                          CASE.final_energy_ft)
+    with pytest.raises(ValueError, match="conditions have no solution at V0 = 300 ft/s"):
+        qeg_initial_case(FlightCase(velocity_fps=300.0, altitude_ft=80000.0), mode)
 
 
 @pytest.mark.parametrize("mode", list(QegMode))

@@ -7,7 +7,6 @@ it is given. optimal first solves for the maximum-range profile over --nodes nod
 """
 
 import argparse
-import dataclasses
 import json
 import math
 
@@ -15,7 +14,7 @@ import numpy as np
 
 from taem_guidance.commands import UsageError
 from taem_guidance.commands.case_args import add_case_arguments, case_from_args
-from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, solve_qeg
+from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, qeg_initial_case
 from taem_guidance.optimize import OptimizerOptions, optimize_case
 from taem_guidance.predict import QEG_MAX_STEP_FT, ControlLaw, integrate, predict_profile, qeg_shared_params, Trajectory
 from taem_sim.case import FlightCase
@@ -87,16 +86,10 @@ def case_for(args: argparse.Namespace) -> FlightCase:
     case = case_from_args(argparse.Namespace(**{**vars(args), "gamma0_deg": NOMINAL_FLIGHT_PATH_ANGLE_DEG}))
     if args.controller not in _QEG_LAWS:
         return case
-    mode = QegMode(int(_QEG_LAWS[args.controller]))
-    gamma_rad = float(solve_qeg(mode, case.velocity_fps, case.altitude_ft).flight_path_angle_rad)
-    if not math.isfinite(gamma_rad):
-        raise UsageError(f"the {mode.name} conditions have no solution at V0 = {case.velocity_fps:g} ft/s, "
-                         f"h0 = {case.altitude_ft:g} ft, so there is no QEG initial flight-path angle: "
-                         f"give --gamma0-deg")
     try:
-        return dataclasses.replace(case, flight_path_angle_deg=gamma_rad * RAD_TO_DEG)
+        return qeg_initial_case(case, QegMode(int(_QEG_LAWS[args.controller])))
     except ValueError as error:
-        raise UsageError(f"{mode.name} initial flight-path angle: {error}; give --gamma0-deg") from None
+        raise UsageError(f"{error}; give --gamma0-deg") from None
 
 
 def qeg_settings(args: argparse.Namespace) -> tuple[float, bool]:
