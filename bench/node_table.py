@@ -15,6 +15,7 @@ import argparse  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
+from _common import publish  # noqa: E402
 from taem_guidance.commands.simulate import fly  # noqa: E402
 from taem_guidance.optimize import OptimizationResult, OptimizerOptions, optimize_case  # noqa: E402
 from taem_sim.case import FlightCase  # noqa: E402
@@ -63,11 +64,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=None, help="also write the table to this markdown file")
     args = parser.parse_args()
-    table = node_table(FlightCase())
-    print(table, end="")
-    if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(table)
+    publish(node_table(FlightCase()), args.out)
 
 
 if __name__ == "__main__":

@@ -27,6 +27,11 @@ from taem_guidance.optimize import OptimizationResult, OptimizerOptions, optimiz
 from taem_sim.case import FlightCase  # noqa: E402
 
 INHERITED_CHAIN = (1, 2, 3, 5, 9, 17, 33, 65)
+# Reference solve times (wall, s): the thesis (Sec. 3.2, Fig. 3.5; fmincon + ode45, MATLAB R2010a on
+# an Athlon II X4 630) and a straight scipy port (SLSQP + solve_ivp on this kind of machine, MODEL.md).
+THESIS_17_NODE_SOLVE_S = 62.5
+SCIPY_PORT_17_NODE_SOLVE_S = 51.6
+THESIS_65_NODE_INHERITED_CUMULATIVE_SOLVE_S = 274.3
 
 
 @dataclass(frozen=True)
@@ -38,11 +43,13 @@ class Row:
     target_s: float | None
 
 
-def _zero_initials(case: FlightCase, node_count: int) -> Callable[[], list[OptimizationResult]]:
+def zero_initials(case: FlightCase, node_count: int) -> Callable[[], list[OptimizationResult]]:
+    """One solve with ``node_count`` nodes from max L/D (zero deviations)."""
     return lambda: [optimize_case(case, OptimizerOptions(node_count=node_count))]
 
 
-def _inherited_chain(case: FlightCase) -> Callable[[], list[OptimizationResult]]:
+def inherited_chain(case: FlightCase) -> Callable[[], list[OptimizationResult]]:
+    """The thesis's inherited-initials chain: each of INHERITED_CHAIN started from the previous optimum."""
     def run() -> list[OptimizationResult]:
         results: list[OptimizationResult] = []
         for node_count in INHERITED_CHAIN:
@@ -50,6 +57,33 @@ def _inherited_chain(case: FlightCase) -> Callable[[], list[OptimizationResult]]
             results.append(optimize_case(case, OptimizerOptions(node_count=node_count), previous))
         return results
     return run
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Wall times (s) of repeated runs of one timed unit, each the sum of its solve times, and the last results."""
+
+    times_s: list[float]
+    results: list[OptimizationResult]
+
+    @property
+    def median_s(self) -> float:
+        return statistics.median(self.times_s)
+
+    @property
+    def fastest_s(self) -> float:
+        return min(self.times_s)
+
+
+def time_runs(run: Callable[[], list[OptimizationResult]], repeats: int) -> Timing:
+    """``repeats`` timed runs of ``run`` after one untimed warm-up (the first call loads the compiled predictor)."""
+    run()
+    times_s = []
+    results: list[OptimizationResult] = []
+    for _ in range(repeats):
+        results = run()
+        times_s.append(sum(result.solve_time_s for result in results))
+    return Timing(times_s, results)
 
 
 def _ratio(reference_s: float | None, measured_s: float) -> str:
@@ -63,9 +97,11 @@ def main() -> None:
     if args.repeats < 1:
         parser.error(f"--repeats must be >= 1, got {args.repeats}")
     case = FlightCase()
-    rows = [Row("17, zero initials", _zero_initials(case, 17), 62.5, 51.6, 0.5),
-            Row("65, zero initials", _zero_initials(case, 65), None, None, 3.0),
-            Row("65, inherited 1..65 (cumulative)", _inherited_chain(case), 274.3, None, None)]
+    rows = [Row("17, zero initials", zero_initials(case, 17), THESIS_17_NODE_SOLVE_S, SCIPY_PORT_17_NODE_SOLVE_S,
+                0.5),
+            Row("65, zero initials", zero_initials(case, 65), None, None, 3.0),
+            Row("65, inherited 1..65 (cumulative)", inherited_chain(case), THESIS_65_NODE_INHERITED_CUMULATIVE_SOLVE_S,
+                None, None)]
     print(f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}, {os.cpu_count()} CPUs, "
           f"load average {os.getloadavg()[0]:.2f}, {args.repeats} timed runs per row after one warm-up, "
           f"{time.strftime('%Y-%m-%d %H:%M')}")
@@ -73,17 +109,14 @@ def main() -> None:
           "| thesis s | vs thesis (min) | vs scipy port (min) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for row in rows:
-        row.run()
-        times_s = []
-        for _ in range(args.repeats):
-            results = row.run()
-            times_s.append(sum(result.solve_time_s for result in results))
-        fastest_s = min(times_s)
-        print(f"| {row.label} | {statistics.median(times_s):.3f} | {fastest_s:.3f} "
+        timing = time_runs(row.run, args.repeats)
+        results = timing.results
+        print(f"| {row.label} | {timing.median_s:.3f} | {timing.fastest_s:.3f} "
               f"| {sum(r.iterations for r in results)} | {sum(r.evaluations for r in results)} "
               f"| {results[-1].range_ft:,.1f} | {all(r.converged for r in results)} "
-              f"| {row.target_s or '-'} | {row.thesis_s or '-'} | {_ratio(row.thesis_s, fastest_s)} "
-              f"| {_ratio(row.scipy_port_s, fastest_s)} |")
+              f"| {row.target_s or '-'} | {row.thesis_s or '-'} | {_ratio(row.thesis_s, timing.fastest_s)} "
+              f"| {_ratio(row.scipy_port_s, timing.fastest_s)} |")
+
 
 if __name__ == "__main__":
     main()

@@ -1,4 +1,5 @@
-"""Run every benchmark script in bench/ (each ``bench/*.py`` but this one), one process each.
+"""Run every benchmark script in bench/ (each ``bench/*.py`` but this one and the private helper
+modules ``_*.py``), one process each.
 
 Each script's output goes to the terminal and, with ``--results DIR``, also to DIR/<script>.txt.
 Scripts run with this interpreter and the environment of this process (they set
@@ -16,7 +17,8 @@ BENCH_DIR = Path(__file__).resolve().parent
 
 def scripts() -> list[Path]:
     """The benchmark scripts, in name order."""
-    return sorted(path for path in BENCH_DIR.glob("*.py") if path.name != Path(__file__).name)
+    return sorted(path for path in BENCH_DIR.glob("*.py")
+                  if path.name != Path(__file__).name and not path.name.startswith("_"))
 
 
 def main() -> int:
