@@ -1,0 +1,113 @@
+"""`taem fly` end to end: real nodes as processes, the summary checked against the recording.
+
+A shortened energy span (the A&L interface moved up to 60,000 ft) keeps the flight to ~160 s of
+sim time, about 10 s of wall time in lockstep.
+"""
+
+import json
+import os
+import signal
+import subprocess
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from taem_msgs.msg import FlightSummary
+
+from conftest import spin_until
+from taem_sim.constants import FT_TO_M
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+SHORT_FLIGHT = ["--hf-ft", "60000"]
+FLY_TIMEOUT_S = 300
+
+
+def decoded_by_topic(path: Path) -> dict[str, list]:
+    """Every message of the recording decoded by mcap_ros2 (an independent reader), by topic."""
+    messages: dict[str, list] = {}
+    with open(path, "rb") as stream:
+        for _, channel, _, decoded in make_reader(stream, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            messages.setdefault(channel.topic, []).append(decoded)
+    return messages
+
+
+def processes_in_domain(domain_id: int) -> list[int]:
+    """Pids of node processes whose environment has this ROS_DOMAIN_ID."""
+    pids = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit() or int(entry.name) == os.getpid():
+            continue
+        try:
+            environ = (entry / "environ").read_bytes().split(b"\0")
+            cmdline = (entry / "cmdline").read_bytes()
+        except OSError:
+            continue
+        if f"ROS_DOMAIN_ID={domain_id}".encode() in environ and any(
+                name in cmdline for name in (b"sim_node", b"guidance_node", b"recorder_node")):
+            pids.append(int(entry.name))
+    return pids
+
+
+def test_fly_json_summary_matches_the_recording(ros_env, tmp_path):
+    out = tmp_path / "flight"
+    result = subprocess.run([ros_env.bin("taem"), "fly", "--json", "--out", str(out), *SHORT_FLIGHT],
+                            env=ros_env, capture_output=True, text=True, timeout=FLY_TIMEOUT_S)
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert Path(summary["mcap"]) == out / "flight.mcap"
+    recorded = decoded_by_topic(out / "flight.mcap")
+
+    end = recorded["/taem/flight_summary"][-1]
+    assert end.end_reason == FlightSummary.END_INTERFACE_ENERGY
+    assert summary["range_ft"] == pytest.approx(end.range / FT_TO_M, rel=1e-9)
+    assert summary["time_s"] == pytest.approx(end.flight_time, abs=1e-6)
+    assert end.final_energy_height == pytest.approx(end.target_energy_height, abs=0.01)
+    # The last recorded state is within one state period of the end.
+    last_state = recorded["/taem/state"][-1]
+    assert end.range - last_state.downrange < 0.1 * last_state.velocity + 1.0
+    assert summary["plans"] == len(recorded["/taem/plan"]) >= 2
+    assert summary["replans"] == summary["plans"] - 1
+    assert summary["range_ft"] > summary["max_ld_range_ft"]
+    assert sum(summary["time_on_law_s"].values()) == pytest.approx(summary["time_s"], abs=2.0)
+    for figure in summary["figures"]:
+        assert Path(figure).stat().st_size > 10_000
+    assert {"/clock", "/taem/alpha_command", "/taem/guidance_status"} <= recorded.keys()
+    assert processes_in_domain(ros_env.domain_id) == []
+
+
+def test_fly_refuses_bad_input_before_starting_anything(ros_env, tmp_path):
+    result = subprocess.run([ros_env.bin("taem"), "fly", "--out", str(tmp_path / "x"), "--lift-scale", "-1"],
+                            env=ros_env, capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2
+    assert "lift_scale must be > 0" in result.stderr
+    assert "Traceback" not in result.stderr
+    assert not (tmp_path / "x").exists()
+
+
+def test_ctrl_c_stops_every_node_and_keeps_a_readable_recording(ros_env, rclpy_context, tmp_path):
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from taem_msgs.msg import VehicleState
+
+    from taem_sim import qos
+
+    watcher = Node("ctrl_c_watcher", context=rclpy_context)
+    states = []
+    watcher.create_subscription(VehicleState, qos.STATE_TOPIC, states.append, qos.STATE_QOS)
+    executor = SingleThreadedExecutor(context=rclpy_context)
+    executor.add_node(watcher)
+    out = tmp_path / "flight"
+    fly = subprocess.Popen([ros_env.bin("taem"), "fly", "--out", str(out), "--real-time-factor", "5"],
+                           env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # Interrupt mid-flight: 20 s of sim time (4 s of wall time) after the first state.
+    assert spin_until(executor, lambda: states and states[-1].time_since_start > 20.0, timeout=FLY_TIMEOUT_S)
+    fly.send_signal(signal.SIGINT)
+    _, stderr = fly.communicate(timeout=60)
+    assert fly.returncode == 130, stderr
+    assert "interrupted" in stderr
+    assert processes_in_domain(ros_env.domain_id) == []
+    recorded = decoded_by_topic(out / "flight.mcap")
+    assert len(recorded["/taem/state"]) > 10
