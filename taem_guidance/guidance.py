@@ -38,7 +38,8 @@ from taem_guidance.optimize import OptimizationResult, OptimizationStatus, Optim
 from taem_guidance.predict import predict_profile, profile_law
 from taem_sim.case import ALTITUDE_RANGE_FT, FLIGHT_PATH_ANGLE_RANGE_DEG, VELOCITY_RANGE_FPS
 from taem_sim.constants import (
-    ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, FT_TO_M, INTERFACE_ALTITUDE_FT, INTERFACE_VELOCITY_FPS, M_TO_FT,
+    ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, FT_TO_M, GRAVITY_FPS2, INTERFACE_ALTITUDE_FT, INTERFACE_VELOCITY_FPS,
+    M_TO_FT,
 )
 from taem_sim.dynamics import energy_height_ft, flight_condition
 
@@ -50,6 +51,12 @@ MIN_PLANNING_SPAN_FT = 1000.0
 WATCHDOG_GRACE_S = 1.0
 # The injected "hang" fault sleeps this many solve time limits, ignoring the cancel event.
 HANG_FAULT_LIMITS = 3.0
+# The made-up state of ``GuidanceCore.warm_up``: subsonic, WARM_UP_SPAN_FT above the interface
+# energy (valid for any interface), and a time limit that a cold numba compile fits in.
+WARM_UP_VELOCITY_FPS = 500.0
+WARM_UP_FLIGHT_PATH_ANGLE_RAD = -0.1
+WARM_UP_SPAN_FT = 10000.0
+WARM_UP_TIME_LIMIT_S = 600.0
 # A plan must predict at least the max-L/D range from the same state (on the same energy grid),
 # less this round-off margin.
 RANGE_MARGIN_FT = 1.0
@@ -317,6 +324,14 @@ def max_ld_range_ft(sample: VehicleSample, final_energy_ft: float, node_energies
     return predict_from(sample, final_energy_ft, node_energies_ft, np.zeros(node_energies_ft.size)).range_ft
 
 
+def profile_alpha_deg(sample: VehicleSample, node_energies_ft: np.ndarray, deviations_deg: np.ndarray) -> float:
+    """alpha*(Mach) + dalpha(e) (deg) of a profile at ``sample`` (``predict.profile_law``)."""
+    alpha = profile_law(sample.energy_ft, np.array([sample.velocity_fps]), np.array([sample.flight_path_angle_rad]),
+                        np.array([sample.altitude_ft]), np.array([sample.mach]),
+                        np.ascontiguousarray(deviations_deg[None, :]), np.ascontiguousarray(node_energies_ft))
+    return float(alpha[0])
+
+
 class PlanRejected(ValueError):
     """A finished solve that is not a plan to fly; the message says why."""
 
@@ -340,13 +355,8 @@ class Plan:
     max_ld_range_ft: float
 
     def alpha_deg(self, sample: VehicleSample) -> float:
-        """alpha*(Mach) + dalpha(e) of the plan at ``sample`` (``predict.profile_law``)."""
-        result = self.result
-        alpha = profile_law(sample.energy_ft, np.array([sample.velocity_fps]),
-                            np.array([sample.flight_path_angle_rad]), np.array([sample.altitude_ft]),
-                            np.array([sample.mach]), np.ascontiguousarray(result.deviations_deg[None, :]),
-                            np.ascontiguousarray(result.node_energies_ft))
-        return float(alpha[0])
+        """alpha*(Mach) + dalpha(e) of the plan at ``sample``."""
+        return profile_alpha_deg(sample, self.result.node_energies_ft, self.result.deviations_deg)
 
     def predicted_at(self, energy_ft: float) -> tuple[float, float]:
         """The plan's predicted (V ft/s, gamma rad) at ``energy_ft``."""
@@ -592,6 +602,7 @@ class GuidanceCore:
 
     def __init__(self, settings: GuidanceSettings, solver: Solver = optimize_range) -> None:
         self._settings = settings
+        self._solver = solver
         self._worker = SolveWorker(lambda request, cancel: run_solver(request, cancel, solver))
         self._plan: Plan | None = None
         self._last_good_plan: Plan | None = None
@@ -679,6 +690,24 @@ class GuidanceCore:
             age = self._last_valid.stamp_s - plan.state.stamp_s
         return StatusSnapshot(self._active_source, plan.plan_id if plan else 0, age, self._last_solve_time_s,
                               replace(self._counters), self._stale, self._last_event)
+
+    def warm_up(self) -> None:
+        """Run every numba function of the command path and of a solve once, on a made-up state.
+
+        numba compiles a function (or loads it from its cache) at the first call: without this
+        the first state would wait for it, and the first solve could overrun its time limit.
+        """
+        settings = self._settings
+        velocity_fps = WARM_UP_VELOCITY_FPS
+        sample = VehicleSample(0, velocity_fps, WARM_UP_FLIGHT_PATH_ANGLE_RAD,
+                               settings.final_energy_ft + WARM_UP_SPAN_FT - velocity_fps**2 / (2.0 * GRAVITY_FPS2),
+                               0.0, 0.0)
+        for law in FallbackLaw:
+            fallback_alpha_deg(law, sample, settings.lambda_cl_per_s)
+        options = OptimizerOptions(node_count=2, max_iterations=1, time_limit_s=WARM_UP_TIME_LIMIT_S)
+        result = self._solver(sample.energy_ft, sample.predictor_state, settings.final_energy_ft, options, None, None)
+        predict_from(sample, settings.final_energy_ft, result.node_energies_ft, result.deviations_deg)
+        profile_alpha_deg(sample, result.node_energies_ft, result.deviations_deg)
 
     def shutdown(self) -> None:
         self._worker.shutdown()

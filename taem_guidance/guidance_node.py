@@ -65,6 +65,9 @@ class GuidanceNode(Node):
         for spec in PARAMETERS:
             self.declare_parameter(spec.name, spec.default, parameter_descriptor(spec))
         self._core = GuidanceCore(GuidanceSettings.from_parameters(self._parameter_values()))
+        started = time.monotonic()
+        self._core.warm_up()  # before subscribing: no state waits for numba
+        self.get_logger().info(f"numerical code ready in {time.monotonic() - started:.2f} s")
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
 

@@ -516,3 +516,15 @@ def test_no_solve_is_started_with_too_little_energy_left():
     time.sleep(0.05)
     core.on_timer(0.1)
     assert solver.calls == []
+
+
+def test_warm_up_runs_the_solver_once_on_a_state_above_the_interface():
+    solver = FakeSolver()
+    core = GuidanceCore(settings(interface_altitude_m=0.0, interface_velocity_mps=40.0), solver)
+    core.warm_up()
+    (call,) = solver.calls
+    velocity_fps, gamma_rad = call["state"][:2]
+    altitude_ft = call["energy_ft"] - velocity_fps**2 / (2 * 32.174)
+    assert state_problem(VehicleSample(0, velocity_fps, gamma_rad, altitude_ft, 0.0, 0.0)) is None
+    assert call["energy_ft"] == pytest.approx(core.settings.final_energy_ft + guidance.WARM_UP_SPAN_FT)
+    assert core.status().counters == guidance.GuidanceCounters()

@@ -1,0 +1,134 @@
+"""Faults during lockstep flights of sim_node + guidance_node (real processes).
+
+Invalid states, a stale state (the simulator paused), a solver that raises, one that runs past its
+limit, and the guidance process SIGKILLed and restarted mid-flight. Each time the vehicle keeps
+getting finite commands within [-6, 21] deg, the flight ends at the A&L-interface energy, and
+/taem/guidance_status says what happened.
+"""
+
+import math
+import signal
+import time
+
+import pytest
+from taem_msgs.msg import AlphaCommand, FlightSummary
+
+from guidance_probe import GuidanceProbe, stamp_ns, start_guidance, start_sim, stop, unsafe_commands
+from taem_sim.constants import DEG_TO_RAD
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.timeout(300)]
+
+# Where each fault is injected: well into the flight (~800 s of sim time), with plans active.
+FAULT_TIME_S = 200.0
+GAMMA_RAD = -5.0 * DEG_TO_RAD
+
+
+@pytest.fixture
+def probe(rclpy_context):
+    probe = GuidanceProbe(rclpy_context)
+    yield probe
+    probe.close()
+
+
+def start_flight(ros_env, probe, log_dir, *guidance_parameters):
+    """guidance_node (waited for) and then sim_node in lockstep; the sim's process."""
+    guidance = start_guidance(ros_env, log_dir, *guidance_parameters)
+    assert probe.wait_for_guidance(), "guidance_node did not come up"
+    return guidance, start_sim(ros_env, log_dir)
+
+
+def finish_flight(probe, sim) -> FlightSummary:
+    summary = probe.wait_for_summary()
+    stop(sim)
+    assert summary.end_reason == FlightSummary.END_INTERFACE_ENERGY
+    assert summary.final_energy_height == pytest.approx(summary.target_energy_height, abs=0.5)
+    assert unsafe_commands(probe.commands) == []
+    return summary
+
+
+def test_invalid_states_are_counted_and_answered_with_the_fallback(ros_env, probe, tmp_path):
+    _, sim = start_flight(ros_env, probe, tmp_path)
+    assert probe.wait_for_sim_time(FAULT_TIME_S)
+    # Stamped in the past (1..3 ns), so the simulator ignores the answers as out of date.
+    bad = [probe.publish_state(1e-9, math.nan, GAMMA_RAD, 15000.0),
+           probe.publish_state(2e-9, 300.0, GAMMA_RAD, -500.0),         # below the ground
+           probe.publish_state(3e-9, 5000.0, math.inf, 15000.0)]        # beyond the model's envelope
+    assert probe.spin_until(lambda: all(probe.commands_answering(s) for s in bad)), "invalid states not answered"
+    for stamp in bad:
+        (answer,) = probe.commands_answering(stamp)[:1]
+        assert answer.source == AlphaCommand.SOURCE_MAX_LD and answer.plan_id == 0
+    status = probe.status_where(lambda s: s.invalid_states == 3)
+    assert status is not None
+    assert any("invalid state at t = 0.00 s ignored (not finite: velocity)" in s.last_event for s in probe.statuses)
+    finish_flight(probe, sim)
+    # The plan flies on after the bad samples.
+    assert probe.answer_to_last_state().source == AlphaCommand.SOURCE_OPTIMAL_PLAN
+
+
+def test_stale_state_keeps_the_fallback_flowing_until_the_simulator_resumes(ros_env, probe, tmp_path):
+    _, sim = start_flight(ros_env, probe, tmp_path, "state_timeout_s:=0.5")
+    assert probe.wait_for_sim_time(FAULT_TIME_S)
+    assert [r.successful for r in probe.set_parameters("sim_node", paused=True)] == [True]
+    paused_at = time.monotonic()
+    stale = probe.status_where(lambda s: s.state_stale, timeout_s=5.0)
+    assert stale is not None and stale.stale_states == 1 and stale.last_event.startswith("state stale")
+    probe.spin_for(2.0)
+    during = [c for c, t in zip(probe.commands, probe.command_wall_s) if t > paused_at + 1.0]
+    assert len(during) >= 10  # the 10 Hz steady timer, with sim time stopped
+    assert len({stamp_ns(c.state_stamp) for c in during}) == 1
+    assert {c.source for c in during} == {AlphaCommand.SOURCE_MAX_LD}
+    assert [r.successful for r in probe.set_parameters("sim_node", paused=False)] == [True]
+    fresh = probe.status_where(lambda s: not s.state_stale and s.stale_states == 1)
+    assert fresh is not None
+    finish_flight(probe, sim)
+    assert any(s.last_event.startswith("state fresh again") for s in probe.statuses)
+
+
+def test_solver_exceptions_leave_max_ld_flying_until_the_solver_works_again(ros_env, probe, tmp_path):
+    _, sim = start_flight(ros_env, probe, tmp_path, "solver_fault:=raise")
+    assert probe.wait_for_sim_time(FAULT_TIME_S)
+    status = probe.status_where(lambda s: s.solve_exceptions >= 3)
+    assert status is not None and "raised InjectedSolverFault" in status.last_event
+    assert status.plans_accepted == 0 and not probe.plans
+    assert {c.source for c in probe.commands} == {AlphaCommand.SOURCE_MAX_LD}
+    assert [r.successful for r in probe.set_parameters("guidance_node", solver_fault="none")] == [True]
+    finish_flight(probe, sim)
+    assert probe.plans, "no plan once the solver worked again"
+    assert probe.answer_to_last_state().source == AlphaCommand.SOURCE_OPTIMAL_PLAN
+
+
+def test_solver_past_its_limit_is_cancelled_and_commands_keep_flowing(ros_env, probe, tmp_path):
+    _, sim = start_flight(ros_env, probe, tmp_path, "solve_time_limit_s:=3.0")
+    assert probe.wait_for_sim_time(FAULT_TIME_S)
+    assert [r.successful for r in probe.set_parameters("guidance_node", solver_fault="hang")] == [True]
+    # Watchdog at 3 + 1 s; the hung solve returns after 9 s, when its result is discarded.
+    timed_out = probe.status_where(lambda s: s.solve_timeouts >= 1, timeout_s=60.0)
+    assert timed_out is not None and "cancelled, result will be discarded" in timed_out.last_event
+    plans_at_timeout = len(probe.plans)
+    summary = finish_flight(probe, sim)
+    late = probe.status_where(lambda s: s.last_event.startswith("late result of the solve"), timeout_s=30.0)
+    assert late is not None
+    assert len(probe.plans) == plans_at_timeout  # no result of a hung solve was ever flown
+    # The lockstep answers kept coming while the solver thread hung (beyond the start-up's few).
+    assert summary.command_timeouts <= 10
+
+
+def test_guidance_killed_and_restarted_mid_flight(ros_env, probe, tmp_path):
+    guidance, sim = start_flight(ros_env, probe, tmp_path)
+    assert probe.wait_for_sim_time(FAULT_TIME_S)
+    plans_before = len(probe.plans)
+    guidance.send_signal(signal.SIGKILL)
+    guidance.wait()
+    killed_at = probe.latest_state_time_s()
+    probe.spin_for(2.0)
+    statuses_before = len(probe.statuses)
+    start_guidance(ros_env, tmp_path, name="guidance_node_restarted")
+    restarted = probe.spin_until(
+        lambda: next((s for s in probe.statuses[statuses_before:] if s.plans_accepted >= 1), None), 60.0)
+    assert restarted is not None, "the restarted guidance never accepted a plan"
+    summary = finish_flight(probe, sim)
+    # The new process counts afresh and plans from the vehicle's state at its start.
+    assert restarted.plans_accepted < plans_before
+    assert stamp_ns(probe.plans[-1].state_stamp) > killed_at * 1e9
+    assert summary.command_timeouts > 0  # the steps without guidance
+    assert probe.answer_to_last_state().source == AlphaCommand.SOURCE_OPTIMAL_PLAN

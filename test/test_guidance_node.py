@@ -1,0 +1,153 @@
+"""guidance_node as a real process: its interface, what it publishes for states fed from the test,
+its steady command timer, and its parameter checks at start-up and at run time."""
+
+import math
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from taem_msgs.msg import AlphaCommand, GuidancePlan
+
+from conftest import REPO
+from guidance_probe import GuidanceProbe, stamp_ns, start_node, unsafe_commands
+from taem_guidance.guidance import PARAMETER_DEFAULTS, CommandSource
+from taem_guidance.optimize import OptimizationStatus, optimize_range
+from taem_sim.aero import alpha_star_deg
+from taem_sim.case import FlightCase
+from taem_sim.constants import DEG_TO_RAD, FT_TO_M
+from taem_sim.dynamics import flight_condition
+from taem_sim.qos import PLAN_QOS, PLAN_TOPIC
+
+CASE = FlightCase()
+V0_MPS = CASE.velocity_fps * FT_TO_M
+H0_M = CASE.altitude_ft * FT_TO_M
+GAMMA0_RAD = CASE.flight_path_angle_rad
+
+
+def test_config_file_holds_the_declared_defaults():
+    config = yaml.safe_load((REPO / "config" / "guidance_node.yaml").read_text())
+    values = config["guidance_node"]["ros__parameters"]
+    assert values.pop("use_sim_time") is True
+    assert values == PARAMETER_DEFAULTS
+
+
+def test_core_enums_are_the_message_constants():
+    assert {s.name: s.value for s in CommandSource} == {
+        "OPTIMAL_PLAN": AlphaCommand.SOURCE_OPTIMAL_PLAN, "MAX_LD": AlphaCommand.SOURCE_MAX_LD,
+        "CDPQEG": AlphaCommand.SOURCE_CDPQEG, "CVQEG": AlphaCommand.SOURCE_CVQEG}
+    assert {s.name: s.value for s in OptimizationStatus} == {
+        "CONVERGED": GuidancePlan.STATUS_CONVERGED, "ITERATION_LIMIT": GuidancePlan.STATUS_ITERATION_LIMIT,
+        "TIME_LIMIT": GuidancePlan.STATUS_TIME_LIMIT, "FAILED": GuidancePlan.STATUS_FAILED}
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize("parameter, says", [
+    ("fallback_law:=cvqeg", "fallback_law = 'cvqeg' is not allowed; choose one of max_ld, cdpqeg"),
+    ("lambda_cl_per_s:=0.5", "lambda_cl_per_s out of range"),
+    ("node_count:=17.5", "'node_count' to '17.5' of type 'DOUBLE', expecting type 'INTEGER'"),
+])
+def test_bad_start_up_parameter_exits_2_with_one_line(ros_env, parameter, says):
+    done = subprocess.run([ros_env.bin("guidance_node"), "--ros-args", "-p", parameter], env=ros_env,
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert "Traceback" not in done.stderr
+    error_lines = [line for line in done.stderr.splitlines() if line.startswith("guidance_node: error:")]
+    assert len(error_lines) == 1 and says in error_lines[0], done.stderr
+
+
+@pytest.fixture
+def probe(rclpy_context):
+    probe = GuidanceProbe(rclpy_context)
+    yield probe
+    probe.close()
+
+
+def alpha_star_rad(velocity_mps, altitude_m):
+    mach = flight_condition(np.array([velocity_mps / FT_TO_M]), np.array([altitude_m / FT_TO_M]))[0]
+    return float(alpha_star_deg(mach)[0]) * DEG_TO_RAD
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_answers_each_state_publishes_a_latched_plan_then_flies_it(ros_env, probe, tmp_path):
+    start_node(ros_env, tmp_path, "guidance_node", "state_timeout_s:=30.0")
+    assert probe.wait_for_guidance()
+    first = probe.publish_state(1.0, V0_MPS, GAMMA0_RAD, H0_M)
+    (answer,) = probe.spin_until(lambda: probe.commands_answering(first)[:1])
+    assert answer.source == AlphaCommand.SOURCE_MAX_LD and answer.plan_id == 0  # no plan yet
+    assert answer.alpha == pytest.approx(alpha_star_rad(V0_MPS, H0_M))
+
+    assert probe.spin_until(lambda: probe.plans, 60.0), "no plan"
+    (plan,) = probe.plans
+    reference = optimize_range(CASE.initial_energy_ft, np.array([CASE.velocity_fps, GAMMA0_RAD, 0.0, 1.0]),
+                               CASE.final_energy_ft)
+    assert plan.plan_id == 1 and plan.status == GuidancePlan.STATUS_CONVERGED
+    assert stamp_ns(plan.state_stamp) == first
+    # SI on the wire: nodes in m, deviations in rad, range in m.
+    assert len(plan.energy_nodes) == 17
+    assert plan.energy_nodes[0] == pytest.approx(CASE.final_energy_ft * FT_TO_M)
+    assert plan.energy_nodes[-1] == pytest.approx(CASE.initial_energy_ft * FT_TO_M)
+    assert np.array(plan.alpha_deviation_nodes) == pytest.approx(reference.deviations_deg * DEG_TO_RAD, abs=1e-6)
+    assert plan.predicted_range == pytest.approx(reference.range_ft * FT_TO_M, rel=1e-6)
+    assert plan.predicted_flight_time == pytest.approx(reference.flight_time_s, rel=1e-6)
+
+    # A late joiner still gets the plan (transient_local).
+    late = probe.node.create_subscription(GuidancePlan, PLAN_TOPIC, probe.plans.append, PLAN_QOS)
+    assert probe.spin_until(lambda: len(probe.plans) == 2)
+    assert probe.plans[1].plan_id == 1
+    probe.node.destroy_subscription(late)
+
+    second = probe.publish_state(2.0, V0_MPS - 0.3, GAMMA0_RAD, H0_M - 60.0)
+    (flown,) = probe.spin_until(lambda: probe.commands_answering(second)[:1])
+    assert flown.source == AlphaCommand.SOURCE_OPTIMAL_PLAN and flown.plan_id == 1
+    status = probe.status_where(lambda s: s.plans_accepted == 1 and s.active_source == flown.source)
+    assert status is not None and status.active_plan_id == 1 and not status.state_stale
+    assert status.last_event.startswith("plan 1 accepted")
+
+    # No more states: the steady timer keeps commanding, max L/D from the last state.
+    assert [r.successful for r in probe.set_parameters("guidance_node", state_timeout_s=0.5)] == [True]
+    stale = probe.status_where(lambda s: s.state_stale, timeout_s=5.0)
+    assert stale is not None and stale.stale_states == 1 and stale.last_event.startswith("state stale")
+    count = len(probe.commands)
+    probe.spin_for(1.0)
+    timer_commands = probe.commands[count:]
+    assert len(timer_commands) >= 5  # 10 Hz nominal; generous for a loaded machine
+    assert {stamp_ns(c.state_stamp) for c in timer_commands} == {second}
+    assert {c.source for c in timer_commands} == {AlphaCommand.SOURCE_MAX_LD}
+    assert unsafe_commands(probe.commands) == []
+
+
+@pytest.mark.ros
+def test_parameters_are_validated_at_run_time(ros_env, probe, tmp_path):
+    start_node(ros_env, tmp_path, "guidance_node", "control_rate_hz:=2.0", "replan_period_s:=3600.0")
+    assert probe.wait_for_guidance()
+    (result,) = probe.set_parameters("guidance_node", lambda_cl_per_s=0.1)
+    assert not result.successful and "lambda_cl_per_s" in result.reason
+    assert probe.get_parameter("guidance_node", "lambda_cl_per_s") == -0.05
+    (result,) = probe.set_parameters("guidance_node", fallback_law="cvqeg")
+    assert not result.successful and "choose one of max_ld, cdpqeg" in result.reason
+    (result,) = probe.set_parameters("guidance_node", interface_velocity_mps=150.0)
+    assert not result.successful and "read-only" in result.reason
+    results = probe.set_parameters("guidance_node", solver_fault="raise", fallback_law="cdpqeg")
+    assert [r.successful for r in results] == [True, True]
+
+    stamp = probe.publish_state(1.0, V0_MPS, GAMMA0_RAD, H0_M)
+    (answer,) = probe.spin_until(lambda: probe.commands_answering(stamp)[:1])
+    assert answer.source == AlphaCommand.SOURCE_CDPQEG
+    raised = probe.status_where(lambda s: s.solve_exceptions == 1)
+    assert raised is not None and "InjectedSolverFault" in raised.last_event
+
+    # The command timer follows control_rate_hz: 2 Hz, then 20 Hz.
+    count = len(probe.commands)
+    probe.spin_for(2.0)
+    slow = len(probe.commands) - count
+    (result,) = probe.set_parameters("guidance_node", control_rate_hz=20.0)
+    assert result.successful
+    probe.spin_for(0.5)
+    count = len(probe.commands)
+    probe.spin_for(2.0)
+    fast = len(probe.commands) - count
+    assert fast > 3 * slow, (slow, fast)
+    assert all(math.isfinite(c.alpha) for c in probe.commands)
