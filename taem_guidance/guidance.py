@@ -480,11 +480,6 @@ class SolveWorker:
     def busy(self) -> bool:
         return self._thread is not None and self._thread.is_alive()
 
-    @property
-    def solving(self) -> bool:
-        """A solve is running that the watchdog has not given up on."""
-        return self.busy and self._request is not None
-
     def start(self, request: SolveRequest, wall_now_s: float) -> bool:
         """Start ``request`` unless a thread is still running; True if started."""
         if self.busy:
@@ -518,7 +513,9 @@ class SolveWorker:
                 self._abandoned.discard(request.request_id)
                 outcomes.append(SolveOutcome(OutcomeKind.LATE, request, elapsed_s, result, error))
                 continue
-            self._request = None
+            # (A newer solve may have started already: its thread began after this one ended.)
+            if self._request is not None and self._request.request_id == request.request_id:
+                self._request = None
             kind = OutcomeKind.RAISED if result is None else OutcomeKind.FINISHED
             outcomes.append(SolveOutcome(kind, request, elapsed_s, result, error))
         request = self._request
@@ -609,6 +606,7 @@ class GuidanceCore:
         self._last_valid: VehicleSample | None = None
         self._last_valid_wall_s: float | None = None
         self._stale = False
+        self._in_invalid_run = False
         self._counters = GuidanceCounters()
         self._next_plan_id = 1
         self._next_request_id = 1
@@ -637,14 +635,17 @@ class GuidanceCore:
         problem = state_problem(sample)
         if problem is not None:
             self._counters.invalid_states += 1
-            self._emit(pending, f"invalid state at t = {sample.stamp_s:.2f} s ignored ({problem}); "
-                                "fallback from the last valid state", warning=True)
+            if not self._in_invalid_run:  # one event per run of invalid states; all are counted
+                self._in_invalid_run = True
+                self._emit(pending, f"invalid state at t = {sample.stamp_s:.2f} s ignored ({problem}); "
+                                    "fallback from the last valid state", warning=True)
             self._collect(pending, wall_now_s)
             if self._last_valid is None:
                 return self._update(pending, None)
             return self._update(pending, self.command_for(self._last_valid, sample.stamp_ns, use_plan=False))
         self._last_valid = sample
         self._last_valid_wall_s = wall_now_s
+        self._in_invalid_run = False
         if self._stale:
             self._stale = False
             self._emit(pending, f"state fresh again at t = {sample.stamp_s:.2f} s")

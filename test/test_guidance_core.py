@@ -4,6 +4,7 @@ staleness and the solve worker's life cycle (with fake solvers injected, and the
 import math
 import threading
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -382,6 +383,39 @@ def test_invalid_state_is_counted_and_answered_from_the_last_valid_state_with_th
     # The plan survives one bad sample.
     assert core.on_state(nominal_sample(3.0, velocity_fps=CASE.velocity_fps - 2.0), 0.3).command.source \
         is CommandSource.OPTIMAL_PLAN
+
+
+def test_a_run_of_invalid_states_is_one_event_but_every_state_is_counted():
+    core = accepted_core()
+    events = [core.on_state(nominal_sample(1.0 + i, altitude_ft=math.nan), 0.1).events for i in range(5)]
+    assert [len(e) for e in events] == [1, 0, 0, 0, 0]
+    core.on_state(nominal_sample(7.0, velocity_fps=CASE.velocity_fps - 5.0), 0.2)
+    assert len(core.on_state(nominal_sample(8.0, altitude_ft=math.nan), 0.3).events) == 1
+    assert core.status().counters.invalid_states == 6
+
+
+def test_a_result_collected_after_the_next_solve_started_leaves_its_watchdog_armed():
+    finished = threading.Event()
+
+    def job(request, cancel):
+        if request.request_id == 1:
+            finished.set()
+            return "first"
+        cancel.wait(10.0)
+        return "second"
+
+    worker = SolveWorker(job)
+    first = SolveRequest(1, nominal_sample(), CASE.final_energy_ft, OptimizerOptions(time_limit_s=1.0), None,
+                         SolverFault.NONE)
+    assert worker.start(first, 0.0)
+    finished.wait(5.0)
+    while worker.busy:
+        time.sleep(0.001)
+    assert worker.start(replace(first, request_id=2), 10.0)  # before the first result was polled
+    assert [o.kind for o in worker.poll(10.1)] == [OutcomeKind.FINISHED]
+    (timeout,) = worker.poll(12.1)
+    assert timeout.kind is OutcomeKind.TIMED_OUT and timeout.request.request_id == 2
+    worker.shutdown(5.0)
 
 
 def test_before_any_valid_state_there_is_no_command():
