@@ -14,6 +14,7 @@ guidance_node:
     state_timeout_s: 1.0             # s of wall time without a valid state -> stale
     interface_velocity_mps: 164.2872 # m/s (539 ft/s), A&L interface
     interface_altitude_m: 3048.0     # m (10,000 ft), A&L interface
+    interface_flight_path_angle_rad: .nan  # rad at the interface energy; .nan: free (thesis)
     plan_max_age_s: 180.0            # s of sim time after the plan's state
     plan_envelope_velocity_mps: 30.0 # m/s, largest |V - V_plan(e)|
     plan_envelope_flight_path_angle_rad: 0.05  # rad, largest |gamma - gamma_plan(e)|

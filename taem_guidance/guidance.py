@@ -34,12 +34,14 @@ from enum import Enum, IntEnum
 import numpy as np
 
 from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, max_ld_alpha_deg, qeg_alpha_command_deg
-from taem_guidance.optimize import OptimizationResult, OptimizationStatus, OptimizerOptions, optimize_range
+from taem_guidance.optimize import (
+    OptimizationResult, OptimizationStatus, OptimizerOptions, TerminalConstraints, optimize_range,
+)
 from taem_guidance.predict import predict_profile, profile_law
 from taem_sim.case import ALTITUDE_RANGE_FT, FLIGHT_PATH_ANGLE_RANGE_DEG, VELOCITY_RANGE_FPS
 from taem_sim.constants import (
     ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, FT_TO_M, GRAVITY_FPS2, INTERFACE_ALTITUDE_FT, INTERFACE_VELOCITY_FPS,
-    M_TO_FT,
+    M_TO_FT, RAD_TO_DEG,
 )
 from taem_sim.dynamics import energy_height_ft, flight_condition
 
@@ -112,6 +114,7 @@ class ParameterSpec:
     high: float | None = None
     choices: tuple[str, ...] = ()
     read_only: bool = False
+    nan_means: str = ""  # what NaN stands for where it is allowed (e.g. "free"); "" = not allowed
 
     def problem(self, value: object) -> str | None:
         """Why ``value`` is not allowed, or None."""
@@ -122,6 +125,8 @@ class ParameterSpec:
         wanted = int if isinstance(self.default, int) else float
         if isinstance(value, bool) or not isinstance(value, wanted if wanted is int else (int, float)):
             return f"{self.name} must be {'an integer' if wanted is int else 'a number'}, got {value!r}"
+        if self.nan_means and math.isnan(value):
+            return None
         if not (math.isfinite(value) and self.low <= value <= self.high):
             unit = f" {self.unit}" if self.unit else ""
             return f"{self.name} = {value!r}{unit} is outside the allowed range [{self.low:g}, {self.high:g}]{unit}"
@@ -149,6 +154,10 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   VELOCITY_RANGE_FPS[0] * FT_TO_M, VELOCITY_RANGE_FPS[1] * FT_TO_M, read_only=True),
     ParameterSpec("interface_altitude_m", INTERFACE_ALTITUDE_FT * FT_TO_M, "m", "altitude of the A&L interface",
                   ALTITUDE_RANGE_FT[0] * FT_TO_M, ALTITUDE_RANGE_FT[1] * FT_TO_M, read_only=True),
+    ParameterSpec("interface_flight_path_angle_rad", math.nan, "rad", "flight-path angle every plan must reach at "
+                  "the interface energy (a terminal constraint of the optimizer); NaN: free, the thesis's "
+                  "problem, whose range-optimal plans push alpha down in their last node interval and so dive "
+                  "into the interface", -1.5, 0.5, read_only=True, nan_means="free"),
     ParameterSpec("plan_max_age_s", 180.0, "s", "sim time after the plan's state beyond which a plan is dropped",
                   1.0, 3600.0),
     ParameterSpec("plan_envelope_velocity_mps", 30.0, "m/s", "largest |V - V_plan(e)| (the plan's predicted "
@@ -176,6 +185,7 @@ class GuidanceSettings:
     lambda_cl_per_s: float
     state_timeout_s: float
     final_energy_ft: float
+    final_flight_path_angle_rad: float  # NaN: free
     plan_max_age_s: float
     plan_envelope_velocity_fps: float
     plan_envelope_flight_path_angle_rad: float
@@ -201,6 +211,7 @@ class GuidanceSettings:
             lambda_cl_per_s=float(values["lambda_cl_per_s"]),
             state_timeout_s=float(values["state_timeout_s"]),
             final_energy_ft=float(energy_height_ft(velocity_fps, altitude_ft)),
+            final_flight_path_angle_rad=float(values["interface_flight_path_angle_rad"]),
             plan_max_age_s=float(values["plan_max_age_s"]),
             plan_envelope_velocity_fps=float(values["plan_envelope_velocity_mps"]) * M_TO_FT,
             plan_envelope_flight_path_angle_rad=float(values["plan_envelope_flight_path_angle_rad"]),
@@ -209,8 +220,11 @@ class GuidanceSettings:
 
     @property
     def optimizer_options(self) -> OptimizerOptions:
+        terminal = None
+        if not math.isnan(self.final_flight_path_angle_rad):
+            terminal = TerminalConstraints(flight_path_angle_deg=self.final_flight_path_angle_rad * RAD_TO_DEG)
         return OptimizerOptions(node_count=self.node_count, max_iterations=self.max_iterations,
-                                time_limit_s=self.solve_time_limit_s)
+                                time_limit_s=self.solve_time_limit_s, terminal=terminal)
 
 
 def default_settings() -> GuidanceSettings:

@@ -44,6 +44,9 @@ def parameter_descriptor(spec: ParameterSpec) -> ParameterDescriptor:
     descriptor = ParameterDescriptor(description=spec.description + unit, read_only=spec.read_only)
     if spec.choices:
         descriptor.additional_constraints = "one of: " + ", ".join(spec.choices)
+    elif spec.nan_means:
+        # A ROS range cannot hold NaN: say it in words, the core checks it.
+        descriptor.additional_constraints = f"NaN ({spec.nan_means}) or in [{spec.low:g}, {spec.high:g}]"
     elif isinstance(spec.default, int):
         descriptor.integer_range = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
     else:

@@ -28,6 +28,8 @@ def parameter_argument(name: str, value: ParameterValue) -> str:
     """``name:=value`` with the value written so that ROS's YAML parsing gives back its type."""
     if isinstance(value, bool):
         text = "true" if value else "false"
+    elif isinstance(value, float) and math.isnan(value):
+        text = ".nan"
     elif isinstance(value, float):
         text = (".inf" if value > 0 else "-.inf") if math.isinf(value) else repr(value)
     else:

@@ -108,6 +108,7 @@ def test_every_default_is_inside_its_own_range():
     ("solver_fault", "sometimes", "choose one of none, raise, hang"),
     ("state_timeout_s", "1", "state_timeout_s must be a number"),
     ("max_iterations", True, "max_iterations must be an integer"),
+    ("interface_flight_path_angle_rad", 1.0, "outside the allowed range [-1.5, 0.5] rad"),
 ])
 def test_invalid_parameter_is_rejected_naming_what_is_allowed(name, value, says):
     with pytest.raises(SettingsError) as error:
@@ -128,6 +129,13 @@ def test_settings_convert_si_parameters_to_model_units():
     assert s.plan_envelope_velocity_fps == pytest.approx(10.0)
     assert s.final_energy_ft == pytest.approx(FlightCase(final_velocity_fps=600, final_altitude_ft=12000)
                                               .final_energy_ft)
+
+
+def test_interface_flight_path_angle_is_free_by_default_and_a_terminal_constraint_when_set():
+    assert default_settings().optimizer_options.terminal is None
+    terminal = settings(interface_flight_path_angle_rad=-7.0 * DEG_TO_RAD).optimizer_options.terminal
+    assert terminal.flight_path_angle_deg == pytest.approx(-7.0)
+    assert terminal.altitude_ft is None and terminal.velocity_fps is None
 
 
 # -- states and laws ---------------------------------------------------------------------------

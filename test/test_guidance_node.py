@@ -30,7 +30,10 @@ def test_config_file_holds_the_declared_defaults():
     config = yaml.safe_load((REPO / "config" / "guidance_node.yaml").read_text())
     values = config["guidance_node"]["ros__parameters"]
     assert values.pop("use_sim_time") is True
-    assert values == PARAMETER_DEFAULTS
+    # NaN != NaN: compare the NaN-valued defaults (free terminal constraints) by their being NaN.
+    nan_names = {name for name, value in PARAMETER_DEFAULTS.items() if isinstance(value, float) and math.isnan(value)}
+    assert {name for name in nan_names if math.isnan(values.pop(name))} == nan_names
+    assert values == {name: value for name, value in PARAMETER_DEFAULTS.items() if name not in nan_names}
 
 
 def test_core_enums_are_the_message_constants():

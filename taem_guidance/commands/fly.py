@@ -52,6 +52,9 @@ def add_parser(subparsers) -> None:
     guidance.add_argument("--nodes", type=int, default=17, help="alpha-deviation nodes per plan")
     guidance.add_argument("--fallback", choices=("max_ld", "cdpqeg"), default="max_ld",
                           help="law flown without a valid plan")
+    guidance.add_argument("--interface-gamma-deg", type=float, default=math.nan,
+                          help="flight-path angle every plan must reach at the interface energy, deg (default: free, "
+                               "as in the thesis; range-optimal plans then dive into the interface)")
     parser.add_argument("--real-time-factor", type=float,
                         help="pace sim time at this many sim seconds per wall second; default: lockstep, each state "
                              "answered by guidance before the next (reproducible, as fast as guidance answers: the "
@@ -86,7 +89,9 @@ def _nodes(args: argparse.Namespace, case, dispersions: Dispersions, out: Path) 
                                              "topics": "[" + ", ".join(RECORDED_TOPICS) + "]"},
                            out / "logs" / "recorder_node.log")
     guidance = NodeProcess("guidance_node", {"use_sim_time": True, "replan_period_s": args.replan_period_s,
-                                             "node_count": args.nodes, "fallback_law": args.fallback, **interface},
+                                             "node_count": args.nodes, "fallback_law": args.fallback,
+                                             "interface_flight_path_angle_rad": args.interface_gamma_deg * DEG_TO_RAD,
+                                             **interface},
                            out / "logs" / "guidance_node.log")
     sim = NodeProcess("sim_node", {
         "initial_velocity_mps": case.velocity_fps * FT_TO_M, "initial_altitude_m": case.altitude_ft * FT_TO_M,
