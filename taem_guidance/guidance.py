@@ -44,6 +44,7 @@ from taem_sim.constants import (
     M_TO_FT, RAD_TO_DEG,
 )
 from taem_sim.dynamics import energy_height_ft, flight_condition
+from taem_sim.parameters import ParameterSpec, parameter_problems
 
 # A plan needs some energy left to shape: below this span above the interface the optimizer has
 # too little trajectory to work with (two predictor steps), and the fallback finishes the glide.
@@ -102,37 +103,6 @@ class SettingsError(ValueError):
 
 # -- parameters -------------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class ParameterSpec:
-    """One ROS parameter of the guidance node: the node declares it from this, the core validates it."""
-
-    name: str
-    default: float | int | str
-    unit: str
-    description: str
-    low: float | None = None
-    high: float | None = None
-    choices: tuple[str, ...] = ()
-    read_only: bool = False
-    nan_means: str = ""  # what NaN stands for where it is allowed (e.g. "free"); "" = not allowed
-
-    def problem(self, value: object) -> str | None:
-        """Why ``value`` is not allowed, or None."""
-        if isinstance(self.default, str):
-            if value not in self.choices:
-                return f"{self.name} = {value!r} is not allowed; choose one of {', '.join(self.choices)}"
-            return None
-        wanted = int if isinstance(self.default, int) else float
-        if isinstance(value, bool) or not isinstance(value, wanted if wanted is int else (int, float)):
-            return f"{self.name} must be {'an integer' if wanted is int else 'a number'}, got {value!r}"
-        if self.nan_means and math.isnan(value):
-            return None
-        if not (math.isfinite(value) and self.low <= value <= self.high):
-            unit = f" {self.unit}" if self.unit else ""
-            return f"{self.name} = {value!r}{unit} is outside the allowed range [{self.low:g}, {self.high:g}]{unit}"
-        return None
-
-
 PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("replan_period_s", 60.0, "s", "sim time between solves (the first starts at the first valid state)",
                   1.0, 3600.0),
@@ -169,7 +139,6 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   f"{HANG_FAULT_LIMITS:g}-fold)", choices=tuple(fault.value for fault in SolverFault)),
 )
 PARAMETER_DEFAULTS: dict[str, object] = {spec.name: spec.default for spec in PARAMETERS}
-_SPECS = {spec.name: spec for spec in PARAMETERS}
 
 
 @dataclass(frozen=True)
@@ -194,9 +163,7 @@ class GuidanceSettings:
     @classmethod
     def from_parameters(cls, values: Mapping[str, object]) -> "GuidanceSettings":
         """Settings from ROS parameter values (SI, names of ``PARAMETERS``); SettingsError lists every problem."""
-        missing = [name for name in _SPECS if name not in values]
-        problems = [f"missing parameter {name}" for name in missing]
-        problems += [p for name, spec in _SPECS.items() if name in values and (p := spec.problem(values[name]))]
+        problems = parameter_problems(PARAMETERS, values)
         if problems:
             raise SettingsError("; ".join(problems))
         velocity_fps = float(values["interface_velocity_mps"]) * M_TO_FT

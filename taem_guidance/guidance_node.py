@@ -18,7 +18,6 @@ import time
 
 import rclpy
 from builtin_interfaces.msg import Time
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
@@ -27,32 +26,16 @@ from rclpy.parameter import Parameter
 from taem_msgs.msg import AlphaCommand, GuidancePlan, GuidanceStatus, VehicleState
 
 from taem_guidance.guidance import (
-    PARAMETERS, GuidanceCore, GuidanceSettings, ParameterSpec, Plan, SettingsError, Update, VehicleSample,
+    PARAMETERS, GuidanceCore, GuidanceSettings, Plan, SettingsError, Update, VehicleSample,
 )
 from taem_sim.constants import DEG_TO_RAD, FT_TO_M
 from taem_sim.qos import (
     COMMAND_QOS, COMMAND_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC,
 )
+from taem_sim.ros_parameters import change_validator, declare_parameters, parameter_values
 
 STATUS_PERIOD_S = 1.0
 NS_PER_S = 1_000_000_000
-
-
-def parameter_descriptor(spec: ParameterSpec) -> ParameterDescriptor:
-    """ROS descriptor of ``spec``: description with unit, range or allowed values."""
-    unit = f" [{spec.unit}]" if spec.unit else ""
-    descriptor = ParameterDescriptor(description=spec.description + unit, read_only=spec.read_only)
-    if spec.choices:
-        descriptor.additional_constraints = "one of: " + ", ".join(spec.choices)
-    elif spec.nan_means:
-        # A ROS range cannot hold NaN: say it in words, the core checks it.
-        descriptor.additional_constraints = f"NaN ({spec.nan_means}) or in [{spec.low:g}, {spec.high:g}]"
-    elif isinstance(spec.default, int):
-        descriptor.integer_range = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
-    else:
-        descriptor.floating_point_range = [FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high),
-                                                              step=0.0)]
-    return descriptor
 
 
 def _time_msg(stamp_ns: int) -> Time:
@@ -65,13 +48,12 @@ class GuidanceNode(Node):
 
     def __init__(self) -> None:
         super().__init__("guidance_node")
-        for spec in PARAMETERS:
-            self.declare_parameter(spec.name, spec.default, parameter_descriptor(spec))
-        self._core = GuidanceCore(GuidanceSettings.from_parameters(self._parameter_values()))
+        declare_parameters(self, PARAMETERS)
+        self._core = GuidanceCore(GuidanceSettings.from_parameters(parameter_values(self, PARAMETERS)))
         started = time.monotonic()
         self._core.warm_up()  # before subscribing: no state waits for numba
         self.get_logger().info(f"numerical code ready in {time.monotonic() - started:.2f} s")
-        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_on_set_parameters_callback(change_validator(self, PARAMETERS, GuidanceSettings.from_parameters))
         self.add_post_set_parameters_callback(self._apply_parameters)
 
         self._command_pub = self.create_publisher(AlphaCommand, COMMAND_TOPIC, COMMAND_QOS)
@@ -87,20 +69,8 @@ class GuidanceNode(Node):
 
     # -- parameters ---------------------------------------------------------------------------
 
-    def _parameter_values(self, changes: list[Parameter] = ()) -> dict[str, object]:
-        values = {spec.name: self.get_parameter(spec.name).value for spec in PARAMETERS}
-        values.update({p.name: p.value for p in changes if p.name in values})
-        return values
-
-    def _validate_parameters(self, changes: list[Parameter]) -> SetParametersResult:
-        try:
-            GuidanceSettings.from_parameters(self._parameter_values(changes))
-        except SettingsError as error:
-            return SetParametersResult(successful=False, reason=str(error))
-        return SetParametersResult(successful=True)
-
     def _apply_parameters(self, changes: list[Parameter]) -> None:
-        settings = GuidanceSettings.from_parameters(self._parameter_values())
+        settings = GuidanceSettings.from_parameters(parameter_values(self, PARAMETERS))
         self._core.update_settings(settings)
         self._control_timer.timer_period_ns = round(NS_PER_S / settings.control_rate_hz)
         names = ", ".join(f"{p.name}={p.value}" for p in changes)

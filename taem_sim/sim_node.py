@@ -15,9 +15,9 @@ paces sim time and decides which command is flown:
   every step flown on the backup or after a missed lockstep answer is counted in
   FlightSummary.command_timeouts.
 
-Parameters are declared from ``PARAMETERS`` (name, default, unit, allowed values); those marked
-run-time may be changed while flying, the others are read-only after start-up. Invalid values are
-refused at start-up (exit status 2 with one line naming the parameter) and at run time (the
+Parameters are declared from ``PARAMETERS`` (``taem_sim.parameters.ParameterSpec``: name, default,
+unit, allowed values); those not read-only may be changed while flying. Invalid values are refused
+at start-up (exit status 2 with one line naming the parameter) and at run time (the
 set_parameters result carries the reason; the old value is kept).
 """
 
@@ -29,7 +29,6 @@ from dataclasses import dataclass
 
 import rclpy
 from builtin_interfaces.msg import Time
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -44,6 +43,8 @@ from taem_sim.constants import (
     NOMINAL_FLIGHT_PATH_ANGLE_DEG, NOMINAL_VELOCITY_FPS, PSF_TO_PA, RAD_TO_DEG,
 )
 from taem_sim.dispersions import WIND_NOISE_NODE_SPACING_FT, Dispersions
+from taem_sim.parameters import ParameterSpec, parameter_problems
+from taem_sim.ros_parameters import change_validator, declare_parameters, parameter_values
 from taem_sim.truth import (
     DEFAULT_MAX_FLIGHT_TIME_S, DEFAULT_STEP_S, EndReason, TruthState, TruthVehicle, max_ld_alpha_deg,
 )
@@ -68,48 +69,6 @@ _END_REASONS = {
 }
 
 
-@dataclass(frozen=True)
-class ParameterSpec:
-    """One node parameter: default, meaning with its unit, allowed values, run-time settable or not."""
-
-    name: str
-    default: bool | int | float
-    description: str
-    low: float | None = None
-    high: float | None = None
-    low_open: bool = False  # the bound ``low`` itself is not allowed
-    runtime: bool = False
-
-    @property
-    def allowed(self) -> str:
-        """The allowed values in words, e.g. '> 0 and <= 1' (empty for booleans)."""
-        if self.low is None:
-            return ''
-        low = f"{'>' if self.low_open else '>='} {self.low:.10g}"
-        if math.isinf(self.high):
-            return f'{low} (inf allowed)' if self.high > 0 else low
-        return f'{low} and <= {self.high:.10g}'
-
-    def check(self, value: bool | int | float) -> None:
-        """Raise ValueError naming the parameter when ``value`` is not allowed."""
-        if self.low is None:
-            return
-        below = value < self.low or (self.low_open and value == self.low)
-        if math.isnan(value) or below or value > self.high:
-            raise ValueError(f'{self.name} = {value!r} is not allowed: it must be {self.allowed}')
-
-    def descriptor(self) -> ParameterDescriptor:
-        descriptor = ParameterDescriptor(name=self.name, description=self.description, read_only=not self.runtime,
-                                         additional_constraints=self.allowed)
-        # The ROS ranges are closed intervals: given when they say exactly what is allowed.
-        if isinstance(self.default, int) and not isinstance(self.default, bool) and self.low is not None:
-            descriptor.integer_range = [IntegerRange(from_value=int(self.low), to_value=int(self.high), step=1)]
-        elif isinstance(self.default, float) and self.low is not None and not self.low_open \
-                and math.isfinite(self.high):
-            descriptor.floating_point_range = [FloatingPointRange(from_value=self.low, to_value=self.high, step=0.0)]
-        return descriptor
-
-
 def _ft_range_m(bounds_ft: tuple[float, float]) -> dict:
     return {'low': bounds_ft[0] * FT_TO_M, 'high': bounds_ft[1] * FT_TO_M}
 
@@ -120,60 +79,58 @@ _POSITIVE = {'low': 0.0, 'low_open': True}
 
 PARAMETERS = (
     # Flight case (thesis Table 3.1 by default): where TAEM starts and the A&L interface to reach.
-    ParameterSpec('initial_velocity_mps', NOMINAL_VELOCITY_FPS * FT_TO_M, 'airspeed at TAEM start, m/s',
-                  **_ft_range_m(VELOCITY_RANGE_FPS)),
-    ParameterSpec('initial_altitude_m', NOMINAL_ALTITUDE_FT * FT_TO_M, 'altitude at TAEM start, m',
-                  **_ft_range_m(ALTITUDE_RANGE_FT)),
-    ParameterSpec('initial_flight_path_angle_rad', NOMINAL_FLIGHT_PATH_ANGLE_DEG * DEG_TO_RAD,
-                  'flight-path angle at TAEM start, rad, positive up', **_GAMMA_RANGE_RAD),
-    ParameterSpec('interface_velocity_mps', INTERFACE_VELOCITY_FPS * FT_TO_M,
-                  'airspeed of the A&L interface, m/s (with interface_altitude_m: the final energy height)',
-                  **_ft_range_m(VELOCITY_RANGE_FPS)),
-    ParameterSpec('interface_altitude_m', INTERFACE_ALTITUDE_FT * FT_TO_M,
-                  'altitude of the A&L interface, m (the flight ends at its energy height)',
-                  **_ft_range_m(ALTITUDE_RANGE_FT)),
+    ParameterSpec('initial_velocity_mps', NOMINAL_VELOCITY_FPS * FT_TO_M, 'm/s', 'airspeed at TAEM start',
+                  **_ft_range_m(VELOCITY_RANGE_FPS), read_only=True),
+    ParameterSpec('initial_altitude_m', NOMINAL_ALTITUDE_FT * FT_TO_M, 'm', 'altitude at TAEM start',
+                  **_ft_range_m(ALTITUDE_RANGE_FT), read_only=True),
+    ParameterSpec('initial_flight_path_angle_rad', NOMINAL_FLIGHT_PATH_ANGLE_DEG * DEG_TO_RAD, 'rad',
+                  'flight-path angle at TAEM start, positive up', **_GAMMA_RANGE_RAD, read_only=True),
+    ParameterSpec('interface_velocity_mps', INTERFACE_VELOCITY_FPS * FT_TO_M, 'm/s',
+                  'airspeed of the A&L interface (with interface_altitude_m: the final energy height)',
+                  **_ft_range_m(VELOCITY_RANGE_FPS), read_only=True),
+    ParameterSpec('interface_altitude_m', INTERFACE_ALTITUDE_FT * FT_TO_M, 'm',
+                  'altitude of the A&L interface (the flight ends at its energy height)',
+                  **_ft_range_m(ALTITUDE_RANGE_FT), read_only=True),
     # Time: integration, publishing and pacing.
-    ParameterSpec('step_s', DEFAULT_STEP_S, 'integration step, s of sim time (command held over a step)',
-                  high=1.0, **_POSITIVE),
-    ParameterSpec('state_rate_hz', 10.0, 'VehicleState publishing rate, Hz of sim time (at most 1/step_s)',
-                  high=1000.0, runtime=True, **_POSITIVE),
-    ParameterSpec('real_time_factor', 1.0, 'sim seconds per wall second in real-time mode, 1',
-                  high=1e6, runtime=True, **_POSITIVE),
-    ParameterSpec('lockstep', False, 'true: after each state, wait for the command answering it '
+    ParameterSpec('step_s', DEFAULT_STEP_S, 's', 'integration step, sim time (command held over a step)',
+                  high=1.0, **_POSITIVE, read_only=True),
+    ParameterSpec('state_rate_hz', 10.0, 'Hz', 'VehicleState publishing rate, sim time (at most 1/step_s)',
+                  high=1000.0, **_POSITIVE),
+    ParameterSpec('real_time_factor', 1.0, '', 'sim seconds per wall second in real-time mode',
+                  high=1e6, **_POSITIVE),
+    ParameterSpec('lockstep', False, '', 'true: after each state, wait for the command answering it '
                   '(or lockstep_timeout_s) instead of pacing by the wall clock; the first state also waits '
-                  'for a /taem/state subscriber', runtime=True),
-    ParameterSpec('lockstep_timeout_s', 0.5, 'wall-clock wait for the command answering a state in lockstep, s; '
+                  'for a /taem/state subscriber'),
+    ParameterSpec('lockstep_timeout_s', 0.5, 's', 'wall-clock wait for the command answering a state in lockstep; '
                   'then the held command is flown and the steps counted as command timeouts',
-                  high=60.0, runtime=True, **_POSITIVE),
-    ParameterSpec('command_timeout_s', 1.0, 'sim time without a valid AlphaCommand after which the vehicle flies '
-                  'its max-L/D backup alpha*(Mach), s', high=3600.0, runtime=True, **_POSITIVE),
-    ParameterSpec('paused', False, 'true: sim time stands still (no steps, no states, no /clock)', runtime=True),
-    ParameterSpec('max_flight_time_s', DEFAULT_MAX_FLIGHT_TIME_S,
-                  'sim time after which a flight that has not ended is stopped (END_ABORTED), s',
-                  high=86400.0, **_POSITIVE),
-    ParameterSpec('exit_on_finish', False, 'true: exit (status 0) about 1 s after publishing the flight summary',
-                  runtime=True),
+                  high=60.0, **_POSITIVE),
+    ParameterSpec('command_timeout_s', 1.0, 's', 'sim time without a valid AlphaCommand after which the vehicle '
+                  'flies its max-L/D backup alpha*(Mach)', high=3600.0, **_POSITIVE),
+    ParameterSpec('paused', False, '', 'true: sim time stands still (no steps, no states, no /clock)'),
+    ParameterSpec('max_flight_time_s', DEFAULT_MAX_FLIGHT_TIME_S, 's',
+                  'sim time after which a flight that has not ended is stopped (END_ABORTED)',
+                  high=86400.0, **_POSITIVE, read_only=True),
+    ParameterSpec('exit_on_finish', False, '', 'true: exit (status 0) about 1 s after publishing the flight summary'),
     # Truth dispersions (taem_sim.dispersions): all zero / one is the guidance model itself.
-    ParameterSpec('tailwind_mps', 0.0, 'horizontal wind along the track at h = 0, m/s (negative: headwind)',
-                  low=-150.0, high=150.0),
-    ParameterSpec('tailwind_shear_per_s', 0.0, 'wind gradient dW/dh, (m/s)/m = 1/s: W(h) = tailwind_mps + shear h',
-                  low=-0.05, high=0.05),
-    ParameterSpec('wind_noise_sigma_mps', 0.0, 'standard deviation of the random wind-profile error, m/s '
-                  '(Gauss-Markov in altitude, drawn from random_seed; 0: none)', low=0.0, high=50.0),
-    ParameterSpec('wind_noise_correlation_m', 2000.0 * FT_TO_M,
-                  'correlation length in altitude of the wind-profile error, m',
-                  low=WIND_NOISE_NODE_SPACING_FT * FT_TO_M, high=1e5),
-    ParameterSpec('lift_scale', 1.0, 'factor on the lift coefficient, 1', high=10.0, **_POSITIVE),
-    ParameterSpec('drag_scale', 1.0, 'factor on the drag coefficient, 1', high=10.0, **_POSITIVE),
-    ParameterSpec('density_scale', 1.0, 'factor on the air density, 1', high=10.0, **_POSITIVE),
-    ParameterSpec('alpha_time_constant_s', 0.0, 'first-order lag of the flown alpha behind the command, s (0: none)',
-                  low=0.0, high=10.0),
-    ParameterSpec('alpha_rate_limit_rad_s', math.inf, 'largest |d alpha/dt| flown, rad/s (inf: none)',
-                  high=math.inf, **_POSITIVE),
-    ParameterSpec('random_seed', 0, 'seed of the random wind-profile error, 1 (same seed, same flight)',
-                  low=0, high=2**31 - 1),
+    ParameterSpec('tailwind_mps', 0.0, 'm/s', 'horizontal wind along the track at h = 0 (negative: headwind)',
+                  low=-150.0, high=150.0, read_only=True),
+    ParameterSpec('tailwind_shear_per_s', 0.0, '1/s', 'wind gradient dW/dh, (m/s)/m: W(h) = tailwind_mps + shear h',
+                  low=-0.05, high=0.05, read_only=True),
+    ParameterSpec('wind_noise_sigma_mps', 0.0, 'm/s', 'standard deviation of the random wind-profile error '
+                  '(Gauss-Markov in altitude, drawn from random_seed; 0: none)', low=0.0, high=50.0, read_only=True),
+    ParameterSpec('wind_noise_correlation_m', 2000.0 * FT_TO_M, 'm',
+                  'correlation length in altitude of the wind-profile error',
+                  low=WIND_NOISE_NODE_SPACING_FT * FT_TO_M, high=1e5, read_only=True),
+    ParameterSpec('lift_scale', 1.0, '', 'factor on the lift coefficient', high=10.0, **_POSITIVE, read_only=True),
+    ParameterSpec('drag_scale', 1.0, '', 'factor on the drag coefficient', high=10.0, **_POSITIVE, read_only=True),
+    ParameterSpec('density_scale', 1.0, '', 'factor on the air density', high=10.0, **_POSITIVE, read_only=True),
+    ParameterSpec('alpha_time_constant_s', 0.0, 's', 'first-order lag of the flown alpha behind the command (0: none)',
+                  low=0.0, high=10.0, read_only=True),
+    ParameterSpec('alpha_rate_limit_rad_s', math.inf, 'rad/s', 'largest |d alpha/dt| flown (inf: none)',
+                  high=math.inf, **_POSITIVE, read_only=True),
+    ParameterSpec('random_seed', 0, '', 'seed of the random wind-profile error (same seed, same flight)',
+                  low=0, high=2**31 - 1, read_only=True),
 )
-PARAMETER_SPECS = {spec.name: spec for spec in PARAMETERS}
 
 
 @dataclass(frozen=True)
@@ -193,10 +150,12 @@ class SimSettings:
     exit_on_finish: bool
 
 
-def settings_from(values: Mapping[str, bool | int | float]) -> SimSettings:
+def settings_from(values: Mapping[str, object]) -> SimSettings:
     """Check every parameter value and build the settings; ValueError names what is wrong."""
-    for name, spec in PARAMETER_SPECS.items():
-        spec.check(values[name])
+    problems = parameter_problems(PARAMETERS, values)
+    if problems:
+        raise ValueError('; '.join(problems))
+    values = {spec.name: spec.convert(values[spec.name]) for spec in PARAMETERS}
     if values['state_rate_hz'] * values['step_s'] > 1.0 + 1e-12:
         raise ValueError(f"state_rate_hz = {values['state_rate_hz']:g} is not allowed: at most one state per step, "
                          f"1/step_s = {1.0 / values['step_s']:g} Hz")
@@ -254,10 +213,9 @@ class SimNode(Node):
 
     def __init__(self) -> None:
         super().__init__(NODE_NAME)
-        for spec in PARAMETERS:
-            self.declare_parameter(spec.name, spec.default, spec.descriptor())
-        self._settings = settings_from(self._parameter_values())
-        self.add_on_set_parameters_callback(self._validate_parameters)
+        declare_parameters(self, PARAMETERS)
+        self._settings = settings_from(parameter_values(self, PARAMETERS))
+        self.add_on_set_parameters_callback(change_validator(self, PARAMETERS, settings_from))
         self.add_post_set_parameters_callback(self._apply_parameters)
 
         self._clock_publisher = self.create_publisher(ClockMessage, qos.CLOCK_TOPIC, qos.CLOCK_QOS)
@@ -298,21 +256,9 @@ class SimNode(Node):
         return (self._finished_at_s is not None and self._settings.exit_on_finish
                 and time.monotonic() - self._finished_at_s >= LINGER_S)
 
-    def _parameter_values(self) -> dict:
-        return {spec.name: self.get_parameter(spec.name).value for spec in PARAMETERS}
-
-    def _validate_parameters(self, parameters) -> SetParametersResult:
-        values = self._parameter_values()
-        values.update({p.name: p.value for p in parameters if p.name in PARAMETER_SPECS})
-        try:
-            settings_from(values)
-        except ValueError as error:
-            return SetParametersResult(successful=False, reason=str(error))
-        return SetParametersResult(successful=True)
-
     def _apply_parameters(self, parameters) -> None:
         previous = self._settings
-        self._settings = settings_from(self._parameter_values())
+        self._settings = settings_from(parameter_values(self, PARAMETERS))
         if self._settings.state_period_s != previous.state_period_s and self._started:
             self._next_state_time_s = self._vehicle.state.time_s + self._settings.state_period_s
         if not self._settings.lockstep:
