@@ -16,19 +16,15 @@ parameters (SI) to the core's units and back. Parameters: ``taem_guidance.guidan
 import sys
 import time
 
-import rclpy
 from builtin_interfaces.msg import Time
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from taem_msgs.msg import AlphaCommand, GuidancePlan, GuidanceStatus, VehicleState
 
-from taem_guidance.guidance import (
-    PARAMETERS, GuidanceCore, GuidanceSettings, Plan, SettingsError, Update, VehicleSample,
-)
+from taem_guidance.guidance import PARAMETERS, GuidanceCore, GuidanceSettings, Plan, Update, VehicleSample
 from taem_sim.constants import DEG_TO_RAD, FT_TO_M
+from taem_sim.node_runner import run
 from taem_sim.qos import (
     COMMAND_QOS, COMMAND_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC,
 )
@@ -145,24 +141,9 @@ class GuidanceNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    args = sys.argv if args is None else args
-    # use_sim_time defaults to true; later --ros-args (the caller's) still override it.
-    rclpy.init(args=[args[0], "--ros-args", "-p", "use_sim_time:=true", *args[1:]])
-    try:
-        node = GuidanceNode()
-    except (SettingsError, InvalidParameterValueException, InvalidParameterTypeException) as error:
-        print(f"guidance_node: error: {error}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    # use_sim_time defaults to true; the caller's --ros-args still override it.
+    return run(GuidanceNode, "guidance_node", args=args, default_ros_arguments=("-p", "use_sim_time:=true"),
+               on_exit=GuidanceNode.shutdown)
 
 
 if __name__ == "__main__":

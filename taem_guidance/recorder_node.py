@@ -27,12 +27,11 @@ from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 
-import rclpy
 import yaml
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
+from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -45,6 +44,7 @@ from taem_sim.qos import (
     CLOCK_QOS, CLOCK_TOPIC, COMMAND_QOS, COMMAND_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_QOS,
     STATUS_TOPIC, SUMMARY_QOS, SUMMARY_TOPIC,
 )
+from taem_sim.node_runner import run
 
 # The TAEM topics: type and the profile their publishers use (taem_sim.qos). Known in advance, so
 # the recorder subscribes at once instead of waiting for discovery to name their types.
@@ -270,23 +270,10 @@ class RecorderNode(Node):
         return f"recorded {self._writer.message_count} messages on {channels} topics to {self._writer.path}"
 
 
-def main(args=None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = RecorderNode()
-    except (RecordingError, ValueError) as error:
-        print(f"recorder_node: error: {error}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        print(f"recorder_node: {node.close()}", flush=True)
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+def main(args: list[str] | None = None) -> int:
+    return run(RecorderNode, "recorder_node", args=args,
+               startup_errors=(RecordingError, ValueError, ParameterException),
+               on_exit=lambda node: print(f"recorder_node: {node.close()}", flush=True))
 
 
 if __name__ == "__main__":

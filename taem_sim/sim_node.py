@@ -27,11 +27,8 @@ import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-import rclpy
 from builtin_interfaces.msg import Time
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMessage
 from taem_msgs.msg import AlphaCommand, FlightSummary, VehicleState
@@ -43,6 +40,7 @@ from taem_sim.constants import (
     NOMINAL_FLIGHT_PATH_ANGLE_DEG, NOMINAL_VELOCITY_FPS, PSF_TO_PA, RAD_TO_DEG,
 )
 from taem_sim.dispersions import WIND_NOISE_NODE_SPACING_FT, Dispersions
+from taem_sim.node_runner import run
 from taem_sim.parameters import ParameterSpec, parameter_problems
 from taem_sim.ros_parameters import change_validator, declare_parameters, parameter_values
 from taem_sim.truth import (
@@ -396,25 +394,8 @@ class SimNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = SimNode()
-    except (ValueError, ParameterException) as error:
-        print(f'{NODE_NAME}: invalid parameters: {error}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        while rclpy.ok() and not node.exit_requested:
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run(SimNode, NODE_NAME, args=args, error_label='invalid parameters',
+               finished=lambda node: node.exit_requested)
 
 
 if __name__ == '__main__':

@@ -1,0 +1,60 @@
+"""The ``main()`` of every node of the stack: start rclpy, build the node, spin, shut down cleanly.
+
+Ctrl-C and SIGTERM end the spin: ``rclpy.init`` installs its handlers for both, which shut the
+context down (``ExternalShutdownException`` or ``KeyboardInterrupt`` in the spin). A node that
+cannot start because of what it was given (bad parameters, a file it may not write) says so in
+one line on stderr and the process exits with status 2, never with a traceback.
+"""
+
+import sys
+from collections.abc import Callable, Sequence
+from typing import TypeVar
+
+import rclpy
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+
+# A node that ends by itself is looked at this often (wall time, s).
+SPIN_TIMEOUT_S = 0.1
+USAGE_EXIT_STATUS = 2
+
+NodeType = TypeVar("NodeType", bound=Node)
+
+
+def run(node_factory: Callable[[], NodeType], name: str, *, args: Sequence[str] | None = None,
+        default_ros_arguments: Sequence[str] = (),
+        startup_errors: tuple[type[Exception], ...] = (ValueError, ParameterException),
+        error_label: str = "error", finished: Callable[[NodeType], bool] = lambda node: False,
+        on_exit: Callable[[NodeType], None] = lambda node: None) -> int:
+    """Run the node made by ``node_factory`` until Ctrl-C, SIGTERM or ``finished(node)``; the exit status.
+
+    ``args`` is the command line (default ``sys.argv``); ``default_ros_arguments`` (e.g.
+    ``("-p", "use_sim_time:=true")``) go before it, so the caller's own ``--ros-args`` override
+    them. A ``startup_errors`` exception from the factory is printed as
+    ``<name>: <error_label>: <message>`` and gives status 2. ``on_exit(node)`` runs before the node
+    is destroyed, however the spin ended.
+    """
+    argv = list(sys.argv if args is None else args)
+    if default_ros_arguments:
+        argv = [argv[0], "--ros-args", *default_ros_arguments, *argv[1:]]
+    rclpy.init(args=argv)
+    try:
+        node = node_factory()
+    except startup_errors as error:
+        print(f"{name}: {error_label}: {error}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return USAGE_EXIT_STATUS
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while rclpy.ok() and not finished(node):
+            executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        on_exit(node)
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
