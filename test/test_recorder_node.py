@@ -90,7 +90,7 @@ def make_plan(plan_id: int):
 
 def test_offered_qos_yaml_round_trips_to_a_playback_profile():
     from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
-    from taem_guidance.recorder_node import qos_to_dict, recorded_qos
+    from taem_guidance.ros_graph import qos_to_dict, recorded_qos
     from taem_sim import qos
 
     latched = yaml.safe_dump([qos_to_dict(qos.PLAN_QOS)])

@@ -16,6 +16,7 @@ from taem_guidance.recording import RecordedMessage, RecordingError, TopicInfo, 
 
 ACK_TIMEOUT_S = 2.0   # how long to wait at the end for reliable subscribers to acknowledge
 MAX_SLEEP_S = 0.1     # sleep in slices so Ctrl-C is handled promptly
+REPUBLISH_DEPTH = 10  # keep-last depth of the topics that are not the stack's own
 
 
 def add_parser(subparsers) -> None:
@@ -59,7 +60,7 @@ def _playback_qos(info: TopicInfo):
     """The profile to republish ``info.topic`` with."""
     from rclpy.qos import QoSProfile
 
-    from taem_guidance.recorder_node import REPUBLISH_DEPTH, TAEM_TOPICS, recorded_qos
+    from taem_guidance.ros_graph import TAEM_TOPICS, recorded_qos
 
     if info.topic in TAEM_TOPICS:
         return TAEM_TOPICS[info.topic][1]
@@ -92,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
     from rclpy.duration import Duration
     from rclpy.qos import ReliabilityPolicy
 
-    from taem_guidance.recorder_node import message_class
+    from taem_guidance.ros_graph import message_class
 
     rclpy.init(args=[])
     try:

@@ -145,7 +145,7 @@ class _Session:
 
     def subscribe(self, topic: str, timeout_s: float, callback, raw: bool = False):
         """Subscribe to ``topic`` with a profile compatible with all its publishers."""
-        from taem_guidance.recorder_node import adapted_qos, message_class
+        from taem_guidance.ros_graph import adapted_qos, message_class
         from taem_guidance.recording import RecordingError
 
         type_name, publishers = self.wait_for_publisher(topic, timeout_s)
