@@ -118,17 +118,25 @@ def _mach_interval(mach):
 
 
 @njit(cache=True)
+def _node_lift(k, alpha_deg):
+    """C_L of the quadratic at Mach node ``k`` (Horner's rule)."""
+    c = LIFT_POLYNOMIALS
+    return c[k, 0] + alpha_deg * (c[k, 1] + alpha_deg * c[k, 2])
+
+
+@njit(cache=True)
+def _node_drag(k, alpha_deg):
+    """C_D of the quartic at Mach node ``k`` (Horner's rule)."""
+    c = DRAG_POLYNOMIALS
+    return c[k, 0] + alpha_deg * (c[k, 1] + alpha_deg * (c[k, 2] + alpha_deg * (c[k, 3] + alpha_deg * c[k, 4])))
+
+
+@njit(cache=True)
 def polynomial_coefficients(alpha_deg, mach):
     """Lift and drag coefficients of the piecewise-polynomial model (AeroX34Piece.m, aeroflag 2)."""
     k, w = _mach_interval(mach)
-    lift_low = LIFT_POLYNOMIALS[k, 0] + alpha_deg * (LIFT_POLYNOMIALS[k, 1] + alpha_deg * LIFT_POLYNOMIALS[k, 2])
-    lift_high = LIFT_POLYNOMIALS[k + 1, 0] + alpha_deg * (
-        LIFT_POLYNOMIALS[k + 1, 1] + alpha_deg * LIFT_POLYNOMIALS[k + 1, 2])
-    drag_low = DRAG_POLYNOMIALS[k, 0] + alpha_deg * (DRAG_POLYNOMIALS[k, 1] + alpha_deg * (
-        DRAG_POLYNOMIALS[k, 2] + alpha_deg * (DRAG_POLYNOMIALS[k, 3] + alpha_deg * DRAG_POLYNOMIALS[k, 4])))
-    drag_high = DRAG_POLYNOMIALS[k + 1, 0] + alpha_deg * (DRAG_POLYNOMIALS[k + 1, 1] + alpha_deg * (
-        DRAG_POLYNOMIALS[k + 1, 2] + alpha_deg * (DRAG_POLYNOMIALS[k + 1, 3] + alpha_deg * DRAG_POLYNOMIALS[k + 1, 4])))
-    return (1.0 - w) * lift_low + w * lift_high, (1.0 - w) * drag_low + w * drag_high
+    return ((1.0 - w) * _node_lift(k, alpha_deg) + w * _node_lift(k + 1, alpha_deg),
+            (1.0 - w) * _node_drag(k, alpha_deg) + w * _node_drag(k + 1, alpha_deg))
 
 
 @njit(cache=True)
