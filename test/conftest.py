@@ -13,6 +13,8 @@ see each other's topics:
 * ``rclpy_context``: rclpy initialised in this process on the same domain,
   shut down at teardown. ``rclpy_session(domain_id)`` does the same as a
   context manager.
+* ``probe``: a ``GuidanceProbe`` (guidance_probe.py) in this process on that domain, closed at
+  teardown: it feeds states to a guidance node and records what the nodes publish.
 * ``spin_until(executor, predicate, timeout)``: spin until something arrived.
 
 Domain ids are reserved with a lock file per id under the system temp dir
@@ -145,6 +147,15 @@ def rclpy_context(ros_env):
     """rclpy Context on the same domain as ``ros_env``'s subprocesses."""
     with rclpy_session(ros_env.domain_id) as context:
         yield context
+
+
+@pytest.fixture
+def probe(rclpy_context):
+    from guidance_probe import GuidanceProbe  # imported here: only the ROS tests need it
+
+    probe = GuidanceProbe(rclpy_context)
+    yield probe
+    probe.close()
 
 
 def spin_until(executor, predicate, timeout=10.0, step=0.05):

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from taem_msgs.msg import AlphaCommand, FlightSummary
 
-from guidance_probe import GuidanceProbe, start_guidance, start_sim, stop, unsafe_commands
+from guidance_probe import start_guidance, start_sim, stop, unsafe_commands
 from taem_guidance.optimize import optimize_range
 from taem_sim.case import FlightCase
 from taem_sim.constants import FT_TO_M, M_TO_FT
@@ -22,13 +22,6 @@ CASE = FlightCase()
 REPLAN_PERIOD_S = 60.0
 # thesis-style dispersion: 50 ft/s headwind, 5 % less lift
 HEADWIND = ("tailwind_mps:=-15.24", "lift_scale:=0.95")
-
-
-@pytest.fixture
-def probe(rclpy_context):
-    probe = GuidanceProbe(rclpy_context)
-    yield probe
-    probe.close()
 
 
 def fly_closed_loop(ros_env, probe, log_dir, *sim_parameters):

@@ -13,7 +13,7 @@ import time
 import pytest
 from taem_msgs.msg import AlphaCommand, FlightSummary
 
-from guidance_probe import GuidanceProbe, stamp_ns, start_guidance, start_sim, stop, unsafe_commands
+from guidance_probe import stamp_ns, start_guidance, start_sim, stop, unsafe_commands
 from taem_sim.constants import DEG_TO_RAD
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.timeout(300)]
@@ -21,13 +21,6 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.timeout(300)]
 # Where each fault is injected: well into the flight (~800 s of sim time), with plans active.
 FAULT_TIME_S = 200.0
 GAMMA_RAD = -5.0 * DEG_TO_RAD
-
-
-@pytest.fixture
-def probe(rclpy_context):
-    probe = GuidanceProbe(rclpy_context)
-    yield probe
-    probe.close()
 
 
 def start_flight(ros_env, probe, log_dir, *guidance_parameters):

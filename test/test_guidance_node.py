@@ -11,7 +11,7 @@ import yaml
 from taem_msgs.msg import AlphaCommand, GuidancePlan
 
 from conftest import REPO
-from guidance_probe import GuidanceProbe, stamp_ns, start_node, unsafe_commands
+from guidance_probe import stamp_ns, start_node, unsafe_commands
 from taem_guidance.guidance import PARAMETER_DEFAULTS, CommandSource
 from taem_guidance.optimize import OptimizationStatus, optimize_range
 from taem_sim.aero import alpha_star_deg
@@ -58,13 +58,6 @@ def test_bad_start_up_parameter_exits_2_with_one_line(ros_env, parameter, says):
     assert "Traceback" not in done.stderr
     error_lines = [line for line in done.stderr.splitlines() if line.startswith("guidance_node: error:")]
     assert len(error_lines) == 1 and says in error_lines[0], done.stderr
-
-
-@pytest.fixture
-def probe(rclpy_context):
-    probe = GuidanceProbe(rclpy_context)
-    yield probe
-    probe.close()
 
 
 def alpha_star_rad(velocity_mps, altitude_m):
