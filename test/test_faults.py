@@ -42,11 +42,15 @@ def finish_flight(probe, sim) -> FlightSummary:
 def test_invalid_states_are_counted_and_answered_with_the_fallback(ros_env, probe, tmp_path):
     _, sim = start_flight(ros_env, probe, tmp_path)
     assert probe.wait_for_sim_time(FAULT_TIME_S)
+    # The simulator holds still meanwhile: at lockstep rates its own states could push the
+    # injected ones out of the guidance's keep-last queue on a loaded machine.
+    assert [r.successful for r in probe.set_parameters("sim_node", paused=True)] == [True]
     # Stamped in the past (1..3 ns), so the simulator ignores the answers as out of date.
     bad = [probe.publish_state(1e-9, math.nan, GAMMA_RAD, 15000.0),
            probe.publish_state(2e-9, 300.0, GAMMA_RAD, -500.0),         # below the ground
            probe.publish_state(3e-9, 5000.0, math.inf, 15000.0)]        # beyond the model's envelope
     assert probe.spin_until(lambda: all(probe.commands_answering(s) for s in bad)), "invalid states not answered"
+    assert [r.successful for r in probe.set_parameters("sim_node", paused=False)] == [True]
     for stamp in bad:
         (answer,) = probe.commands_answering(stamp)[:1]
         assert answer.source == AlphaCommand.SOURCE_MAX_LD and answer.plan_id == 0

@@ -66,8 +66,11 @@ class FakeSolver:
         return profile_result(energy_ft, state, final_energy_ft, options, self.deviation_deg, self.status)
 
 
-def run_until(core, predicate, wall_s, timeout_s=10.0):
-    """Call the control timer (at ``wall_s``, real time passing) until ``predicate(update)``."""
+def run_until(core, predicate, wall_s, timeout_s=120.0):
+    """Call the control timer (at ``wall_s``, real time passing) until ``predicate(update)``.
+
+    The generous limit covers a cold numba cache: accepting a plan re-predicts it, and the first
+    prediction in a fresh checkout compiles the flight model (tens of seconds on a loaded machine)."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         update = core.on_timer(wall_s)
