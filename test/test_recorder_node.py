@@ -23,6 +23,7 @@ from rosbags.highlevel import AnyReader
 from conftest import REPO, spin_until
 from taem_guidance.cli import main as taem
 from taem_guidance.recording import RecordingError, RecordingReader, load_recording
+from taem_guidance.ros_graph import with_depth
 
 pytestmark = pytest.mark.ros
 
@@ -115,11 +116,13 @@ def test_recorded_file_holds_what_was_published_for_both_readers(ros_env, publis
 
     node, executor = publisher_node
     publishers = {
-        CLOCK_TOPIC: node.create_publisher(Clock, CLOCK_TOPIC, qos.CLOCK_QOS),
-        STATE_TOPIC: node.create_publisher(VehicleState, STATE_TOPIC, qos.STATE_QOS),
-        COMMAND_TOPIC: node.create_publisher(AlphaCommand, COMMAND_TOPIC, qos.COMMAND_QOS),
+        # The samples go out back to back: writer histories deep enough to hold all of them
+        # until the recorder has read them (the test is about the recorder, not about depth 10).
+        CLOCK_TOPIC: node.create_publisher(Clock, CLOCK_TOPIC, with_depth(qos.CLOCK_QOS, 100)),
+        STATE_TOPIC: node.create_publisher(VehicleState, STATE_TOPIC, with_depth(qos.STATE_QOS, 100)),
+        COMMAND_TOPIC: node.create_publisher(AlphaCommand, COMMAND_TOPIC, with_depth(qos.COMMAND_QOS, 100)),
         PLAN_TOPIC: node.create_publisher(type(make_plan(1)), PLAN_TOPIC, qos.PLAN_QOS),
-        STATUS_TOPIC: node.create_publisher(GuidanceStatus, STATUS_TOPIC, qos.STATUS_QOS),
+        STATUS_TOPIC: node.create_publisher(GuidanceStatus, STATUS_TOPIC, with_depth(qos.STATUS_QOS, 100)),
     }
     # Latched before the recorder exists: transient_local must bring it in.
     publishers[PLAN_TOPIC].publish(make_plan(1))
@@ -205,7 +208,8 @@ def test_sigkilled_recorder_leaves_a_file_readable_to_its_last_chunk(ros_env, pu
     from taem_sim import qos
 
     node, executor = publisher_node
-    publisher = node.create_publisher(VehicleState, STATE_TOPIC, qos.STATE_QOS)
+    # 30 samples back to back: a deep writer history, as in the test above.
+    publisher = node.create_publisher(VehicleState, STATE_TOPIC, with_depth(qos.STATE_QOS, 100))
     path = tmp_path / "killed.mcap"
     recorder = start_recorder(ros_env, path, "flush_period:=0.2")
     assert spin_until(executor, lambda: publisher.get_subscription_count(), timeout=15)
