@@ -20,6 +20,7 @@ sim_node:
     lockstep_timeout_s: 0.5      # (rt) s of wall time to wait for that command, then step on
     command_timeout_s: 1.0       # (rt) s of sim time without a valid command -> max-L/D backup
     paused: false                # (rt) true: sim time stands still
+    start_subscribers: 0         # (rt) matched /taem/state subscriptions before the first state
     max_flight_time_s: 3600.0    # s of sim time, then the flight is stopped (END_ABORTED)
     exit_on_finish: false        # (rt) true: exit 0 about 1 s after the flight summary
     # Truth dispersions; these values are the guidance model itself.

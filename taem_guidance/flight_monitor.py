@@ -1,20 +1,15 @@
-"""The launcher's own node: watches a flight, releases the paused simulator, reports progress.
+"""The launcher's own node: watches a flight for ``taem fly``'s progress and end.
 
-It subscribes to the state, the guidance status, the plans and the flight summary (nothing it
-publishes flies the vehicle) and sets the simulator's ``paused`` parameter to false once the
-guidance and the recorder are listening, so the recording holds the flight from its first state.
+It subscribes to the state, the guidance status, the plans and the flight summary, and publishes
+nothing: it never flies the vehicle.
 """
 
 from dataclasses import dataclass
 
 from rclpy.node import Node
-from rclpy.parameter import Parameter
-from rclpy.parameter_client import AsyncParameterClient
 from taem_msgs.msg import FlightSummary, GuidancePlan, GuidanceStatus, VehicleState
 
 from taem_sim import qos
-
-SIM_NODE_NAME = "sim_node"
 
 
 @dataclass
@@ -35,8 +30,6 @@ class FlightMonitor(Node):
         self.create_subscription(GuidanceStatus, qos.STATUS_TOPIC, self._on_status, qos.STATUS_QOS)
         self.create_subscription(GuidancePlan, qos.PLAN_TOPIC, self._on_plan, qos.PLAN_QOS)
         self.create_subscription(FlightSummary, qos.SUMMARY_TOPIC, self._on_summary, qos.SUMMARY_QOS)
-        self._sim_parameters = AsyncParameterClient(self, SIM_NODE_NAME)
-        self._release = None
 
     def _on_state(self, message: VehicleState) -> None:
         self.progress.state = message
@@ -49,21 +42,3 @@ class FlightMonitor(Node):
 
     def _on_summary(self, message: FlightSummary) -> None:
         self.progress.summary = message
-
-    def stack_ready(self, subscribers: dict[str, int]) -> bool:
-        """True once the guidance reports, the simulator serves its parameters and every topic of
-        ``subscribers`` has at least that many subscriptions matched on this machine."""
-        return (self.progress.status is not None
-                and self._sim_parameters.services_are_ready()
-                and all(self.count_subscribers(topic) >= count for topic, count in subscribers.items()))
-
-    def release_simulator(self) -> bool:
-        """Ask the simulator to unpause (once); True when it has accepted."""
-        if self._release is None:
-            self._release = self._sim_parameters.set_parameters([Parameter("paused", value=False)])
-        if not self._release.done():
-            return False
-        results = self._release.result().results
-        if not all(result.successful for result in results):
-            raise RuntimeError(f"the simulator refused to start: {[r.reason for r in results]}")
-        return True

@@ -26,7 +26,8 @@ from taem_guidance.guidance import PARAMETERS, GuidanceCore, GuidanceSettings, P
 from taem_sim.constants import DEG_TO_RAD, FT_TO_M
 from taem_sim.node_runner import run
 from taem_sim.qos import (
-    COMMAND_QOS, COMMAND_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC,
+    COMMAND_PUBLISHER_QOS, COMMAND_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_PUBLISHER_QOS,
+    STATUS_TOPIC,
 )
 from taem_sim.ros_parameters import change_validator, declare_parameters, parameter_values
 
@@ -52,9 +53,9 @@ class GuidanceNode(Node):
         self.add_on_set_parameters_callback(change_validator(self, PARAMETERS, GuidanceSettings.from_parameters))
         self.add_post_set_parameters_callback(self._apply_parameters)
 
-        self._command_pub = self.create_publisher(AlphaCommand, COMMAND_TOPIC, COMMAND_QOS)
+        self._command_pub = self.create_publisher(AlphaCommand, COMMAND_TOPIC, COMMAND_PUBLISHER_QOS)
         self._plan_pub = self.create_publisher(GuidancePlan, PLAN_TOPIC, PLAN_QOS)
-        self._status_pub = self.create_publisher(GuidanceStatus, STATUS_TOPIC, STATUS_QOS)
+        self._status_pub = self.create_publisher(GuidanceStatus, STATUS_TOPIC, STATUS_PUBLISHER_QOS)
         self.create_subscription(VehicleState, STATE_TOPIC, self._on_state, STATE_QOS)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._control_timer = self.create_timer(1.0 / self._core.settings.control_rate_hz, self._on_control_timer,

@@ -18,9 +18,16 @@ Why each profile looks the way it does:
 * SUMMARY_QOS: reliable + transient_local, depth 1. The flight summary is
   published once at the end; a subscriber that joins after the flight still
   receives it.
-* CLOCK_QOS: reliable keep-last 10 on the publisher. rclpy's own /clock
-  subscriber (use_sim_time) is best-effort depth 1, which is compatible with a
-  reliable publisher; other reliable subscribers (recorders) get every tick.
+* CLOCK_QOS: reliable keep-last 10. rclpy's own /clock subscriber
+  (use_sim_time) is best-effort depth 1, which is compatible with a reliable
+  publisher; other reliable subscribers (recorders) get every tick.
+* *_PUBLISHER_QOS: the same policies with a deep writer history, for the
+  publishers of the streams. A reliable keep-last writer overwrites samples a
+  reader has not acknowledged yet once its history is full; a lockstep
+  simulator publishes thousands of samples per wall second, so with depth 10 a
+  recorder falling behind on a loaded machine lost some (measured: 13 % of the
+  states of one flight). The subscriptions of the controllers stay shallow:
+  they want only the newest samples.
 """
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -50,3 +57,9 @@ PLAN_QOS = _reliable(1, latched=True)
 STATUS_QOS = _reliable(10)
 SUMMARY_QOS = _reliable(1, latched=True)
 CLOCK_QOS = _reliable(10)
+
+PUBLISHER_HISTORY_DEPTH = 1000  # ~100 s of states and commands at lockstep rates
+STATE_PUBLISHER_QOS = _reliable(PUBLISHER_HISTORY_DEPTH)
+COMMAND_PUBLISHER_QOS = _reliable(PUBLISHER_HISTORY_DEPTH)
+STATUS_PUBLISHER_QOS = _reliable(PUBLISHER_HISTORY_DEPTH)
+CLOCK_PUBLISHER_QOS = _reliable(PUBLISHER_HISTORY_DEPTH)

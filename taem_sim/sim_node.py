@@ -105,6 +105,9 @@ PARAMETERS = (
     ParameterSpec('command_timeout_s', 1.0, 's', 'sim time without a valid AlphaCommand after which the vehicle '
                   'flies its max-L/D backup alpha*(Mach)', high=3600.0, **_POSITIVE),
     ParameterSpec('paused', False, '', 'true: sim time stands still (no steps, no states, no /clock)'),
+    ParameterSpec('start_subscribers', 0, '', 'the flight starts (its first state) only once this many '
+                  'subscriptions have matched /taem/state, e.g. guidance and recorder, so that none misses '
+                  'the start (0: at once)', low=0, high=100),
     ParameterSpec('max_flight_time_s', DEFAULT_MAX_FLIGHT_TIME_S, 's',
                   'sim time after which a flight that has not ended is stopped (END_ABORTED)',
                   high=86400.0, **_POSITIVE, read_only=True),
@@ -144,6 +147,7 @@ class SimSettings:
     lockstep_timeout_s: float
     command_timeout_s: float
     paused: bool
+    start_subscribers: int
     max_flight_time_s: float
     exit_on_finish: bool
 
@@ -175,7 +179,8 @@ def settings_from(values: Mapping[str, object]) -> SimSettings:
         seed=values['random_seed'])
     return SimSettings(case, dispersions, values['step_s'], 1.0 / values['state_rate_hz'],
                        values['real_time_factor'], values['lockstep'], values['lockstep_timeout_s'],
-                       values['command_timeout_s'], values['paused'], values['max_flight_time_s'],
+                       values['command_timeout_s'], values['paused'], values['start_subscribers'],
+                       values['max_flight_time_s'],
                        values['exit_on_finish'])
 
 
@@ -216,8 +221,8 @@ class SimNode(Node):
         self.add_on_set_parameters_callback(change_validator(self, PARAMETERS, settings_from))
         self.add_post_set_parameters_callback(self._apply_parameters)
 
-        self._clock_publisher = self.create_publisher(ClockMessage, qos.CLOCK_TOPIC, qos.CLOCK_QOS)
-        self._state_publisher = self.create_publisher(VehicleState, qos.STATE_TOPIC, qos.STATE_QOS)
+        self._clock_publisher = self.create_publisher(ClockMessage, qos.CLOCK_TOPIC, qos.CLOCK_PUBLISHER_QOS)
+        self._state_publisher = self.create_publisher(VehicleState, qos.STATE_TOPIC, qos.STATE_PUBLISHER_QOS)
         self._summary_publisher = self.create_publisher(FlightSummary, qos.SUMMARY_TOPIC, qos.SUMMARY_QOS)
         self.create_subscription(AlphaCommand, qos.COMMAND_TOPIC, self._on_command, qos.COMMAND_QOS)
         # Pacing is by the wall clock, whatever use_sim_time says: this node makes sim time.
@@ -296,10 +301,14 @@ class SimNode(Node):
         if self._finished_at_s is not None or settings.paused:
             return
         if not self._started:
+            # Matched subscriptions, not the graph: a subscription shows in the graph before the
+            # two processes have matched (seconds on a loaded machine).
+            subscribers = self._state_publisher.get_subscription_count()
+            if subscribers < settings.start_subscribers:
+                return
             # In lockstep the first state waits (at most lockstep_timeout_s) for someone to answer it.
             self._listener_wait_s += elapsed_s
-            if (settings.lockstep and self._state_publisher.get_subscription_count() == 0
-                    and self._listener_wait_s <= settings.lockstep_timeout_s):
+            if settings.lockstep and subscribers == 0 and self._listener_wait_s <= settings.lockstep_timeout_s:
                 return
             self._start()
         if settings.lockstep:

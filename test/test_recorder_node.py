@@ -23,7 +23,6 @@ from rosbags.highlevel import AnyReader
 from conftest import REPO, spin_until
 from taem_guidance.cli import main as taem
 from taem_guidance.recording import RecordingError, RecordingReader, load_recording
-from taem_guidance.ros_graph import with_depth
 
 pytestmark = pytest.mark.ros
 
@@ -116,13 +115,12 @@ def test_recorded_file_holds_what_was_published_for_both_readers(ros_env, publis
 
     node, executor = publisher_node
     publishers = {
-        # The samples go out back to back: writer histories deep enough to hold all of them
-        # until the recorder has read them (the test is about the recorder, not about depth 10).
-        CLOCK_TOPIC: node.create_publisher(Clock, CLOCK_TOPIC, with_depth(qos.CLOCK_QOS, 100)),
-        STATE_TOPIC: node.create_publisher(VehicleState, STATE_TOPIC, with_depth(qos.STATE_QOS, 100)),
-        COMMAND_TOPIC: node.create_publisher(AlphaCommand, COMMAND_TOPIC, with_depth(qos.COMMAND_QOS, 100)),
+        # The profiles of the stack's own publishers (deep writer histories, see taem_sim.qos).
+        CLOCK_TOPIC: node.create_publisher(Clock, CLOCK_TOPIC, qos.CLOCK_PUBLISHER_QOS),
+        STATE_TOPIC: node.create_publisher(VehicleState, STATE_TOPIC, qos.STATE_PUBLISHER_QOS),
+        COMMAND_TOPIC: node.create_publisher(AlphaCommand, COMMAND_TOPIC, qos.COMMAND_PUBLISHER_QOS),
         PLAN_TOPIC: node.create_publisher(type(make_plan(1)), PLAN_TOPIC, qos.PLAN_QOS),
-        STATUS_TOPIC: node.create_publisher(GuidanceStatus, STATUS_TOPIC, with_depth(qos.STATUS_QOS, 100)),
+        STATUS_TOPIC: node.create_publisher(GuidanceStatus, STATUS_TOPIC, qos.STATUS_PUBLISHER_QOS),
     }
     # Latched before the recorder exists: transient_local must bring it in.
     publishers[PLAN_TOPIC].publish(make_plan(1))
@@ -208,8 +206,7 @@ def test_sigkilled_recorder_leaves_a_file_readable_to_its_last_chunk(ros_env, pu
     from taem_sim import qos
 
     node, executor = publisher_node
-    # 30 samples back to back: a deep writer history, as in the test above.
-    publisher = node.create_publisher(VehicleState, STATE_TOPIC, with_depth(qos.STATE_QOS, 100))
+    publisher = node.create_publisher(VehicleState, STATE_TOPIC, qos.STATE_PUBLISHER_QOS)
     path = tmp_path / "killed.mcap"
     recorder = start_recorder(ros_env, path, "flush_period:=0.2")
     assert spin_until(executor, lambda: publisher.get_subscription_count(), timeout=15)
@@ -266,11 +263,12 @@ def test_a_simulated_flight_is_recorded_whole(ros_env, tmp_path, capsys):
     recorded by discovery with the default topics; then reported."""
     path = tmp_path / "flight.mcap"
     recorder = start_recorder(ros_env, path, "discovery_period:=0.2")
-    time.sleep(2.0)  # the recorder subscribes before the simulator's first state
+    # The flight takes half a second of wall time: it starts once the recorder has matched the
+    # simulator's state publisher (start_subscribers), as in `taem fly`.
     sim = ros_env.popen([ros_env.bin("sim_node"), "--ros-args", "-p", "real_time_factor:=100.0",
-                         "-p", "exit_on_finish:=true", "-p", "interface_velocity_mps:=396.0",
-                         "-p", "interface_altitude_m:=20117.0"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                        text=True)
+                         "-p", "start_subscribers:=1", "-p", "exit_on_finish:=true",
+                         "-p", "interface_velocity_mps:=396.0", "-p", "interface_altitude_m:=20117.0"],
+                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     sim_out, _ = sim.communicate(timeout=60)
     assert sim.returncode == 0, sim_out
     deadline = time.monotonic() + 10
@@ -281,7 +279,7 @@ def test_a_simulated_flight_is_recorded_whole(ros_env, tmp_path, capsys):
 
     recording = load_recording(path)
     counts = recording.message_counts()
-    assert set(counts) == {CLOCK_TOPIC, STATE_TOPIC, SUMMARY_TOPIC} and counts[SUMMARY_TOPIC] == 1
+    assert set(counts) == {CLOCK_TOPIC, STATE_TOPIC, SUMMARY_TOPIC} and counts[SUMMARY_TOPIC] == 1, (out, sim_out)
     with open(path, "rb") as stream:
         decoded = list(make_reader(stream, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
     summary = next(d.decoded_message for d in decoded if d.channel.topic == SUMMARY_TOPIC)

@@ -1,7 +1,7 @@
 """``taem fly``: fly a whole closed-loop TAEM glide with the real nodes, record it, report it.
 
 Starts ``recorder_node``, ``guidance_node`` and ``sim_node`` as separate processes (what a launch
-file would do), holds the simulator paused until guidance and recorder listen, shows progress,
+file would do), has the simulator start once guidance and recorder receive its state, shows progress,
 and at the interface stops everything cleanly and writes the report of the recording. Ctrl-C
 stops all nodes the same way and keeps a readable recording.
 """
@@ -22,14 +22,10 @@ from taem_sim.constants import DEG_TO_RAD, FT_TO_M
 from taem_sim.dispersions import Dispersions
 
 STARTUP_TIMEOUT_S = 180.0  # a first start compiles the flight model (numba), about a minute
-# The graph can show a subscription before every publisher has matched it: wait this long more
-# so that the recording starts with the first state and command.
-SETTLE_S = 1.0
 PROGRESS_PERIOD_S = 1.0
-# Subscriptions the flight needs before the simulator is released (topic: count): guidance,
-# recorder and this monitor on the state; simulator and recorder on the commands; recorder and
-# monitor on plans and on the summary.
-READY_SUBSCRIBERS = {qos.STATE_TOPIC: 3, qos.COMMAND_TOPIC: 2, qos.PLAN_TOPIC: 2, qos.SUMMARY_TOPIC: 2}
+# The simulator starts the flight once guidance, recorder and this monitor have matched its
+# state publisher, so that none of them misses the first state.
+START_SUBSCRIBERS = 3
 RECORDED_TOPICS = [qos.CLOCK_TOPIC, qos.STATE_TOPIC, qos.COMMAND_TOPIC, qos.PLAN_TOPIC, qos.STATUS_TOPIC,
                    qos.SUMMARY_TOPIC]
 
@@ -96,8 +92,8 @@ def _nodes(args: argparse.Namespace, case, dispersions: Dispersions, out: Path) 
     sim = NodeProcess("sim_node", {
         "initial_velocity_mps": case.velocity_fps * FT_TO_M, "initial_altitude_m": case.altitude_ft * FT_TO_M,
         "initial_flight_path_angle_rad": case.flight_path_angle_deg * DEG_TO_RAD, **interface,
-        "real_time_factor": args.real_time_factor or 1.0, "lockstep": args.real_time_factor is None, "paused": True,
-        "exit_on_finish": True,
+        "real_time_factor": args.real_time_factor or 1.0, "lockstep": args.real_time_factor is None,
+        "start_subscribers": START_SUBSCRIBERS, "exit_on_finish": True,
         "tailwind_mps": dispersions.tailwind_fps * FT_TO_M, "lift_scale": dispersions.lift_scale,
         "drag_scale": dispersions.drag_scale, "density_scale": dispersions.density_scale,
         "alpha_time_constant_s": dispersions.alpha_time_constant_s,
@@ -132,38 +128,31 @@ def _fail(nodes: list[NodeProcess], message: str) -> None:
 
 
 def _fly(nodes: list[NodeProcess], monitor, executor, progress_stream) -> None:
-    """Start the nodes, release the simulator when all listen, and spin until the flight summary."""
+    """Start the nodes and spin until the flight summary, showing progress."""
     environment = ros_environment()
     for node in nodes:
         node.start(environment)
-    deadline = time.monotonic() + STARTUP_TIMEOUT_S
     print("starting recorder_node, guidance_node, sim_node (logs in "
           f"{nodes[0].log_path.parent})", file=progress_stream)
-    ready_since = None
-    while not (ready_since is not None and time.monotonic() > ready_since + SETTLE_S
-               and monitor.release_simulator()):
-        executor.spin_once(timeout_sec=0.1)
-        if ready_since is None and monitor.stack_ready(READY_SUBSCRIBERS):
-            ready_since = time.monotonic()
-        if not all(node.running for node in nodes):
-            _fail(nodes, "a node exited during start-up")
-        if time.monotonic() > deadline:
-            _fail(nodes, f"the nodes were not all up after {STARTUP_TIMEOUT_S:.0f} s")
-    sim = nodes[-1]
+    deadline = time.monotonic() + STARTUP_TIMEOUT_S
     next_progress = 0.0
     interactive = progress_stream.isatty()
     while monitor.progress.summary is None:
         executor.spin_once(timeout_sec=0.1)
+        if not all(node.running for node in nodes):
+            _fail(nodes, f"{next(n.executable for n in nodes if not n.running)} exited before the end of the flight")
+        if monitor.progress.state is None:
+            if time.monotonic() > deadline:
+                _fail(nodes, f"no flight had started after {STARTUP_TIMEOUT_S:.0f} s")
+            continue
         if time.monotonic() >= next_progress:
             line = _progress_line(monitor)
             print(f"\r{line}" if interactive else line, end="" if interactive else "\n", file=progress_stream,
                   flush=True)
             next_progress = time.monotonic() + (PROGRESS_PERIOD_S if interactive else 10 * PROGRESS_PERIOD_S)
-        if not all(node.running for node in nodes):
-            _fail(nodes, f"{next(n.executable for n in nodes if not n.running)} exited during the flight")
     if interactive:
         print(file=progress_stream)
-    sim.wait(5.0)
+    nodes[-1].wait(5.0)  # the simulator exits by itself after the summary
     stop_all(nodes)
 
 
