@@ -318,3 +318,22 @@ def test_run_time_parameters_are_validated_and_paused_stops_sim_time(ros_env, rc
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(10.0) == 0
     assert 'Traceback' not in (tmp_path / 'sim.log').read_text()
+
+
+def test_the_flight_starts_once_start_subscribers_have_matched_the_state(ros_env, rclpy_context, tmp_path):
+    probe = SimProbe(rclpy_context)
+    try:
+        proc = start(ros_env, tmp_path / 'sim.log', {**SHORTER, 'real_time_factor': 200.0, 'exit_on_finish': True,
+                                                     'start_subscribers': 2})
+        probe.wait_for_sim()
+        probe.spin_for(2.0)
+        assert probe.states == [] and probe.clocks == [], 'the flight started with one subscriber of two'
+        second = []
+        probe.node.create_subscription(VehicleState, STATE_TOPIC, second.append, KEEP_ALL_READER)
+        assert probe.spin_until(lambda: probe.summaries, 30.0), 'no flight summary'
+        proc.wait(10.0)
+    finally:
+        probe.close()
+    assert proc.returncode == 0
+    # Both subscriptions got the flight from its first state.
+    assert stamp_ns(probe.states[0].header.stamp) == 0 and stamp_ns(second[0].header.stamp) == 0
