@@ -3,7 +3,6 @@ its steady command timer, and its parameter checks at start-up and at run time."
 
 import math
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest

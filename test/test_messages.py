@@ -3,7 +3,6 @@ and VehicleState / AlphaCommand really cross a process boundary over DDS."""
 
 import re
 import textwrap
-from pathlib import Path
 
 import pytest
 
