@@ -1,9 +1,9 @@
 """``taem fly``: fly a whole closed-loop TAEM glide with the real nodes, record it, report it.
 
 Starts ``recorder_node``, ``guidance_node`` and ``sim_node`` as separate processes (what a launch
-file would do), has the simulator start once guidance and recorder receive its state, shows progress,
-and at the interface stops everything cleanly and writes the report of the recording. Ctrl-C
-stops all nodes the same way and keeps a readable recording.
+file would do), starts the flight once they have all matched each other, shows progress, and at
+the interface stops everything cleanly and writes the report of the recording. Ctrl-C stops all
+nodes the same way and keeps a readable recording.
 """
 
 import argparse
@@ -26,6 +26,9 @@ PROGRESS_PERIOD_S = 1.0
 # The simulator starts the flight once guidance, recorder and this monitor have matched its
 # state publisher, so that none of them misses the first state.
 START_SUBSCRIBERS = 3
+# Two processes can take one participant-announcement period (3 s in Fast DDS) to match after
+# both show in the graph: recorder and guidance get this long before the flight can start.
+DISCOVERY_SETTLE_S = 3.5
 RECORDED_TOPICS = [qos.CLOCK_TOPIC, qos.STATE_TOPIC, qos.COMMAND_TOPIC, qos.PLAN_TOPIC, qos.STATUS_TOPIC,
                    qos.SUMMARY_TOPIC]
 
@@ -127,24 +130,43 @@ def _fail(nodes: list[NodeProcess], message: str) -> None:
     raise RuntimeError(f"{message}\n{details}")
 
 
+def _spin_until(executor, nodes: list[NodeProcess], done, deadline_s: float, waiting_for: str) -> None:
+    """Spin until ``done()``; fail when a node exits or the deadline passes."""
+    while not done():
+        executor.spin_once(timeout_sec=0.1)
+        if not all(node.running for node in nodes):
+            _fail(nodes, f"{next(n.executable for n in nodes if not n.running)} exited while waiting for "
+                         f"{waiting_for}")
+        if time.monotonic() > deadline_s:
+            _fail(nodes, f"no {waiting_for} after {STARTUP_TIMEOUT_S:.0f} s")
+
+
 def _fly(nodes: list[NodeProcess], monitor, executor, progress_stream) -> None:
-    """Start the nodes and spin until the flight summary, showing progress."""
+    """Start the nodes and spin until the flight summary, showing progress.
+
+    Recorder and guidance start first; the simulator, once guidance reports and one discovery
+    announcement period has passed, so that recorder and guidance have matched each other (the
+    graph cannot tell); the simulator then starts the flight when all three have matched its state.
+    """
+    recorder, guidance, sim = nodes
     environment = ros_environment()
-    for node in nodes:
-        node.start(environment)
     print("starting recorder_node, guidance_node, sim_node (logs in "
-          f"{nodes[0].log_path.parent})", file=progress_stream)
+          f"{recorder.log_path.parent})", file=progress_stream)
     deadline = time.monotonic() + STARTUP_TIMEOUT_S
+    recorder.start(environment)
+    guidance.start(environment)
+    _spin_until(executor, [recorder, guidance], lambda: monitor.progress.status is not None, deadline,
+                "guidance status")
+    settled = time.monotonic() + DISCOVERY_SETTLE_S
+    _spin_until(executor, [recorder, guidance], lambda: time.monotonic() > settled, deadline, "discovery")
+    sim.start(environment)
+    _spin_until(executor, nodes, lambda: monitor.progress.state is not None, deadline, "first state")
     next_progress = 0.0
     interactive = progress_stream.isatty()
     while monitor.progress.summary is None:
         executor.spin_once(timeout_sec=0.1)
         if not all(node.running for node in nodes):
             _fail(nodes, f"{next(n.executable for n in nodes if not n.running)} exited before the end of the flight")
-        if monitor.progress.state is None:
-            if time.monotonic() > deadline:
-                _fail(nodes, f"no flight had started after {STARTUP_TIMEOUT_S:.0f} s")
-            continue
         if time.monotonic() >= next_progress:
             line = _progress_line(monitor)
             print(f"\r{line}" if interactive else line, end="" if interactive else "\n", file=progress_stream,
@@ -152,7 +174,7 @@ def _fly(nodes: list[NodeProcess], monitor, executor, progress_stream) -> None:
             next_progress = time.monotonic() + (PROGRESS_PERIOD_S if interactive else 10 * PROGRESS_PERIOD_S)
     if interactive:
         print(file=progress_stream)
-    nodes[-1].wait(5.0)  # the simulator exits by itself after the summary
+    sim.wait(5.0)  # the simulator exits by itself after the summary
     stop_all(nodes)
 
 
