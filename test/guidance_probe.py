@@ -18,11 +18,14 @@ from rclpy.parameter_client import AsyncParameterClient
 from taem_msgs.msg import AlphaCommand, FlightSummary, GuidancePlan, GuidanceStatus, VehicleState
 
 from conftest import spin_until
+from taem_guidance.ros_graph import with_depth
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD
 from taem_sim.qos import (
     COMMAND_QOS, COMMAND_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC, SUMMARY_QOS,
     SUMMARY_TOPIC,
 )
+
+PROBE_READER_DEPTH = 100000
 
 NS_PER_S = 1_000_000_000
 COMMAND_SOURCES = {AlphaCommand.SOURCE_OPTIMAL_PLAN, AlphaCommand.SOURCE_MAX_LD, AlphaCommand.SOURCE_CDPQEG,
@@ -92,9 +95,13 @@ class GuidanceProbe:
         self.plans: list[GuidancePlan] = []
         self.statuses: list[GuidanceStatus] = []
         self.summaries: list[FlightSummary] = []
-        self.node.create_subscription(AlphaCommand, COMMAND_TOPIC, self._on_command, COMMAND_QOS)
+        # The probe keeps everything it is sent: deep reader histories (a keep-last-10 reader
+        # drops samples that arrive in a burst while the test is not spinning).
+        self.node.create_subscription(AlphaCommand, COMMAND_TOPIC, self._on_command,
+                                      with_depth(COMMAND_QOS, PROBE_READER_DEPTH))
         self.node.create_subscription(GuidancePlan, PLAN_TOPIC, self.plans.append, PLAN_QOS)
-        self.node.create_subscription(GuidanceStatus, STATUS_TOPIC, self.statuses.append, STATUS_QOS)
+        self.node.create_subscription(GuidanceStatus, STATUS_TOPIC, self.statuses.append,
+                                      with_depth(STATUS_QOS, PROBE_READER_DEPTH))
         self.node.create_subscription(FlightSummary, SUMMARY_TOPIC, self.summaries.append, SUMMARY_QOS)
         self.state_publisher = self.node.create_publisher(VehicleState, STATE_TOPIC, STATE_QOS)
         self.executor = SingleThreadedExecutor(context=context)
