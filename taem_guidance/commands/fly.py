@@ -194,12 +194,15 @@ def run(args: argparse.Namespace) -> int:
     # Imported here: rclpy and the report's plotting are only needed once the arguments are good.
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
 
     from taem_guidance.flight_monitor import FlightMonitor
 
     started = time.monotonic()
     context = rclpy.Context()
-    rclpy.init(context=context)
+    # Ctrl-C must reach this process as KeyboardInterrupt, to stop the nodes in order: rclpy's own
+    # handler would shut the context down under a spinning executor instead.
+    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     try:
         monitor = FlightMonitor(context)
         executor = SingleThreadedExecutor(context=context)
