@@ -34,10 +34,10 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'sim_node = taem_sim.sim_node:main',
-            'guidance_node = taem_guidance.guidance_node:main',
-            'recorder_node = taem_guidance.recorder_node:main',
-            'taem = taem_guidance.cli:main',
+            'sim_node = taem_sim.ros.sim_node:main',
+            'guidance_node = taem_guidance.ros.guidance_node:main',
+            'recorder_node = taem_guidance.ros.recorder_node:main',
+            'taem = taem_guidance.cli.main:main',
         ],
     },
 )

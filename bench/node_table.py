@@ -16,7 +16,7 @@ import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 from _common import publish  # noqa: E402
-from taem_guidance.commands.simulate import fly  # noqa: E402
+from taem_guidance.offline import fly  # noqa: E402
 from taem_guidance.optimize import OptimizationResult, OptimizerOptions, optimize_case  # noqa: E402
 from taem_sim.case import FlightCase  # noqa: E402
 

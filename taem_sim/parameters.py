@@ -1,8 +1,8 @@
 """Node parameters as data: name, default, unit, allowed values, and the check of a value.
 
-The parameter tables of the nodes (``taem_sim.sim_node.PARAMETERS``,
+The parameter tables of the nodes (``taem_sim.ros.sim_node.PARAMETERS``,
 ``taem_guidance.guidance.PARAMETERS``) are tuples of ``ParameterSpec``. The nodes declare their
-ROS parameters from them (``taem_sim.ros_parameters``) and check every value with
+ROS parameters from them (``taem_sim.ros.parameters``) and check every value with
 ``ParameterSpec.problem``, at start-up and at run time; the pure cores check their settings with
 the same specs. No ROS here.
 

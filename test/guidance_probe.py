@@ -2,7 +2,7 @@
 
 ``GuidanceProbe`` is a ROS node in the test process that records every AlphaCommand,
 GuidancePlan, GuidanceStatus and FlightSummary it receives (with the topic QoS of
-``taem_sim.qos``), can publish VehicleState messages and set another node's parameters.
+``taem_sim.ros.qos``), can publish VehicleState messages and set another node's parameters.
 """
 
 import math
@@ -18,9 +18,9 @@ from rclpy.parameter_client import AsyncParameterClient
 from taem_msgs.msg import AlphaCommand, FlightSummary, GuidancePlan, GuidanceStatus, VehicleState
 
 from conftest import spin_until
-from taem_guidance.ros_graph import with_depth
+from taem_guidance.ros.graph import with_depth
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD
-from taem_sim.qos import (
+from taem_sim.ros.qos import (
     COMMAND_QOS, COMMAND_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC, SUMMARY_QOS,
     SUMMARY_TOPIC,
 )

@@ -92,7 +92,7 @@ def test_ctrl_c_stops_every_node_and_keeps_a_readable_recording(ros_env, rclpy_c
     from rclpy.node import Node
     from taem_msgs.msg import VehicleState
 
-    from taem_sim import qos
+    from taem_sim.ros import qos
 
     watcher = Node("ctrl_c_watcher", context=rclpy_context)
     states = []

@@ -17,7 +17,7 @@ from taem_sim.aero import alpha_star_deg
 from taem_sim.case import FlightCase
 from taem_sim.constants import DEG_TO_RAD, FT_TO_M
 from taem_sim.dynamics import flight_condition
-from taem_sim.qos import PLAN_QOS, PLAN_TOPIC
+from taem_sim.ros.qos import PLAN_QOS, PLAN_TOPIC
 
 CASE = FlightCase()
 V0_MPS = CASE.velocity_fps * FT_TO_M

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from taem_guidance.cli import main
+from taem_guidance.cli.main import main
 from taem_guidance.laws import (
     NO_SOLUTION_ALPHA_DEG, QegMode, max_ld_alpha_deg, qeg_alpha_command_deg, qeg_initial_case, solve_qeg,
 )

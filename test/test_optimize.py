@@ -11,7 +11,7 @@ import threading
 import numpy as np
 import pytest
 
-from taem_guidance.cli import main
+from taem_guidance.cli.main import main
 from taem_guidance.optimize import (
     DEVIATION_BOUNDS_DEG, OptimizationStatus, OptimizerOptions, PathLimits, TerminalConstraints, optimize_range,
 )

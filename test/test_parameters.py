@@ -1,4 +1,4 @@
-"""ParameterSpec (taem_sim.parameters) and its ROS side (taem_sim.ros_parameters): which values each
+"""ParameterSpec (taem_sim.parameters) and its ROS side (taem_sim.ros.parameters): which values each
 kind of parameter takes, the words it says them in, and how a node declares and checks them."""
 
 import math
@@ -85,7 +85,7 @@ def test_a_spec_without_what_its_kind_needs_is_a_programming_error():
 
 
 def test_the_descriptor_types_floats_dynamically_and_gives_ros_ranges_where_exact():
-    from taem_sim.ros_parameters import parameter_descriptor
+    from taem_sim.ros.parameters import parameter_descriptor
 
     period, count, scale, angle, law = (parameter_descriptor(spec) for spec in (PERIOD, COUNT, SCALE, ANGLE, LAW))
     assert period.dynamic_typing and period.description == "time between solves [s]"
@@ -103,7 +103,7 @@ def test_a_node_takes_whole_numbers_for_floats_and_refuses_other_kinds_at_run_ti
     import rclpy
     from rclpy.parameter import Parameter
 
-    from taem_sim.ros_parameters import change_validator, declare_parameters, parameter_values
+    from taem_sim.ros.parameters import change_validator, declare_parameters, parameter_values
 
     def settings_from(values):
         problems = parameter_problems(SPECS, values)

@@ -11,10 +11,10 @@ import pytest
 import yaml
 
 from conftest import spin_until
-from taem_guidance.cli import main as taem
-from taem_guidance.commands.play import playback_offsets_s
-from taem_guidance.commands.topics import message_to_yaml, rate_statistics
-from taem_guidance.recording import (
+from taem_guidance.cli.main import main as taem
+from taem_guidance.cli.play import playback_offsets_s
+from taem_guidance.cli.topics import message_to_yaml, rate_statistics
+from taem_guidance.recording.mcap_io import (
     RecordedMessage, RecordingWriter, TopicInfo, full_message_definition, load_recording,
 )
 
@@ -83,7 +83,7 @@ def test_play_republishes_in_order_with_the_recorded_clock(ros_env, rclpy_contex
     from rclpy.parameter import Parameter
     from rclpy.serialization import deserialize_message
     from taem_msgs.msg import GuidancePlan, VehicleState
-    from taem_sim import qos
+    from taem_sim.ros import qos
 
     path = tmp_path / "flight.mcap"
     write_recording(path)
@@ -140,7 +140,7 @@ def live_publishers(rclpy_context):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from taem_msgs.msg import GuidancePlan, VehicleState
-    from taem_sim import qos
+    from taem_sim.ros import qos
 
     node = rclpy.create_node("live", context=rclpy_context)
     executor = SingleThreadedExecutor(context=rclpy_context)

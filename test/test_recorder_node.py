@@ -21,8 +21,8 @@ from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
 from conftest import REPO, spin_until
-from taem_guidance.cli import main as taem
-from taem_guidance.recording import RecordingError, RecordingReader, load_recording
+from taem_guidance.cli.main import main as taem
+from taem_guidance.recording.mcap_io import RecordingError, RecordingReader, load_recording
 
 pytestmark = pytest.mark.ros
 
@@ -90,8 +90,8 @@ def make_plan(plan_id: int):
 
 def test_offered_qos_yaml_round_trips_to_a_playback_profile():
     from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
-    from taem_guidance.ros_graph import qos_to_dict, recorded_qos
-    from taem_sim import qos
+    from taem_guidance.ros.graph import qos_to_dict, recorded_qos
+    from taem_sim.ros import qos
 
     latched = yaml.safe_dump([qos_to_dict(qos.PLAN_QOS)])
     assert yaml.safe_load(latched)[0]["durability"] == "transient_local"
@@ -111,11 +111,11 @@ def test_recorded_file_holds_what_was_published_for_both_readers(ros_env, publis
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import String
     from taem_msgs.msg import AlphaCommand, GuidanceStatus, VehicleState
-    from taem_sim import qos
+    from taem_sim.ros import qos
 
     node, executor = publisher_node
     publishers = {
-        # The profiles of the stack's own publishers (deep writer histories, see taem_sim.qos).
+        # The profiles of the stack's own publishers (deep writer histories, see taem_sim.ros.qos).
         CLOCK_TOPIC: node.create_publisher(Clock, CLOCK_TOPIC, qos.CLOCK_PUBLISHER_QOS),
         STATE_TOPIC: node.create_publisher(VehicleState, STATE_TOPIC, qos.STATE_PUBLISHER_QOS),
         COMMAND_TOPIC: node.create_publisher(AlphaCommand, COMMAND_TOPIC, qos.COMMAND_PUBLISHER_QOS),
@@ -203,7 +203,7 @@ def test_recorded_file_holds_what_was_published_for_both_readers(ros_env, publis
 def test_sigkilled_recorder_leaves_a_file_readable_to_its_last_chunk(ros_env, publisher_node, tmp_path, capsys):
     from rclpy.duration import Duration
     from taem_msgs.msg import VehicleState
-    from taem_sim import qos
+    from taem_sim.ros import qos
 
     node, executor = publisher_node
     publisher = node.create_publisher(VehicleState, STATE_TOPIC, qos.STATE_PUBLISHER_QOS)

@@ -1,4 +1,4 @@
-"""taem_guidance.recording and ``taem mcap``: files in rosbag2's MCAP layout that two independent
+"""taem_guidance.recording.mcap_io and ``taem mcap``: files in rosbag2's MCAP layout that two independent
 readers (mcap + mcap_ros2, rosbags) open, decode and agree on; truncated and damaged files read up
 to their last good chunk and recovered whole. No ROS runtime: CDR comes from mcap_ros2's encoder.
 """
@@ -18,8 +18,8 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
 from conftest import REPO
-from taem_guidance.cli import main as taem
-from taem_guidance.recording import (
+from taem_guidance.cli.main import main as taem
+from taem_guidance.recording.mcap_io import (
     DEFINITION_SEPARATOR, ReadEnd, RecordingError, RecordingReader, RecordingWriter, TopicInfo, full_message_definition,
     leading_stamp_ns, load_recording, message_constants, package_share_directory, recover_recording,
     starts_with_stamp,

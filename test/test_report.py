@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from taem_guidance.cli import main as taem
-from taem_guidance.recording import RecordingWriter
-from taem_guidance.report import FIGURE_DPI, PROFILE_FIGSIZE_IN, TIMELINE_FIGSIZE_IN
+from taem_guidance.cli.main import main as taem
+from taem_guidance.recording.mcap_io import RecordingWriter
+from taem_guidance.recording.report import FIGURE_DPI, PROFILE_FIGSIZE_IN, TIMELINE_FIGSIZE_IN
 from taem_sim.constants import M_TO_FT, RAD_TO_DEG
 from test_recording import encoder, topic_info
 

@@ -26,8 +26,8 @@ from conftest import spin_until
 from taem_sim.aero import alpha_star_deg
 from taem_sim.constants import DEG_TO_RAD, FT_TO_M, GRAVITY_FPS2, PSF_TO_PA
 from taem_sim.dynamics import flight_condition
-from taem_sim.qos import CLOCK_TOPIC, COMMAND_QOS, COMMAND_TOPIC, STATE_TOPIC, SUMMARY_QOS, SUMMARY_TOPIC
-from taem_sim.sim_node import NODE_NAME, PARAMETERS, settings_from
+from taem_sim.ros.qos import CLOCK_TOPIC, COMMAND_QOS, COMMAND_TOPIC, STATE_TOPIC, SUMMARY_QOS, SUMMARY_TOPIC
+from taem_sim.ros.sim_node import NODE_NAME, PARAMETERS, settings_from
 from taem_sim.truth import TruthVehicle, max_ld_alpha_deg
 
 pytestmark = pytest.mark.ros

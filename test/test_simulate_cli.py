@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from taem_guidance.commands.simulate import fly
+from taem_guidance.offline import fly
 from taem_sim.case import FlightCase
 from taem_sim.constants import RAD_TO_DEG
 from taem_sim.dynamics import energy_height_ft
@@ -32,7 +32,7 @@ FINAL_ALTITUDE_FT, FINAL_ALTITUDE_TOLERANCE_FT = 12000.0, 150.0
 
 def _taem(*args: str) -> subprocess.CompletedProcess:
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])))
-    return subprocess.run([sys.executable, "-m", "taem_guidance.cli", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "taem_guidance.cli.main", *args], capture_output=True, text=True,
                           cwd=REPO, env=env, timeout=120)
 
 

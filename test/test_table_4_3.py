@@ -37,7 +37,7 @@ initial condition (499,008.5 and 514,604.7 ft).
 import numpy as np
 import pytest
 
-from taem_guidance.commands.simulate import fly
+from taem_guidance.offline import fly
 from taem_guidance.laws import QegMode
 from taem_guidance.optimize import OptimizationResult, OptimizerOptions, optimize_case
 from taem_guidance.predict import Trajectory, predict_profile

@@ -8,8 +8,8 @@ import pytest
 from matplotlib.image import imread
 from scipy.interpolate import RegularGridInterpolator
 
-from taem_guidance.cli import main
-from taem_guidance.commands.valley import FIGURE_DPI, FIGURE_SIZE_IN
+from taem_guidance.cli.main import main
+from taem_guidance.cli.valley import FIGURE_DPI, FIGURE_SIZE_IN
 from taem_guidance.laws import QegMode, solve_qeg
 from taem_guidance.valley import (
     ValleyGrid, contour_velocities_fps, default_altitudes_ft, default_energies_ft, default_velocities_fps,

@@ -1,16 +1,21 @@
 """The ``taem`` command: offline simulation, optimization, analysis, recording tools and the launcher.
 
-Each subcommand lives in its own module of ``taem_guidance.commands`` exposing
+Each subcommand lives in its own module of ``taem_guidance.cli`` exposing
 ``add_parser(subparsers)``, which registers the subcommand and sets ``func(args) -> int``.
 Errors the user can fix (bad input, missing files) are raised as ``UsageError`` and printed as
 one line on stderr with exit status 2, never as a traceback.
 """
 
 import argparse
+import importlib
 import sys
 from collections.abc import Sequence
 
-from taem_guidance.commands import COMMAND_MODULES, UsageError
+from taem_guidance.cli import UsageError
+
+_MODULE_NAMES = ("simulate", "optimize", "valley", "fly", "play", "topics", "mcap", "report")
+
+COMMAND_MODULES = [importlib.import_module(f"taem_guidance.cli.{name}") for name in _MODULE_NAMES]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -3,8 +3,8 @@
 import argparse
 from pathlib import Path
 
-from taem_guidance.commands import UsageError
-from taem_guidance.recording import ReadEnd, RecordingError, load_recording, recover_recording
+from taem_guidance.cli import UsageError
+from taem_guidance.recording.mcap_io import ReadEnd, RecordingError, load_recording, recover_recording
 
 NS_PER_S = 1e9
 

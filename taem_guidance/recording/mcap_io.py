@@ -41,7 +41,7 @@ MESSAGE_ENCODING = "cdr"
 DEFINITION_SEPARATOR = "=" * 80
 QOS_METADATA_KEY = "offered_qos_profiles"
 TYPE_HASH_METADATA_KEY = "topic_type_hash"
-LIBRARY = "taem_guidance.recording"
+LIBRARY = "taem_guidance.recording.mcap_io"
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 # Uncompressed message bytes after which a chunk is closed. Small enough that little is lost when

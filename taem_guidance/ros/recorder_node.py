@@ -5,7 +5,7 @@ Parameters (all read-only once the node runs):
 * ``output_path`` (string): the file to create; default ``flight_<UTC date>_<time>.mcap`` in the
   working directory. An existing file is never overwritten.
 * ``topics`` (string array): topics to record; default every ``/taem/*`` topic plus ``/clock``.
-  The TAEM topics of ``taem_sim.qos`` are subscribed at start-up (their types are known); others
+  The TAEM topics of ``taem_sim.ros.qos`` are subscribed at start-up (their types are known); others
   are found by graph discovery, repeated every ``discovery_period``, so late publishers are caught.
 * ``discovery_period`` (s, wall clock), ``flush_period`` (s, wall clock: the open chunk is closed
   and written through at least this often, which bounds what a SIGKILL loses), ``chunk_size``
@@ -17,7 +17,7 @@ node always runs on sim time (``use_sim_time`` true): log time = sim time of rec
 = the message's header stamp (the clock value for /clock). SIGINT or SIGTERM closes the file with its summary and index.
 
 The rclpy side of recording (the TAEM topics' types, QoS <-> rosbag2 YAML, message classes by type
-name, adapted profiles) is ``taem_guidance.ros_graph``.
+name, adapted profiles) is ``taem_guidance.ros.graph``.
 """
 
 import datetime
@@ -33,13 +33,13 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
-from taem_guidance.recording import (
+from taem_guidance.recording.mcap_io import (
     DEFAULT_CHUNK_SIZE_BYTES, RecordingError, RecordingWriter, TopicInfo, full_message_definition, leading_stamp_ns,
     starts_with_stamp,
 )
-from taem_guidance.ros_graph import TAEM_TOPICS, adapted_qos, message_class, offered_qos_yaml, with_depth
-from taem_sim.node_runner import run
-from taem_sim.qos import CLOCK_TOPIC
+from taem_guidance.ros.graph import TAEM_TOPICS, adapted_qos, message_class, offered_qos_yaml, with_depth
+from taem_sim.ros.runner import run
+from taem_sim.ros.qos import CLOCK_TOPIC
 
 DISCOVERED_PREFIX = "/taem/"
 # A recorder must not lose samples when its callbacks lag a fast (lockstep) simulator: the reader

@@ -10,18 +10,15 @@ import argparse
 import json
 import math
 
-import numpy as np
-
-from taem_guidance.commands import UsageError
-from taem_guidance.commands.case_args import add_case_arguments, case_from_args
+from taem_guidance.cli import UsageError
+from taem_guidance.cli.case_args import add_case_arguments, case_from_args
 from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, qeg_initial_case
-from taem_guidance.optimize import OptimizerOptions, optimize_case
-from taem_guidance.predict import QEG_MAX_STEP_FT, ControlLaw, integrate, predict_profile, qeg_shared_params, Trajectory
+from taem_guidance.offline import CONTROLLERS, QEG_LAWS, fly
+from taem_guidance.optimize import OptimizerOptions
+from taem_guidance.predict import Trajectory
 from taem_sim.case import FlightCase
 from taem_sim.constants import NOMINAL_FLIGHT_PATH_ANGLE_DEG, RAD_TO_DEG
 
-CONTROLLERS = ("max-ld", "cvqeg", "cdpqeg", "optimal")
-_QEG_LAWS = {"cvqeg": ControlLaw.CVQEG, "cdpqeg": ControlLaw.CDPQEG}
 
 
 def add_parser(subparsers) -> None:
@@ -44,33 +41,6 @@ def add_parser(subparsers) -> None:
     parser.set_defaults(func=run)
 
 
-def fly(case: FlightCase, controller: str, lambda_cl_per_s: float = DEFAULT_LAMBDA_CL_PER_S,
-        feedback: bool = True, node_count: int = OptimizerOptions().node_count) -> Trajectory:
-    """The trajectory of ``controller`` from ``case``; ``lambda_cl_per_s`` and ``feedback`` set the QEG laws,
-    ``node_count`` the optimal profile."""
-    if controller == "optimal":
-        try:
-            plan = optimize_case(case, OptimizerOptions(node_count=node_count))
-        except ValueError as error:
-            raise UsageError(str(error)) from None
-        if not plan.converged:
-            raise UsageError(f"the {node_count}-node range optimization did not converge ({plan.status.name}: "
-                             f"{plan.message}); there is no optimal profile to fly")
-        state = np.array([case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0])
-        return predict_profile(case.initial_energy_ft, case.final_energy_ft, state, plan.node_energies_ft,
-                               plan.deviations_deg)
-    if controller in _QEG_LAWS:
-        state = np.array([[case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0]])
-        return integrate(_QEG_LAWS[controller], case.initial_energy_ft, case.final_energy_ft, state, np.zeros((1, 0)),
-                         qeg_shared_params(lambda_cl_per_s, feedback), max_step_ft=QEG_MAX_STEP_FT)
-    if controller == "max-ld":
-        nodes = np.array([case.final_energy_ft, case.initial_energy_ft])
-        state = np.array([[case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0]])
-        return integrate(ControlLaw.PROFILE, case.initial_energy_ft, case.final_energy_ft, state, np.zeros((1, 2)),
-                         nodes, nodes)
-    raise UsageError(f"unknown controller {controller!r}; choose from {', '.join(CONTROLLERS)}")
-
-
 def check_flight(trajectory: Trajectory) -> None:
     """Refuse a trajectory that reaches the ground, or where the energy-height integration broke down
     (``Trajectory.breakdown``)."""
@@ -84,19 +54,19 @@ def case_for(args: argparse.Namespace) -> FlightCase:
     if args.gamma0_deg is not None:
         return case_from_args(args)
     case = case_from_args(argparse.Namespace(**{**vars(args), "gamma0_deg": NOMINAL_FLIGHT_PATH_ANGLE_DEG}))
-    if args.controller not in _QEG_LAWS:
+    if args.controller not in QEG_LAWS:
         return case
     try:
-        return qeg_initial_case(case, QegMode(int(_QEG_LAWS[args.controller])))
+        return qeg_initial_case(case, QegMode(int(QEG_LAWS[args.controller])))
     except ValueError as error:
         raise UsageError(f"{error}; give --gamma0-deg") from None
 
 
 def qeg_settings(args: argparse.Namespace) -> tuple[float, bool]:
     """(lambda_CL 1/s, feedback) of the QEG flags, checked against the controller."""
-    if args.controller not in _QEG_LAWS:
+    if args.controller not in QEG_LAWS:
         if args.lambda_cl is not None or args.open_loop:
-            raise UsageError(f"--lambda-cl and --open-loop apply to {' and '.join(_QEG_LAWS)} only, "
+            raise UsageError(f"--lambda-cl and --open-loop apply to {' and '.join(QEG_LAWS)} only, "
                              f"not to {args.controller}")
         return DEFAULT_LAMBDA_CL_PER_S, True
     if args.lambda_cl is None:
@@ -140,7 +110,10 @@ def run(args: argparse.Namespace) -> int:
     lambda_cl_per_s, feedback = qeg_settings(args)
     node_count = node_count_setting(args)
     case = case_for(args)
-    trajectory = fly(case, args.controller, lambda_cl_per_s, feedback, node_count)
+    try:
+        trajectory = fly(case, args.controller, lambda_cl_per_s, feedback, node_count)
+    except ValueError as error:
+        raise UsageError(str(error)) from None
     check_flight(trajectory)
     result = summary(case, args.controller, trajectory)
     if args.json:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import yaml
 
-from taem_guidance.commands import UsageError
+from taem_guidance.cli import UsageError
 
 ECHO_DEPTH = 100
 REPORT_PERIOD_S = 1.0   # hz prints its statistics this often
@@ -145,8 +145,8 @@ class _Session:
 
     def subscribe(self, topic: str, timeout_s: float, callback, raw: bool = False):
         """Subscribe to ``topic`` with a profile compatible with all its publishers."""
-        from taem_guidance.ros_graph import adapted_qos, message_class
-        from taem_guidance.recording import RecordingError
+        from taem_guidance.ros.graph import adapted_qos, message_class
+        from taem_guidance.recording.mcap_io import RecordingError
 
         type_name, publishers = self.wait_for_publisher(topic, timeout_s)
         try:

@@ -17,7 +17,7 @@ from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from taem_guidance.commands import UsageError
+from taem_guidance.cli import UsageError
 from taem_guidance.laws import QegMode
 from taem_guidance.valley import (
     DEFAULT_ALTITUDE_STEP_FT, DEFAULT_CONTOUR_COUNT, DEFAULT_MIN_ALTITUDE_FT, DEFAULT_MIN_VELOCITY_FPS,

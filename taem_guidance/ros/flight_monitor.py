@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from rclpy.node import Node
 from taem_msgs.msg import FlightSummary, GuidancePlan, GuidanceStatus, VehicleState
 
-from taem_sim import qos
+from taem_sim.ros import qos
 
 
 @dataclass

@@ -33,16 +33,16 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMessage
 from taem_msgs.msg import AlphaCommand, FlightSummary, VehicleState
 
-from taem_sim import qos
+from taem_sim.ros import qos
 from taem_sim.case import ALTITUDE_RANGE_FT, FLIGHT_PATH_ANGLE_RANGE_DEG, VELOCITY_RANGE_FPS, FlightCase
 from taem_sim.constants import (
     DEG_TO_RAD, FT_TO_M, INTERFACE_ALTITUDE_FT, INTERFACE_VELOCITY_FPS, M_TO_FT, NOMINAL_ALTITUDE_FT,
     NOMINAL_FLIGHT_PATH_ANGLE_DEG, NOMINAL_VELOCITY_FPS, PSF_TO_PA, RAD_TO_DEG,
 )
 from taem_sim.dispersions import WIND_NOISE_NODE_SPACING_FT, Dispersions
-from taem_sim.node_runner import run
+from taem_sim.ros.runner import run
 from taem_sim.parameters import ParameterSpec, parameter_problems
-from taem_sim.ros_parameters import change_validator, declare_parameters, parameter_values
+from taem_sim.ros.parameters import change_validator, declare_parameters, parameter_values
 from taem_sim.truth import (
     DEFAULT_MAX_FLIGHT_TIME_S, DEFAULT_STEP_S, EndReason, TruthState, TruthVehicle, max_ld_alpha_deg,
 )

@@ -3,8 +3,8 @@
 import argparse
 from pathlib import Path
 
-from taem_guidance.commands import UsageError
-from taem_guidance.recording import RecordingError
+from taem_guidance.cli import UsageError
+from taem_guidance.recording.mcap_io import RecordingError
 
 
 def add_parser(subparsers) -> None:
@@ -16,7 +16,7 @@ def add_parser(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     # Imported here, not at the top: matplotlib and numba take a while, other subcommands need neither.
-    from taem_guidance.report import ReportError, report_from_recording
+    from taem_guidance.recording.report import ReportError, report_from_recording
 
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out} exists and is not a directory")

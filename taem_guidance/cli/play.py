@@ -3,7 +3,7 @@
 Messages go out in log-time order at the recorded intervals divided by ``--rate``, as the CDR
 bytes that were recorded (no re-serialization). The recorded /clock is republished with the rest,
 so a node running with use_sim_time sees the flight as if it were live. Each topic is published
-with the profile its live publisher uses (``taem_sim.qos``), or, for other topics, with the
+with the profile its live publisher uses (``taem_sim.ros.qos``), or, for other topics, with the
 reliability and durability the recording says its publishers offered.
 """
 
@@ -11,8 +11,8 @@ import argparse
 import time
 from pathlib import Path
 
-from taem_guidance.commands import UsageError
-from taem_guidance.recording import RecordedMessage, RecordingError, TopicInfo, load_recording
+from taem_guidance.cli import UsageError
+from taem_guidance.recording.mcap_io import RecordedMessage, RecordingError, TopicInfo, load_recording
 
 ACK_TIMEOUT_S = 2.0   # how long to wait at the end for reliable subscribers to acknowledge
 MAX_SLEEP_S = 0.1     # sleep in slices so Ctrl-C is handled promptly
@@ -60,7 +60,7 @@ def _playback_qos(info: TopicInfo):
     """The profile to republish ``info.topic`` with."""
     from rclpy.qos import QoSProfile
 
-    from taem_guidance.ros_graph import TAEM_TOPICS, recorded_qos
+    from taem_guidance.ros.graph import TAEM_TOPICS, recorded_qos
 
     if info.topic in TAEM_TOPICS:
         return TAEM_TOPICS[info.topic][1]
@@ -93,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
     from rclpy.duration import Duration
     from rclpy.qos import ReliabilityPolicy
 
-    from taem_guidance.ros_graph import message_class
+    from taem_guidance.ros.graph import message_class
 
     rclpy.init(args=[])
     try:

@@ -12,13 +12,13 @@ import yaml
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from taem_guidance.recording import MessageType, RecordingError
-from taem_sim.qos import (
+from taem_guidance.recording.mcap_io import MessageType, RecordingError
+from taem_sim.ros.qos import (
     CLOCK_QOS, CLOCK_TOPIC, COMMAND_QOS, COMMAND_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_QOS,
     STATUS_TOPIC, SUMMARY_QOS, SUMMARY_TOPIC,
 )
 
-# The TAEM topics: type and the profile their publishers use (taem_sim.qos). Known in advance, so
+# The TAEM topics: type and the profile their publishers use (taem_sim.ros.qos). Known in advance, so
 # the recorder subscribes at once instead of waiting for discovery to name their types.
 TAEM_TOPICS: dict[str, tuple[str, QoSProfile]] = {
     CLOCK_TOPIC: ("rosgraph_msgs/msg/Clock", CLOCK_QOS),

@@ -14,10 +14,10 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from taem_guidance.commands import UsageError
-from taem_guidance.commands.case_args import add_case_arguments, case_from_args
-from taem_guidance.launcher import NodeProcess, ros_environment, stop_all
-from taem_sim import qos
+from taem_guidance.cli import UsageError
+from taem_guidance.cli.case_args import add_case_arguments, case_from_args
+from taem_guidance.cli.launcher import NodeProcess, ros_environment, stop_all
+from taem_sim.ros import qos
 from taem_sim.constants import DEG_TO_RAD, FT_TO_M
 from taem_sim.dispersions import Dispersions
 
@@ -196,7 +196,7 @@ def run(args: argparse.Namespace) -> int:
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
-    from taem_guidance.flight_monitor import FlightMonitor
+    from taem_guidance.ros.flight_monitor import FlightMonitor
 
     started = time.monotonic()
     context = rclpy.Context()
@@ -232,7 +232,7 @@ def flight_report(out: Path, case, dispersions: Dispersions, wall_time_s: float)
     The gain is measured against a max-L/D-only flight of the same truth vehicle (same
     dispersions, the simulator's default step), flown offline by ``taem_sim.truth``.
     """
-    from taem_guidance.report import report_from_recording
+    from taem_guidance.recording.report import report_from_recording
     from taem_sim.truth import TruthVehicle, fly
 
     mcap = out / "flight.mcap"

@@ -24,12 +24,12 @@ from taem_msgs.msg import AlphaCommand, GuidancePlan, GuidanceStatus, VehicleSta
 
 from taem_guidance.guidance import PARAMETERS, GuidanceCore, GuidanceSettings, Plan, Update, VehicleSample
 from taem_sim.constants import DEG_TO_RAD, FT_TO_M
-from taem_sim.node_runner import run
-from taem_sim.qos import (
+from taem_sim.ros.runner import run
+from taem_sim.ros.qos import (
     COMMAND_PUBLISHER_QOS, COMMAND_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_PUBLISHER_QOS,
     STATUS_TOPIC,
 )
-from taem_sim.ros_parameters import change_validator, declare_parameters, parameter_values
+from taem_sim.ros.parameters import change_validator, declare_parameters, parameter_values
 
 STATUS_PERIOD_S = 1.0
 NS_PER_S = 1_000_000_000

@@ -2,7 +2,7 @@
 
 import argparse
 
-from taem_guidance.commands import UsageError
+from taem_guidance.cli import UsageError
 from taem_sim.case import FlightCase
 
 _DEFAULT = FlightCase()

@@ -1,0 +1,39 @@
+"""Offline flights of a control law in energy height, from a flight case to the A&L-interface energy.
+
+The same batched RK4 predictor the guidance uses (``taem_guidance.predict``); ``optimal`` first solves
+for the maximum-range profile (``taem_guidance.optimize``) and flies it.
+"""
+
+import numpy as np
+
+from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S
+from taem_guidance.optimize import OptimizerOptions, optimize_case
+from taem_guidance.predict import QEG_MAX_STEP_FT, ControlLaw, Trajectory, integrate, predict_profile, qeg_shared_params
+from taem_sim.case import FlightCase
+
+CONTROLLERS = ("max-ld", "cvqeg", "cdpqeg", "optimal")
+QEG_LAWS = {"cvqeg": ControlLaw.CVQEG, "cdpqeg": ControlLaw.CDPQEG}
+
+
+def fly(case: FlightCase, controller: str, lambda_cl_per_s: float = DEFAULT_LAMBDA_CL_PER_S,
+        feedback: bool = True, node_count: int = OptimizerOptions().node_count) -> Trajectory:
+    """The trajectory of ``controller`` from ``case``; ``lambda_cl_per_s`` and ``feedback`` set the QEG laws,
+    ``node_count`` the optimal profile."""
+    if controller == "optimal":
+        plan = optimize_case(case, OptimizerOptions(node_count=node_count))
+        if not plan.converged:
+            raise ValueError(f"the {node_count}-node range optimization did not converge ({plan.status.name}: "
+                             f"{plan.message}); there is no optimal profile to fly")
+        state = np.array([case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0])
+        return predict_profile(case.initial_energy_ft, case.final_energy_ft, state, plan.node_energies_ft,
+                               plan.deviations_deg)
+    if controller in QEG_LAWS:
+        state = np.array([[case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0]])
+        return integrate(QEG_LAWS[controller], case.initial_energy_ft, case.final_energy_ft, state, np.zeros((1, 0)),
+                         qeg_shared_params(lambda_cl_per_s, feedback), max_step_ft=QEG_MAX_STEP_FT)
+    if controller == "max-ld":
+        nodes = np.array([case.final_energy_ft, case.initial_energy_ft])
+        state = np.array([[case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0]])
+        return integrate(ControlLaw.PROFILE, case.initial_energy_ft, case.final_energy_ft, state, np.zeros((1, 2)),
+                         nodes, nodes)
+    raise ValueError(f"unknown controller {controller!r}; choose from {', '.join(CONTROLLERS)}")

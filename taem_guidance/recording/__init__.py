@@ -1,0 +1,3 @@
+"""Recorded flights: MCAP writing, reading and recovery in rosbag2's layout (``mcap_io``) and
+the figures and summaries of a recorded flight (``report``). No rclpy: recordings are read and
+written with the ``mcap`` libraries alone."""

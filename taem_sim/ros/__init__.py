@@ -1,0 +1,6 @@
+"""The ROS 2 layer of the simulator, and the helpers every node of the stack shares.
+
+``sim_node`` (the truth X-34 behind topics), ``qos`` (topic names and QoS profiles),
+``parameters`` (descriptors and run-time validation from the core's parameter tables) and
+``runner`` (the one ``main()`` of the nodes). Only this subpackage of ``taem_sim`` imports rclpy.
+"""
