@@ -257,7 +257,6 @@ def test_bad_parameters_exit_2_with_one_line(ros_env, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not (REPO / "taem_sim" / "sim_node.py").exists(), reason="sim_node not written yet")
 def test_a_simulated_flight_is_recorded_whole(ros_env, tmp_path, capsys):
     """The simulator alone (it flies its max-L/D backup without guidance) over a short energy span,
     recorded by discovery with the default topics; then reported."""
