@@ -20,7 +20,7 @@ from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
-from conftest import REPO, spin_until
+from conftest import spin_until
 from taem_guidance.cli.main import main as taem
 from taem_guidance.recording.mcap_io import RecordingError, RecordingReader, load_recording
 
