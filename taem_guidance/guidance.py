@@ -33,18 +33,19 @@ from enum import Enum, IntEnum
 
 import numpy as np
 
-from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, max_ld_alpha_deg, qeg_alpha_command_deg
+from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, qeg_alpha_command_deg
 from taem_guidance.optimize import (
     OptimizationResult, OptimizationStatus, OptimizerOptions, TerminalConstraints, optimize_range,
 )
 from taem_guidance.predict import predict_profile, profile_law
+from taem_sim.aero import limit_alpha_deg, max_ld_alpha_deg
 from taem_sim.case import ALTITUDE_RANGE_FT, FLIGHT_PATH_ANGLE_RANGE_DEG, VELOCITY_RANGE_FPS
 from taem_sim.constants import (
-    ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, FT_TO_M, GRAVITY_FPS2, INTERFACE_ALTITUDE_FT, INTERFACE_VELOCITY_FPS,
-    M_TO_FT, RAD_TO_DEG,
+    DEG_TO_RAD, FT_TO_M, GRAVITY_FPS2, INTERFACE_ALTITUDE_FT, INTERFACE_VELOCITY_FPS, M_TO_FT, RAD_TO_DEG,
 )
 from taem_sim.dynamics import energy_height_ft, flight_condition
 from taem_sim.parameters import ParameterSpec, parameter_problems
+from taem_sim.stamps import seconds
 
 # A plan needs some energy left to shape: below this span above the interface the optimizer has
 # too little trajectory to work with (two predictor steps), and the fallback finishes the glide.
@@ -211,15 +212,9 @@ class VehicleSample:
     range_ft: float
     time_s: float
 
-    @classmethod
-    def from_si(cls, stamp_ns: int, velocity_mps: float, flight_path_angle_rad: float, altitude_m: float,
-                downrange_m: float, time_since_start_s: float) -> "VehicleSample":
-        return cls(int(stamp_ns), velocity_mps * M_TO_FT, flight_path_angle_rad, altitude_m * M_TO_FT,
-                   downrange_m * M_TO_FT, time_since_start_s)
-
     @property
     def stamp_s(self) -> float:
-        return self.stamp_ns * 1e-9
+        return seconds(self.stamp_ns)
 
     @property
     def energy_ft(self) -> float:
@@ -252,11 +247,6 @@ def state_problem(sample: VehicleSample) -> str | None:
 
 
 # -- laws -------------------------------------------------------------------------------------
-
-def limit_alpha_deg(alpha_deg: float) -> float:
-    """alpha limited to the aerodynamic data's range [-6, 21] deg."""
-    return min(max(alpha_deg, ALPHA_MIN_DEG), ALPHA_MAX_DEG)
-
 
 def fallback_alpha_deg(law: FallbackLaw, sample: VehicleSample, lambda_cl_per_s: float) -> float:
     """Angle of attack (deg) of the fallback ``law`` at ``sample`` (a valid state)."""

@@ -1,6 +1,6 @@
 """Control laws of thesis Ch. 4: maximum L/D and the quasi-equilibrium glides (CVQEG, CDPQEG).
 
-* Maximum L/D flies alpha*(Mach) (``max_ld_alpha_deg``, which is ``taem_sim.aero.alpha_star_deg``).
+* Maximum L/D flies alpha*(Mach) (``taem_sim.aero.max_ld_alpha_deg``).
 * A quasi-equilibrium glide (QEG) holds, at the current velocity and altitude, the angle of attack
   and flight-path angle that make two rates zero: gammadot and either Vdot (CVQEG, constant
   velocity, Eqs. 4.7-4.8) or qbardot (CDPQEG, constant dynamic pressure, Eqs. 4.23-4.24, with
@@ -58,12 +58,6 @@ _CDPQEG = int(QegMode.CDPQEG)
 NO_SOLUTION_ALPHA_DEG = 0.0
 # Closed-loop eigenvalue of the QEG gain design used throughout Sec. 4.4 (1/s).
 DEFAULT_LAMBDA_CL_PER_S = -0.05
-
-
-def max_ld_alpha_deg(mach) -> np.ndarray:
-    """Angle of attack of maximum L/D (deg) at ``mach`` (any shape): ``taem_sim.aero.alpha_star_deg``."""
-    mach_array = np.asarray(mach, dtype=float)
-    return alpha_star_deg(mach_array.ravel()).reshape(mach_array.shape)
 
 
 @njit(cache=True, error_model="numpy")

@@ -16,7 +16,7 @@ All functions accept scalars or 1-D float64 arrays and are numba-compiled (see a
 import numpy as np
 from numba import njit
 
-from taem_sim.constants import MACH_MAX, MACH_MIN
+from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, MACH_MAX, MACH_MIN
 
 MACH_NODES = np.array([0.3, 0.4, 0.6, 0.8, 0.9, 0.95, 1.05, 1.1, 1.25, 1.4, 1.6, 1.8, 2.0, 2.5])
 
@@ -175,6 +175,18 @@ def alpha_star_deg(mach):
     clamped = np.minimum(np.maximum(mach, MACH_MIN), MACH_MAX)
     k = np.minimum(np.searchsorted(MACH_NODES, clamped, side="right") - 1, MACH_NODES.size - 2)
     return ALPHA_STAR_SLOPE_DEG[k] * clamped + ALPHA_STAR_INTERCEPT_DEG[k]
+
+
+def max_ld_alpha_deg(mach) -> np.ndarray:
+    """Angle of attack of maximum L/D (deg) at ``mach`` of any shape (a 0-d array for a number):
+    the max-L/D law, flown by the guidance's fallback and by the simulator's own backup."""
+    mach_array = np.asarray(mach, dtype=float)
+    return alpha_star_deg(mach_array.ravel()).reshape(mach_array.shape)
+
+
+def limit_alpha_deg(alpha_deg: float) -> float:
+    """``alpha_deg`` clipped to the aerodynamic data's range [ALPHA_MIN_DEG, ALPHA_MAX_DEG]."""
+    return min(max(float(alpha_deg), ALPHA_MIN_DEG), ALPHA_MAX_DEG)
 
 
 def polar_alpha_star_deg() -> float:

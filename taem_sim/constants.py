@@ -33,6 +33,7 @@ SLUG_TO_KG = 14.593902937206364
 SLUG_PER_FT3_TO_KG_PER_M3 = SLUG_TO_KG / FT_TO_M**3
 LBF_TO_N = 4.4482216152605
 PSF_TO_PA = LBF_TO_N / FT_TO_M**2
+PA_TO_PSF = 1.0 / PSF_TO_PA
 
 # Nominal TAEM case (thesis Table 3.1) and the approach-and-landing (A&L) interface.
 NOMINAL_VELOCITY_FPS = 1500.0

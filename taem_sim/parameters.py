@@ -1,20 +1,43 @@
 """Node parameters as data: name, default, unit, allowed values, and the check of a value.
 
-The parameter tables of the nodes (``taem_sim.ros.sim_node.PARAMETERS``,
-``taem_guidance.guidance.PARAMETERS``) are tuples of ``ParameterSpec``. The nodes declare their
+The parameter tables of the nodes (``taem_sim.sim_settings.PARAMETERS``,
+``taem_guidance.guidance.PARAMETERS``, ``taem_guidance.recording.mcap_io.RECORDER_PARAMETERS``) are tuples of ``ParameterSpec``. The nodes declare their
 ROS parameters from them (``taem_sim.ros.parameters``) and check every value with
 ``ParameterSpec.problem``, at start-up and at run time; the pure cores check their settings with
 the same specs. No ROS here.
 
 A parameter's kind is the type of its default: bool, int, str (one of ``choices``) or float. A
 float parameter also takes a whole number (``-p lift_scale:=2``), converted by ``convert``.
+Parameters are SI; ``CoreUnit`` says how one reads in the flight model's units (ft, deg), both ways.
 """
 
 import math
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+
+from taem_sim.constants import DEG_TO_RAD, FT_TO_M, M_TO_FT, RAD_TO_DEG
 
 ParameterValue = bool | int | float | str
+
+
+@dataclass(frozen=True)
+class CoreUnit:
+    """How a parameter in SI reads in the flight model's units: core = SI * to_core, SI = core * to_si.
+
+    Both factors are the constants of ``taem_sim.constants`` (neither computed as the other's
+    reciprocal here), so a value converted to SI meets a bound written as ``bound_ft * FT_TO_M``
+    exactly.
+    """
+
+    unit: str
+    to_core: float
+    to_si: float
+
+
+FEET = CoreUnit("ft", M_TO_FT, FT_TO_M)
+FEET_PER_S = CoreUnit("ft/s", M_TO_FT, FT_TO_M)
+DEGREES = CoreUnit("deg", RAD_TO_DEG, DEG_TO_RAD)
+DEGREES_PER_S = CoreUnit("deg/s", RAD_TO_DEG, DEG_TO_RAD)
 
 
 @dataclass(frozen=True)
@@ -96,6 +119,20 @@ class ParameterSpec:
     def convert(self, value: ParameterValue) -> ParameterValue:
         """An allowed ``value`` as the parameter's type: a whole number of a float parameter as a float."""
         return float(value) if self.is_float else value
+
+    def in_unit(self, name: str, unit: str, factor: float) -> "ParameterSpec":
+        """This spec as seen through another name and unit, value_there = value_here * factor (a
+        negative factor swaps the bounds): says what a command-line option that becomes this
+        parameter allows, in the option's own unit."""
+        if not self.is_number:
+            return replace(self, name=name)
+        low, high = self.low * factor, self.high * factor
+        if factor < 0:
+            if self.low_open:
+                raise ValueError(f"parameter {self.name}: an open lower bound cannot become an upper one")
+            low, high = high, low
+        default = self.default * factor if self.is_float else self.default
+        return replace(self, name=name, unit=unit, default=default, low=low, high=high)
 
     def _bounds(self) -> str:
         unit = f" {self.unit}" if self.unit else ""

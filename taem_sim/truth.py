@@ -24,9 +24,8 @@ from enum import IntEnum
 from numba import njit
 from scipy.optimize import brentq
 
-from taem_sim.aero import alpha_star_deg
+from taem_sim.aero import alpha_star_deg, limit_alpha_deg, max_ld_alpha_deg
 from taem_sim.case import FlightCase
-from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG
 from taem_sim.dispersions import Dispersions, alpha_response_deg, wind_at
 from taem_sim.dynamics import energy_height_ft, flight_condition, time_rates
 
@@ -101,16 +100,6 @@ def rk4_step(v, g, h, r, alpha_start_deg, alpha_command_deg, dt, time_constant_s
             a4)
 
 
-def limit_alpha_deg(alpha_deg: float) -> float:
-    """The command clipped to the aerodynamic data's range [ALPHA_MIN_DEG, ALPHA_MAX_DEG]."""
-    return min(max(float(alpha_deg), ALPHA_MIN_DEG), ALPHA_MAX_DEG)
-
-
-def max_ld_alpha_deg(state: TruthState) -> float:
-    """alpha*(Mach), the max-L/D law: the vehicle's own backup when guidance is silent."""
-    return float(alpha_star_deg(state.mach))
-
-
 class TruthVehicle:
     """The dispersed vehicle flown step by step from a ``FlightCase`` to its A&L interface.
 
@@ -181,7 +170,12 @@ class TruthVehicle:
         return new
 
 
-def fly(vehicle: TruthVehicle, law: Callable[[TruthState], float] = max_ld_alpha_deg) -> TruthState:
+def max_ld_law(state: TruthState) -> float:
+    """The max-L/D law as a law of the truth state: alpha*(Mach)."""
+    return float(max_ld_alpha_deg(state.mach))
+
+
+def fly(vehicle: TruthVehicle, law: Callable[[TruthState], float] = max_ld_law) -> TruthState:
     """Fly ``vehicle`` to the end of its flight, commanding ``law(state)`` before every step."""
     while vehicle.end_reason is None:
         vehicle.command(law(vehicle.state))

@@ -6,8 +6,10 @@ import pytest
 
 from taem_sim.aero import (
     MACH_NODES, POLAR_CD0, POLAR_CL0, POLAR_CL1_PER_DEG, POLAR_K, TABLE_ALPHA_DEG, TABLE_DRAG, TABLE_LIFT,
-    alpha_star_deg, drag_polar_coefficients, polar_alpha_star_deg, polynomial_coefficients, table_coefficients,
+    alpha_star_deg, drag_polar_coefficients, limit_alpha_deg, max_ld_alpha_deg, polar_alpha_star_deg,
+    polynomial_coefficients, table_coefficients,
 )
+from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG
 
 # App. B.7 (AeroX34Piece.m), typed independently of aero.py: the Mach 0.6 and 0.8 polynomials,
 # coefficients of alpha^0, alpha^1, ...
@@ -205,3 +207,14 @@ def test_alpha_star_matches_the_numerical_argmax_of_lift_to_drag():
 @pytest.mark.parametrize("outside, edge", [(0.1, 0.3), (3.0, 2.5)])
 def test_alpha_star_clamps_mach_to_the_data(outside, edge):
     assert alpha_star_deg(outside) == alpha_star_deg(edge)
+
+
+def test_max_ld_alpha_is_alpha_star_for_any_shape():
+    mach = np.array([[0.3, 0.95], [1.5, 2.5]])
+    np.testing.assert_array_equal(max_ld_alpha_deg(mach), alpha_star_deg(mach.ravel()).reshape(2, 2))
+    assert max_ld_alpha_deg(0.6).shape == ()
+
+
+def test_limit_alpha_clips_to_the_data_range():
+    assert limit_alpha_deg(-40.0) == ALPHA_MIN_DEG and limit_alpha_deg(40.0) == ALPHA_MAX_DEG
+    assert limit_alpha_deg(np.float64(5.5)) == 5.5 and type(limit_alpha_deg(np.float64(5.5))) is float

@@ -159,13 +159,6 @@ def test_invalid_states_are_named(changes, says):
     assert says in state_problem(nominal_sample(**changes))
 
 
-def test_vehicle_sample_from_si_converts_to_feet():
-    sample = VehicleSample.from_si(5 * NS, 457.2, -0.1, 21336.0, 3048.0, 5.0)
-    assert (sample.velocity_fps, sample.altitude_ft, sample.range_ft) == pytest.approx((1500.0, 70000.0, 10000.0))
-    assert sample.energy_ft == pytest.approx(CASE.initial_energy_ft)
-    assert sample.stamp_s == 5.0
-
-
 def test_without_plan_the_command_is_max_ld_at_the_state_mach():
     core = GuidanceCore(default_settings(), FakeSolver())
     sample = nominal_sample()

@@ -7,10 +7,10 @@ import pytest
 
 from taem_guidance.cli.main import main
 from taem_guidance.laws import (
-    NO_SOLUTION_ALPHA_DEG, QegMode, max_ld_alpha_deg, qeg_alpha_command_deg, qeg_initial_case, solve_qeg,
+    NO_SOLUTION_ALPHA_DEG, QegMode, qeg_alpha_command_deg, qeg_initial_case, solve_qeg,
 )
 from taem_guidance.predict import QEG_MAX_STEP_FT, ControlLaw, integrate, qeg_shared_params
-from taem_sim.aero import POLAR_CL1_PER_DEG, alpha_star_deg
+from taem_sim.aero import POLAR_CL1_PER_DEG
 from taem_sim.case import FlightCase
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, GRAVITY_FPS2, MASS_SLUG, RAD_TO_DEG, WING_AREA_FT2
 from taem_sim.dynamics import aerodynamic_forces, flight_condition, time_rates
@@ -30,12 +30,6 @@ def qeg_flight(law: ControlLaw, lambda_cl_per_s: float, feedback: bool, max_step
     state = np.array([[CASE.velocity_fps, gamma0, 0.0, 0.0]])
     return integrate(law, CASE.initial_energy_ft, CASE.final_energy_ft, state, np.zeros((1, 0)),
                      qeg_shared_params(lambda_cl_per_s, feedback), max_step_ft=max_step_ft).final()
-
-
-def test_max_ld_alpha_is_alpha_star_for_any_shape():
-    mach = np.array([[0.3, 0.95], [1.5, 2.5]])
-    np.testing.assert_array_equal(max_ld_alpha_deg(mach), alpha_star_deg(mach.ravel()).reshape(2, 2))
-    assert max_ld_alpha_deg(0.6).shape == ()
 
 
 @pytest.mark.parametrize("mode, gamma0_deg", [(QegMode.CDPQEG, -7.5588), (QegMode.CVQEG, -20.3272)])

@@ -27,8 +27,9 @@ from taem_sim.aero import alpha_star_deg
 from taem_sim.constants import DEG_TO_RAD, FT_TO_M, GRAVITY_FPS2, PSF_TO_PA
 from taem_sim.dynamics import flight_condition
 from taem_sim.ros.qos import CLOCK_TOPIC, COMMAND_QOS, COMMAND_TOPIC, STATE_TOPIC, SUMMARY_QOS, SUMMARY_TOPIC
-from taem_sim.ros.sim_node import NODE_NAME, PARAMETERS, settings_from
-from taem_sim.truth import TruthVehicle, max_ld_alpha_deg
+from taem_sim.ros.sim_node import NODE_NAME
+from taem_sim.sim_settings import PARAMETERS, settings_from
+from taem_sim.truth import TruthVehicle, max_ld_law
 
 pytestmark = pytest.mark.ros
 
@@ -88,7 +89,7 @@ def offline_flight(overrides: dict, law=None) -> tuple[TruthVehicle, int]:
         if law is not None and vehicle.steps % steps_per_state == 0:
             vehicle.command(law(vehicle.state))
         elif law is None and vehicle.state.time_s > settings.command_timeout_s:
-            vehicle.command(max_ld_alpha_deg(vehicle.state))
+            vehicle.command(max_ld_law(vehicle.state))
             untimely += 1
         vehicle.step()
     return vehicle, untimely

@@ -10,7 +10,7 @@ from taem_sim.case import FlightCase
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG
 from taem_sim.dispersions import Dispersions
 from taem_sim.dynamics import flight_condition
-from taem_sim.truth import EndReason, TruthVehicle, fly, max_ld_alpha_deg
+from taem_sim.truth import EndReason, TruthVehicle, fly, max_ld_law
 
 # The energy-domain predictor (RK4, 500 ft energy steps) and the time-domain truth (RK4, alpha
 # held over each step) fly the same equations; with max L/D commanded every step they differ by
@@ -37,7 +37,7 @@ def _range_ft(dispersions: Dispersions) -> float:
 @pytest.mark.parametrize("step_s", [0.05, 0.1])
 def test_max_ld_truth_agrees_with_the_energy_height_predictor(predicted, step_s):
     vehicle = TruthVehicle(FlightCase(), step_s=step_s)
-    final = fly(vehicle, max_ld_alpha_deg)
+    final = fly(vehicle, max_ld_law)
     assert vehicle.end_reason is EndReason.INTERFACE_ENERGY
     assert final.range_ft == pytest.approx(predicted["range_ft"], rel=RANGE_REL_TOLERANCE)
     assert final.time_s == pytest.approx(predicted["time_s"], abs=TIME_TOLERANCE_S)
@@ -100,7 +100,7 @@ def test_commands_are_limited_and_non_finite_commands_are_refused():
 
 def test_initial_command_and_alpha_are_max_ld():
     vehicle = TruthVehicle(FlightCase())
-    assert vehicle.state.alpha_deg == pytest.approx(max_ld_alpha_deg(vehicle.state))
+    assert vehicle.state.alpha_deg == pytest.approx(max_ld_law(vehicle.state))
     assert vehicle.alpha_command_deg == vehicle.state.alpha_deg
 
 

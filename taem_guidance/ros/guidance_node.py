@@ -16,28 +16,22 @@ parameters (SI) to the core's units and back. Parameters: ``taem_guidance.guidan
 import sys
 import time
 
-from builtin_interfaces.msg import Time
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from taem_msgs.msg import AlphaCommand, GuidancePlan, GuidanceStatus, VehicleState
 
-from taem_guidance.guidance import PARAMETERS, GuidanceCore, GuidanceSettings, Plan, Update, VehicleSample
-from taem_sim.constants import DEG_TO_RAD, FT_TO_M
-from taem_sim.ros.runner import run
+from taem_guidance.guidance import PARAMETERS, GuidanceCore, GuidanceSettings, Update, VehicleSample
+from taem_sim.ros.conversions import alpha_command_message, plan_message, stamp_of, vehicle_state
+from taem_sim.ros.parameters import change_validator, declare_parameters, parameter_values
 from taem_sim.ros.qos import (
     COMMAND_PUBLISHER_QOS, COMMAND_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_PUBLISHER_QOS,
     STATUS_TOPIC,
 )
-from taem_sim.ros.parameters import change_validator, declare_parameters, parameter_values
+from taem_sim.ros.runner import run
+from taem_sim.stamps import NS_PER_S
 
 STATUS_PERIOD_S = 1.0
-NS_PER_S = 1_000_000_000
-
-
-def _time_msg(stamp_ns: int) -> Time:
-    seconds, nanoseconds = divmod(stamp_ns, NS_PER_S)
-    return Time(sec=seconds, nanosec=nanoseconds)
 
 
 class GuidanceNode(Node):
@@ -76,9 +70,9 @@ class GuidanceNode(Node):
     # -- callbacks ----------------------------------------------------------------------------
 
     def _on_state(self, msg: VehicleState) -> None:
-        stamp_ns = msg.header.stamp.sec * NS_PER_S + msg.header.stamp.nanosec
-        sample = VehicleSample.from_si(stamp_ns, msg.velocity, msg.flight_path_angle, msg.altitude, msg.downrange,
-                                       msg.time_since_start)
+        state = vehicle_state(msg)
+        sample = VehicleSample(stamp_of(msg.header.stamp), state.velocity_fps, state.flight_path_angle_rad,
+                               state.altitude_ft, state.range_ft, state.time_s)
         self._publish(self._core.on_state(sample, time.monotonic()))
 
     def _on_control_timer(self) -> None:
@@ -90,12 +84,9 @@ class GuidanceNode(Node):
         now = self.get_clock().now().to_msg()
         command = update.command
         if command is not None:
-            msg = AlphaCommand(alpha=command.alpha_deg * DEG_TO_RAD, source=int(command.source),
-                               plan_id=command.plan_id, state_stamp=_time_msg(command.state_stamp_ns))
-            msg.header.stamp = now
-            self._command_pub.publish(msg)
+            self._command_pub.publish(alpha_command_message(command, now))
         if update.new_plan is not None:
-            self._plan_pub.publish(self._plan_message(update.new_plan, now))
+            self._plan_pub.publish(plan_message(update.new_plan, now))
         logger = self.get_logger()
         for event in update.events:
             # Two call sites: an rclpy logging call site keeps the severity of its first call.
@@ -105,24 +96,6 @@ class GuidanceNode(Node):
                 logger.info(event.text)
         if update.events:
             self._publish_status()
-
-    @staticmethod
-    def _plan_message(plan: Plan, stamp: Time) -> GuidancePlan:
-        """The plan in SI; the predicted end state is that of flying it from where it was accepted."""
-        result, prediction = plan.result, plan.prediction
-        msg = GuidancePlan(
-            plan_id=plan.plan_id, status=int(result.status), message=result.message,
-            state_stamp=_time_msg(plan.state.stamp_ns),
-            energy_nodes=(result.node_energies_ft * FT_TO_M).tolist(),
-            alpha_deviation_nodes=(result.deviations_deg * DEG_TO_RAD).tolist(),
-            predicted_range=prediction.range_ft * FT_TO_M,
-            predicted_final_velocity=prediction.final_velocity_fps * FT_TO_M,
-            predicted_final_altitude=prediction.final_altitude_ft * FT_TO_M,
-            predicted_final_flight_path_angle=prediction.final_flight_path_angle_rad,
-            predicted_flight_time=prediction.flight_time_s,
-            solve_time=result.solve_time_s, iterations=result.iterations)
-        msg.header.stamp = stamp
-        return msg
 
     def _publish_status(self) -> None:
         status = self._core.status()
