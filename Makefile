@@ -9,6 +9,11 @@
 #
 # Every step is guarded by a stamp file, so a second `make test` only runs
 # pytest. See shared/ROS2_FROM_PYPI.md for why the steps look like this.
+#
+# Each build step prints one line (what it does and how long it took) and
+# writes the tools' full output to log/make-<step>.log; a failing step shows
+# where its log is and the log's last lines. `make VERBOSE=1 ...` also shows
+# the output as it comes. Steps that are up to date print nothing.
 
 SHELL := /bin/bash
 .SHELLFLAGS := -eu -o pipefail -c
@@ -19,6 +24,8 @@ SHELL := /bin/bash
 PYTHON ?= python3
 PYTEST_ARGS ?=
 FLY_ARGS ?=
+VERBOSE ?= 0
+export VERBOSE
 
 ROOT := $(CURDIR)
 VENV := $(ROOT)/.venv
@@ -30,6 +37,10 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 # SLSQP's small dense algebra gains nothing from OpenBLAS threads, and their spinning
 # slows the solve and the nodes beside it 2-3x on a busy 2-core machine (bench/).
 export OPENBLAS_NUM_THREADS ?= 1
+
+# tools/make_step.sh LOG DESCRIPTION COMMAND...: one quiet, timed step.
+STEP := tools/make_step.sh
+LOG_DIR := log
 
 VENV_STAMP := $(VENV)/.stamp-venv
 EDITABLE_STAMP := $(VENV)/.stamp-editable
@@ -70,38 +81,46 @@ MSGS_CMAKE_ARGS := -DCMAKE_INSTALL_RPATH=$(ROOT)/install/taem_msgs/lib \
 
 venv: $(VENV_STAMP)
 
-$(VENV_STAMP): $(REQUIREMENTS) tools/fix_ros_wheel_cmake_exports.py
+$(VENV_STAMP): $(REQUIREMENTS) tools/fix_ros_wheel_cmake_exports.py $(STEP)
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info[:2] == (3, 11) else \
 	  "error: the ROS 2 Jazzy wheels need CPython 3.11, $(PYTHON) is " + sys.version.split()[0])'
 	@# (Re)create only a missing or broken venv; pip then syncs it to the pins.
-	$(VPY) -m pip --version >/dev/null 2>&1 || $(PYTHON) -m venv --clear $(VENV)
-	$(VPY) -m pip install --quiet -r requirements/build.txt
-	$(VPY) -m pip install --quiet -r requirements/ros.txt -r requirements/py.txt \
-	  -c requirements/constraints.txt
-	$(VPY) tools/fix_ros_wheel_cmake_exports.py
-	touch $@
+	@$(STEP) $(LOG_DIR)/make-venv.log \
+	  "$(if $(wildcard $(VPY)),updating,creating) the environment (.venv/, pinned wheels)" \
+	  bash -euo pipefail -c ' \
+	    $(VPY) -m pip --version >/dev/null 2>&1 || $(PYTHON) -m venv --clear $(VENV); \
+	    $(VPY) -m pip install --quiet -r requirements/build.txt; \
+	    $(VPY) -m pip install --quiet -r requirements/ros.txt -r requirements/py.txt \
+	      -c requirements/constraints.txt; \
+	    $(VPY) tools/fix_ros_wheel_cmake_exports.py'
+	@touch $@
 
+# (The empty recipe keeps make from saying "Nothing to be done" when up to date.)
 build: $(PKG_STAMP) $(EDITABLE_STAMP)
+	@:
 
 $(MSGS_STAMP): $(VENV_STAMP) tools/venv_workspace_hook.py $(shell find msg_defs -type f)
-	$(COLCON_ENV) $(COLCON_BUILD) --packages-select taem_msgs \
-	  --cmake-args $(MSGS_CMAKE_ARGS)
-	$(VPY) tools/venv_workspace_hook.py install --workspace $(ROOT)
-	touch $@
+	@$(STEP) $(LOG_DIR)/make-taem_msgs.log "building the interfaces (taem_msgs, colcon)" \
+	  bash -euo pipefail -c ' \
+	    $(COLCON_ENV) $(COLCON_BUILD) --packages-select taem_msgs --cmake-args $(MSGS_CMAKE_ARGS); \
+	    $(VPY) tools/venv_workspace_hook.py install --workspace $(ROOT)'
+	@touch $@
 
 # numba checks only the defining file of a cached function, not the kernels it
 # inlines from other modules, so any source change drops every cached kernel.
 $(PKG_STAMP): $(MSGS_STAMP) $(PKG_SOURCES)
-	find taem_sim taem_guidance -name '*.nbi' -delete -o -name '*.nbc' -delete
-	$(COLCON_ENV) $(COLCON_BUILD) --packages-select taem_guidance
-	touch $@
+	@find taem_sim taem_guidance -name '*.nbi' -delete -o -name '*.nbc' -delete
+	@$(STEP) $(LOG_DIR)/make-taem_guidance.log "building the package (taem_guidance, colcon)" \
+	  $(COLCON_ENV) $(COLCON_BUILD) --packages-select taem_guidance
+	@touch $@
 
 # Editable install: .venv/bin/{taem,sim_node,guidance_node,recorder_node}
 # run the working tree's modules without sourcing anything.
 # (After the colcon step, never beside it under make -j: both run setup.py.)
 $(EDITABLE_STAMP): $(VENV_STAMP) $(EDITABLE_SOURCES) | $(PKG_STAMP)
-	PYTHONPATH= $(VPY) -m pip install --quiet --no-deps --no-build-isolation -e $(ROOT)
-	touch $@
+	@$(STEP) $(LOG_DIR)/make-editable.log "installing the commands (.venv/bin/taem, editable)" \
+	  env PYTHONPATH= $(VPY) -m pip install --quiet --no-deps --no-build-isolation -e $(ROOT)
+	@touch $@
 
 test: build
 	$(VPY) -m pytest test/ $(PYTEST_ARGS)
