@@ -2,8 +2,9 @@
 
 An in-test node publishes known messages on every TAEM topic (a latched plan before the recorder
 starts, a late /taem/* topic after), the recorder runs as its own process, and the closed file
-is read back with mcap + mcap_ros2 and with rosbags. Also: a SIGKILLed recorder's file, bad
-parameters, and a real flight of the simulator node recorded by graph discovery.
+is read back with mcap + mcap_ros2 and with rosbags. Also: a SIGKILLed recorder's bag folder (its
+metadata.yaml, `taem mcap recover`, rosbags' rosbag2 reader), bad parameters, and a real flight of
+the simulator node recorded by graph discovery into a bag folder.
 """
 
 import signal
@@ -19,6 +20,7 @@ from mcap.records import Message
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
+from rosbags.rosbag2 import Reader as Rosbag2Reader
 
 from conftest import spin_until
 from taem_guidance.cli.main import main as taem
@@ -200,42 +202,52 @@ def test_recorded_file_holds_what_was_published_for_both_readers(ros_env, publis
     assert [m.last_event for t, m in messages if t == STATUS_TOPIC] == [f"step {i}" for i in range(0, STEPS, 5)]
 
 
-def test_sigkilled_recorder_leaves_a_file_readable_to_its_last_chunk(ros_env, publisher_node, tmp_path, capsys):
+def bag_message_count(folder: Path) -> int:
+    """The message count the bag folder's metadata.yaml states."""
+    return yaml.safe_load((folder / "metadata.yaml").read_text())["rosbag2_bagfile_information"]["message_count"]
+
+
+def test_sigkilled_recorder_leaves_a_bag_readable_to_its_last_chunk(ros_env, publisher_node, tmp_path, capsys):
     from rclpy.duration import Duration
     from taem_msgs.msg import VehicleState
     from taem_sim.ros import qos
 
     node, executor = publisher_node
     publisher = node.create_publisher(VehicleState, STATE_TOPIC, qos.STATE_PUBLISHER_QOS)
-    path = tmp_path / "killed.mcap"
-    recorder = start_recorder(ros_env, path, "flush_period:=0.2")
+    bag = tmp_path / "killed"
+    recorder = start_recorder(ros_env, bag, "flush_period:=0.2")
     assert spin_until(executor, lambda: publisher.get_subscription_count(), timeout=15)
+    assert bag_message_count(bag) == 0  # metadata.yaml from the start
     for i in range(30):
         state = VehicleState(velocity=float(i))
         state.header.stamp = stamp(START_NS + i * STEP_NS)
         publisher.publish(state)
     publisher.wait_for_all_acked(Duration(seconds=5))
-    assert wait_for_messages(executor, path, 30) == 30
+    assert wait_for_messages(executor, bag, 30) == 30
+    # metadata.yaml follows each closed chunk.
+    assert spin_until(executor, lambda: bag_message_count(bag) == 30, timeout=5)
     returncode, _, _ = stop(recorder, signal.SIGKILL)
     assert returncode == -signal.SIGKILL
 
     messages = []
-    with open(path, "rb") as stream, pytest.raises(EndOfFile):
+    with open(bag / "killed_0.mcap", "rb") as stream, pytest.raises(EndOfFile):
         for record in StreamReader(stream).records:  # no footer: ends in EndOfFile
             if isinstance(record, Message):
                 messages.append(record)
     assert len(messages) == 30
     with pytest.raises(RecordingError, match="without the MCAP footer"):
-        load_recording(path)
+        load_recording(bag)
 
-    recovered = tmp_path / "recovered.mcap"
-    assert taem(["mcap", "recover", str(path), str(recovered)]) == 0
+    recovered = tmp_path / "recovered"
+    assert taem(["mcap", "recover", str(bag), str(recovered)]) == 0
     assert "recovered 30 messages on 1 topics" in capsys.readouterr().out
-    with open(recovered, "rb") as stream:
+    with open(recovered / "recovered_0.mcap", "rb") as stream:
         decoded = list(make_reader(stream, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
     assert [d.decoded_message.velocity for d in decoded] == [float(i) for i in range(30)]
-    with AnyReader([recovered]) as bag:
-        assert bag.message_count == 30
+    with Rosbag2Reader(recovered) as reader:  # through metadata.yaml
+        assert reader.message_count == 30
+        assert {c.topic: c.msgcount for c in reader.connections} == {STATE_TOPIC: 30}
+        assert reader.connections[0].ext.offered_qos_profiles[0].depth == qos.STATE_PUBLISHER_QOS.depth
 
 
 def test_bad_parameters_exit_2_with_one_line(ros_env, tmp_path):
@@ -259,8 +271,8 @@ def test_bad_parameters_exit_2_with_one_line(ros_env, tmp_path):
 @pytest.mark.slow
 def test_a_simulated_flight_is_recorded_whole(ros_env, tmp_path, capsys):
     """The simulator alone (it flies its max-L/D backup without guidance) over a short energy span,
-    recorded by discovery with the default topics; then reported."""
-    path = tmp_path / "flight.mcap"
+    recorded by discovery with the default topics into a bag folder; then reported."""
+    path = tmp_path / "flight"
     recorder = start_recorder(ros_env, path, "discovery_period:=0.2")
     # The flight takes half a second of wall time: it starts once the recorder has matched the
     # simulator's state publisher (start_subscribers), as in `taem fly`.
@@ -279,7 +291,7 @@ def test_a_simulated_flight_is_recorded_whole(ros_env, tmp_path, capsys):
     recording = load_recording(path)
     counts = recording.message_counts()
     assert set(counts) == {CLOCK_TOPIC, STATE_TOPIC, SUMMARY_TOPIC} and counts[SUMMARY_TOPIC] == 1, (out, sim_out)
-    with open(path, "rb") as stream:
+    with open(path / "flight_0.mcap", "rb") as stream:
         decoded = list(make_reader(stream, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
     summary = next(d.decoded_message for d in decoded if d.channel.topic == SUMMARY_TOPIC)
     states = [d for d in decoded if d.channel.topic == STATE_TOPIC]
@@ -294,8 +306,9 @@ def test_a_simulated_flight_is_recorded_whole(ros_env, tmp_path, capsys):
                d.decoded_message.header.stamp.nanosec for d in states)
     assert states[-1].decoded_message.energy_height == pytest.approx(summary.final_energy_height, rel=1e-9)
     assert len(clocks) >= summary.steps - 20
-    with AnyReader([path]) as bag:
+    with Rosbag2Reader(path) as bag:
         assert bag.message_count == len(decoded)
+        assert {c.topic: c.msgcount for c in bag.connections} == counts
 
     report = tmp_path / "report"
     assert taem(["report", str(path), "--out", str(report)]) == 0

@@ -1,6 +1,8 @@
 """taem_guidance.recording.mcap_io and ``taem mcap``: files in rosbag2's MCAP layout that two independent
 readers (mcap + mcap_ros2, rosbags) open, decode and agree on; truncated and damaged files read up
-to their last good chunk and recovered whole. No ROS runtime: CDR comes from mcap_ros2's encoder.
+to their last good chunk and recovered whole; rosbag2 bag folders whose metadata.yaml is what
+rosbags' own rosbag2 writer writes for the same content. No ROS runtime: CDR comes from mcap_ros2's
+encoder.
 """
 
 import json
@@ -14,15 +16,20 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import Writer
 from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.decoder import DecoderFactory
+import yaml
 from rosbags.highlevel import AnyReader
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+from rosbags.rosbag2 import Reader as Rosbag2Reader
+from rosbags.rosbag2 import StoragePlugin
+from rosbags.rosbag2 import Writer as Rosbag2Writer
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
 from conftest import REPO
 from taem_guidance.cli.main import main as taem
 from taem_guidance.recording.mcap_io import (
-    DEFINITION_SEPARATOR, ReadEnd, RecordingError, RecordingReader, RecordingWriter, TopicInfo, full_message_definition,
-    leading_stamp_ns, load_recording, message_constants, package_share_directory, recover_recording,
-    starts_with_stamp,
+    DEFINITION_SEPARATOR, BagWriter, ReadEnd, RecordingError, RecordingReader, RecordingWriter, TopicInfo,
+    full_message_definition, leading_stamp_ns, load_recording, message_constants, open_writer,
+    package_share_directory, recover_recording, starts_with_stamp,
 )
 
 TAEM_TYPES = ["taem_msgs/msg/AlphaCommand", "taem_msgs/msg/FlightSummary", "taem_msgs/msg/GuidancePlan",
@@ -39,8 +46,21 @@ def definition(type_name: str) -> str:
     return full_message_definition(type_name, share_directory)
 
 
+# What a reliable keep-last-10 publisher offers, in rosbag2's v9 YAML (as taem_guidance.ros.graph writes it).
+OFFERED_QOS = [{"history": "keep_last", "depth": 10, "reliability": "reliable", "durability": "volatile",
+                "deadline": {"sec": 0, "nsec": 0}, "lifespan": {"sec": 0, "nsec": 0}, "liveliness": "automatic",
+                "liveliness_lease_duration": {"sec": 0, "nsec": 0}, "avoid_ros_namespace_conventions": False}]
+
+
+def type_hash(type_name: str) -> str:
+    """The REP-2011 hash of a type, computed by rosbags from its definition."""
+    typestore = get_typestore(Stores.EMPTY)
+    typestore.register(get_types_from_msg(definition(type_name), type_name))
+    return typestore.hash_rihs01(type_name)
+
+
 def topic_info(topic: str, type_name: str) -> TopicInfo:
-    return TopicInfo(topic, type_name, definition(type_name))
+    return TopicInfo(topic, type_name, definition(type_name), yaml.safe_dump(OFFERED_QOS), type_hash(type_name))
 
 
 def encoder(type_name: str):
@@ -67,7 +87,7 @@ def plan(i: int) -> dict:
 def write_flight(path: Path, states: int = 60, flush_every: int = 10, chunk_size_bytes: int = 1 << 20) -> None:
     """Clock, states (one chunk per ``flush_every`` states) and a plan every 20 states."""
     encode_state, encode_plan, encode_clock = encoder(STATE), encoder(PLAN), encoder(CLOCK)
-    with RecordingWriter(path, chunk_size_bytes=chunk_size_bytes) as writer:
+    with open_writer(path, chunk_size_bytes=chunk_size_bytes) as writer:  # a bag folder unless *.mcap
         clock = writer.add_topic(topic_info("/clock", CLOCK))
         states_channel = writer.add_topic(topic_info("/taem/state", STATE))
         plans = writer.add_topic(topic_info("/taem/plan", PLAN))
@@ -317,7 +337,7 @@ def _wrong_profile(path: Path) -> None:
 @pytest.mark.parametrize("make, message", [
     (lambda p: None, "does not exist"),
     (lambda p: p.write_bytes(b""), "is empty"),
-    (lambda p: p.mkdir(), "is not a file"),
+    (lambda p: p.mkdir(), "is a folder without metadata.yaml"),
     (lambda p: p.write_text("time,alpha\n0,5\n"), "is not an MCAP file"),
     (lambda p: p.write_bytes(b"\x89MCAP0\r\n\x01"), "no MCAP header record"),
     (_wrong_profile, "has MCAP profile ''"),
@@ -350,3 +370,135 @@ def test_info_lists_topics_types_and_counts(tmp_path, capsys):
     assert "log time    0.250 .. 20.250 s (span 20.000 s)" in out
     lines = {line.split()[0]: line.split()[1:] for line in out.splitlines() if line.startswith("  /")}
     assert lines == {"/clock": ["21", CLOCK], "/taem/plan": ["2", PLAN], "/taem/state": ["21", STATE]}
+
+
+# ---------------------------------------------------------------------------------------------
+# rosbag2 bag folders
+# ---------------------------------------------------------------------------------------------
+
+def rosbags_bag_like(folder: Path, source: Path) -> Path:
+    """The same messages as the recording ``source``, written by rosbags' rosbag2 writer (v9, MCAP)."""
+    recording = load_recording(source)
+    qos = [Qos(QosHistory.KEEP_LAST, 10, QosReliability.RELIABLE, QosDurability.VOLATILE, QosTime(0, 0),
+               QosTime(0, 0), QosLiveliness.AUTOMATIC, QosTime(0, 0), False)]
+    with Rosbag2Writer(folder, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        connections = {topic: writer.add_connection(topic, info.type_name, msgdef=info.definition,
+                                                    rihs01=info.type_hash, offered_qos_profiles=qos)
+                       for topic, info in recording.topics.items()}
+        for message in recording.messages:
+            writer.write(connections[message.topic], message.log_time_ns, message.data)
+    return folder
+
+
+def bag_information(folder: Path) -> dict:
+    return yaml.safe_load((folder / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+
+
+def test_bag_folder_metadata_is_what_rosbag2_writes_for_the_same_content(tmp_path):
+    bag = tmp_path / "flight"
+    write_flight(bag, states=30)
+    assert sorted(p.name for p in bag.iterdir()) == ["flight_0.mcap", "metadata.yaml"]
+    ours = bag_information(bag)
+    theirs = bag_information(rosbags_bag_like(tmp_path / "by_rosbags", bag))
+    assert ours["ros_distro"] == "jazzy" and theirs["ros_distro"] == "rosbags"
+    assert ours["relative_file_paths"] == ["flight_0.mcap"] and ours["files"][0]["path"] == "flight_0.mcap"
+    by_topic = {entry["topic_metadata"]["name"]: entry for entry in theirs["topics_with_message_count"]}
+    # Everything else is the same: version 9, storage mcap, topics (type, cdr, QoS, hash, count),
+    # message count, start and duration, the file entry.
+    for info in (ours, theirs):
+        del info["ros_distro"], info["relative_file_paths"], info["files"][0]["path"]
+    assert [entry["topic_metadata"]["name"] for entry in ours["topics_with_message_count"]] == [
+        "/clock", "/taem/state", "/taem/plan"]
+    ours["topics_with_message_count"] = {entry["topic_metadata"]["name"]: entry
+                                         for entry in ours["topics_with_message_count"]}
+    theirs["topics_with_message_count"] = by_topic
+    assert ours == theirs
+    assert ours["message_count"] == 62 and ours["storage_identifier"] == "mcap" and ours["version"] == 9
+    assert ours["starting_time"] == {"nanoseconds_since_epoch": 250_000_000}
+    assert ours["duration"] == {"nanoseconds": 29_000_000_000}
+
+
+def test_rosbag2_reader_opens_the_folder_through_its_metadata(tmp_path):
+    bag = tmp_path / "flight"
+    write_flight(bag, states=25)
+    with Rosbag2Reader(bag) as reader:
+        assert reader.message_count == 25 + 25 + 2
+        assert reader.duration == 24_000_000_001  # rosbags: last - first + 1 ns
+        assert {c.topic: (c.msgtype, c.msgcount) for c in reader.connections} == {
+            "/clock": (CLOCK, 25), "/taem/state": (STATE, 25), "/taem/plan": (PLAN, 2)}
+        assert all(c.ext.offered_qos_profiles[0].reliability == QosReliability.RELIABLE for c in reader.connections)
+        assert all(c.digest == type_hash(c.msgtype) for c in reader.connections)
+        assert sum(c.topic == "/taem/state" for c, _, _ in reader.messages()) == 25
+    with AnyReader([bag]) as reader:  # rosbags' high-level reader takes the folder too
+        assert [m.velocity for c, _, raw in reader.messages() if c.topic == "/taem/state"
+                for m in [reader.deserialize(raw, c.msgtype)]] == [state(i)["velocity"] for i in range(25)]
+
+
+def test_every_command_reads_a_bag_folder(tmp_path, capsys):
+    bag = tmp_path / "flight"
+    write_flight(bag, states=21)
+    assert load_recording(bag).message_counts() == {"/clock": 21, "/taem/state": 21, "/taem/plan": 2}
+    assert taem(["mcap", "info", str(bag)]) == 0
+    out = capsys.readouterr().out
+    assert f"bag folder  {bag}  (metadata.yaml agrees with the file)" in out
+    assert f"file        {bag / 'flight_0.mcap'}" in out and "messages    44 on 3 topics" in out
+    assert taem(["mcap", "info", str(bag / "flight_0.mcap")]) == 0  # the bare file too
+    assert "bag folder" not in capsys.readouterr().out
+
+
+def test_bag_folder_is_never_overwritten_and_a_bad_one_is_one_line(tmp_path, capsys):
+    bag = tmp_path / "flight"
+    bag.mkdir()
+    with pytest.raises(RecordingError, match="already exists"):
+        BagWriter(bag)
+    assert list(bag.iterdir()) == []
+    (bag / "metadata.yaml").write_text("rosbag2_bagfile_information:\n  version: 9\n  storage_identifier: sqlite3\n"
+                                       "  relative_file_paths: [flight_0.db3]\n")
+    assert taem(["mcap", "info", str(bag)]) == 2
+    err = capsys.readouterr().err
+    assert "storage 'sqlite3'; only 'mcap'" in err and err.count("\n") == 1
+    (bag / "metadata.yaml").write_text("[1, 2]")
+    assert taem(["mcap", "info", str(bag)]) == 2
+    assert "is not rosbag2 metadata" in capsys.readouterr().err
+
+
+def killed_bag(tmp_path: Path, flushed: int, unflushed: int) -> Path:
+    """What a SIGKILL leaves of a bag folder: its metadata.yaml of the last closed chunk and the
+    bytes handed to the OS."""
+    encode_state = encoder(STATE)
+    writer = BagWriter(tmp_path / "live")
+    channel = writer.add_topic(topic_info("/taem/state", STATE))
+    for i in range(flushed + unflushed):
+        writer.write(channel, encode_state(state(i)), i, i)
+        if i % 10 == 9 and i < flushed:
+            writer.flush()
+    killed = tmp_path / "killed"
+    killed.mkdir()
+    (killed / "metadata.yaml").write_bytes((writer.folder / "metadata.yaml").read_bytes())
+    (killed / "live_0.mcap").write_bytes(writer.path.read_bytes())
+    writer.close()
+    return killed
+
+
+def test_killed_bag_metadata_counts_its_readable_part_and_recovers_to_a_consistent_bag(tmp_path, capsys):
+    killed = killed_bag(tmp_path, flushed=30, unflushed=7)
+    information = bag_information(killed)
+    assert information["message_count"] == 30  # what the closed chunks hold
+    assert information["topics_with_message_count"][0]["message_count"] == 30
+    assert information["duration"] == {"nanoseconds": 29}
+    assert taem(["mcap", "info", str(killed)]) == 2
+    assert "without the MCAP footer after 30 messages" in capsys.readouterr().err
+
+    recovered = tmp_path / "recovered"
+    assert taem(["mcap", "recover", str(killed), str(recovered)]) == 0
+    assert capsys.readouterr().out.startswith(f"recovered 30 messages on 1 topics into {recovered}")
+    assert sorted(p.name for p in recovered.iterdir()) == ["metadata.yaml", "recovered_0.mcap"]
+    with Rosbag2Reader(recovered) as reader:
+        assert reader.message_count == 30
+        assert [c.msgcount for c in reader.connections] == [30]
+    assert taem(["mcap", "info", str(recovered)]) == 0
+    assert "metadata.yaml agrees with the file" in capsys.readouterr().out
+    # A bare file out of a bag, and a bag out of a bare file.
+    assert recover_recording(killed, tmp_path / "bare.mcap").messages == 30
+    assert recover_recording(tmp_path / "bare.mcap", tmp_path / "again").messages == 30
+    assert bag_information(tmp_path / "again")["message_count"] == 30

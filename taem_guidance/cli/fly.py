@@ -29,6 +29,7 @@ START_SUBSCRIBERS = 3
 # Two processes can take one participant-announcement period (3 s in Fast DDS) to match after
 # both show in the graph: recorder and guidance get this long before the flight can start.
 DISCOVERY_SETTLE_S = 3.5
+BAG_FOLDER = "flight"  # the recording: <out>/flight/ (flight_0.mcap, metadata.yaml)
 RECORDED_TOPICS = [qos.CLOCK_TOPIC, qos.STATE_TOPIC, qos.COMMAND_TOPIC, qos.PLAN_TOPIC, qos.STATUS_TOPIC,
                    qos.SUMMARY_TOPIC]
 
@@ -84,7 +85,7 @@ def _out_dir(requested: Path | None) -> Path:
 def _nodes(args: argparse.Namespace, case, dispersions: Dispersions, out: Path) -> list[NodeProcess]:
     interface = {"interface_velocity_mps": case.final_velocity_fps * FT_TO_M,
                  "interface_altitude_m": case.final_altitude_ft * FT_TO_M}
-    recorder = NodeProcess("recorder_node", {"use_sim_time": True, "output_path": str(out / "flight.mcap"),
+    recorder = NodeProcess("recorder_node", {"use_sim_time": True, "output_path": str(out / BAG_FOLDER),
                                              "topics": "[" + ", ".join(RECORDED_TOPICS) + "]"},
                            out / "logs" / "recorder_node.log")
     guidance = NodeProcess("guidance_node", {"use_sim_time": True, "replan_period_s": args.replan_period_s,
@@ -210,7 +211,7 @@ def run(args: argparse.Namespace) -> int:
         _fly(nodes, monitor, executor, progress_stream)
     except KeyboardInterrupt:
         stop_all(nodes)
-        print(f"\ninterrupted: all nodes stopped; the recording so far is {out / 'flight.mcap'}", file=sys.stderr)
+        print(f"\ninterrupted: all nodes stopped; the recording so far is {out / BAG_FOLDER}", file=sys.stderr)
         return 130
     except RuntimeError as error:
         print(f"taem fly: error: {error}", file=sys.stderr)
@@ -232,11 +233,12 @@ def flight_report(out: Path, case, dispersions: Dispersions, wall_time_s: float)
     The gain is measured against a max-L/D-only flight of the same truth vehicle (same
     dispersions, the simulator's default step), flown offline by ``taem_sim.truth``.
     """
+    from taem_guidance.recording.mcap_io import recording_file
     from taem_guidance.recording.report import report_from_recording
     from taem_sim.truth import TruthVehicle, fly
 
-    mcap = out / "flight.mcap"
-    paths, report = report_from_recording(mcap, out / "report", title=out.name)
+    bag = out / BAG_FOLDER
+    paths, report = report_from_recording(bag, out / "report", title=out.name)
     max_ld_range_ft = fly(TruthVehicle(case, dispersions)).range_ft
     range_ft = report["range"]["ft"]
     return {
@@ -254,7 +256,8 @@ def flight_report(out: Path, case, dispersions: Dispersions, wall_time_s: float)
         "command_timeouts": report["command_timeouts"],
         "solve_time_s": report["solve_time_s"],
         "wall_time_s": wall_time_s,
-        "mcap": str(mcap),
+        "bag": str(bag),
+        "mcap": str(recording_file(bag)),
         "report_dir": str(out / "report"),
         "figures": [str(path) for path in paths if path.suffix == ".png"],
         "logs": str(out / "logs"),
@@ -278,6 +281,6 @@ def summary_text(summary: dict) -> str:
     if target:
         lines.append(f"A&L interface  V {target['velocity_fps']:.1f} ft/s, h {target['altitude_ft']:,.0f} ft, "
                      f"e {target['energy_height_ft']:,.1f} ft")
-    lines += [f"recording      {summary['mcap']}", f"report         {summary['report_dir']}"]
+    lines += [f"recording      {summary['bag']}  (rosbag2 bag folder)", f"report         {summary['report_dir']}"]
     lines += [f"  {figure}" for figure in summary["figures"]]
     return "\n".join(lines)

@@ -1,10 +1,15 @@
-"""``taem mcap``: inspect a flight recording (``info``) and rewrite a truncated one whole (``recover``)."""
+"""``taem mcap``: inspect a flight recording (``info``) and rewrite a truncated one whole (``recover``).
+
+A recording is a rosbag2 bag folder (``metadata.yaml`` beside the ``.mcap``) or a bare ``.mcap`` file.
+"""
 
 import argparse
 from pathlib import Path
 
 from taem_guidance.cli import UsageError
-from taem_guidance.recording.mcap_io import ReadEnd, RecordingError, load_recording, recover_recording
+from taem_guidance.recording.mcap_io import (
+    ReadEnd, Recording, RecordingError, load_recording, read_bag_metadata, recover_recording,
+)
 
 NS_PER_S = 1e9
 
@@ -13,14 +18,16 @@ def add_parser(subparsers) -> None:
     parser = subparsers.add_parser("mcap", help="inspect or recover an MCAP flight recording", description=__doc__)
     actions = parser.add_subparsers(dest="action", required=True, metavar="ACTION")
     info = actions.add_parser("info", help="topics, types, message counts and time span of a recording")
-    info.add_argument("file", type=Path, help="MCAP recording")
+    info.add_argument("file", type=Path, help="recording: bag folder or MCAP file")
     info.set_defaults(func=run_info)
     recover = actions.add_parser(
         "recover", help="rewrite the readable part of a truncated or damaged recording as a complete file",
         description="Reads IN chunk by chunk, skips damaged chunks, stops at a cut-off tail and writes every "
-                    "message it could read to the new file OUT, with summary and index.")
-    recover.add_argument("input", type=Path, help="MCAP recording to recover (e.g. from a killed recorder)")
-    recover.add_argument("output", type=Path, help="new MCAP file to write (must not exist)")
+                    "message it could read to OUT, with summary and index: a new bag folder whose metadata.yaml "
+                    "describes what was recovered, or a bare file if OUT ends in .mcap.")
+    recover.add_argument("input", type=Path, help="recording to recover (bag folder or MCAP file, e.g. from a "
+                                                  "killed recorder)")
+    recover.add_argument("output", type=Path, help="new bag folder (or NAME.mcap file) to write (must not exist)")
     recover.set_defaults(func=run_recover)
 
 
@@ -31,6 +38,8 @@ def run_info(args: argparse.Namespace) -> int:
         raise UsageError(str(error)) from None
     first_ns, last_ns = recording.log_time_span_ns()
     counts = recording.message_counts()
+    if recording.bag_folder is not None:
+        print(f"bag folder  {recording.bag_folder}  ({_metadata_check(recording)})")
     print(f"file        {recording.path} ({recording.path.stat().st_size} bytes)")
     print(f"written by  {recording.library}")
     print(f"messages    {len(recording.messages)} on {len(recording.topics)} topics")
@@ -40,6 +49,17 @@ def run_info(args: argparse.Namespace) -> int:
     for topic, info in sorted(recording.topics.items()):
         print(f"  {topic:<{width}}  {counts[topic]:8d}  {info.type_name}")
     return 0
+
+
+def _metadata_check(recording: Recording) -> str:
+    """Whether the bag's metadata.yaml counts what the file holds (it lags after a killed recorder)."""
+    info = read_bag_metadata(recording.bag_folder)
+    said = {entry["topic_metadata"]["name"]: entry["message_count"]
+            for entry in info.get("topics_with_message_count") or []}
+    if said == recording.message_counts():
+        return "metadata.yaml agrees with the file"
+    return (f"metadata.yaml says {info.get('message_count')} messages on {len(said)} topics, the file has "
+            f"{len(recording.messages)} on {len(recording.topics)}: `taem mcap recover` writes a consistent bag")
 
 
 def run_recover(args: argparse.Namespace) -> int:

@@ -22,7 +22,7 @@ REPUBLISH_DEPTH = 10  # keep-last depth of the topics that are not the stack's o
 def add_parser(subparsers) -> None:
     parser = subparsers.add_parser("play", help="republish a recording with its timing and /clock",
                                    description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("file", type=Path, help="MCAP recording")
+    parser.add_argument("file", type=Path, help="recording: bag folder or MCAP file")
     parser.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1: recorded timing)")
     parser.add_argument("--topics", nargs="+", metavar="TOPIC", help="republish only these topics")
     parser.add_argument("--loop", action="store_true", help="start again at the end until interrupted")

@@ -9,7 +9,7 @@ from taem_guidance.recording.mcap_io import RecordingError
 
 def add_parser(subparsers) -> None:
     parser = subparsers.add_parser("report", help="figures and summary of a recorded flight", description=__doc__)
-    parser.add_argument("file", type=Path, help="MCAP recording of a flight")
+    parser.add_argument("file", type=Path, help="recording of a flight: bag folder or MCAP file")
     parser.add_argument("--out", type=Path, required=True, help="directory to write the report into (created)")
     parser.set_defaults(func=run)
 

@@ -17,11 +17,19 @@ not installed here; every reader here reads lz4). They are closed by ``Recording
 by size, never by mcap's own trigger, so every closed chunk also reaches the operating system at
 once: a recorder killed with SIGKILL leaves a file readable up to its last closed chunk, and
 ``recover_recording`` rewrites that readable part as a complete file.
+
+A recording is either a bare ``.mcap`` file or a rosbag2 **bag folder** (``BagWriter``): the folder
+``NAME/`` holds ``NAME_0.mcap`` and the ``metadata.yaml`` rosbag2 (Jazzy, version 9) writes beside it:
+storage ``mcap``, each topic's name, type, ``cdr``, offered QoS and type hash with its message
+count, the start and duration of the log times, the file list. It is rewritten whenever a chunk
+is closed, so after a SIGKILL it still describes the readable part of the file. Every reader here
+takes either form (``recording_file``).
 """
 
 import importlib.util
 import os
 import re
+import shutil
 import struct
 import sys
 from collections.abc import Callable, Iterator
@@ -29,6 +37,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
 
+import yaml
 from mcap.exceptions import McapError, RecordLengthLimitExceeded
 from mcap.records import Channel, Chunk, Footer, Header, Message, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
@@ -43,6 +52,12 @@ QOS_METADATA_KEY = "offered_qos_profiles"
 TYPE_HASH_METADATA_KEY = "topic_type_hash"
 LIBRARY = "taem_guidance.recording.mcap_io"
 MCAP_MAGIC = b"\x89MCAP0\r\n"
+MCAP_SUFFIX = ".mcap"
+# rosbag2's bag folder (Jazzy): metadata.yaml version 9, offered QoS as a YAML list.
+BAG_METADATA_FILE = "metadata.yaml"
+BAG_METADATA_VERSION = 9
+BAG_STORAGE_ID = "mcap"
+BAG_ROS_DISTRO = "jazzy"
 
 # Uncompressed message bytes after which a chunk is closed. Small enough that little is lost when
 # the recorder dies; the recorder also closes chunks on a wall-clock period.
@@ -264,6 +279,9 @@ class RecordingWriter:
         self._open_chunk_bytes = 0
         self._closed = False
         self.message_count = 0
+        self.topics: dict[int, TopicInfo] = {}          # by channel id
+        self.message_counts: dict[int, int] = {}         # by channel id
+        self.log_time_span_ns: tuple[int, int] | None = None  # (first, last) log time written
 
     def add_topic(self, topic: TopicInfo) -> int:
         """Register a topic (and its type's schema, once per type); returns its channel id."""
@@ -276,6 +294,8 @@ class RecordingWriter:
         channel_id = self._mcap.register_channel(topic.topic, MESSAGE_ENCODING, schema_id, topic.channel_metadata())
         self._channel_ids[topic.topic] = channel_id
         self._sequences[channel_id] = 0
+        self.topics[channel_id] = topic
+        self.message_counts[channel_id] = 0
         return channel_id
 
     def write(self, channel_id: int, data: bytes, log_time_ns: int, publish_time_ns: int) -> None:
@@ -284,6 +304,10 @@ class RecordingWriter:
         self._mcap.add_message(channel_id, log_time=log_time_ns, data=data, publish_time=publish_time_ns,
                                sequence=self._sequences[channel_id])
         self.message_count += 1
+        self.message_counts[channel_id] += 1
+        span = self.log_time_span_ns
+        self.log_time_span_ns = (log_time_ns, log_time_ns) if span is None else \
+            (min(span[0], log_time_ns), max(span[1], log_time_ns))
         self._open_chunk_bytes += len(data)
         if self._open_chunk_bytes >= self._chunk_size_bytes:
             self.flush()
@@ -305,6 +329,155 @@ class RecordingWriter:
 
     def __exit__(self, *exc_info) -> None:
         self.close()
+
+    @property
+    def size_bytes(self) -> int:
+        """Bytes handed to the OS so far (the file's size after a flush)."""
+        return self._file.tell()
+
+    @property
+    def location(self) -> Path:
+        """What a user opens: the file (a bag folder for a ``BagWriter``)."""
+        return self.path
+
+
+# ---------------------------------------------------------------------------------------------
+# rosbag2 bag folders
+# ---------------------------------------------------------------------------------------------
+
+def is_bag_folder_name(path: Path) -> bool:
+    """Whether an output path names a bag folder (anything but a ``.mcap`` file name)."""
+    return Path(path).suffix != MCAP_SUFFIX
+
+
+def _qos_entries(offered_qos_profiles: str) -> list:
+    """rosbag2 v9 writes the offered QoS as a YAML list; the channel metadata holds it as text."""
+    try:
+        entries = yaml.safe_load(offered_qos_profiles) if offered_qos_profiles else []
+    except yaml.YAMLError:
+        return []
+    return entries if isinstance(entries, list) else []
+
+
+def bag_metadata(storage_file: str, topics: list[TopicInfo], message_counts: list[int],
+                 log_time_span_ns: tuple[int, int] | None) -> dict:
+    """The ``metadata.yaml`` content rosbag2 (Jazzy) writes for one MCAP file of these topics.
+
+    ``message_counts[i]`` belongs to ``topics[i]``; the start and duration are those of the log
+    (receipt) times, as rosbag2's are of its receive times; (0, 0) without messages.
+    """
+    first_ns, last_ns = log_time_span_ns or (0, 0)
+    total = sum(message_counts)
+    span = {"starting_time": {"nanoseconds_since_epoch": first_ns}, "duration": {"nanoseconds": last_ns - first_ns}}
+    return {"rosbag2_bagfile_information": {
+        "version": BAG_METADATA_VERSION,
+        "storage_identifier": BAG_STORAGE_ID,
+        "duration": span["duration"],
+        "starting_time": span["starting_time"],
+        "message_count": total,
+        "topics_with_message_count": [
+            {"topic_metadata": {"name": topic.topic, "type": topic.type_name,
+                                "serialization_format": MESSAGE_ENCODING,
+                                "offered_qos_profiles": _qos_entries(topic.offered_qos_profiles),
+                                "type_description_hash": topic.type_hash},
+             "message_count": count}
+            for topic, count in zip(topics, message_counts, strict=True)],
+        "compression_format": "",
+        "compression_mode": "",
+        "relative_file_paths": [storage_file],
+        "files": [{"path": storage_file, **span, "message_count": total}],
+        "custom_data": None,
+        "ros_distro": BAG_ROS_DISTRO,
+    }}
+
+
+def write_bag_metadata(folder: Path, metadata: dict) -> None:
+    """Write ``folder/metadata.yaml`` atomically (a reader or a SIGKILL never sees half a file)."""
+    path = Path(folder) / BAG_METADATA_FILE
+    partial_path = path.with_name(f".{BAG_METADATA_FILE}.partial")
+    partial_path.write_text(yaml.safe_dump(metadata, sort_keys=False))
+    os.replace(partial_path, path)
+
+
+def read_bag_metadata(folder: Path) -> dict:
+    """The ``rosbag2_bagfile_information`` of a bag folder; ``RecordingError`` if unusable."""
+    path = Path(folder) / BAG_METADATA_FILE
+    try:
+        document = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise RecordingError(f"{folder} is a folder without {BAG_METADATA_FILE}, so not a rosbag2 bag") from None
+    except (OSError, yaml.YAMLError) as error:
+        raise RecordingError(f"cannot read {path}: {error}") from None
+    info = document.get("rosbag2_bagfile_information") if isinstance(document, dict) else None
+    if not isinstance(info, dict) or not isinstance(info.get("relative_file_paths"), list):
+        raise RecordingError(f"{path} is not rosbag2 metadata (no rosbag2_bagfile_information with "
+                             "relative_file_paths)")
+    return info
+
+
+def recording_file(path: Path) -> Path:
+    """The MCAP file of a recording: ``path`` itself, or the storage file of a bag folder."""
+    path = Path(path)
+    if not path.is_dir():
+        return path
+    info = read_bag_metadata(path)
+    storage = info.get("storage_identifier")
+    if storage != BAG_STORAGE_ID:
+        raise RecordingError(f"{path} is a rosbag2 bag with storage {storage!r}; only {BAG_STORAGE_ID!r} is supported")
+    files = info["relative_file_paths"]
+    if len(files) != 1:
+        raise RecordingError(f"{path} is a bag of {len(files)} files; only single-file bags are supported")
+    return path / Path(files[0]).name
+
+
+class BagWriter(RecordingWriter):
+    """A ``RecordingWriter`` into a new rosbag2 bag folder: ``folder/<name>_0.mcap`` and
+    ``folder/metadata.yaml``, rewritten at every closed chunk and at close."""
+
+    def __init__(self, folder: Path, chunk_size_bytes: int = DEFAULT_CHUNK_SIZE_BYTES, library: str = LIBRARY):
+        self.folder = Path(folder)
+        try:
+            self.folder.mkdir()
+        except FileExistsError:
+            raise RecordingError(f"{self.folder} already exists; choose a new bag folder name") from None
+        except OSError as error:
+            raise RecordingError(f"cannot create {self.folder}: {error.strerror}") from None
+        try:
+            super().__init__(self.folder / f"{self.folder.name}_0{MCAP_SUFFIX}", chunk_size_bytes, library)
+            self._write_metadata()
+        except BaseException:
+            shutil.rmtree(self.folder, ignore_errors=True)
+            raise
+
+    @property
+    def location(self) -> Path:
+        return self.folder
+
+    def _write_metadata(self) -> None:
+        channels = sorted(self.topics)
+        write_bag_metadata(self.folder, bag_metadata(
+            self.path.name, [self.topics[c] for c in channels], [self.message_counts[c] for c in channels],
+            self.log_time_span_ns))
+
+    def add_topic(self, topic: TopicInfo) -> int:
+        channel_id = super().add_topic(topic)
+        self._write_metadata()
+        return channel_id
+
+    def flush(self) -> None:
+        super().flush()
+        self._write_metadata()
+
+    def close(self) -> None:
+        if not self._closed:
+            super().close()
+            self._write_metadata()
+
+
+def open_writer(path: Path, chunk_size_bytes: int = DEFAULT_CHUNK_SIZE_BYTES, library: str = LIBRARY) -> RecordingWriter:
+    """A bare MCAP file for a ``*.mcap`` path, a bag folder for any other."""
+    writer_type = BagWriter if is_bag_folder_name(path) else RecordingWriter
+    return writer_type(Path(path), chunk_size_bytes, library)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -346,14 +519,15 @@ class ReadReport:
 class RecordingReader:
     """Reads a recording in file order, record by record, as far as it can be read.
 
-    Opening checks that the file exists, is not empty, is MCAP and has the ``ros2`` profile
-    (``RecordingError`` otherwise). ``messages()`` then yields every message it can read and never
+    ``path`` is an MCAP file or a bag folder (read through its metadata.yaml). Opening checks that
+    the file exists, is not empty, is MCAP and has the ``ros2`` profile (``RecordingError`` otherwise). ``messages()`` then yields every message it can read and never
     raises on a damaged or truncated file: it stops at the first record it cannot frame, skips
     chunks whose content is damaged, and says what it found in ``report``.
     """
 
     def __init__(self, path: Path):
-        self.path = Path(path)
+        self.bag_folder = Path(path) if Path(path).is_dir() else None
+        self.path = recording_file(path)
         if not self.path.exists():
             raise RecordingError(f"{self.path} does not exist")
         if not self.path.is_file():
@@ -480,10 +654,11 @@ class RecordingReader:
 class Recording:
     """A whole recording in memory: its topics and its messages in file order."""
 
-    path: Path
+    path: Path                      # the MCAP file
     library: str
     topics: dict[str, TopicInfo]
     messages: list[RecordedMessage] = field(default_factory=list)
+    bag_folder: Path | None = None  # the bag folder holding it, if read as one
 
     def message_counts(self) -> dict[str, int]:
         counts = dict.fromkeys(self.topics, 0)
@@ -530,7 +705,7 @@ def load_recording(path: Path, topics: set[str] | None = None) -> Recording:
     messages = [message for message in reader.messages() if topics is None or message.topic in topics]
     if not reader.intact:
         raise RecordingError(f"{reader.describe_end()}; {RECOVER_HINT}")
-    return Recording(reader.path, reader.library, reader.topics(), messages)
+    return Recording(reader.path, reader.library, reader.topics(), messages, reader.bag_folder)
 
 
 @dataclass(frozen=True)
@@ -548,12 +723,14 @@ class RecoveryResult:
 def recover_recording(source: Path, destination: Path) -> RecoveryResult:
     """Rewrite every readable message of ``source`` into a new, complete recording ``destination``.
 
-    Reads chunk by chunk, skips damaged chunks, stops at a truncated or unparseable tail. The
-    destination must not exist; it is removed again if writing fails.
+    ``source`` is an MCAP file or a bag folder; ``destination`` a new bag folder, or a bare file
+    when it ends in ``.mcap`` (``open_writer``). Reads chunk by chunk, skips damaged chunks, stops
+    at a truncated or unparseable tail. The destination must not exist; it is removed again if
+    writing fails. A bag folder's metadata.yaml then describes exactly what was recovered.
     """
     reader = RecordingReader(source)
     channel_ids: dict[str, int] = {}
-    writer = RecordingWriter(destination, library=reader.library or LIBRARY)  # refuses an existing file
+    writer = open_writer(destination, library=reader.library or LIBRARY)  # refuses an existing path
     try:
         for message in reader.messages():
             channel_id = channel_ids.get(message.topic)
@@ -567,7 +744,10 @@ def recover_recording(source: Path, destination: Path) -> RecoveryResult:
         writer.close()
     except BaseException:
         writer.close()
-        Path(destination).unlink(missing_ok=True)
+        if isinstance(writer, BagWriter):
+            shutil.rmtree(writer.folder, ignore_errors=True)
+        else:
+            writer.path.unlink(missing_ok=True)
         raise
     report = reader.report
     lost_tail_bytes = 0 if report.end is ReadEnd.COMPLETE else reader.size_bytes - report.readable_bytes

@@ -1,9 +1,10 @@
-"""recorder_node: records the TAEM topics and /clock of a flight to an MCAP file (rosbag2 layout).
+"""recorder_node: records the TAEM topics and /clock of a flight to a rosbag2 bag folder (MCAP).
 
 Parameters (all read-only once the node runs):
 
-* ``output_path`` (string): the file to create; default ``flight_<UTC date>_<time>.mcap`` in the
-  working directory. An existing file is never overwritten.
+* ``output_path`` (string): the bag folder to create (``NAME/NAME_0.mcap`` and ``metadata.yaml``),
+  or a bare MCAP file if it ends in ``.mcap``; default ``flight_<UTC date>_<time>`` in the working
+  directory. An existing folder or file is never overwritten.
 * ``topics`` (string array): topics to record; default every ``/taem/*`` topic plus ``/clock``.
   The TAEM topics of ``taem_sim.ros.qos`` are subscribed at start-up (their types are known); others
   are found by graph discovery, repeated every ``discovery_period``, so late publishers are caught.
@@ -34,7 +35,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
 from taem_guidance.recording.mcap_io import (
-    DEFAULT_CHUNK_SIZE_BYTES, RecordingError, RecordingWriter, TopicInfo, full_message_definition, leading_stamp_ns,
+    DEFAULT_CHUNK_SIZE_BYTES, RecordingError, TopicInfo, full_message_definition, leading_stamp_ns, open_writer,
     starts_with_stamp,
 )
 from taem_guidance.ros.graph import TAEM_TOPICS, adapted_qos, message_class, offered_qos_yaml, with_depth
@@ -64,7 +65,8 @@ class RecorderNode(Node):
         # Log times are sim times: a recording of a simulated flight is timed by the simulator.
         super().__init__("recorder", parameter_overrides=[Parameter("use_sim_time", value=True)])
         read_only = partial(ParameterDescriptor, read_only=True)
-        self.declare_parameter("output_path", "", read_only(description="MCAP file to create"))
+        self.declare_parameter("output_path", "", read_only(
+            description="bag folder to create, or an MCAP file if it ends in .mcap"))
         # Typed without a default: unset means "discover" (its value is then None).
         requested = self.declare_parameter("topics", Parameter.Type.STRING_ARRAY, read_only(
             description="topics to record; default /taem/* and /clock by discovery")).value
@@ -74,7 +76,7 @@ class RecorderNode(Node):
         self.add_on_set_parameters_callback(self._refuse_changes)
 
         output_path = self.get_parameter("output_path").value or \
-            datetime.datetime.now(datetime.UTC).strftime("flight_%Y%m%d_%H%M%S.mcap")
+            datetime.datetime.now(datetime.UTC).strftime("flight_%Y%m%d_%H%M%S")
         discovery_period_s = self.get_parameter("discovery_period").value
         flush_period_s = self.get_parameter("flush_period").value
         chunk_size = self.get_parameter("chunk_size").value
@@ -92,8 +94,8 @@ class RecorderNode(Node):
         known = {topic: (type_name, profile) for topic, (type_name, profile) in TAEM_TOPICS.items()
                  if self._wanted(topic)}
         recorded = {topic: self._recorded_topic(type_name) for topic, (type_name, _) in known.items()}
-        self._writer = RecordingWriter(Path(output_path), chunk_size_bytes=chunk_size)
-        self.get_logger().info(f"recording to {self._writer.path}")
+        self._writer = open_writer(Path(output_path), chunk_size_bytes=chunk_size)
+        self.get_logger().info(f"recording to {self._writer.location}")
         for topic, (type_name, profile) in known.items():
             self._subscribe(topic, recorded[topic], with_depth(profile, RECORD_DEPTH))
 
@@ -104,7 +106,7 @@ class RecorderNode(Node):
 
     @property
     def output_path(self) -> Path:
-        return self._writer.path
+        return self._writer.location
 
     def _refuse_changes(self, parameters) -> SetParametersResult:
         return SetParametersResult(successful=False, reason="recorder parameters cannot change while recording")
@@ -165,7 +167,7 @@ class RecorderNode(Node):
             self._closed = True
             self._writer.close()
         channels = sum(recorded.channel is not None for recorded in self._topics.values())
-        return f"recorded {self._writer.message_count} messages on {channels} topics to {self._writer.path}"
+        return f"recorded {self._writer.message_count} messages on {channels} topics to {self._writer.location}"
 
 
 def main(args: list[str] | None = None) -> int:
