@@ -31,7 +31,7 @@ START_SUBSCRIBERS = 3
 DISCOVERY_SETTLE_S = 3.5
 BAG_FOLDER = "flight"  # the recording: <out>/flight/ (flight_0.mcap, metadata.yaml)
 RECORDED_TOPICS = [qos.CLOCK_TOPIC, qos.STATE_TOPIC, qos.COMMAND_TOPIC, qos.PLAN_TOPIC, qos.STATUS_TOPIC,
-                   qos.SUMMARY_TOPIC]
+                   qos.SUMMARY_TOPIC, qos.DIAGNOSTICS_TOPIC]
 
 
 def add_parser(subparsers) -> None:

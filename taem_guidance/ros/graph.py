@@ -14,8 +14,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from taem_guidance.recording.mcap_io import MessageType, RecordingError
 from taem_sim.ros.qos import (
-    CLOCK_QOS, CLOCK_TOPIC, COMMAND_QOS, COMMAND_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_QOS,
-    STATUS_TOPIC, SUMMARY_QOS, SUMMARY_TOPIC,
+    CLOCK_QOS, CLOCK_TOPIC, COMMAND_QOS, COMMAND_TOPIC, DIAGNOSTICS_QOS, DIAGNOSTICS_TOPIC, PLAN_QOS, PLAN_TOPIC,
+    STATE_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC, SUMMARY_QOS, SUMMARY_TOPIC,
 )
 
 # The TAEM topics: type and the profile their publishers use (taem_sim.ros.qos). Known in advance, so
@@ -27,6 +27,7 @@ TAEM_TOPICS: dict[str, tuple[str, QoSProfile]] = {
     PLAN_TOPIC: ("taem_msgs/msg/GuidancePlan", PLAN_QOS),
     STATUS_TOPIC: ("taem_msgs/msg/GuidanceStatus", STATUS_QOS),
     SUMMARY_TOPIC: ("taem_msgs/msg/FlightSummary", SUMMARY_QOS),
+    DIAGNOSTICS_TOPIC: ("diagnostic_msgs/msg/DiagnosticArray", DIAGNOSTICS_QOS),
 }
 
 

@@ -6,6 +6,7 @@ Publishes   /taem/alpha_command    AlphaCommand: at once for every state receive
                                    clock, so commands keep flowing when sim time stops
             /taem/plan             GuidancePlan, each accepted plan (latched)
             /taem/guidance_status  GuidanceStatus, every STATUS_PERIOD_S of wall time and on events
+            /diagnostics           DiagnosticArray (taem_guidance.diagnostics), 1 Hz and on change
 
 A thin translator: every decision (which states to trust, when to solve, which plan or fallback
 law commands) is made by ``taem_guidance.guidance.GuidanceCore``; this node converts messages and
@@ -21,8 +22,10 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from taem_msgs.msg import AlphaCommand, GuidancePlan, GuidanceStatus, VehicleState
 
+from taem_guidance.diagnostics import guidance_diagnosis
 from taem_guidance.guidance import PARAMETERS, GuidanceCore, GuidanceSettings, Update, VehicleSample
 from taem_sim.ros.conversions import alpha_command_message, plan_message, stamp_of, vehicle_state
+from taem_sim.ros.diagnostics import DiagnosticsPublisher
 from taem_sim.ros.parameters import change_validator, declare_parameters, parameter_values
 from taem_sim.ros.qos import (
     COMMAND_PUBLISHER_QOS, COMMAND_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_PUBLISHER_QOS,
@@ -55,6 +58,7 @@ class GuidanceNode(Node):
         self._control_timer = self.create_timer(1.0 / self._core.settings.control_rate_hz, self._on_control_timer,
                                                 clock=steady)
         self.create_timer(STATUS_PERIOD_S, self._publish_status, clock=steady)
+        self._diagnostics = DiagnosticsPublisher(self, self._core.status, guidance_diagnosis)
         self.get_logger().info(f"guidance started: {self._core.settings}")
         self._publish_status()
 
@@ -96,6 +100,7 @@ class GuidanceNode(Node):
                 logger.info(event.text)
         if update.events:
             self._publish_status()
+            self._diagnostics.update()
 
     def _publish_status(self) -> None:
         status = self._core.status()

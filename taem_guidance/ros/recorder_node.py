@@ -5,14 +5,16 @@ Parameters (all read-only once the node runs):
 * ``output_path`` (string): the bag folder to create (``NAME/NAME_0.mcap`` and ``metadata.yaml``),
   or a bare MCAP file if it ends in ``.mcap``; default ``flight_<UTC date>_<time>`` in the working
   directory. An existing folder or file is never overwritten.
-* ``topics`` (string array): topics to record; default every ``/taem/*`` topic plus ``/clock``.
+* ``topics`` (string array): topics to record; default every ``/taem/*`` topic, ``/clock`` and
+  ``/diagnostics``.
   The TAEM topics of ``taem_sim.ros.qos`` are subscribed at start-up (their types are known); others
   are found by graph discovery, repeated every ``discovery_period``, so late publishers are caught.
 * ``discovery_period`` (s, wall clock), ``flush_period`` (s, wall clock: the open chunk is closed
   and written through at least this often, which bounds what a SIGKILL loses), ``chunk_size``
   (bytes of messages after which a chunk is closed early).
 
-Subscriptions are raw: the CDR bytes are stored as received. Each topic's channel is written at
+Publishes /diagnostics (``taem_guidance.diagnostics.recorder_diagnosis``: messages written, file
+size) at 1 Hz. Subscriptions are raw: the CDR bytes are stored as received. Each topic's channel is written at
 its first message, when its publishers' QoS and type hash are known for the channel metadata. The
 node always runs on sim time (``use_sim_time`` true): log time = sim time of receipt, publish time
 = the message's header stamp (the clock value for /clock). SIGINT or SIGTERM closes the file with its summary and index.
@@ -34,13 +36,15 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
+from taem_guidance.diagnostics import RecorderHealth, recorder_diagnosis
 from taem_guidance.recording.mcap_io import (
     DEFAULT_CHUNK_SIZE_BYTES, RecordingError, TopicInfo, full_message_definition, leading_stamp_ns, open_writer,
     starts_with_stamp,
 )
 from taem_guidance.ros.graph import TAEM_TOPICS, adapted_qos, message_class, offered_qos_yaml, with_depth
+from taem_sim.ros.diagnostics import DiagnosticsPublisher
 from taem_sim.ros.runner import run
-from taem_sim.ros.qos import CLOCK_TOPIC
+from taem_sim.ros.qos import CLOCK_TOPIC, DIAGNOSTICS_TOPIC
 
 DISCOVERED_PREFIX = "/taem/"
 # A recorder must not lose samples when its callbacks lag a fast (lockstep) simulator: the reader
@@ -102,11 +106,16 @@ class RecorderNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(discovery_period_s, self._discover, clock=steady)
         self.create_timer(flush_period_s, self._writer.flush, clock=steady)
+        self._diagnostics = DiagnosticsPublisher(self, self._health, recorder_diagnosis)
         self._discover()
 
     @property
     def output_path(self) -> Path:
         return self._writer.location
+
+    def _health(self) -> RecorderHealth:
+        writer = self._writer
+        return RecorderHealth(str(writer.location), writer.message_count, len(writer.topics), writer.size_bytes)
 
     def _refuse_changes(self, parameters) -> SetParametersResult:
         return SetParametersResult(successful=False, reason="recorder parameters cannot change while recording")
@@ -114,7 +123,7 @@ class RecorderNode(Node):
     def _wanted(self, topic: str) -> bool:
         if self._requested is not None:
             return topic in self._requested
-        return topic == CLOCK_TOPIC or topic.startswith(DISCOVERED_PREFIX)
+        return topic in (CLOCK_TOPIC, DIAGNOSTICS_TOPIC) or topic.startswith(DISCOVERED_PREFIX)
 
     @staticmethod
     def _recorded_topic(type_name: str) -> _RecordedTopic:

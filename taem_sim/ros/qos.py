@@ -18,6 +18,9 @@ Why each profile looks the way it does:
 * SUMMARY_QOS: reliable + transient_local, depth 1. The flight summary is
   published once at the end; a subscriber that joins after the flight still
   receives it.
+* DIAGNOSTICS_QOS: reliable keep-last 10, what diagnostic aggregators and
+  rqt_robot_monitor subscribe with; every node publishes its own status at 1 Hz
+  and on change, so a late joiner waits at most a second.
 * CLOCK_QOS: reliable keep-last 10. rclpy's own /clock subscriber
   (use_sim_time) is best-effort depth 1, which is compatible with a reliable
   publisher; other reliable subscribers (recorders) get every tick.
@@ -38,6 +41,7 @@ COMMAND_TOPIC = '/taem/alpha_command'
 PLAN_TOPIC = '/taem/plan'
 STATUS_TOPIC = '/taem/guidance_status'
 SUMMARY_TOPIC = '/taem/flight_summary'
+DIAGNOSTICS_TOPIC = '/diagnostics'
 
 
 def _reliable(depth: int, *, latched: bool = False) -> QoSProfile:
@@ -57,6 +61,7 @@ PLAN_QOS = _reliable(1, latched=True)
 STATUS_QOS = _reliable(10)
 SUMMARY_QOS = _reliable(1, latched=True)
 CLOCK_QOS = _reliable(10)
+DIAGNOSTICS_QOS = _reliable(10)
 
 PUBLISHER_HISTORY_DEPTH = 1000  # ~100 s of states and commands at lockstep rates
 STATE_PUBLISHER_QOS = _reliable(PUBLISHER_HISTORY_DEPTH)
