@@ -15,6 +15,7 @@ from test_recording import encoder, topic_info
 
 STATE, COMMAND = "taem_msgs/msg/VehicleState", "taem_msgs/msg/AlphaCommand"
 PLAN, SUMMARY = "taem_msgs/msg/GuidancePlan", "taem_msgs/msg/FlightSummary"
+DIAGNOSTICS = "diagnostic_msgs/msg/DiagnosticArray"
 START_S = 50.0          # sim time at TAEM start: report times are relative to it
 FLIGHT_TIME_S = 199.0
 MAX_LD, OPTIMAL, CVQEG = 1, 0, 3
@@ -34,12 +35,25 @@ def law_at(t_s: float) -> int:
     return MAX_LD if t_s < 10 else OPTIMAL if t_s < 150 else CVQEG
 
 
+def guidance_level_at(t_s: float) -> int:
+    """The guidance's diagnostic level: WARN (1) from 100 to 130 s, ERROR (2) from 130 to 135 s."""
+    return 1 if 100 <= t_s < 130 else 2 if 130 <= t_s < 135 else 0
+
+
+def diagnostics(t_s: float) -> dict:
+    level = guidance_level_at(t_s)
+    message = ["flying plan 2", "flying the max-L/D fallback (plan 2 dropped)", "state stale"][level]
+    return {"header": header(t_s), "status": [
+        {"level": level, "name": "guidance_node: guidance", "message": message, "hardware_id": "taem",
+         "values": [{"key": "active plan", "value": "2"}]}]}
+
+
 def write_synthetic_flight(path, with_summary=True, with_states=True) -> None:
-    encode = {name: encoder(name) for name in (STATE, COMMAND, PLAN, SUMMARY)}
+    encode = {name: encoder(name) for name in (STATE, COMMAND, PLAN, SUMMARY, DIAGNOSTICS)}
     with RecordingWriter(path) as writer:
         channels = {name: writer.add_topic(topic_info(topic, name)) for topic, name in (
             ("/taem/state", STATE), ("/taem/alpha_command", COMMAND), ("/taem/plan", PLAN),
-            ("/taem/flight_summary", SUMMARY))}
+            ("/taem/flight_summary", SUMMARY), ("/diagnostics", DIAGNOSTICS))}
 
         def write(name: str, t_s: float, message: dict) -> None:
             ns = round((START_S + t_s) * 1e9)
@@ -54,6 +68,8 @@ def write_synthetic_flight(path, with_summary=True, with_states=True) -> None:
                                  "downrange": 150000.0 * fraction, "energy_height": 32000.0 - 27576.0 * fraction,
                                  "mach": 1.5 - 1.1 * fraction, "dynamic_pressure": 7000.0 - 900.0 * fraction,
                                  "alpha": 0.1 + 0.02 * np.sin(t / 20.0), "time_since_start": t})
+            if step % 2 == 0 or guidance_level_at(t) != guidance_level_at(t - 0.5):  # 1 Hz and on change
+                write(DIAGNOSTICS, t, diagnostics(t))
             if t < FLIGHT_TIME_S:
                 write(COMMAND, t, {"header": header(t), "alpha": 0.1, "source": law_at(t), "plan_id": 0,
                                    "state_stamp": stamp(t)})
@@ -79,7 +95,8 @@ def run_report(tmp_path, capsys, **flight) -> dict:
     assert taem(["report", str(path), "--out", str(out)]) == 0
     printed = capsys.readouterr().out.split()
     assert printed == [str(out / name) for name in ("energy_profiles.png", "time_histories.png",
-                                                    "guidance_timeline.png", "summary.json", "summary.md")]
+                                                    "guidance_timeline.png", "diagnostics.png", "summary.json",
+                                                    "summary.md")]
     return json.loads((out / "summary.json").read_text())
 
 
@@ -93,6 +110,9 @@ def test_figures_are_real_images_of_the_right_size(tmp_path, capsys):
             pixels = np.asarray(image.convert("L"), dtype=float)
         # Mostly white paper with drawn lines and text: not blank, not a solid fill.
         assert 0.5 < (pixels > 250).mean() < 0.99 and pixels.min() < 50
+    with Image.open(tmp_path / "report" / "diagnostics.png") as image:  # one row: OK, WARN, ERROR spans
+        colors = {tuple(c) for c in np.asarray(image.convert("RGB")).reshape(-1, 3)[::7]}
+    assert {(44, 160, 44), (255, 127, 14), (214, 39, 40)} <= colors  # tab:green, tab:orange, tab:red
 
 
 def test_summary_numbers_come_from_the_messages(tmp_path, capsys):
@@ -116,6 +136,14 @@ def test_summary_numbers_come_from_the_messages(tmp_path, capsys):
     assert (summary["steps"], summary["command_timeouts"]) == (3980, 3)
     markdown = (tmp_path / "report" / "summary.md").read_text()
     assert "Range: **492,126.0 ft** (150,000.0 m)" in markdown and "3 (2 replans)" in markdown
+    # Each diagnostic status holds until the next; the last until the flight ends.
+    assert summary["diagnostics"] == {"guidance_node: guidance": {
+        "worst": "ERROR",
+        "seconds_at_level": {"OK": pytest.approx(164.0), "WARN": pytest.approx(30.0), "ERROR": pytest.approx(5.0)},
+        "problems": [{"time_s": pytest.approx(100.0), "level": "WARN",
+                      "message": "flying the max-L/D fallback (plan 2 dropped)"},
+                     {"time_s": pytest.approx(130.0), "level": "ERROR", "message": "state stale"}]}}
+    assert "| guidance_node: guidance | ERROR | OK 164.0 s, WARN 30.0 s, ERROR 5.0 s | 100.0 s WARN" in markdown
 
 
 def test_without_a_flight_summary_the_last_state_ends_the_flight(tmp_path, capsys):

@@ -9,6 +9,8 @@ Input: decoded messages (any objects with the taem_msgs field names, e.g. from
 * ``time_histories.png``: the same against time since TAEM start;
 * ``guidance_timeline.png``: which law was flying (AlphaCommand.source) over time, plan arrivals
   marked (GuidancePlan, by status), and each plan's solve time;
+* ``diagnostics.png``: the level (OK / WARN / ERROR / STALE) of each node's /diagnostics status
+  over time, and in the summary the time at each level with the first time of each reason;
 * ``summary.json`` (ft and SI) and ``summary.md``.
 
 Plots are in ft, ft/s, deg, psf (the thesis's units); the messages are SI (REP 103).
@@ -23,22 +25,28 @@ import matplotlib
 
 matplotlib.use("Agg")  # files only, never a display
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
 import numpy as np  # noqa: E402
 
 from taem_guidance.recording.mcap_io import decoded_messages, load_recording, message_constants  # noqa: E402
 from taem_sim.aero import alpha_star_deg  # noqa: E402
 from taem_sim.constants import FT_TO_M, M_TO_FT, PSF_TO_PA, RAD_TO_DEG  # noqa: E402
+from taem_sim.diagnostics import Level  # noqa: E402
 
 STATE_TYPE = "taem_msgs/msg/VehicleState"
 COMMAND_TYPE = "taem_msgs/msg/AlphaCommand"
 PLAN_TYPE = "taem_msgs/msg/GuidancePlan"
 SUMMARY_TYPE = "taem_msgs/msg/FlightSummary"
-REPORT_TYPES = (STATE_TYPE, COMMAND_TYPE, PLAN_TYPE, SUMMARY_TYPE)
+DIAGNOSTICS_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
+REPORT_TYPES = (STATE_TYPE, COMMAND_TYPE, PLAN_TYPE, SUMMARY_TYPE, DIAGNOSTICS_TYPE)
 
 FIGURE_DPI = 100
 PROFILE_FIGSIZE_IN = (12.0, 14.0)
 TIMELINE_FIGSIZE_IN = (12.0, 7.0)
-FIGURE_NAMES = ("energy_profiles.png", "time_histories.png", "guidance_timeline.png")
+FIGURE_NAMES = ("energy_profiles.png", "time_histories.png", "guidance_timeline.png", "diagnostics.png")
+LEVEL_COLORS = {Level.OK: "tab:green", Level.WARN: "tab:orange", Level.ERROR: "tab:red", Level.STALE: "tab:gray"}
+# Distinct reasons listed per diagnostic status in the summary.
+MAX_REASONS = 20
 
 
 class ReportError(Exception):
@@ -114,6 +122,16 @@ class FlightEnd:
 
 
 @dataclass(frozen=True)
+class DiagnosticSample:
+    """One DiagnosticStatus of a /diagnostics message, at its header stamp (time since TAEM start)."""
+
+    time_s: float
+    name: str
+    level: Level
+    message: str
+
+
+@dataclass(frozen=True)
 class FlightData:
     """Everything a report needs, plus the names of the message constants (from the schemas)."""
 
@@ -123,6 +141,7 @@ class FlightData:
     end: FlightEnd | None
     source_names: dict[int, str]
     status_names: dict[int, str]
+    diagnostics: tuple[DiagnosticSample, ...] = ()
 
 
 def flight_data(messages: Iterable[tuple[str, object]], definitions: dict[str, str]) -> FlightData:
@@ -181,9 +200,19 @@ def flight_data(messages: Iterable[tuple[str, object]], definitions: dict[str, s
             target_velocity_fps=last.target_velocity * M_TO_FT, target_altitude_ft=last.target_altitude * M_TO_FT,
             target_energy_height_ft=last.target_energy_height * M_TO_FT, steps=last.steps,
             command_timeouts=last.command_timeouts)
+    diagnostics = sorted((DiagnosticSample(_stamp_s(array.header.stamp) - start_s, status.name,
+                                           Level(_level_value(status.level)), status.message)
+                          for array in by_type[DIAGNOSTICS_TYPE] for status in array.status),
+                         key=lambda sample: sample.time_s)
     return FlightData(state_history, command_history, plan_history, end,
                       source_names=_constant_names(definitions.get(COMMAND_TYPE, ""), "SOURCE_"),
-                      status_names=_constant_names(definitions.get(PLAN_TYPE, ""), "STATUS_"))
+                      status_names=_constant_names(definitions.get(PLAN_TYPE, ""), "STATUS_"),
+                      diagnostics=tuple(diagnostics))
+
+
+def _level_value(level) -> int:
+    """DiagnosticStatus.level is a ``byte``: an int or a one-byte bytes object, depending on the decoder."""
+    return level[0] if isinstance(level, (bytes, bytearray)) else int(level)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -208,6 +237,30 @@ def time_on_each_law_s(data: FlightData) -> dict[str, float]:
         name = data.source_names.get(int(source), str(source))
         totals[name] = totals.get(name, 0.0) + float(seconds)
     return totals
+
+
+def diagnostics_summary(data: FlightData) -> dict[str, dict]:
+    """Per diagnostic status name: its worst level, the seconds at each level (each status holds
+    until the next of the same name, the last until the flight ends) and the first time of each
+    distinct reason that was not OK."""
+    by_name: dict[str, list[DiagnosticSample]] = {}
+    for sample in data.diagnostics:
+        by_name.setdefault(sample.name, []).append(sample)
+    end_s = _end_time_s(data)
+    summary = {}
+    for name, samples in sorted(by_name.items()):
+        seconds = dict.fromkeys((level.name for level in Level), 0.0)
+        reasons: dict[str, dict] = {}
+        for sample, after in zip(samples, samples[1:] + [None]):
+            until = after.time_s if after else max(end_s, sample.time_s)
+            seconds[sample.level.name] += max(min(until, end_s) - max(sample.time_s, 0.0), 0.0)
+            if sample.level is not Level.OK and sample.message not in reasons and len(reasons) < MAX_REASONS:
+                reasons[sample.message] = {"time_s": sample.time_s, "level": sample.level.name,
+                                           "message": sample.message}
+        summary[name] = {"worst": max(sample.level for sample in samples).name,
+                         "seconds_at_level": {level: s for level, s in seconds.items() if s > 0.0},
+                         "problems": list(reasons.values())}
+    return summary
 
 
 def _length(feet: float) -> dict[str, float]:
@@ -269,6 +322,7 @@ def flight_summary(data: FlightData) -> dict:
         "commands": {"count": int(data.commands.source.size), "by_source": by_source},
         "steps": end.steps if end else None,
         "command_timeouts": end.command_timeouts if end else None,
+        "diagnostics": diagnostics_summary(data),
     }
 
 
@@ -295,6 +349,12 @@ def summary_markdown(summary: dict, title: str) -> str:
                   f"| {target['energy_height_ft']:.1f} | |",
                   f"| final - target | {miss['velocity_fps']:+.1f} | {miss['altitude_ft']:+.1f} "
                   f"| {miss['energy_height_ft']:+.1f} | |"]
+    if summary["diagnostics"]:
+        lines += ["", "| /diagnostics status | worst | time at each level | first problems |", "|---|---|---|---|"]
+        for name, entry in summary["diagnostics"].items():
+            levels = ", ".join(f"{level} {s:.1f} s" for level, s in entry["seconds_at_level"].items())
+            problems = "; ".join(f"{p['time_s']:.1f} s {p['level']}: {p['message']}" for p in entry["problems"][:3])
+            lines.append(f"| {name} | {entry['worst']} | {levels} | {problems or '-'} |")
     return "\n".join(lines) + "\n"
 
 
@@ -382,6 +442,32 @@ def _timeline_figure(data: FlightData, title: str, path: Path) -> None:
     plt.close(figure)
 
 
+def _diagnostics_figure(data: FlightData, title: str, path: Path) -> None:
+    """One row per diagnostic status: its level as coloured spans over time."""
+    names = sorted({sample.name for sample in data.diagnostics})
+    figure, axis = plt.subplots(figsize=(12.0, 1.0 + 0.6 * max(len(names), 1)), layout="constrained")
+    end_s = _end_time_s(data)
+    for row, name in enumerate(names):
+        samples = [sample for sample in data.diagnostics if sample.name == name]
+        for sample, after in zip(samples, samples[1:] + [None]):
+            until = after.time_s if after else max(end_s, sample.time_s)
+            axis.broken_barh([(sample.time_s, max(until - sample.time_s, 0.0))], (row - 0.35, 0.7),
+                             color=LEVEL_COLORS[sample.level])
+    if names:
+        axis.set_yticks(range(len(names)), names)
+        axis.set_ylim(-0.6, len(names) - 0.4)
+    else:
+        axis.text(0.5, 0.5, "no /diagnostics recorded", transform=axis.transAxes, ha="center", va="center")
+        axis.set_yticks([])
+    handles = [Patch(color=color, label=level.name) for level, color in LEVEL_COLORS.items()]
+    axis.legend(handles=handles, loc="upper right", ncols=len(handles), fontsize=9)
+    axis.set_xlabel("Time since TAEM start, t (s)")
+    axis.grid(True, axis="x", alpha=0.3)
+    figure.suptitle(title)
+    figure.savefig(path, dpi=FIGURE_DPI)
+    plt.close(figure)
+
+
 def report_from_recording(recording_path: Path, out_dir: Path, title: str) -> tuple[list[Path], dict]:
     """Read a flight recording and write its report into ``out_dir``; returns the written paths and
     the summary. Raises RecordingError or ReportError on a file that cannot be reported."""
@@ -400,6 +486,7 @@ def write_report(data: FlightData, out_dir: Path, title: str) -> list[Path]:
                     f"{title}: profiles against energy height", paths[0])
     _history_figure(data, data.states.time_s, "Time since TAEM start, t (s)", f"{title}: time histories", paths[1])
     _timeline_figure(data, f"{title}: guidance timeline", paths[2])
+    _diagnostics_figure(data, f"{title}: /diagnostics levels", paths[3])
     summary = flight_summary(data)
     summary_path, markdown_path = out_dir / "summary.json", out_dir / "summary.md"
     summary_path.write_text(json.dumps(summary, indent=2) + "\n")
