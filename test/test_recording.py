@@ -398,6 +398,7 @@ def test_bag_folder_metadata_is_what_rosbag2_writes_for_the_same_content(tmp_pat
     bag = tmp_path / "flight"
     write_flight(bag, states=30)
     assert sorted(p.name for p in bag.iterdir()) == ["flight_0.mcap", "metadata.yaml"]
+    assert "&id" not in (bag / "metadata.yaml").read_text()  # plain YAML, no anchors
     ours = bag_information(bag)
     theirs = bag_information(rosbags_bag_like(tmp_path / "by_rosbags", bag))
     assert ours["ros_distro"] == "jazzy" and theirs["ros_distro"] == "rosbags"

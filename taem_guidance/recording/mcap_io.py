@@ -368,12 +368,15 @@ def bag_metadata(storage_file: str, topics: list[TopicInfo], message_counts: lis
     """
     first_ns, last_ns = log_time_span_ns or (0, 0)
     total = sum(message_counts)
-    span = {"starting_time": {"nanoseconds_since_epoch": first_ns}, "duration": {"nanoseconds": last_ns - first_ns}}
+
+    def span() -> dict:  # a new dict each time: shared ones would become YAML anchors
+        return {"starting_time": {"nanoseconds_since_epoch": first_ns}, "duration": {"nanoseconds": last_ns - first_ns}}
+
     return {"rosbag2_bagfile_information": {
         "version": BAG_METADATA_VERSION,
         "storage_identifier": BAG_STORAGE_ID,
-        "duration": span["duration"],
-        "starting_time": span["starting_time"],
+        "duration": span()["duration"],
+        "starting_time": span()["starting_time"],
         "message_count": total,
         "topics_with_message_count": [
             {"topic_metadata": {"name": topic.topic, "type": topic.type_name,
@@ -385,7 +388,7 @@ def bag_metadata(storage_file: str, topics: list[TopicInfo], message_counts: lis
         "compression_format": "",
         "compression_mode": "",
         "relative_file_paths": [storage_file],
-        "files": [{"path": storage_file, **span, "message_count": total}],
+        "files": [{"path": storage_file, **span(), "message_count": total}],
         "custom_data": None,
         "ros_distro": BAG_ROS_DISTRO,
     }}
