@@ -1,4 +1,4 @@
-"""Diagnoses of the guidance and of the recorder from their status (``taem_sim.diagnostics``), no ROS.
+"""The guidance's diagnosis from its core's status (``taem_sim.diagnostics``), no ROS.
 
 Guidance levels:
 
@@ -9,7 +9,7 @@ Guidance levels:
 * OK: flying the optimal plan, or the fallback law while the first plan is on its way.
 """
 
-from dataclasses import dataclass, fields
+from dataclasses import fields
 
 from taem_guidance.guidance import CommandSource, StatusSnapshot
 from taem_sim.diagnostics import Diagnosis, Level, diagnose, increase
@@ -48,23 +48,3 @@ def guidance_diagnosis(now: StatusSnapshot, before: StatusSnapshot | None,
     values.update({field.name.replace("_", " "): getattr(counters, field.name) for field in fields(counters)})
     values["last event"] = now.last_event
     return diagnose(name, ok, problems, values)
-
-
-@dataclass(frozen=True)
-class RecorderHealth:
-    """What the recorder knows about its recording."""
-
-    location: str               # the bag folder or file
-    messages_written: int
-    topics: int
-    size_bytes: int             # handed to the operating system so far
-
-
-def recorder_diagnosis(now: RecorderHealth, before: RecorderHealth | None,
-                       name: str = "recorder_node: recorder") -> Diagnosis:
-    """Always OK while the node runs (a failed write ends the node): what was written, and how fast."""
-    written = increase(now.messages_written, before and before.messages_written)
-    return diagnose(name, f"recording {now.topics} topics to {now.location}", [], {
-        "recording": now.location, "messages written": now.messages_written,
-        "messages since last diagnosis": written, "topics": now.topics, "file size [bytes]": now.size_bytes,
-    })

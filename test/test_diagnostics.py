@@ -7,7 +7,8 @@ import pytest
 
 from conftest import spin_until
 from guidance_probe import start_guidance, start_node
-from taem_guidance.diagnostics import RecorderHealth, guidance_diagnosis, recorder_diagnosis
+from taem_guidance.diagnostics import guidance_diagnosis
+from taem_guidance.recording.diagnostics import RecorderHealth, recorder_diagnosis
 from taem_guidance.guidance import CommandSource, GuidanceCounters, StatusSnapshot
 from taem_sim.diagnostics import Level, SimHealth, SimPhase, diagnose, sim_diagnosis
 

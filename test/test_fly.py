@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+from rosbags.rosbag2 import Reader as Rosbag2Reader
 
 from taem_msgs.msg import FlightSummary
 
@@ -57,8 +58,12 @@ def test_fly_json_summary_matches_the_recording(ros_env, tmp_path):
                             env=ros_env, capture_output=True, text=True, timeout=FLY_TIMEOUT_S)
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
-    assert Path(summary["mcap"]) == out / "flight.mcap"
-    recorded = decoded_by_topic(out / "flight.mcap")
+    # A rosbag2 bag folder: rosbags' rosbag2 reader opens it through its metadata.yaml.
+    bag = out / "flight"
+    assert (Path(summary["bag"]), Path(summary["mcap"])) == (bag, bag / "flight_0.mcap")
+    recorded = decoded_by_topic(bag / "flight_0.mcap")
+    with Rosbag2Reader(bag) as reader:
+        assert {c.topic: c.msgcount for c in reader.connections} == {t: len(m) for t, m in recorded.items()}
 
     end = recorded["/taem/flight_summary"][-1]
     assert end.end_reason == FlightSummary.END_INTERFACE_ENERGY
@@ -74,7 +79,9 @@ def test_fly_json_summary_matches_the_recording(ros_env, tmp_path):
     assert sum(summary["time_on_law_s"].values()) == pytest.approx(summary["time_s"], abs=2.0)
     for figure in summary["figures"]:
         assert Path(figure).stat().st_size > 10_000
-    assert {"/clock", "/taem/alpha_command", "/taem/guidance_status"} <= recorded.keys()
+    assert {"/clock", "/taem/alpha_command", "/taem/guidance_status", "/diagnostics"} <= recorded.keys()
+    names = {status.name for array in recorded["/diagnostics"] for status in array.status}
+    assert {"guidance_node: guidance", "recorder_node: recorder"} <= names
     assert processes_in_domain(ros_env.domain_id) == []
 
 
@@ -109,5 +116,5 @@ def test_ctrl_c_stops_every_node_and_keeps_a_readable_recording(ros_env, rclpy_c
     assert fly.returncode == 130, stderr
     assert "interrupted" in stderr
     assert processes_in_domain(ros_env.domain_id) == []
-    recorded = decoded_by_topic(out / "flight.mcap")
+    recorded = decoded_by_topic(out / "flight" / "flight_0.mcap")
     assert len(recorded["/taem/state"]) > 10

@@ -30,6 +30,7 @@ pytestmark = pytest.mark.ros
 
 STATE_TOPIC, COMMAND_TOPIC, PLAN_TOPIC = "/taem/state", "/taem/alpha_command", "/taem/plan"
 STATUS_TOPIC, SUMMARY_TOPIC, CLOCK_TOPIC = "/taem/guidance_status", "/taem/flight_summary", "/clock"
+DIAGNOSTICS_TOPIC = "/diagnostics"   # recorded by default: the recorder's own status among them
 EXTRA_TOPIC = "/taem/extra"   # not a TAEM topic: found by discovery
 STEPS = 20
 START_NS = 10_000_000_000
@@ -44,9 +45,10 @@ def start_recorder(ros_env, path: Path, *parameters: str) -> subprocess.Popen:
 
 
 def messages_so_far(path: Path) -> list:
-    """Messages readable so far from a file being written (none before its first chunk)."""
+    """Messages readable so far from a recording being written (none before its first chunk),
+    without /diagnostics (the recorder publishes its own once a second)."""
     try:
-        return list(RecordingReader(path).messages())
+        return [m for m in RecordingReader(path).messages() if m.topic != DIAGNOSTICS_TOPIC]
     except RecordingError:
         return []
 
@@ -157,7 +159,6 @@ def test_recorded_file_holds_what_was_published_for_both_readers(ros_env, publis
 
     returncode, out, err = stop(recorder)
     assert returncode == 0, err
-    assert f"recorded {total} messages on 6 topics to {path}" in out
 
     # Reader 1: mcap + mcap_ros2.
     with open(path, "rb") as stream:
@@ -165,10 +166,13 @@ def test_recorded_file_holds_what_was_published_for_both_readers(ros_env, publis
         assert reader.get_header().profile == "ros2"
         summary = reader.get_summary()
         decoded = list(reader.iter_decoded_messages(log_time_order=False))
-    assert len(decoded) == total
     by_topic: dict[str, list] = {}
     for item in decoded:
         by_topic.setdefault(item.channel.topic, []).append(item)
+    own_diagnostics = [d.decoded_message.status[0] for d in by_topic.pop(DIAGNOSTICS_TOPIC)]
+    assert own_diagnostics and {s.name for s in own_diagnostics} == {"recorder_node: recorder"}
+    assert f"recorded {total + len(own_diagnostics)} messages on 7 topics to {path}" in out
+    assert sum(map(len, by_topic.values())) == total
     assert [d.decoded_message.velocity for d in by_topic[STATE_TOPIC]] == [450.0 - i for i in range(STEPS)]
     assert [d.message.publish_time for d in by_topic[STATE_TOPIC]] == clock_ns
     assert [d.message.publish_time for d in by_topic[COMMAND_TOPIC]] == [ns + 1000 for ns in clock_ns]
@@ -193,10 +197,12 @@ def test_recorded_file_holds_what_was_published_for_both_readers(ros_env, publis
         assert {topic: info.msgtype for topic, info in bag.topics.items()} == {
             CLOCK_TOPIC: "rosgraph_msgs/msg/Clock", STATE_TOPIC: "taem_msgs/msg/VehicleState",
             COMMAND_TOPIC: "taem_msgs/msg/AlphaCommand", PLAN_TOPIC: "taem_msgs/msg/GuidancePlan",
-            STATUS_TOPIC: "taem_msgs/msg/GuidanceStatus", EXTRA_TOPIC: "std_msgs/msg/String"}
+            STATUS_TOPIC: "taem_msgs/msg/GuidanceStatus", EXTRA_TOPIC: "std_msgs/msg/String",
+            DIAGNOSTICS_TOPIC: "diagnostic_msgs/msg/DiagnosticArray"}
         for topic, channel in channels.items():
             assert channel.metadata["topic_type_hash"] == bag.typestore.hash_rihs01(bag.topics[topic].msgtype)
-        messages = [(c.topic, bag.deserialize(raw, c.msgtype)) for c, _, raw in bag.messages()]
+        messages = [(c.topic, bag.deserialize(raw, c.msgtype)) for c, _, raw in bag.messages()
+                    if c.topic != DIAGNOSTICS_TOPIC]
     assert len(messages) == total
     assert [m.alpha for t, m in messages if t == COMMAND_TOPIC] == [0.1 + 0.001 * i for i in range(STEPS)]
     assert [m.last_event for t, m in messages if t == STATUS_TOPIC] == [f"step {i}" for i in range(0, STEPS, 5)]
@@ -215,7 +221,7 @@ def test_sigkilled_recorder_leaves_a_bag_readable_to_its_last_chunk(ros_env, pub
     node, executor = publisher_node
     publisher = node.create_publisher(VehicleState, STATE_TOPIC, qos.STATE_PUBLISHER_QOS)
     bag = tmp_path / "killed"
-    recorder = start_recorder(ros_env, bag, "flush_period:=0.2")
+    recorder = start_recorder(ros_env, bag, "flush_period:=0.2", f"topics:=['{STATE_TOPIC}']")
     assert spin_until(executor, lambda: publisher.get_subscription_count(), timeout=15)
     assert bag_message_count(bag) == 0  # metadata.yaml from the start
     for i in range(30):
@@ -247,7 +253,8 @@ def test_sigkilled_recorder_leaves_a_bag_readable_to_its_last_chunk(ros_env, pub
     with Rosbag2Reader(recovered) as reader:  # through metadata.yaml
         assert reader.message_count == 30
         assert {c.topic: c.msgcount for c in reader.connections} == {STATE_TOPIC: 30}
-        assert reader.connections[0].ext.offered_qos_profiles[0].depth == qos.STATE_PUBLISHER_QOS.depth
+        offered = reader.connections[0].ext.offered_qos_profiles[0]  # the graph tells policies, not depths
+        assert (offered.reliability.name, offered.durability.name) == ("RELIABLE", "VOLATILE")
 
 
 def test_bad_parameters_exit_2_with_one_line(ros_env, tmp_path):
@@ -290,7 +297,8 @@ def test_a_simulated_flight_is_recorded_whole(ros_env, tmp_path, capsys):
 
     recording = load_recording(path)
     counts = recording.message_counts()
-    assert set(counts) == {CLOCK_TOPIC, STATE_TOPIC, SUMMARY_TOPIC} and counts[SUMMARY_TOPIC] == 1, (out, sim_out)
+    assert set(counts) == {CLOCK_TOPIC, STATE_TOPIC, SUMMARY_TOPIC, DIAGNOSTICS_TOPIC} and counts[SUMMARY_TOPIC] == 1, \
+        (out, sim_out)
     with open(path / "flight_0.mcap", "rb") as stream:
         decoded = list(make_reader(stream, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
     summary = next(d.decoded_message for d in decoded if d.channel.topic == SUMMARY_TOPIC)

@@ -6,6 +6,7 @@ encoder.
 """
 
 import json
+import shutil
 from pathlib import Path
 
 import pytest
@@ -239,18 +240,22 @@ def test_writer_never_overwrites(tmp_path):
 # Killed recorder, truncation, damage, recovery
 # ---------------------------------------------------------------------------------------------
 
-def killed_recording(tmp_path: Path, flushed: int, unflushed: int) -> Path:
-    """What a SIGKILL leaves: the bytes the writer had handed to the OS, no summary, no footer."""
+def killed_recording(tmp_path: Path, flushed: int, unflushed: int, bag: bool = False) -> Path:
+    """What a SIGKILL leaves: the bytes the writer had handed to the OS, no summary, no footer (and
+    of a bag folder also its metadata.yaml as of the last closed chunk)."""
     encode_state = encoder(STATE)
-    path = tmp_path / "live.mcap"
-    writer = RecordingWriter(path)
+    writer = open_writer(tmp_path / ("live" if bag else "live.mcap"))
     channel = writer.add_topic(topic_info("/taem/state", STATE))
     for i in range(flushed + unflushed):
         writer.write(channel, encode_state(state(i)), i, i)
         if i % 10 == 9 and i < flushed:
             writer.flush()
-    killed = tmp_path / "killed.mcap"
-    killed.write_bytes(path.read_bytes())
+    if bag:
+        killed = tmp_path / "killed"
+        shutil.copytree(writer.location, killed)
+    else:
+        killed = tmp_path / "killed.mcap"
+        killed.write_bytes(writer.path.read_bytes())
     writer.close()
     return killed
 
@@ -463,26 +468,8 @@ def test_bag_folder_is_never_overwritten_and_a_bad_one_is_one_line(tmp_path, cap
     assert "is not rosbag2 metadata" in capsys.readouterr().err
 
 
-def killed_bag(tmp_path: Path, flushed: int, unflushed: int) -> Path:
-    """What a SIGKILL leaves of a bag folder: its metadata.yaml of the last closed chunk and the
-    bytes handed to the OS."""
-    encode_state = encoder(STATE)
-    writer = BagWriter(tmp_path / "live")
-    channel = writer.add_topic(topic_info("/taem/state", STATE))
-    for i in range(flushed + unflushed):
-        writer.write(channel, encode_state(state(i)), i, i)
-        if i % 10 == 9 and i < flushed:
-            writer.flush()
-    killed = tmp_path / "killed"
-    killed.mkdir()
-    (killed / "metadata.yaml").write_bytes((writer.folder / "metadata.yaml").read_bytes())
-    (killed / "live_0.mcap").write_bytes(writer.path.read_bytes())
-    writer.close()
-    return killed
-
-
 def test_killed_bag_metadata_counts_its_readable_part_and_recovers_to_a_consistent_bag(tmp_path, capsys):
-    killed = killed_bag(tmp_path, flushed=30, unflushed=7)
+    killed = killed_recording(tmp_path, flushed=30, unflushed=7, bag=True)
     information = bag_information(killed)
     assert information["message_count"] == 30  # what the closed chunks hold
     assert information["topics_with_message_count"][0]["message_count"] == 30
@@ -494,6 +481,7 @@ def test_killed_bag_metadata_counts_its_readable_part_and_recovers_to_a_consiste
     assert taem(["mcap", "recover", str(killed), str(recovered)]) == 0
     assert capsys.readouterr().out.startswith(f"recovered 30 messages on 1 topics into {recovered}")
     assert sorted(p.name for p in recovered.iterdir()) == ["metadata.yaml", "recovered_0.mcap"]
+    assert sorted(p.name for p in killed.iterdir()) == ["live_0.mcap", "metadata.yaml"]
     with Rosbag2Reader(recovered) as reader:
         assert reader.message_count == 30
         assert [c.msgcount for c in reader.connections] == [30]

@@ -36,7 +36,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
-from taem_guidance.diagnostics import RecorderHealth, recorder_diagnosis
+from taem_guidance.recording.diagnostics import RecorderHealth, recorder_diagnosis
 from taem_guidance.recording.mcap_io import (
     DEFAULT_CHUNK_SIZE_BYTES, RecordingError, TopicInfo, full_message_definition, leading_stamp_ns, open_writer,
     starts_with_stamp,
