@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 
 from taem_sim.case import FlightCase
+from taem_sim.diagnostics import SimHealth, SimPhase
 from taem_sim.sim_settings import SimSettings
 from taem_sim.stamps import stamp_ns
 from taem_sim.truth import EndReason, TruthState, TruthVehicle, max_ld_law
@@ -182,6 +183,20 @@ class SimCore:
                 f"e_f={case.final_energy_ft:.0f} ft, step {settings.step_s:g} s, "
                 + ("lockstep" if settings.lockstep else f"real time x{settings.real_time_factor:g}")
                 + (", paused" if settings.paused else ""))
+
+    def health(self, now_wall_s: float) -> SimHealth:
+        """What ``taem_sim.diagnostics.sim_diagnosis`` judges: phase, pacing, backup, counters."""
+        settings, counters = self._settings, self._counters
+        if self._flight_end is not None:
+            phase = SimPhase.FINISHED
+        elif settings.paused:
+            phase = SimPhase.PAUSED
+        else:
+            phase = SimPhase.FLYING if self._pacing.started else SimPhase.WAITING
+        return SimHealth(now_wall_s, self.vehicle.state.time_s, phase, settings.lockstep, settings.real_time_factor,
+                         settings.start_subscribers, settings.command_timeout_s, self._command.on_backup,
+                         self.vehicle.steps, counters.command_timeouts, counters.lockstep_timeouts,
+                         counters.invalid_commands, self._flight_end.reason.name if self._flight_end else "")
 
     def may_step(self) -> bool:
         """True when the next step is due: started, not idle, and in lockstep no answer awaited,

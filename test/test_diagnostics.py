@@ -135,3 +135,28 @@ def test_guidance_and_recorder_publish_diagnostics(ros_env, probe, tmp_path):
                                                   for s in by("guidance_node: guidance")), timeout=15)
     stale = next(s for s in by("guidance_node: guidance") if s.level == DiagnosticStatus.ERROR)
     assert stale.message.startswith("state stale")
+
+
+def test_sim_core_health_feeds_the_diagnosis_through_a_flight_without_commands():
+    """SimCore.health: waiting, then flying on time, then on its backup law (no commands), then ended."""
+    from taem_sim.sim_core import SimCore
+    from taem_sim.sim_settings import PARAMETER_DEFAULTS, settings_from
+
+    core = SimCore(settings_from({**PARAMETER_DEFAULTS, "start_subscribers": 1, "real_time_factor": 100.0,
+                                  "interface_velocity_mps": 396.0, "interface_altitude_m": 20117.0}))
+    waiting = core.health(0.0)
+    assert sim_diagnosis(waiting, None).message == "waiting for 1 /taem/state subscribers"
+    core.start(0.0)
+    before = core.health(0.0)
+    for _ in range(40):  # 2 s of sim time in 0.02 s of wall time: x100
+        core.step(0.0)
+    flying = replace(core.health(0.02), wall_time_s=0.02)
+    diagnosis = sim_diagnosis(flying, before)
+    assert (diagnosis.level, diagnosis.message) == (
+        Level.WARN, "flying the max-L/D backup: no valid command for 1 s")
+    assert dict(diagnosis.values)["achieved real-time factor"] == "100"
+    while core.flight_end is None:
+        core.step(1.0)
+    ended = sim_diagnosis(core.health(1.0), flying)
+    assert ended.message.startswith("flying the max-L/D backup")  # still on it at the end
+    assert dict(ended.values)["phase"] == "finished" and int(dict(ended.values)["command timeouts (steps)"]) > 0

@@ -81,7 +81,7 @@ def test_fly_json_summary_matches_the_recording(ros_env, tmp_path):
         assert Path(figure).stat().st_size > 10_000
     assert {"/clock", "/taem/alpha_command", "/taem/guidance_status", "/diagnostics"} <= recorded.keys()
     names = {status.name for array in recorded["/diagnostics"] for status in array.status}
-    assert {"guidance_node: guidance", "recorder_node: recorder"} <= names
+    assert names == {"sim_node: simulator", "guidance_node: guidance", "recorder_node: recorder"}
     assert processes_in_domain(ros_env.domain_id) == []
 
 

@@ -10,6 +10,7 @@ an inactive managed node still says how it is.
 from collections.abc import Callable
 from typing import Generic, TypeVar
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -29,11 +30,13 @@ def status_message(diagnosis: Diagnosis) -> DiagnosticStatus:
 
 
 class DiagnosticsPublisher(Generic[Snapshot]):
-    """``diagnose(snapshot(), previous published snapshot)`` on /diagnostics at 1 Hz and on change."""
+    """``diagnose(snapshot(), previous published snapshot)`` on /diagnostics at 1 Hz and on change,
+    stamped ``stamp()`` (default: the node's clock; the simulator, which makes sim time, passes its own)."""
 
     def __init__(self, node: Node, snapshot: Callable[[], Snapshot],
-                 diagnose: Callable[[Snapshot, Snapshot | None], Diagnosis]) -> None:
-        self._node = node
+                 diagnose: Callable[[Snapshot, Snapshot | None], Diagnosis],
+                 stamp: Callable[[], Time] | None = None) -> None:
+        self._stamp = stamp or (lambda: node.get_clock().now().to_msg())
         self._snapshot = snapshot
         self._diagnose = diagnose
         self._previous: Snapshot | None = None
@@ -47,7 +50,7 @@ class DiagnosticsPublisher(Generic[Snapshot]):
         diagnosis = self._diagnose(snapshot, self._previous)
         self._previous, self._signature = snapshot, diagnosis.signature
         message = DiagnosticArray(status=[status_message(diagnosis)])
-        message.header.stamp = self._node.get_clock().now().to_msg()
+        message.header.stamp = self._stamp()
         self._publisher.publish(message)
         return diagnosis
 

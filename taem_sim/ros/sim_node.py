@@ -2,7 +2,8 @@
 
 Publishes /clock every integration step, /taem/state (VehicleState, SI, stamped with sim time)
 at ``state_rate_hz`` of sim time and, once, /taem/flight_summary (latched) at the end;
-subscribes /taem/alpha_command.
+subscribes /taem/alpha_command; /diagnostics (``taem_sim.diagnostics.sim_diagnosis``: pacing,
+lockstep waits, command timeouts, backup law) at 1 Hz of wall time and on change, stamped in sim time.
 
 A thin translator: every decision (pacing in real time or lockstep, when the flight starts, which
 command is held, the max-L/D backup after ``command_timeout_s``, which states are published, the
@@ -25,9 +26,11 @@ from rosgraph_msgs.msg import Clock as ClockMessage
 from taem_msgs.msg import AlphaCommand, FlightSummary, VehicleState
 
 from taem_sim.ros import qos
+from taem_sim.diagnostics import sim_diagnosis
 from taem_sim.ros.conversions import (
-    clock_message, command_alpha_deg, flight_summary_message, stamp_of, vehicle_state_message,
+    clock_message, command_alpha_deg, flight_summary_message, sim_time_message, stamp_of, vehicle_state_message,
 )
+from taem_sim.ros.diagnostics import DiagnosticsPublisher
 from taem_sim.ros.parameters import change_validator, declare_parameters, parameter_values
 from taem_sim.ros.runner import run
 from taem_sim.sim_core import CommandOutcome, Event, EventKind, SimCore, StepResult
@@ -59,6 +62,8 @@ class SimNode(Node):
         # Pacing is by the wall clock, whatever use_sim_time says: this node makes sim time.
         self._timer = self.create_timer(TICK_PERIOD_S, self._on_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._last_tick_s = time.monotonic()
+        self._diagnostics = DiagnosticsPublisher(self, lambda: self._core.health(time.monotonic()), sim_diagnosis,
+                                                 stamp=lambda: sim_time_message(self._core.state.time_s))
         self.get_logger().info(self._core.describe())
 
     @property
@@ -90,6 +95,7 @@ class SimNode(Node):
             if not core.ready_to_start(self._state_publisher.get_subscription_count(), elapsed_s):
                 return
             self._publish(core.start(now))
+            self._diagnostics.update()
         self._log(core.tick(now, elapsed_s))
         self._run(now + TICK_WORK_LIMIT_S)
 
@@ -110,6 +116,8 @@ class SimNode(Node):
         self._log(result.events)
 
     def _log(self, events: tuple[Event, ...]) -> None:
+        if events:
+            self._diagnostics.update()
         logger = self.get_logger()
         for event in events:
             # One call site per throttled kind: rclpy throttles by call site.
