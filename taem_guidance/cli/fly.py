@@ -1,8 +1,10 @@
 """``taem fly``: fly a whole closed-loop TAEM glide with the real nodes, record it, report it.
 
 Starts ``recorder_node``, ``guidance_node`` and ``sim_node`` as separate processes (what a launch
-file would do), starts the flight once they have all matched each other, shows progress, and at
-the interface stops everything cleanly and writes the report of the recording. Ctrl-C stops all
+file would do), as managed nodes that wait unconfigured: it configures all three (parameters
+checked, numerical code warmed), then activates the recorder, the guidance and, once they have
+matched, the simulator, showing each transition; shows progress, and at the interface stops
+everything cleanly and writes the report of the recording. Ctrl-C stops all
 nodes the same way and keeps a readable recording.
 """
 
@@ -29,6 +31,8 @@ START_SUBSCRIBERS = 3
 # Two processes can take one participant-announcement period (3 s in Fast DDS) to match after
 # both show in the graph: recorder and guidance get this long before the flight can start.
 DISCOVERY_SETTLE_S = 3.5
+# The node names of the executables (their lifecycle services are /<name>/...).
+NODE_NAMES = {"recorder_node": "recorder", "guidance_node": "guidance_node", "sim_node": "sim_node"}
 BAG_FOLDER = "flight"  # the recording: <out>/flight/ (flight_0.mcap, metadata.yaml)
 RECORDED_TOPICS = [qos.CLOCK_TOPIC, qos.STATE_TOPIC, qos.COMMAND_TOPIC, qos.PLAN_TOPIC, qos.STATUS_TOPIC,
                    qos.SUMMARY_TOPIC, qos.DIAGNOSTICS_TOPIC]
@@ -85,16 +89,19 @@ def _out_dir(requested: Path | None) -> Path:
 def _nodes(args: argparse.Namespace, case, dispersions: Dispersions, out: Path) -> list[NodeProcess]:
     interface = {"interface_velocity_mps": case.final_velocity_fps * FT_TO_M,
                  "interface_altitude_m": case.final_altitude_ft * FT_TO_M}
-    recorder = NodeProcess("recorder_node", {"use_sim_time": True, "output_path": str(out / BAG_FOLDER),
+    # Every node waits unconfigured (autostart false): _fly drives their transitions.
+    recorder = NodeProcess("recorder_node", {"autostart": False, "use_sim_time": True,
+                                             "output_path": str(out / BAG_FOLDER),
                                              "topics": "[" + ", ".join(RECORDED_TOPICS) + "]"},
                            out / "logs" / "recorder_node.log")
-    guidance = NodeProcess("guidance_node", {"use_sim_time": True, "replan_period_s": args.replan_period_s,
+    guidance = NodeProcess("guidance_node", {"autostart": False, "use_sim_time": True,
+                                             "replan_period_s": args.replan_period_s,
                                              "node_count": args.nodes, "fallback_law": args.fallback,
                                              "interface_flight_path_angle_rad": args.interface_gamma_deg * DEG_TO_RAD,
                                              **interface},
                            out / "logs" / "guidance_node.log")
     sim = NodeProcess("sim_node", {
-        "initial_velocity_mps": case.velocity_fps * FT_TO_M, "initial_altitude_m": case.altitude_ft * FT_TO_M,
+        "autostart": False, "initial_velocity_mps": case.velocity_fps * FT_TO_M, "initial_altitude_m": case.altitude_ft * FT_TO_M,
         "initial_flight_path_angle_rad": case.flight_path_angle_deg * DEG_TO_RAD, **interface,
         "real_time_factor": args.real_time_factor or 1.0, "lockstep": args.real_time_factor is None,
         "start_subscribers": START_SUBSCRIBERS, "exit_on_finish": True,
@@ -131,36 +138,62 @@ def _fail(nodes: list[NodeProcess], message: str) -> None:
     raise RuntimeError(f"{message}\n{details}")
 
 
-def _spin_until(executor, nodes: list[NodeProcess], done, deadline_s: float, waiting_for: str) -> None:
-    """Spin until ``done()``; fail when a node exits or the deadline passes."""
+def _spin_until(executor, nodes: list[NodeProcess], done, deadline_s: float, waiting_for: str,
+                raise_on_deadline: bool = True) -> None:
+    """Spin until ``done()``; fail when a node exits or (unless told not to) the deadline passes."""
     while not done():
-        executor.spin_once(timeout_sec=0.1)
+        executor.spin_once(timeout_sec=0.05)
         if not all(node.running for node in nodes):
             _fail(nodes, f"{next(n.executable for n in nodes if not n.running)} exited while waiting for "
                          f"{waiting_for}")
         if time.monotonic() > deadline_s:
-            _fail(nodes, f"no {waiting_for} after {STARTUP_TIMEOUT_S:.0f} s")
+            if raise_on_deadline:
+                _fail(nodes, f"no {waiting_for} after {STARTUP_TIMEOUT_S:.0f} s")
+            return
 
 
 def _fly(nodes: list[NodeProcess], monitor, executor, progress_stream) -> None:
-    """Start the nodes and spin until the flight summary, showing progress.
+    """Start the nodes, drive their lifecycle and spin until the flight summary, showing progress.
 
-    Recorder and guidance start first; the simulator, once guidance reports and one discovery
-    announcement period has passed, so that recorder and guidance have matched each other (the
-    graph cannot tell); the simulator then starts the flight when all three have matched its state.
+    All three are configured first; then the recorder and the guidance are activated, and the
+    simulator once guidance reports and one discovery announcement period has passed, so that
+    recorder and guidance have matched each other (the graph cannot tell); the simulator then
+    starts the flight when all three have matched its state.
     """
+    from taem_guidance.ros.lifecycle_client import LifecycleClient
+
     recorder, guidance, sim = nodes
     environment = ros_environment()
     print("starting recorder_node, guidance_node, sim_node (logs in "
           f"{recorder.log_path.parent})", file=progress_stream)
     deadline = time.monotonic() + STARTUP_TIMEOUT_S
-    recorder.start(environment)
-    guidance.start(environment)
-    _spin_until(executor, [recorder, guidance], lambda: monitor.progress.status is not None, deadline,
-                "guidance status")
+
+    def spin(predicate, timeout_s: float) -> bool:
+        _spin_until(executor, nodes, predicate, min(deadline, time.monotonic() + timeout_s), "a lifecycle answer",
+                    raise_on_deadline=False)
+        return bool(predicate())
+
+    for node in nodes:
+        node.start(environment)
+    clients = {node.executable: LifecycleClient(monitor, NODE_NAMES[node.executable], spin) for node in nodes}
+    _spin_until(executor, nodes, lambda: all(c.services_ready() for c in clients.values()), deadline,
+                "the nodes' lifecycle services")
+
+    def transition(node: NodeProcess, label: str) -> None:
+        result = clients[node.executable].change_state(label, timeout_s=max(deadline - time.monotonic(), 1.0))
+        if not result.success:
+            _fail(nodes, f"{node.executable}: {label} failed" + (f": {result.reason}" if result.reason else ""))
+        print(f"lifecycle      {result.node:<15} {label:<10} -> {result.state} ({result.elapsed_s:.2f} s)",
+              file=progress_stream, flush=True)
+
+    for node in nodes:
+        transition(node, "configure")
+    transition(recorder, "activate")
+    transition(guidance, "activate")
+    _spin_until(executor, nodes, lambda: monitor.progress.status is not None, deadline, "guidance status")
     settled = time.monotonic() + DISCOVERY_SETTLE_S
-    _spin_until(executor, [recorder, guidance], lambda: time.monotonic() > settled, deadline, "discovery")
-    sim.start(environment)
+    _spin_until(executor, nodes, lambda: time.monotonic() > settled, deadline, "discovery")
+    transition(sim, "activate")
     _spin_until(executor, nodes, lambda: monitor.progress.state is not None, deadline, "first state")
     next_progress = 0.0
     interactive = progress_stream.isatty()

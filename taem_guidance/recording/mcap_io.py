@@ -331,6 +331,10 @@ class RecordingWriter:
         self.close()
 
     @property
+    def closed(self) -> bool:
+        return self._closed
+
+    @property
     def size_bytes(self) -> int:
         """Bytes handed to the OS so far (the file's size after a flush)."""
         return self._file.tell()

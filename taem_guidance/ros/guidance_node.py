@@ -8,7 +8,8 @@ Publishes   /taem/alpha_command    AlphaCommand: at once for every state receive
             /taem/guidance_status  GuidanceStatus, every STATUS_PERIOD_S of wall time and on events
             /diagnostics           DiagnosticArray (taem_guidance.diagnostics), 1 Hz and on change
 
-A thin translator: every decision (which states to trust, when to solve, which plan or fallback
+A managed node (``taem_sim.ros.lifecycle``): configure validates the parameters and warms the
+numerical code; only an active node answers states and publishes. A thin translator: every decision (which states to trust, when to solve, which plan or fallback
 law commands) is made by ``taem_guidance.guidance.GuidanceCore``; this node converts messages and
 parameters (SI) to the core's units and back. Parameters: ``taem_guidance.guidance.PARAMETERS``
 (also config/guidance_node.yaml); ``use_sim_time`` is true unless set otherwise.
@@ -18,7 +19,6 @@ import sys
 import time
 
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 from taem_msgs.msg import AlphaCommand, GuidancePlan, GuidanceStatus, VehicleState
 
@@ -26,6 +26,7 @@ from taem_guidance.diagnostics import guidance_diagnosis
 from taem_guidance.guidance import PARAMETERS, GuidanceCore, GuidanceSettings, Update, VehicleSample
 from taem_sim.ros.conversions import alpha_command_message, plan_message, stamp_of, vehicle_state
 from taem_sim.ros.diagnostics import DiagnosticsPublisher
+from taem_sim.ros.lifecycle import ManagedNode
 from taem_sim.ros.parameters import change_validator, declare_parameters, parameter_values
 from taem_sim.ros.qos import (
     COMMAND_PUBLISHER_QOS, COMMAND_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_PUBLISHER_QOS,
@@ -37,49 +38,73 @@ from taem_sim.stamps import NS_PER_S
 STATUS_PERIOD_S = 1.0
 
 
-class GuidanceNode(Node):
-    """Parameters, then publishers, subscription and timers; the core decides."""
+class GuidanceNode(ManagedNode):
+    """A managed node (``taem_sim.ros.lifecycle``): parameters at once; the core (numba warmed),
+    publishers, subscription and timers when configured; the core decides, only when active."""
 
     def __init__(self) -> None:
         super().__init__("guidance_node")
         declare_parameters(self, PARAMETERS)
+        self.add_on_set_parameters_callback(change_validator(self, PARAMETERS, GuidanceSettings.from_parameters))
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self._core: GuidanceCore | None = None
+
+    # -- lifecycle -----------------------------------------------------------------------------
+
+    def configure(self) -> None:
         self._core = GuidanceCore(GuidanceSettings.from_parameters(parameter_values(self, PARAMETERS)))
         started = time.monotonic()
         self._core.warm_up()  # before subscribing: no state waits for numba
         self.get_logger().info(f"numerical code ready in {time.monotonic() - started:.2f} s")
-        self.add_on_set_parameters_callback(change_validator(self, PARAMETERS, GuidanceSettings.from_parameters))
-        self.add_post_set_parameters_callback(self._apply_parameters)
-
-        self._command_pub = self.create_publisher(AlphaCommand, COMMAND_TOPIC, COMMAND_PUBLISHER_QOS)
-        self._plan_pub = self.create_publisher(GuidancePlan, PLAN_TOPIC, PLAN_QOS)
-        self._status_pub = self.create_publisher(GuidanceStatus, STATUS_TOPIC, STATUS_PUBLISHER_QOS)
-        self.create_subscription(VehicleState, STATE_TOPIC, self._on_state, STATE_QOS)
+        self._command_pub = self.create_lifecycle_publisher(AlphaCommand, COMMAND_TOPIC, COMMAND_PUBLISHER_QOS)
+        self._plan_pub = self.create_lifecycle_publisher(GuidancePlan, PLAN_TOPIC, PLAN_QOS)
+        self._status_pub = self.create_lifecycle_publisher(GuidanceStatus, STATUS_TOPIC, STATUS_PUBLISHER_QOS)
+        self._state_subscription = self.create_subscription(VehicleState, STATE_TOPIC, self._on_state, STATE_QOS)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._control_timer = self.create_timer(1.0 / self._core.settings.control_rate_hz, self._on_control_timer,
-                                                clock=steady)
-        self.create_timer(STATUS_PERIOD_S, self._publish_status, clock=steady)
+        self._timers = [self.create_timer(1.0 / self._core.settings.control_rate_hz, self._on_control_timer,
+                                          clock=steady),
+                        self.create_timer(STATUS_PERIOD_S, self._publish_status, clock=steady)]
         self._diagnostics = DiagnosticsPublisher(self, self._core.status, guidance_diagnosis)
-        self.get_logger().info(f"guidance started: {self._core.settings}")
+        self.get_logger().info(f"guidance configured: {self._core.settings}")
+
+    def activate(self) -> None:
         self._publish_status()
+
+    def cleanup(self) -> None:
+        if self._core is None:
+            return
+        self._core.shutdown()
+        for publisher in (self._command_pub, self._plan_pub, self._status_pub):
+            self.destroy_lifecycle_publisher(publisher)
+        self.destroy_subscription(self._state_subscription)
+        for timer in self._timers:
+            self.destroy_timer(timer)
+        self._diagnostics.destroy()
+        self._core = None
 
     # -- parameters ---------------------------------------------------------------------------
 
     def _apply_parameters(self, changes: list[Parameter]) -> None:
-        settings = GuidanceSettings.from_parameters(parameter_values(self, PARAMETERS))
-        self._core.update_settings(settings)
-        self._control_timer.timer_period_ns = round(NS_PER_S / settings.control_rate_hz)
+        if self._core is not None:
+            settings = GuidanceSettings.from_parameters(parameter_values(self, PARAMETERS))
+            self._core.update_settings(settings)
+            self._timers[0].timer_period_ns = round(NS_PER_S / settings.control_rate_hz)
         names = ", ".join(f"{p.name}={p.value}" for p in changes)
         self.get_logger().info(f"parameters set: {names}")
 
     # -- callbacks ----------------------------------------------------------------------------
 
     def _on_state(self, msg: VehicleState) -> None:
+        if not self.active:
+            return  # inactive: states are not even looked at; the simulator flies its backup
         state = vehicle_state(msg)
         sample = VehicleSample(stamp_of(msg.header.stamp), state.velocity_fps, state.flight_path_angle_rad,
                                state.altitude_ft, state.range_ft, state.time_s)
         self._publish(self._core.on_state(sample, time.monotonic()))
 
     def _on_control_timer(self) -> None:
+        if not self.active:
+            return
         self._publish(self._core.on_timer(time.monotonic()))
 
     # -- publishing ---------------------------------------------------------------------------
@@ -115,14 +140,12 @@ class GuidanceNode(Node):
         msg.header.stamp = self.get_clock().now().to_msg()
         self._status_pub.publish(msg)
 
-    def shutdown(self) -> None:
-        self._core.shutdown()
 
 
 def main(args: list[str] | None = None) -> int:
     # use_sim_time defaults to true; the caller's --ros-args still override it.
     return run(GuidanceNode, "guidance_node", args=args, default_ros_arguments=("-p", "use_sim_time:=true"),
-               on_exit=GuidanceNode.shutdown)
+               on_exit=GuidanceNode.cleanup)
 
 
 if __name__ == "__main__":

@@ -32,17 +32,18 @@ from pathlib import Path
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
-from rclpy.node import Node
+from rclpy.timer import Timer
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
 from taem_guidance.recording.diagnostics import RecorderHealth, recorder_diagnosis
 from taem_guidance.recording.mcap_io import (
-    DEFAULT_CHUNK_SIZE_BYTES, RecordingError, TopicInfo, full_message_definition, leading_stamp_ns, open_writer,
+    DEFAULT_CHUNK_SIZE_BYTES, RecordingError, RecordingWriter, TopicInfo, full_message_definition, leading_stamp_ns, open_writer,
     starts_with_stamp,
 )
 from taem_guidance.ros.graph import TAEM_TOPICS, adapted_qos, message_class, offered_qos_yaml, with_depth
 from taem_sim.ros.diagnostics import DiagnosticsPublisher
+from taem_sim.ros.lifecycle import ManagedNode
 from taem_sim.ros.runner import run
 from taem_sim.ros.qos import CLOCK_TOPIC, DIAGNOSTICS_TOPIC
 
@@ -62,8 +63,14 @@ class _RecordedTopic:
     channel: int | None = None
 
 
-class RecorderNode(Node):
-    """Subscribes raw to the recorded topics and writes every message to a RecordingWriter."""
+class RecorderNode(ManagedNode):
+    """Subscribes raw to the recorded topics and writes every message to a RecordingWriter.
+
+    A managed node (``taem_sim.ros.lifecycle``): configure checks the parameters, creates the
+    recording and subscribes; only an active recorder writes what it receives (deactivated, it
+    flushes and drops messages); cleanup closes the recording."""
+
+    configuration_errors = (RecordingError, ValueError)
 
     def __init__(self):
         # Log times are sim times: a recording of a simulated flight is timed by the simulator.
@@ -72,15 +79,23 @@ class RecorderNode(Node):
         self.declare_parameter("output_path", "", read_only(
             description="bag folder to create, or an MCAP file if it ends in .mcap"))
         # Typed without a default: unset means "discover" (its value is then None).
-        requested = self.declare_parameter("topics", Parameter.Type.STRING_ARRAY, read_only(
-            description="topics to record; default /taem/* and /clock by discovery")).value
+        self._requested_topics = self.declare_parameter("topics", Parameter.Type.STRING_ARRAY, read_only(
+            description="topics to record; default /taem/*, /clock and /diagnostics by discovery")).value
         self.declare_parameter("discovery_period", 0.5, read_only(description="s, wall clock"))
         self.declare_parameter("flush_period", 1.0, read_only(description="s, wall clock, chunk close period"))
         self.declare_parameter("chunk_size", DEFAULT_CHUNK_SIZE_BYTES, read_only(description="bytes"))
         self.add_on_set_parameters_callback(self._refuse_changes)
+        self._writer: RecordingWriter | None = None
+        self._topics: dict[str, _RecordedTopic] = {}
+        self._entities: list = []   # subscriptions and timers, destroyed by cleanup
+        self._last_recording = "recorded nothing (never configured)"
 
+    # -- lifecycle -----------------------------------------------------------------------------
+
+    def configure(self) -> None:
         output_path = self.get_parameter("output_path").value or \
             datetime.datetime.now(datetime.UTC).strftime("flight_%Y%m%d_%H%M%S")
+        requested = self._requested_topics
         discovery_period_s = self.get_parameter("discovery_period").value
         flush_period_s = self.get_parameter("flush_period").value
         chunk_size = self.get_parameter("chunk_size").value
@@ -92,8 +107,6 @@ class RecorderNode(Node):
             raise ValueError(f"parameter topics must list absolute topic names (/name), got {requested}")
         self._requested = set(requested) if requested is not None else None
 
-        self._topics: dict[str, _RecordedTopic] = {}
-        self._closed = False
         # The TAEM types are installed with this package: a missing one is an error at startup.
         known = {topic: (type_name, profile) for topic, (type_name, profile) in TAEM_TOPICS.items()
                  if self._wanted(topic)}
@@ -104,10 +117,23 @@ class RecorderNode(Node):
             self._subscribe(topic, recorded[topic], with_depth(profile, RECORD_DEPTH))
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(discovery_period_s, self._discover, clock=steady)
-        self.create_timer(flush_period_s, self._writer.flush, clock=steady)
+        self._entities += [self.create_timer(discovery_period_s, self._discover, clock=steady),
+                           self.create_timer(flush_period_s, self._writer.flush, clock=steady)]
         self._diagnostics = DiagnosticsPublisher(self, self._health, recorder_diagnosis)
         self._discover()
+
+    def deactivate(self) -> None:
+        self._writer.flush()
+
+    def cleanup(self) -> None:
+        for entity in self._entities:
+            (self.destroy_timer if isinstance(entity, Timer) else self.destroy_subscription)(entity)
+        self._entities.clear()
+        if self._writer is not None:
+            self._diagnostics.destroy()
+            self.get_logger().info(self.close())
+            self._writer = None
+        self._topics.clear()
 
     @property
     def output_path(self) -> Path:
@@ -145,7 +171,8 @@ class RecorderNode(Node):
 
     def _subscribe(self, topic: str, recorded: _RecordedTopic, profile: QoSProfile) -> None:
         msg_type = message_class(recorded.type_name)
-        self.create_subscription(msg_type, topic, partial(self._on_message, topic), profile, raw=True)
+        self._entities.append(self.create_subscription(msg_type, topic, partial(self._on_message, topic), profile,
+                                                       raw=True))
         self._topics[topic] = recorded
 
     def _channel(self, topic: str) -> int:
@@ -161,22 +188,22 @@ class RecorderNode(Node):
         return recorded.channel
 
     def _on_message(self, topic: str, data: bytes) -> None:
-        if self._closed:
+        if not self.active:
             return
         log_time_ns = self.get_clock().now().nanoseconds
         stamp = leading_stamp_ns(data) if self._topics[topic].stamped else None
         self._writer.write(self._channel(topic), data, log_time_ns, log_time_ns if stamp is None else stamp)
 
     def close(self) -> str:
-        """Write the summary and index and close the file; returns what was recorded, as one line.
-
-        (Said by the caller on stdout: after a SIGINT/SIGTERM the context, and so /rosout, is gone.)
-        """
-        if not self._closed:
-            self._closed = True
-            self._writer.close()
-        channels = sum(recorded.channel is not None for recorded in self._topics.values())
-        return f"recorded {self._writer.message_count} messages on {channels} topics to {self._writer.location}"
+        """Write the summary and index and close the recording (if open); returns what was
+        recorded, as one line. (Said by the caller on stdout at exit: after a SIGINT/SIGTERM the
+        context, and so /rosout, is gone.)"""
+        writer = self._writer
+        if writer is not None and not writer.closed:
+            writer.close()
+            channels = sum(recorded.channel is not None for recorded in self._topics.values())
+            self._last_recording = f"recorded {writer.message_count} messages on {channels} topics to {writer.location}"
+        return self._last_recording
 
 
 def main(args: list[str] | None = None) -> int:

@@ -41,8 +41,15 @@ class DiagnosticsPublisher(Generic[Snapshot]):
         self._diagnose = diagnose
         self._previous: Snapshot | None = None
         self._signature = None
+        self._node = node
         self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
-        node.create_timer(DIAGNOSTICS_PERIOD_S, self.publish, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._timer = node.create_timer(DIAGNOSTICS_PERIOD_S, self.publish,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def destroy(self) -> None:
+        """Stop publishing (a managed node's cleanup)."""
+        self._node.destroy_timer(self._timer)
+        self._node.destroy_publisher(self._publisher)
 
     def publish(self) -> Diagnosis:
         """Evaluate and publish now."""

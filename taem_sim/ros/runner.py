@@ -3,7 +3,10 @@
 Ctrl-C and SIGTERM end the spin: ``rclpy.init`` installs its handlers for both, which shut the
 context down (``ExternalShutdownException`` or ``KeyboardInterrupt`` in the spin). A node that
 cannot start because of what it was given (bad parameters, a file it may not write) says so in
-one line on stderr and the process exits with status 2, never with a traceback.
+one line on stderr and the process exits with status 2, never with a traceback. A managed node
+(``taem_sim.ros.lifecycle.ManagedNode``) with ``autostart`` is configured and activated here, a
+failed configure counting as such a start-up error; without it, it waits unconfigured for a
+lifecycle manager.
 """
 
 import sys
@@ -13,7 +16,10 @@ from typing import TypeVar
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.node import Node
+
+from taem_sim.ros.lifecycle import ManagedNode
 
 # A node that ends by itself is looked at this often (wall time, s).
 SPIN_TIMEOUT_S = 0.1
@@ -45,6 +51,15 @@ def run(node_factory: Callable[[], NodeType], name: str, *, args: Sequence[str] 
         print(f"{name}: {error_label}: {error}", file=sys.stderr)
         rclpy.try_shutdown()
         return USAGE_EXIT_STATUS
+    if isinstance(node, ManagedNode) and node.autostart:
+        node.log_configure_errors = False  # said below, as one line
+        if node.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+            print(f"{name}: {error_label}: {node.configure_error or 'configure failed'}", file=sys.stderr)
+            node.destroy_node()
+            rclpy.try_shutdown()
+            return USAGE_EXIT_STATUS
+        node.log_configure_errors = True
+        node.trigger_activate()
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:

@@ -10,7 +10,9 @@ command is held, the max-L/D backup after ``command_timeout_s``, which states ar
 end and its counters) is made by ``taem_sim.sim_core.SimCore``; this node converts messages
 (``taem_sim.ros.conversions``), passes the wall clock in on a steady timer, and publishes.
 
-Parameters are declared from ``taem_sim.sim_settings.PARAMETERS`` (name, default, unit, allowed
+A managed node (``taem_sim.ros.lifecycle``): configure validates the parameters, builds the core and
+compiles the flight model; only an active node steps, publishes and takes commands (deactivated,
+sim time stands still). Parameters are declared from ``taem_sim.sim_settings.PARAMETERS`` (name, default, unit, allowed
 values); those not read-only may be changed while flying. Invalid values are refused at start-up
 (exit status 2 with one line naming the parameter) and at run time (the set_parameters result
 carries the reason; the old value is kept).
@@ -20,7 +22,6 @@ import sys
 import time
 
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMessage
 from taem_msgs.msg import AlphaCommand, FlightSummary, VehicleState
@@ -31,6 +32,7 @@ from taem_sim.ros.conversions import (
     clock_message, command_alpha_deg, flight_summary_message, sim_time_message, stamp_of, vehicle_state_message,
 )
 from taem_sim.ros.diagnostics import DiagnosticsPublisher
+from taem_sim.ros.lifecycle import ManagedNode
 from taem_sim.ros.parameters import change_validator, declare_parameters, parameter_values
 from taem_sim.ros.runner import run
 from taem_sim.sim_core import CommandOutcome, Event, EventKind, SimCore, StepResult
@@ -45,20 +47,30 @@ TICK_WORK_LIMIT_S = 0.05
 WARNING_THROTTLE_S = 5.0
 
 
-class SimNode(Node):
-    """Parameters, publishers, the command subscription and a steady timer; the core decides."""
+class SimNode(ManagedNode):
+    """A managed node (``taem_sim.ros.lifecycle``): parameters at once; core, publishers, the command
+    subscription and a steady timer when configured; stepping and publishing only when active."""
 
     def __init__(self) -> None:
         super().__init__(NODE_NAME)
         declare_parameters(self, PARAMETERS)
-        self._core = SimCore(settings_from(parameter_values(self, PARAMETERS)))
         self.add_on_set_parameters_callback(change_validator(self, PARAMETERS, settings_from))
         self.add_post_set_parameters_callback(self._apply_parameters)
+        self._core: SimCore | None = None
 
-        self._clock_publisher = self.create_publisher(ClockMessage, qos.CLOCK_TOPIC, qos.CLOCK_PUBLISHER_QOS)
-        self._state_publisher = self.create_publisher(VehicleState, qos.STATE_TOPIC, qos.STATE_PUBLISHER_QOS)
-        self._summary_publisher = self.create_publisher(FlightSummary, qos.SUMMARY_TOPIC, qos.SUMMARY_QOS)
-        self.create_subscription(AlphaCommand, qos.COMMAND_TOPIC, self._on_command, qos.COMMAND_QOS)
+    # -- lifecycle -----------------------------------------------------------------------------
+
+    def configure(self) -> None:
+        settings = settings_from(parameter_values(self, PARAMETERS))
+        SimCore(settings).step(time.monotonic())  # compiles the flight model (numba) before the first state
+        self._core = SimCore(settings)
+        self._clock_publisher = self.create_lifecycle_publisher(ClockMessage, qos.CLOCK_TOPIC,
+                                                                qos.CLOCK_PUBLISHER_QOS)
+        self._state_publisher = self.create_lifecycle_publisher(VehicleState, qos.STATE_TOPIC,
+                                                                qos.STATE_PUBLISHER_QOS)
+        self._summary_publisher = self.create_lifecycle_publisher(FlightSummary, qos.SUMMARY_TOPIC, qos.SUMMARY_QOS)
+        self._command_subscription = self.create_subscription(AlphaCommand, qos.COMMAND_TOPIC, self._on_command,
+                                                              qos.COMMAND_QOS)
         # Pacing is by the wall clock, whatever use_sim_time says: this node makes sim time.
         self._timer = self.create_timer(TICK_PERIOD_S, self._on_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._last_tick_s = time.monotonic()
@@ -66,18 +78,34 @@ class SimNode(Node):
                                                  stamp=lambda: sim_time_message(self._core.state.time_s))
         self.get_logger().info(self._core.describe())
 
+    def activate(self) -> None:
+        self._last_tick_s = time.monotonic()  # sim time does not catch up the inactive time
+
+    def cleanup(self) -> None:
+        if self._core is None:
+            return
+        for publisher in (self._clock_publisher, self._state_publisher, self._summary_publisher):
+            self.destroy_lifecycle_publisher(publisher)
+        self.destroy_subscription(self._command_subscription)
+        self.destroy_timer(self._timer)
+        self._diagnostics.destroy()
+        self._core = None
+
     @property
     def exit_requested(self) -> bool:
         """True once the summary has been out for a while and exit_on_finish is set."""
-        return self._core.exit_due(time.monotonic())
+        return self._core is not None and self._core.exit_due(time.monotonic())
 
     def _apply_parameters(self, changes: list[Parameter]) -> None:
-        self._core.update_settings(settings_from(parameter_values(self, PARAMETERS)))
+        if self._core is not None:
+            self._core.update_settings(settings_from(parameter_values(self, PARAMETERS)))
         self.get_logger().info("parameters set: " + ", ".join(f"{p.name}={p.value!r}" for p in changes))
 
     # -- in ----------------------------------------------------------------------------------
 
     def _on_command(self, message: AlphaCommand) -> None:
+        if not self.active:
+            return
         result = self._core.command(command_alpha_deg(message), stamp_of(message.state_stamp))
         self._log(result.events)
         if result.outcome is CommandOutcome.ANSWERED:
@@ -87,7 +115,7 @@ class SimNode(Node):
         now = time.monotonic()
         elapsed_s, self._last_tick_s = now - self._last_tick_s, now
         core = self._core
-        if core.idle:
+        if core.idle or not self.active:
             return
         if not core.started:
             # Matched subscriptions, not the graph: a subscription shows in the graph before the

@@ -1,0 +1,121 @@
+"""``taem lifecycle``: look at and drive managed (lifecycle) nodes, as ``ros2 lifecycle`` does.
+
+``nodes`` lists the managed nodes of the graph, ``get NODE`` prints a node's state, ``list NODE``
+the transitions possible from it, ``set NODE TRANSITION`` triggers one (configure, activate,
+deactivate, cleanup, shutdown) and says whether it succeeded and, if not, why (the errors the
+node logged meanwhile). Uses the ROS_DOMAIN_ID of the environment; ros2cli is not on PyPI.
+"""
+
+import argparse
+import sys
+import time
+
+from taem_guidance.cli import UsageError
+
+SPIN_STEP_S = 0.05
+TRANSITIONS = ("configure", "activate", "deactivate", "cleanup", "shutdown")
+
+
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser("lifecycle", help="state and transitions of managed (lifecycle) nodes",
+                                   description=__doc__)
+    actions = parser.add_subparsers(dest="action", required=True, metavar="ACTION")
+    nodes = actions.add_parser("nodes", help="the managed nodes in the graph")
+    nodes.add_argument("--wait", type=float, default=3.5, help="s to let discovery run first (default 3.5)")
+    nodes.set_defaults(func=run_nodes)
+    for name, help_text, func in (("get", "the state of a managed node", run_get),
+                                  ("list", "the transitions available from a node's state", run_list)):
+        action = actions.add_parser(name, help=help_text)
+        action.add_argument("node", help="node name, e.g. guidance_node or /guidance_node")
+        action.add_argument("--timeout", type=float, default=10.0, help="s to wait for its services (default 10)")
+        action.set_defaults(func=func)
+    change = actions.add_parser("set", help="trigger a transition of a managed node")
+    change.add_argument("node", help="node name, e.g. guidance_node or /guidance_node")
+    change.add_argument("transition", choices=TRANSITIONS)
+    change.add_argument("--timeout", type=float, default=10.0, help="s to wait for its services (default 10)")
+    change.set_defaults(func=run_set)
+
+
+class _Session:
+    """rclpy with one node; ``spin(predicate, timeout_s)`` for the lifecycle client."""
+
+    def __enter__(self):
+        # Imported here: `taem` starts without ROS for every other subcommand.
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        rclpy.init(args=[])
+        self._rclpy = rclpy
+        self.node = rclpy.create_node("taem_lifecycle")
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        return self
+
+    def spin(self, predicate, timeout_s: float) -> bool:
+        deadline = time.monotonic() + timeout_s
+        while not predicate():
+            if time.monotonic() >= deadline:
+                return False
+            self.executor.spin_once(timeout_sec=SPIN_STEP_S)
+        return True
+
+    def client(self, name: str, timeout_s: float):
+        from taem_guidance.ros.lifecycle_client import LifecycleClient
+
+        if not timeout_s > 0:
+            raise UsageError(f"--timeout must be positive, got {timeout_s:g}")
+        client = LifecycleClient(self.node, name, self.spin)
+        if not client.wait_for_services(timeout_s):
+            raise UsageError(f"no managed node {client.name}: its lifecycle services did not appear within "
+                             f"{timeout_s:g} s (ROS_DOMAIN_ID as in this shell?)")
+        return client
+
+    def __exit__(self, *exc_info):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self._rclpy.try_shutdown()
+
+
+def run_nodes(args: argparse.Namespace) -> int:
+    from taem_guidance.ros.lifecycle_client import managed_node_names
+
+    if not args.wait >= 0:
+        raise UsageError(f"--wait must be zero or positive, got {args.wait:g}")
+    with _Session() as session:
+        session.spin(lambda: False, args.wait)
+        for name in managed_node_names(session.node):
+            print(name)
+    return 0
+
+
+def run_get(args: argparse.Namespace) -> int:
+    with _Session() as session:
+        label, state_id = session.client(args.node, args.timeout).state()
+    print(f"{label} [{state_id}]")
+    return 0
+
+
+def run_list(args: argparse.Namespace) -> int:
+    with _Session() as session:
+        client = session.client(args.node, args.timeout)
+        label, _ = client.state()
+        transitions = client.available_transitions()
+    print(f"{client.name} is {label}; available transitions: {', '.join(transitions) or 'none'}")
+    return 0
+
+
+def run_set(args: argparse.Namespace) -> int:
+    with _Session() as session:
+        client = session.client(args.node, args.timeout)
+        label, _ = client.state()
+        available = client.available_transitions()
+        if args.transition not in available:
+            raise UsageError(f"{client.name} is {label}: {args.transition} is not possible from it; "
+                             f"available: {', '.join(available) or 'none'}")
+        result = client.change_state(args.transition)
+    if result.success:
+        print(f"Transitioning successful: {client.name} {label} -> {result.state} ({result.elapsed_s:.2f} s)")
+        return 0
+    print(f"Transitioning failed: {client.name} {args.transition} from {label}, now {result.state}"
+          + (f": {result.reason}" if result.reason else ""), file=sys.stderr)
+    return 1
