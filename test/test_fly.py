@@ -58,6 +58,11 @@ def test_fly_json_summary_matches_the_recording(ros_env, tmp_path):
                             env=ros_env, capture_output=True, text=True, timeout=FLY_TIMEOUT_S)
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
+    # The nodes' lifecycle, as driven: configure all, then activate recorder, guidance, simulator.
+    transitions = [line.split()[1:4] for line in result.stderr.splitlines() if line.startswith("lifecycle ")]
+    assert transitions == [["/recorder", "configure", "->"], ["/guidance_node", "configure", "->"],
+                           ["/sim_node", "configure", "->"], ["/recorder", "activate", "->"],
+                           ["/guidance_node", "activate", "->"], ["/sim_node", "activate", "->"]]
     # A rosbag2 bag folder: rosbags' rosbag2 reader opens it through its metadata.yaml.
     bag = out / "flight"
     assert (Path(summary["bag"]), Path(summary["mcap"])) == (bag, bag / "flight_0.mcap")

@@ -8,11 +8,10 @@ node logged meanwhile). Uses the ROS_DOMAIN_ID of the environment; ros2cli is no
 
 import argparse
 import sys
-import time
 
 from taem_guidance.cli import UsageError
+from taem_guidance.cli.ros_session import RosSession
 
-SPIN_STEP_S = 0.05
 TRANSITIONS = ("configure", "activate", "deactivate", "cleanup", "shutdown")
 
 
@@ -36,28 +35,11 @@ def add_parser(subparsers) -> None:
     change.set_defaults(func=run_set)
 
 
-class _Session:
-    """rclpy with one node; ``spin(predicate, timeout_s)`` for the lifecycle client."""
+class _Session(RosSession):
+    """A RosSession with lifecycle clients."""
 
-    def __enter__(self):
-        # Imported here: `taem` starts without ROS for every other subcommand.
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-
-        rclpy.init(args=[])
-        self._rclpy = rclpy
-        self.node = rclpy.create_node("taem_lifecycle")
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
-        return self
-
-    def spin(self, predicate, timeout_s: float) -> bool:
-        deadline = time.monotonic() + timeout_s
-        while not predicate():
-            if time.monotonic() >= deadline:
-                return False
-            self.executor.spin_once(timeout_sec=SPIN_STEP_S)
-        return True
+    def __init__(self) -> None:
+        super().__init__("taem_lifecycle")
 
     def client(self, name: str, timeout_s: float):
         from taem_guidance.ros.lifecycle_client import LifecycleClient
@@ -69,11 +51,6 @@ class _Session:
             raise UsageError(f"no managed node {client.name}: its lifecycle services did not appear within "
                              f"{timeout_s:g} s (ROS_DOMAIN_ID as in this shell?)")
         return client
-
-    def __exit__(self, *exc_info):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self._rclpy.try_shutdown()
 
 
 def run_nodes(args: argparse.Namespace) -> int:
@@ -88,20 +65,21 @@ def run_nodes(args: argparse.Namespace) -> int:
     return 0
 
 
-def run_get(args: argparse.Namespace) -> int:
+def _query(args: argparse.Namespace, answer) -> int:
+    """Print ``answer(client)`` for the node of ``args``."""
     with _Session() as session:
-        label, state_id = session.client(args.node, args.timeout).state()
-    print(f"{label} [{state_id}]")
+        text = answer(session.client(args.node, args.timeout))
+    print(text)
     return 0
+
+
+def run_get(args: argparse.Namespace) -> int:
+    return _query(args, lambda client: "{} [{}]".format(*client.state()))
 
 
 def run_list(args: argparse.Namespace) -> int:
-    with _Session() as session:
-        client = session.client(args.node, args.timeout)
-        label, _ = client.state()
-        transitions = client.available_transitions()
-    print(f"{client.name} is {label}; available transitions: {', '.join(transitions) or 'none'}")
-    return 0
+    return _query(args, lambda client: f"{client.name} is {client.state()[0]}; available transitions: "
+                                       f"{', '.join(client.available_transitions()) or 'none'}")
 
 
 def run_set(args: argparse.Namespace) -> int:

@@ -15,10 +15,10 @@ import numpy as np
 import yaml
 
 from taem_guidance.cli import UsageError
+from taem_guidance.cli.ros_session import SPIN_STEP_S, RosSession
 
 ECHO_DEPTH = 100
 REPORT_PERIOD_S = 1.0   # hz prints its statistics this often
-SPIN_STEP_S = 0.05
 
 
 def add_parser(subparsers) -> None:
@@ -108,25 +108,11 @@ def rate_statistics(receipt_times_s: list[float], window: int) -> RateStatistics
 # Commands
 # ---------------------------------------------------------------------------------------------
 
-class _Session:
-    """rclpy initialised (domain from the environment) with one node and its executor."""
+class _Session(RosSession):
+    """A RosSession that finds a topic's publishers and subscribes compatibly."""
 
-    def __enter__(self):
-        # Imported here, not at the top: `taem` starts without ROS for every other subcommand.
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-
-        rclpy.init(args=[])
-        self._rclpy = rclpy
-        self.node = rclpy.create_node("taem_topics")
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
-        return self
-
-    def spin_for(self, seconds: float) -> None:
-        deadline = time.monotonic() + seconds
-        while (remaining := deadline - time.monotonic()) > 0:
-            self.executor.spin_once(timeout_sec=min(remaining, SPIN_STEP_S))
+    def __init__(self) -> None:
+        super().__init__("taem_topics")
 
     def wait_for_publisher(self, topic: str, timeout_s: float):
         """(type name, publishers) of ``topic`` once it has a publisher; UsageError after the timeout."""
@@ -154,11 +140,6 @@ class _Session:
         except RecordingError as error:
             raise UsageError(str(error)) from None
         return self.node.create_subscription(msg_type, topic, callback, adapted_qos(publishers, ECHO_DEPTH), raw=raw)
-
-    def __exit__(self, *exc_info):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self._rclpy.try_shutdown()
 
 
 def _check_topic(topic: str) -> None:

@@ -16,7 +16,6 @@ from rcl_interfaces.msg import Log
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-SPIN_STEP_S = 0.05
 ROSOUT_TOPIC = "/rosout"
 # Errors logged up to this long after a failed transition's answer still count as its reason
 # (/rosout and the service answer travel separately).
