@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 
 from taem_sim.constants import DEG_TO_RAD, FT_TO_M, M_TO_FT, RAD_TO_DEG
 
-ParameterValue = bool | int | float | str
+ParameterValue = bool | int | float | str | tuple[str, ...]
 
 
 @dataclass(frozen=True)
@@ -46,7 +46,8 @@ class ParameterSpec:
 
     Numbers must lie in [low, high]: ``low_open`` leaves ``low`` itself out, and a ``high`` of inf
     lets inf in. NaN is allowed only where ``nan_means`` says what it stands for (e.g. "free").
-    ``unit`` is empty for counts and factors.
+    A string is one of ``choices``, or any text where ``any_text`` says so (a file name); a tuple
+    default makes a list of strings. ``unit`` is empty for counts and factors.
     """
 
     name: str
@@ -59,16 +60,21 @@ class ParameterSpec:
     choices: tuple[str, ...] = ()
     nan_means: str = ""
     read_only: bool = False
+    any_text: bool = False
 
     def __post_init__(self) -> None:
-        if isinstance(self.default, str) and not self.choices:
-            raise ValueError(f"parameter {self.name}: a string parameter needs its choices")
+        if isinstance(self.default, str) and not (self.choices or self.any_text):
+            raise ValueError(f"parameter {self.name}: a string parameter needs its choices (or any_text)")
         if self.is_number and (self.low is None or self.high is None):
             raise ValueError(f"parameter {self.name}: a number parameter needs low and high")
 
     @property
     def is_number(self) -> bool:
         return isinstance(self.default, (int, float)) and not isinstance(self.default, bool)
+
+    @property
+    def is_string_list(self) -> bool:
+        return isinstance(self.default, tuple)
 
     @property
     def is_integer(self) -> bool:
@@ -89,8 +95,10 @@ class ParameterSpec:
         '> 0 rad/s (inf allowed)', 'NaN (free) or in [-1.5, 0.5] rad'."""
         if isinstance(self.default, bool):
             return "true or false"
+        if self.is_string_list:
+            return "a list of strings"
         if isinstance(self.default, str):
-            return "one of: " + ", ".join(self.choices)
+            return "any text" if self.any_text else "one of: " + ", ".join(self.choices)
         if self.nan_means:
             return f"NaN ({self.nan_means}) or {'in ' if self.closed_range else ''}{self._bounds()}"
         return self._bounds()
@@ -99,8 +107,12 @@ class ParameterSpec:
         """Why ``value`` is not allowed (one sentence naming the parameter and what is allowed), or None."""
         if isinstance(self.default, bool):
             return None if isinstance(value, bool) else f"{self.name} must be true or false, got {value!r}"
+        if self.is_string_list:
+            if isinstance(value, (list, tuple)) and all(isinstance(item, str) for item in value):
+                return None
+            return f"{self.name} must be a list of strings, got {value!r}"
         if isinstance(self.default, str):
-            if value in self.choices:
+            if value in self.choices or (self.any_text and isinstance(value, str)):
                 return None
             return f"{self.name} = {value!r} is not allowed; choose one of {', '.join(self.choices)}"
         if isinstance(value, bool) or not isinstance(value, int if self.is_integer else (int, float)):
@@ -117,7 +129,10 @@ class ParameterSpec:
         return f"{self.name} = {value!r}{unit} is not allowed: it must be {self._bounds()}"
 
     def convert(self, value: ParameterValue) -> ParameterValue:
-        """An allowed ``value`` as the parameter's type: a whole number of a float parameter as a float."""
+        """An allowed ``value`` as the parameter's type: a whole number of a float parameter as a
+        float, a list of strings as a tuple."""
+        if self.is_string_list:
+            return tuple(value)
         return float(value) if self.is_float else value
 
     def in_unit(self, name: str, unit: str, factor: float) -> "ParameterSpec":

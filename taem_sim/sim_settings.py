@@ -2,10 +2,9 @@
 
 ``PARAMETERS`` is the one source of every default, bound, unit and description of sim_node's
 parameters (SI and radians, REP 103). ``settings_from`` checks a full set of values and converts
-them to the flight model's units (``SimSettings``: ft, deg); ``case_parameters`` and
-``dispersion_parameters`` are its inverse, the parameter values of a flight case and its
-dispersions (what ``taem fly`` passes to the node). Both directions read the same table of
-fields (``CASE_FIELDS``, ``DISPERSION_FIELDS``), so a unit conversion is written once. No ROS here.
+them to the flight model's units (``SimSettings``: ft, deg). ``CORE_UNITS`` says, for every
+parameter whose unit differs there, how it converts both ways: ``settings_from`` reads it, and so
+does ``taem fly``, whose options are in ft and deg. No ROS here.
 """
 
 import math
@@ -23,7 +22,7 @@ from taem_sim.parameters import (
 )
 from taem_sim.truth import DEFAULT_MAX_FLIGHT_TIME_S, DEFAULT_STEP_S
 
-# (parameter, field of FlightCase / Dispersions, its unit there; None: the same number).
+# (parameter, field of FlightCase / Dispersions, the field's unit; None: the same number).
 CASE_FIELDS: tuple[tuple[str, str, CoreUnit], ...] = (
     ("initial_velocity_mps", "velocity_fps", FEET_PER_S),
     ("initial_altitude_m", "altitude_ft", FEET),
@@ -43,7 +42,7 @@ DISPERSION_FIELDS: tuple[tuple[str, str, CoreUnit | None], ...] = (
     ("alpha_rate_limit_rad_s", "alpha_rate_limit_deg_s", DEGREES_PER_S),
     ("random_seed", "seed", None),
 )
-_CORE_UNITS: dict[str, CoreUnit | None] = {name: unit for name, _, unit in CASE_FIELDS + DISPERSION_FIELDS}
+CORE_UNITS: dict[str, CoreUnit] = {name: unit for name, _, unit in CASE_FIELDS + DISPERSION_FIELDS if unit}
 
 
 def _si_range(bounds: tuple[float, float], unit: CoreUnit) -> dict:
@@ -111,7 +110,6 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   low=0, high=2**31 - 1, read_only=True),
 )
 PARAMETER_DEFAULTS: dict[str, ParameterValue] = {spec.name: spec.default for spec in PARAMETERS}
-_SPECS: dict[str, ParameterSpec] = {spec.name: spec for spec in PARAMETERS}
 
 
 @dataclass(frozen=True)
@@ -134,22 +132,8 @@ class SimSettings:
 
 def to_core(name: str, value: ParameterValue) -> ParameterValue:
     """The value of parameter ``name`` in the flight model's unit (the same number where they agree)."""
-    unit = _CORE_UNITS.get(name)
+    unit = CORE_UNITS.get(name)
     return value if unit is None else value * unit.to_core
-
-
-def to_parameter(name: str, core_value: ParameterValue) -> ParameterValue:
-    """Inverse of ``to_core``: the parameter value of a flight-model value."""
-    unit = _CORE_UNITS.get(name)
-    return core_value if unit is None else core_value * unit.to_si
-
-
-def core_spec(name: str, option: str | None = None, sign: float = 1.0) -> ParameterSpec:
-    """Parameter ``name``'s spec in the flight model's unit (times ``sign``), named ``option``:
-    what a command-line option in ft or deg that becomes this parameter allows."""
-    spec, unit = _SPECS[name], _CORE_UNITS.get(name)
-    return spec.in_unit(option or name, unit.unit if unit else spec.unit,
-                        sign * (unit.to_core if unit else 1.0))
 
 
 def settings_from(values: Mapping[str, object]) -> SimSettings:
@@ -173,13 +157,3 @@ def settings_from(values: Mapping[str, object]) -> SimSettings:
                        values["real_time_factor"], values["lockstep"], values["lockstep_timeout_s"],
                        values["command_timeout_s"], values["paused"], values["start_subscribers"],
                        values["max_flight_time_s"], values["exit_on_finish"])
-
-
-def case_parameters(case: FlightCase) -> dict[str, float]:
-    """The initial_* and interface_* parameter values of ``case`` (SI)."""
-    return {name: to_parameter(name, getattr(case, field)) for name, field, _ in CASE_FIELDS}
-
-
-def dispersion_parameters(dispersions: Dispersions) -> dict[str, ParameterValue]:
-    """The parameter values of ``dispersions`` (SI)."""
-    return {name: to_parameter(name, getattr(dispersions, field)) for name, field, _ in DISPERSION_FIELDS}

@@ -82,7 +82,8 @@ def test_fly_refuses_bad_input_before_starting_anything(ros_env, tmp_path):
     result = subprocess.run([ros_env.bin("taem"), "fly", "--out", str(tmp_path / "x"), "--lift-scale", "-1"],
                             env=ros_env, capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
-    assert "lift_scale must be > 0" in result.stderr
+    assert result.stderr == ("taem fly: error: --lift-scale -1 is not allowed: it must be > 0 and <= 10 "
+                             "(sim_node parameter lift_scale)\n")
     assert "Traceback" not in result.stderr
     assert not (tmp_path / "x").exists()
 

@@ -126,7 +126,7 @@ def test_recorded_file_holds_what_was_published_for_both_readers(ros_env, publis
     publishers[PLAN_TOPIC].publish(make_plan(1))
 
     path = tmp_path / "flight.mcap"
-    recorder = start_recorder(ros_env, path, "discovery_period:=0.2", "flush_period:=0.2")
+    recorder = start_recorder(ros_env, path, "discovery_period_s:=0.2", "flush_period_s:=0.2")
     assert spin_until(executor, lambda: all(p.get_subscription_count() for p in publishers.values()), timeout=15)
     publishers[EXTRA_TOPIC] = node.create_publisher(String, EXTRA_TOPIC, 10)
     assert spin_until(executor, lambda: publishers[EXTRA_TOPIC].get_subscription_count(), timeout=10), \
@@ -208,7 +208,7 @@ def test_sigkilled_recorder_leaves_a_file_readable_to_its_last_chunk(ros_env, pu
     node, executor = publisher_node
     publisher = node.create_publisher(VehicleState, STATE_TOPIC, qos.STATE_PUBLISHER_QOS)
     path = tmp_path / "killed.mcap"
-    recorder = start_recorder(ros_env, path, "flush_period:=0.2")
+    recorder = start_recorder(ros_env, path, "flush_period_s:=0.2")
     assert spin_until(executor, lambda: publisher.get_subscription_count(), timeout=15)
     for i in range(30):
         state = VehicleState(velocity=float(i))
@@ -243,7 +243,7 @@ def test_bad_parameters_exit_2_with_one_line(ros_env, tmp_path):
     existing.write_bytes(b"precious")
     cases = [
         ((existing,), "already exists"),
-        ((tmp_path / "a.mcap", "flush_period:=-1.0"), "flush_period must be positive"),
+        ((tmp_path / "a.mcap", "flush_period_s:=-1.0"), "flush_period_s = -1.0 s is not allowed: it must be > 0"),
         ((tmp_path / "b.mcap", "topics:=['taem/state']"), "absolute topic names"),
         ((tmp_path / "no_such_dir" / "c.mcap",), "cannot create"),
     ]
@@ -261,7 +261,7 @@ def test_a_simulated_flight_is_recorded_whole(ros_env, tmp_path, capsys):
     """The simulator alone (it flies its max-L/D backup without guidance) over a short energy span,
     recorded by discovery with the default topics; then reported."""
     path = tmp_path / "flight.mcap"
-    recorder = start_recorder(ros_env, path, "discovery_period:=0.2")
+    recorder = start_recorder(ros_env, path, "discovery_period_s:=0.2")
     # The flight takes half a second of wall time: it starts once the recorder has matched the
     # simulator's state publisher (start_subscribers), as in `taem fly`.
     sim = ros_env.popen([ros_env.bin("sim_node"), "--ros-args", "-p", "real_time_factor:=100.0",

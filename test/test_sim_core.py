@@ -16,8 +16,7 @@ from taem_sim.dispersions import Dispersions
 from taem_sim.parameters import ParameterSpec
 from taem_sim.sim_core import LINGER_S, MAX_CATCH_UP_WALL_S, CommandOutcome, EventKind, SimCore
 from taem_sim.sim_settings import (
-    PARAMETER_DEFAULTS, PARAMETERS, case_parameters, core_spec, dispersion_parameters, settings_from, to_core,
-    to_parameter,
+    CASE_FIELDS, CORE_UNITS, DISPERSION_FIELDS, PARAMETER_DEFAULTS, PARAMETERS, settings_from, to_core,
 )
 from taem_sim.stamps import stamp_ns
 from taem_sim.truth import EndReason, TruthVehicle, max_ld_law
@@ -179,34 +178,35 @@ def test_stamps_identify_states_exactly():
 
 # -- the parameter table ----------------------------------------------------------------------
 
-def test_case_and_dispersion_parameters_are_the_inverse_of_the_settings():
+def test_the_core_units_convert_both_ways():
     case = FlightCase(1400.0, 65000.0, -5.0, 520.0, 11000.0)
     dispersions = Dispersions(tailwind_fps=-50.0, tailwind_shear_per_s=0.001, wind_noise_sigma_fps=20.0,
                               wind_noise_correlation_ft=3000.0, lift_scale=0.95, drag_scale=1.05,
                               density_scale=0.98, alpha_time_constant_s=0.3, alpha_rate_limit_deg_s=5.0, seed=7)
-    values = {**PARAMETER_DEFAULTS, **case_parameters(case), **dispersion_parameters(dispersions)}
+    values = dict(PARAMETER_DEFAULTS)
+    for fields, source in ((CASE_FIELDS, case), (DISPERSION_FIELDS, dispersions)):
+        for name, field_name, unit in fields:
+            value = getattr(source, field_name)
+            values[name] = value * unit.to_si if unit else value
     back = settings_from(values)
-    for name in ("velocity_fps", "altitude_ft", "flight_path_angle_deg", "final_velocity_fps", "final_altitude_ft"):
-        assert getattr(back.case, name) == pytest.approx(getattr(case, name), rel=1e-14)
-    for name, value in vars(dispersions).items():
-        assert getattr(back.dispersions, name) == pytest.approx(value, rel=1e-14)
+    assert vars(back.case) == pytest.approx(vars(case), rel=1e-14)
+    assert vars(back.dispersions) == pytest.approx(vars(dispersions), rel=1e-14)
     assert values["tailwind_mps"] == -50.0 * 0.3048 and values["random_seed"] == 7
     assert vars(settings_from(PARAMETER_DEFAULTS).case) == pytest.approx(vars(FlightCase()), rel=1e-15)
+    assert "lift_scale" not in CORE_UNITS and to_core("lift_scale", 2) == 2
+    assert to_core("initial_altitude_m", 3048.0) == pytest.approx(10000.0)
 
 
 def test_a_value_converted_to_si_meets_its_bound_exactly():
     # The largest velocity of the envelope, 3000 ft/s, is allowed as a parameter too.
-    assert PARAMETERS[0].problem(to_parameter("initial_velocity_mps", 3000.0)) is None
-    assert to_core("lift_scale", 2) == 2 and to_core("initial_altitude_m", 3048.0) == pytest.approx(10000.0)
+    assert PARAMETERS[0].problem(3000.0 * CORE_UNITS["initial_velocity_mps"].to_si) is None
 
 
-def test_core_spec_says_what_an_option_in_feet_allows():
-    headwind = core_spec("tailwind_mps", "--headwind-fps", sign=-1.0)
+def test_a_spec_in_another_unit_says_what_it_allows_there():
+    tailwind = next(spec for spec in PARAMETERS if spec.name == "tailwind_mps")
+    headwind = tailwind.in_unit("--headwind-fps", "ft/s", -CORE_UNITS["tailwind_mps"].to_core)
     assert headwind.allowed == "[-492.1259843, 492.1259843] ft/s"
     assert "--headwind-fps = 600.0 ft/s is outside the allowed range" in headwind.problem(600.0)
-    rate = core_spec("alpha_rate_limit_rad_s", "--alpha-rate-limit-dps")
-    assert rate.allowed == "> 0 deg/s (inf allowed)" and rate.problem(math.inf) is None
-    assert core_spec("random_seed", "--seed").problem(-1).startswith("--seed = -1 is outside")
 
 
 def test_in_unit_keeps_the_kind_of_a_spec():

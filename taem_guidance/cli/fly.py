@@ -8,18 +8,22 @@ nodes the same way and keeps a readable recording.
 
 import argparse
 import json
-import math
 import sys
 import time
 from datetime import datetime
 from pathlib import Path
 
+from taem_guidance import guidance
 from taem_guidance.cli import UsageError
-from taem_guidance.cli.case_args import add_case_arguments, case_from_args
-from taem_guidance.cli.launcher import NodeProcess, ros_environment, stop_all
-from taem_sim.ros import qos
-from taem_sim.constants import DEG_TO_RAD, FT_TO_M
+from taem_guidance.cli.case_args import add_case_arguments
+from taem_guidance.cli.launcher import NodeOption, NodeProcess, node_parameters, ros_environment, stop_all
+from taem_guidance.recording import settings as recorder_settings
+from taem_sim import sim_settings
+from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
+from taem_sim.parameters import DEGREES
+from taem_sim.ros import qos
+from taem_sim.sim_settings import CORE_UNITS
 
 STARTUP_TIMEOUT_S = 180.0  # a first start compiles the flight model (numba), about a minute
 PROGRESS_PERIOD_S = 1.0
@@ -29,31 +33,58 @@ START_SUBSCRIBERS = 3
 # Two processes can take one participant-announcement period (3 s in Fast DDS) to match after
 # both show in the graph: recorder and guidance get this long before the flight can start.
 DISCOVERY_SETTLE_S = 3.5
-RECORDED_TOPICS = [qos.CLOCK_TOPIC, qos.STATE_TOPIC, qos.COMMAND_TOPIC, qos.PLAN_TOPIC, qos.STATUS_TOPIC,
-                   qos.SUMMARY_TOPIC]
+RECORDED_TOPICS = (qos.CLOCK_TOPIC, qos.STATE_TOPIC, qos.COMMAND_TOPIC, qos.PLAN_TOPIC, qos.STATUS_TOPIC,
+                   qos.SUMMARY_TOPIC)
+
+
+def _sim(flag: str, parameter: str, sign: float = 1.0) -> NodeOption:
+    """An option in the flight model's unit of a sim_node parameter (ft, deg: ``sim_settings.CORE_UNITS``)."""
+    return NodeOption(flag, parameter, CORE_UNITS.get(parameter), sign)
+
+
+# Every option of `taem fly` that becomes a node parameter, checked against that node's table.
+_INTERFACE_OPTIONS = (_sim("--vf-fps", "interface_velocity_mps"), _sim("--hf-ft", "interface_altitude_m"))
+_CASE_OPTIONS = (_sim("--v0-fps", "initial_velocity_mps"), _sim("--h0-ft", "initial_altitude_m"),
+                 _sim("--gamma0-deg", "initial_flight_path_angle_rad"), *_INTERFACE_OPTIONS)
+# (option, help) of the options of fly alone; their defaults are the nodes'.
+_TRUTH_OPTIONS = (
+    (_sim("--headwind-fps", "tailwind_mps", sign=-1.0), "headwind at h = 0 (negative: tailwind)"),
+    (_sim("--lift-scale", "lift_scale"), "factor on C_L"),
+    (_sim("--drag-scale", "drag_scale"), "factor on C_D"),
+    (_sim("--density-scale", "density_scale"), "factor on the air density"),
+    (_sim("--alpha-lag-s", "alpha_time_constant_s"), "first-order lag of the flown alpha"),
+    (_sim("--alpha-rate-limit-dps", "alpha_rate_limit_rad_s"), "alpha rate limit"),
+    (_sim("--wind-noise-fps", "wind_noise_sigma_mps"), "random wind-profile error (1 sigma)"),
+    (_sim("--seed", "random_seed"), "seed of the random wind-profile error"),
+)
+_REAL_TIME = _sim("--real-time-factor", "real_time_factor")
+SIM_OPTIONS = (*_CASE_OPTIONS, *(option for option, _ in _TRUTH_OPTIONS), _REAL_TIME)
+_GUIDANCE_OWN_OPTIONS = (
+    (NodeOption("--replan-period-s", "replan_period_s"), "sim time between solves"),
+    (NodeOption("--nodes", "node_count"), "alpha-deviation nodes per plan"),
+    (NodeOption("--fallback", "fallback_law"), "law flown without a valid plan"),
+    (NodeOption("--interface-gamma-deg", "interface_flight_path_angle_rad", DEGREES),
+     "flight-path angle every plan must reach at the interface energy; NaN: free, as in the thesis (range-optimal "
+     "plans then dive into the interface)"),
+)
+GUIDANCE_OPTIONS = (*_INTERFACE_OPTIONS, *(option for option, _ in _GUIDANCE_OWN_OPTIONS))
+_SPECS = {"sim_node": {spec.name: spec for spec in sim_settings.PARAMETERS},
+          "guidance_node": {spec.name: spec for spec in guidance.PARAMETERS}}
+
+
+def _add_options(group, node: str, options) -> None:
+    for option, text in options:
+        spec = _SPECS[node][option.parameter]
+        kind = {"choices": spec.choices} if spec.choices else {"type": int if spec.is_integer else float}
+        group.add_argument(option.flag, **kind, help=option.help(spec, text))
 
 
 def add_parser(subparsers) -> None:
     parser = subparsers.add_parser("fly", help="fly a closed-loop glide with the ROS 2 nodes, record and report it",
                                    description=__doc__)
     add_case_arguments(parser)
-    truth = parser.add_argument_group("truth dispersions (default: none)")
-    truth.add_argument("--headwind-fps", type=float, default=0.0, help="headwind at h = 0, ft/s (negative: tailwind)")
-    truth.add_argument("--lift-scale", type=float, default=1.0, help="factor on C_L")
-    truth.add_argument("--drag-scale", type=float, default=1.0, help="factor on C_D")
-    truth.add_argument("--density-scale", type=float, default=1.0, help="factor on the air density")
-    truth.add_argument("--alpha-lag-s", type=float, default=0.0, help="first-order lag of the flown alpha, s")
-    truth.add_argument("--alpha-rate-limit-dps", type=float, default=math.inf, help="alpha rate limit, deg/s")
-    truth.add_argument("--wind-noise-fps", type=float, default=0.0, help="random wind-profile error (1 sigma), ft/s")
-    truth.add_argument("--seed", type=int, default=0, help="seed of the random wind-profile error")
-    guidance = parser.add_argument_group("guidance")
-    guidance.add_argument("--replan-period-s", type=float, default=60.0, help="sim time between solves, s")
-    guidance.add_argument("--nodes", type=int, default=17, help="alpha-deviation nodes per plan")
-    guidance.add_argument("--fallback", choices=("max_ld", "cdpqeg"), default="max_ld",
-                          help="law flown without a valid plan")
-    guidance.add_argument("--interface-gamma-deg", type=float, default=math.nan,
-                          help="flight-path angle every plan must reach at the interface energy, deg (default: free, "
-                               "as in the thesis; range-optimal plans then dive into the interface)")
+    _add_options(parser.add_argument_group("truth dispersions (default: none)"), "sim_node", _TRUTH_OPTIONS)
+    _add_options(parser.add_argument_group("guidance"), "guidance_node", _GUIDANCE_OWN_OPTIONS)
     parser.add_argument("--real-time-factor", type=float,
                         help="pace sim time at this many sim seconds per wall second; default: lockstep, each state "
                              "answered by guidance before the next (reproducible, as fast as guidance answers: the "
@@ -63,47 +94,31 @@ def add_parser(subparsers) -> None:
     parser.set_defaults(func=run)
 
 
-def _dispersions(args: argparse.Namespace) -> Dispersions:
-    try:
-        return Dispersions(tailwind_fps=-args.headwind_fps, lift_scale=args.lift_scale, drag_scale=args.drag_scale,
-                           density_scale=args.density_scale, alpha_time_constant_s=args.alpha_lag_s,
-                           alpha_rate_limit_deg_s=args.alpha_rate_limit_dps,
-                           wind_noise_sigma_fps=args.wind_noise_fps, seed=args.seed)
-    except ValueError as error:
-        raise UsageError(str(error)) from None
-
-
 def _out_dir(requested: Path | None) -> Path:
+    """The flight's folder: new or empty (made only once every option has been checked)."""
     out = requested or Path("flights") / datetime.now().strftime("%Y%m%d-%H%M%S")
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise UsageError(f"--out {out} exists and is not an empty folder; each flight gets a new one")
-    out.mkdir(parents=True, exist_ok=True)
     return out.resolve()
 
 
-def _nodes(args: argparse.Namespace, case, dispersions: Dispersions, out: Path) -> list[NodeProcess]:
-    interface = {"interface_velocity_mps": case.final_velocity_fps * FT_TO_M,
-                 "interface_altitude_m": case.final_altitude_ft * FT_TO_M}
-    recorder = NodeProcess("recorder_node", {"use_sim_time": True, "output_path": str(out / "flight.mcap"),
-                                             "topics": "[" + ", ".join(RECORDED_TOPICS) + "]"},
-                           out / "logs" / "recorder_node.log")
-    guidance = NodeProcess("guidance_node", {"use_sim_time": True, "replan_period_s": args.replan_period_s,
-                                             "node_count": args.nodes, "fallback_law": args.fallback,
-                                             "interface_flight_path_angle_rad": args.interface_gamma_deg * DEG_TO_RAD,
-                                             **interface},
-                           out / "logs" / "guidance_node.log")
-    sim = NodeProcess("sim_node", {
-        "initial_velocity_mps": case.velocity_fps * FT_TO_M, "initial_altitude_m": case.altitude_ft * FT_TO_M,
-        "initial_flight_path_angle_rad": case.flight_path_angle_deg * DEG_TO_RAD, **interface,
-        "real_time_factor": args.real_time_factor or 1.0, "lockstep": args.real_time_factor is None,
-        "start_subscribers": START_SUBSCRIBERS, "exit_on_finish": True,
-        "tailwind_mps": dispersions.tailwind_fps * FT_TO_M, "lift_scale": dispersions.lift_scale,
-        "drag_scale": dispersions.drag_scale, "density_scale": dispersions.density_scale,
-        "alpha_time_constant_s": dispersions.alpha_time_constant_s,
-        "alpha_rate_limit_rad_s": dispersions.alpha_rate_limit_deg_s * DEG_TO_RAD,
-        "wind_noise_sigma_mps": dispersions.wind_noise_sigma_fps * FT_TO_M, "random_seed": dispersions.seed,
-    }, out / "logs" / "sim_node.log")
-    return [recorder, guidance, sim]
+def node_processes(args: argparse.Namespace, out: Path) -> tuple[list[NodeProcess], sim_settings.SimSettings]:
+    """The three nodes with their parameters, every one checked against its node's table (UsageError
+    names a bad option), and the simulator's settings (the flight case and truth it will fly)."""
+    sim = {**node_parameters(args, "sim_node", sim_settings.PARAMETERS, SIM_OPTIONS),
+           "lockstep": args.real_time_factor is None, "start_subscribers": START_SUBSCRIBERS, "exit_on_finish": True}
+    guidance_parameters = node_parameters(args, "guidance_node", guidance.PARAMETERS, GUIDANCE_OPTIONS)
+    recorder = {"output_path": str(out / "flight.mcap"), "topics": RECORDED_TOPICS}
+    try:
+        settings = sim_settings.settings_from({**sim_settings.PARAMETER_DEFAULTS, **sim})
+        guidance.GuidanceSettings.from_parameters({**guidance.PARAMETER_DEFAULTS, **guidance_parameters})
+        recorder_settings.settings_from({**recorder_settings.PARAMETER_DEFAULTS, **recorder})
+    except ValueError as error:
+        raise UsageError(str(error)) from None
+    logs = out / "logs"
+    return [NodeProcess("recorder_node", {"use_sim_time": True, **recorder}, logs / "recorder_node.log"),
+            NodeProcess("guidance_node", {"use_sim_time": True, **guidance_parameters}, logs / "guidance_node.log"),
+            NodeProcess("sim_node", sim, logs / "sim_node.log")], settings
 
 
 def _source_names() -> dict[int, str]:
@@ -118,8 +133,8 @@ def _progress_line(monitor) -> str:
     if state is None:
         return "waiting for the first state"
     law = _source_names().get(status.active_source, "?") if status else "?"
-    return (f"t {state.time_since_start:6.1f} s  h {state.altitude / FT_TO_M:8,.0f} ft  "
-            f"V {state.velocity / FT_TO_M:6,.0f} ft/s  range {state.downrange / FT_TO_M:9,.0f} ft  "
+    return (f"t {state.time_s:6.1f} s  h {state.altitude_ft:8,.0f} ft  "
+            f"V {state.velocity_fps:6,.0f} ft/s  range {state.range_ft:9,.0f} ft  "
             f"law {law:<12} plans {monitor.progress.plans}")
 
 
@@ -179,16 +194,9 @@ def _fly(nodes: list[NodeProcess], monitor, executor, progress_stream) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    case = case_from_args(args)
-    dispersions = _dispersions(args)
-    if args.real_time_factor is not None and not (math.isfinite(args.real_time_factor) and args.real_time_factor > 0):
-        raise UsageError(f"--real-time-factor must be a finite number > 0, got {args.real_time_factor:g}")
-    if not (math.isfinite(args.replan_period_s) and args.replan_period_s > 0):
-        raise UsageError(f"--replan-period-s must be a finite number > 0 s, got {args.replan_period_s:g}")
-    if args.nodes < 1:
-        raise UsageError(f"--nodes must be at least 1, got {args.nodes}")
     out = _out_dir(args.out)
-    nodes = _nodes(args, case, dispersions, out)
+    nodes, settings = node_processes(args, out)
+    out.mkdir(parents=True, exist_ok=True)
     progress_stream = sys.stderr if args.json else sys.stdout
 
     # Imported here: rclpy and the report's plotting are only needed once the arguments are good.
@@ -218,7 +226,7 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if context.ok():
             rclpy.shutdown(context=context)
-    summary = flight_report(out, case, dispersions, time.monotonic() - started)
+    summary = flight_report(out, settings.case, settings.dispersions, time.monotonic() - started)
     if args.json:
         print(json.dumps(summary))
     else:
@@ -226,7 +234,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def flight_report(out: Path, case, dispersions: Dispersions, wall_time_s: float) -> dict:
+def flight_report(out: Path, case: FlightCase, dispersions: Dispersions, wall_time_s: float) -> dict:
     """The report of the recording, and the summary printed by ``taem fly``.
 
     The gain is measured against a max-L/D-only flight of the same truth vehicle (same

@@ -4,8 +4,13 @@ ros2launch is not installable from PyPI, so ``taem fly`` uses this: each node ru
 executable with ``--ros-args -p name:=value`` parameters, in a session of its own (so that only
 the launcher decides when a node is interrupted), with its output in a log file. Every process
 gets ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``.
+
+Command-line options that become node parameters are checked before any process starts against
+that node's own parameter table (``NodeOption``, ``node_parameters``): a bad value is one line
+naming the option and what it allows, in the option's unit.
 """
 
+import argparse
 import math
 import os
 import shutil
@@ -13,20 +18,78 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-ParameterValue = bool | int | float | str
+from taem_guidance.cli import UsageError
+from taem_sim.parameters import CoreUnit, ParameterSpec, ParameterValue
 
 # How long a node may take to finish after SIGINT before it is terminated, then killed.
 INTERRUPT_GRACE_S = 10.0
 TERMINATE_GRACE_S = 3.0
 
 
+@dataclass(frozen=True)
+class NodeOption:
+    """A command-line option that becomes the node parameter ``parameter``: parameter = option x
+    ``sign``, converted from ``unit`` (the option's, e.g. ft/s; None: the parameter's) to SI."""
+
+    flag: str
+    parameter: str
+    unit: CoreUnit | None = None
+    sign: float = 1.0
+
+    @property
+    def dest(self) -> str:
+        """The option's attribute in argparse's namespace."""
+        return self.flag.lstrip("-").replace("-", "_")
+
+    def parameter_value(self, value: ParameterValue) -> ParameterValue:
+        if self.sign != 1.0:
+            value = self.sign * value
+        return value * self.unit.to_si if self.unit is not None else value
+
+    def option_spec(self, spec: ParameterSpec) -> ParameterSpec:
+        """The parameter's spec as this option sees it: its name, unit, default and bounds."""
+        if self.unit is None:
+            return spec.in_unit(self.flag, spec.unit, self.sign)
+        return spec.in_unit(self.flag, self.unit.unit, self.sign * self.unit.to_core)
+
+    def help(self, spec: ParameterSpec, text: str) -> str:
+        """``text`` with the default the node takes when the option is not given, in the option's unit."""
+        default = self.option_spec(spec).default
+        shown = f"{default:.6g}" if isinstance(default, float) else str(default)
+        unit = f" {self.unit.unit if self.unit else spec.unit}" if (self.unit or spec.unit) else ""
+        return f"{text} (default: {shown}{unit})"
+
+
+def node_parameters(args: argparse.Namespace, node: str, specs: Iterable[ParameterSpec],
+                    options: Iterable[NodeOption]) -> dict[str, ParameterValue]:
+    """The parameters of ``node`` set by ``options`` (those given: None is left out), each checked
+    against the node's own spec; UsageError names the first bad option and what it allows."""
+    by_name = {spec.name: spec for spec in specs}
+    parameters = {}
+    for option in options:
+        value = getattr(args, option.dest)
+        if value is None:
+            continue
+        spec = by_name[option.parameter]
+        parameter = option.parameter_value(value)
+        if spec.problem(parameter) is not None:
+            allowed = option.option_spec(spec)
+            shown = f"{value:g}" if isinstance(value, float) else str(value)
+            raise UsageError(f"{option.flag} {shown} is not allowed: it must be {'in ' if allowed.closed_range and not allowed.nan_means else ''}"
+                             f"{allowed.allowed} ({node} parameter {spec.name})")
+        parameters[option.parameter] = spec.convert(parameter)
+    return parameters
+
+
 def parameter_argument(name: str, value: ParameterValue) -> str:
     """``name:=value`` with the value written so that ROS's YAML parsing gives back its type."""
-    if isinstance(value, bool):
+    if isinstance(value, tuple):
+        text = "[" + ", ".join(value) + "]"
+    elif isinstance(value, bool):
         text = "true" if value else "false"
     elif isinstance(value, float) and math.isnan(value):
         text = ".nan"

@@ -1,7 +1,8 @@
 """The launcher's own node: watches a flight for ``taem fly``'s progress and end.
 
 It subscribes to the state, the guidance status, the plans and the flight summary, and publishes
-nothing: it never flies the vehicle.
+nothing: it never flies the vehicle. The state is kept in the flight model's units
+(``taem_sim.ros.conversions``).
 """
 
 from dataclasses import dataclass
@@ -10,13 +11,15 @@ from rclpy.node import Node
 from taem_msgs.msg import FlightSummary, GuidancePlan, GuidanceStatus, VehicleState
 
 from taem_sim.ros import qos
+from taem_sim.ros.conversions import vehicle_state
+from taem_sim.truth import TruthState
 
 
 @dataclass
 class FlightProgress:
     """What the monitor has seen so far."""
 
-    state: VehicleState | None = None
+    state: TruthState | None = None    # the latest, in ft
     status: GuidanceStatus | None = None
     summary: FlightSummary | None = None
     plans: int = 0
@@ -32,7 +35,7 @@ class FlightMonitor(Node):
         self.create_subscription(FlightSummary, qos.SUMMARY_TOPIC, self._on_summary, qos.SUMMARY_QOS)
 
     def _on_state(self, message: VehicleState) -> None:
-        self.progress.state = message
+        self.progress.state = vehicle_state(message)
 
     def _on_status(self, message: GuidanceStatus) -> None:
         self.progress.status = message

@@ -1,15 +1,10 @@
 """recorder_node: records the TAEM topics and /clock of a flight to an MCAP file (rosbag2 layout).
 
-Parameters (all read-only once the node runs):
-
-* ``output_path`` (string): the file to create; default ``flight_<UTC date>_<time>.mcap`` in the
-  working directory. An existing file is never overwritten.
-* ``topics`` (string array): topics to record; default every ``/taem/*`` topic plus ``/clock``.
-  The TAEM topics of ``taem_sim.ros.qos`` are subscribed at start-up (their types are known); others
-  are found by graph discovery, repeated every ``discovery_period``, so late publishers are caught.
-* ``discovery_period`` (s, wall clock), ``flush_period`` (s, wall clock: the open chunk is closed
-  and written through at least this often, which bounds what a SIGKILL loses), ``chunk_size``
-  (bytes of messages after which a chunk is closed early).
+Parameters (``taem_guidance.recording.settings.PARAMETERS``, all read-only): ``output_path`` (the
+file to create; never overwritten), ``topics`` (default every ``/taem/*`` topic plus ``/clock``),
+``discovery_period_s``, ``flush_period_s`` (bounds what a SIGKILL loses) and ``chunk_size_bytes``.
+The TAEM topics of ``taem_sim.ros.qos`` are subscribed at start-up (their types are known); others
+are found by graph discovery, repeated every ``discovery_period_s``, so late publishers are caught.
 
 Subscriptions are raw: the CDR bytes are stored as received. Each topic's channel is written at
 its first message, when its publishers' QoS and type hash are known for the channel metadata. The
@@ -20,13 +15,12 @@ The rclpy side of recording (the TAEM topics' types, QoS <-> rosbag2 YAML, messa
 name, adapted profiles) is ``taem_guidance.ros.graph``.
 """
 
-import datetime
 import sys
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
@@ -34,12 +28,16 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
 from taem_guidance.recording.mcap_io import (
-    DEFAULT_CHUNK_SIZE_BYTES, RecordingError, RecordingWriter, TopicInfo, full_message_definition, leading_stamp_ns,
+    RecordingError, RecordingWriter, TopicInfo, full_message_definition, leading_stamp_ns,
     starts_with_stamp,
 )
+from taem_guidance.recording.settings import PARAMETERS, settings_from
 from taem_guidance.ros.graph import TAEM_TOPICS, adapted_qos, message_class, offered_qos_yaml, with_depth
-from taem_sim.ros.runner import run
+from taem_sim.ros.parameters import declare_parameters, parameter_values
 from taem_sim.ros.qos import CLOCK_TOPIC
+from taem_sim.ros.runner import run
+
+NODE_NAME = "recorder_node"
 
 DISCOVERED_PREFIX = "/taem/"
 # A recorder must not lose samples when its callbacks lag a fast (lockstep) simulator: the reader
@@ -62,29 +60,11 @@ class RecorderNode(Node):
 
     def __init__(self):
         # Log times are sim times: a recording of a simulated flight is timed by the simulator.
-        super().__init__("recorder", parameter_overrides=[Parameter("use_sim_time", value=True)])
-        read_only = partial(ParameterDescriptor, read_only=True)
-        self.declare_parameter("output_path", "", read_only(description="MCAP file to create"))
-        # Typed without a default: unset means "discover" (its value is then None).
-        requested = self.declare_parameter("topics", Parameter.Type.STRING_ARRAY, read_only(
-            description="topics to record; default /taem/* and /clock by discovery")).value
-        self.declare_parameter("discovery_period", 0.5, read_only(description="s, wall clock"))
-        self.declare_parameter("flush_period", 1.0, read_only(description="s, wall clock, chunk close period"))
-        self.declare_parameter("chunk_size", DEFAULT_CHUNK_SIZE_BYTES, read_only(description="bytes"))
+        super().__init__(NODE_NAME, parameter_overrides=[Parameter("use_sim_time", value=True)])
+        declare_parameters(self, PARAMETERS)
+        settings = settings_from(parameter_values(self, PARAMETERS))
         self.add_on_set_parameters_callback(self._refuse_changes)
-
-        output_path = self.get_parameter("output_path").value or \
-            datetime.datetime.now(datetime.UTC).strftime("flight_%Y%m%d_%H%M%S.mcap")
-        discovery_period_s = self.get_parameter("discovery_period").value
-        flush_period_s = self.get_parameter("flush_period").value
-        chunk_size = self.get_parameter("chunk_size").value
-        for name, value in (("discovery_period", discovery_period_s), ("flush_period", flush_period_s),
-                            ("chunk_size", chunk_size)):
-            if not value > 0:
-                raise ValueError(f"parameter {name} must be positive, got {value}")
-        if requested is not None and (not requested or not all(t.startswith("/") for t in requested)):
-            raise ValueError(f"parameter topics must list absolute topic names (/name), got {requested}")
-        self._requested = set(requested) if requested is not None else None
+        self._requested = set(settings.topics) if settings.topics is not None else None
 
         self._topics: dict[str, _RecordedTopic] = {}
         self._closed = False
@@ -92,14 +72,14 @@ class RecorderNode(Node):
         known = {topic: (type_name, profile) for topic, (type_name, profile) in TAEM_TOPICS.items()
                  if self._wanted(topic)}
         recorded = {topic: self._recorded_topic(type_name) for topic, (type_name, _) in known.items()}
-        self._writer = RecordingWriter(Path(output_path), chunk_size_bytes=chunk_size)
+        self._writer = RecordingWriter(settings.output_path, chunk_size_bytes=settings.chunk_size_bytes)
         self.get_logger().info(f"recording to {self._writer.path}")
         for topic, (type_name, profile) in known.items():
             self._subscribe(topic, recorded[topic], with_depth(profile, RECORD_DEPTH))
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(discovery_period_s, self._discover, clock=steady)
-        self.create_timer(flush_period_s, self._writer.flush, clock=steady)
+        self.create_timer(settings.discovery_period_s, self._discover, clock=steady)
+        self.create_timer(settings.flush_period_s, self._writer.flush, clock=steady)
         self._discover()
 
     @property
@@ -169,7 +149,7 @@ class RecorderNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run(RecorderNode, "recorder_node", args=args,
+    return run(RecorderNode, NODE_NAME, args=args,
                startup_errors=(RecordingError, ValueError, ParameterException),
                on_exit=lambda node: print(f"recorder_node: {node.close()}", flush=True))
 

@@ -31,16 +31,27 @@ def parameter_descriptor(spec: ParameterSpec) -> ParameterDescriptor:
 
 
 def declare_parameters(node: Node, specs: Iterable[ParameterSpec]) -> None:
-    """Declare every parameter of ``specs`` on ``node`` with its default and descriptor."""
+    """Declare every parameter of ``specs`` on ``node`` with its default and descriptor.
+
+    An empty list of strings is declared by its type (ROS cannot tell the type of ``[]``); it
+    reads back as None, which ``parameter_values`` gives as the empty tuple."""
     for spec in specs:
-        node.declare_parameter(spec.name, spec.default, parameter_descriptor(spec))
+        default = spec.default
+        if spec.is_string_list:
+            default = list(default) if default else Parameter.Type.STRING_ARRAY
+        node.declare_parameter(spec.name, default, parameter_descriptor(spec))
 
 
 def parameter_values(node: Node, specs: Iterable[ParameterSpec],
                      changes: Sequence[Parameter] = ()) -> dict[str, object]:
     """The node's values of ``specs`` by name, with the requested ``changes`` (of those) applied."""
-    values = {spec.name: node.get_parameter(spec.name).value for spec in specs}
+    specs = tuple(specs)
+    # get_parameter_or: an unset list of strings (declared by its type alone) reads as None.
+    values = {spec.name: node.get_parameter_or(spec.name).value for spec in specs}
     values.update({change.name: change.value for change in changes if change.name in values})
+    for spec in specs:
+        if spec.is_string_list and values[spec.name] is None:
+            values[spec.name] = ()
     return values
 
 

@@ -1,0 +1,67 @@
+"""`taem fly` checks every option that becomes a node parameter against that node's own table, before
+any process starts: one line naming the option and what it allows, exit status 2. In process, no ROS."""
+
+import math
+
+import pytest
+
+from taem_guidance import guidance
+from taem_guidance.cli.fly import GUIDANCE_OPTIONS, SIM_OPTIONS, node_processes
+from taem_guidance.cli.launcher import NodeOption
+from taem_guidance.cli.main import build_parser, main
+from taem_sim import sim_settings
+from taem_sim.constants import FT_TO_M
+from taem_sim.parameters import DEGREES
+
+
+@pytest.mark.parametrize("options, says", [
+    (["--nodes", "100"], "--nodes 100 is not allowed: it must be in [2, 65] (guidance_node parameter node_count)"),
+    (["--replan-period-s", "0.5"], "--replan-period-s 0.5 is not allowed: it must be in [1, 3600] s "
+                                   "(guidance_node parameter replan_period_s)"),
+    (["--headwind-fps", "600"], "--headwind-fps 600 is not allowed: it must be in [-492.1259843, 492.1259843] ft/s "
+                                "(sim_node parameter tailwind_mps)"),
+    (["--lift-scale", "-1"], "--lift-scale -1 is not allowed: it must be > 0 and <= 10 (sim_node parameter lift_scale)"),
+    (["--real-time-factor", "inf"], "--real-time-factor inf is not allowed: it must be > 0 and <= 1000000"),
+    (["--interface-gamma-deg", "45"], "--interface-gamma-deg 45 is not allowed: it must be NaN (free) or in "
+                                      "[-85.94366927, 28.64788976] deg"),
+    (["--seed", "-3"], "--seed -3 is not allowed: it must be in [0, 2147483647] (sim_node parameter random_seed)"),
+    (["--v0-fps", "5000"], "--v0-fps 5000 is not allowed: it must be in [100, 3000] ft/s"),
+    (["--hf-ft", "110000"], "initial_* / interface_* parameters: the A&L-interface energy height"),
+])
+def test_a_bad_option_is_one_line_and_exit_2_before_anything_starts(options, says, tmp_path, capsys):
+    out = tmp_path / "flight"
+    assert main(["fly", "--out", str(out), *options]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("taem fly: error: ") and says in err and err.count("\n") == 1, err
+    assert not out.exists()
+
+
+def test_the_parameters_are_the_options_in_si_and_the_nodes_defaults_otherwise(tmp_path):
+    args = build_parser().parse_args(["fly", "--headwind-fps", "50", "--h0-ft", "60000", "--nodes", "9",
+                                      "--interface-gamma-deg", "-7", "--alpha-rate-limit-dps", "10"])
+    (recorder, guidance_node, sim), settings = node_processes(args, tmp_path)
+    assert sim.parameters["tailwind_mps"] == -50.0 * FT_TO_M and sim.parameters["initial_altitude_m"] == 60000 * FT_TO_M
+    assert sim.parameters["lockstep"] is True and "real_time_factor" not in sim.parameters
+    assert "lift_scale" not in sim.parameters  # not given: the node's own default
+    assert guidance_node.parameters["node_count"] == 9 and "replan_period_s" not in guidance_node.parameters
+    assert guidance_node.parameters["interface_flight_path_angle_rad"] == pytest.approx(math.radians(-7.0))
+    assert guidance_node.parameters["interface_altitude_m"] == sim.parameters["interface_altitude_m"]
+    assert recorder.parameters["topics"][0] == "/clock" and recorder.parameters["output_path"].endswith("flight.mcap")
+    assert settings.case.altitude_ft == pytest.approx(60000.0) and settings.dispersions.tailwind_fps == pytest.approx(-50.0)
+    assert settings.dispersions.alpha_rate_limit_deg_s == pytest.approx(10.0)
+    assert "--ros-args" in sim.command() and "tailwind_mps:=-15.24" in sim.command()
+    assert "topics:=[/clock, /taem/state, /taem/alpha_command, /taem/plan, /taem/guidance_status, " \
+           "/taem/flight_summary]" in recorder.command()
+
+
+def test_every_option_names_a_parameter_of_its_node_and_the_help_gives_its_default():
+    specs = {spec.name: spec for spec in sim_settings.PARAMETERS}
+    assert all(option.parameter in specs for option in SIM_OPTIONS)
+    guidance_specs = {spec.name: spec for spec in guidance.PARAMETERS}
+    assert all(option.parameter in guidance_specs for option in GUIDANCE_OPTIONS)
+    gamma = NodeOption("--interface-gamma-deg", "interface_flight_path_angle_rad", DEGREES)
+    assert gamma.help(guidance_specs[gamma.parameter], "t") == "t (default: nan deg)"
+    nodes = NodeOption("--nodes", "node_count")
+    assert nodes.help(guidance_specs["node_count"], "n") == "n (default: 17)" and nodes.dest == "nodes"
+    help_text = build_parser()._subparsers._group_actions[0].choices["fly"].format_help()
+    assert "(default: 60 s)" in help_text and "(default: 0 ft/s)" in help_text
