@@ -1,24 +1,40 @@
 """Offline flights of a control law in energy height, from a flight case to the A&L-interface energy.
 
 The same batched RK4 predictor the guidance uses (``taem_guidance.predict``); ``optimal`` first solves
-for the maximum-range profile (``taem_guidance.optimize``) and flies it.
+for the maximum-range profile (``taem_guidance.optimize``) and flies it; ``trained`` flies a trained
+feedback law (``taem_guidance.trained_law``).
 """
 
 import numpy as np
 
 from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S
 from taem_guidance.optimize import OptimizerOptions, optimize_case
-from taem_guidance.predict import QEG_MAX_STEP_FT, ControlLaw, Trajectory, integrate, predict_profile, qeg_shared_params
+from taem_guidance.predict import DEFAULT_MAX_STEP_FT, QEG_MAX_STEP_FT, ControlLaw, Trajectory, integrate, predict_profile, qeg_shared_params
+from taem_guidance.trained_law import TrainedLaw
 from taem_sim.case import FlightCase
 
-CONTROLLERS = ("max-ld", "cvqeg", "cdpqeg", "optimal")
+CONTROLLERS = ("max-ld", "cvqeg", "cdpqeg", "optimal", "trained")
 QEG_LAWS = {"cvqeg": ControlLaw.CVQEG, "cdpqeg": ControlLaw.CDPQEG}
 
 
+def fly_law(law: TrainedLaw, case: FlightCase, theta: np.ndarray | None = None,
+            max_step_ft: float = DEFAULT_MAX_STEP_FT) -> Trajectory:
+    """The trajectory of the trained ``law`` from ``case``; with ``theta`` (B, P), one trajectory per parameter row."""
+    rows = law.theta_array[None, :] if theta is None else np.atleast_2d(theta)
+    states = np.tile([case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0], (rows.shape[0], 1))
+    return integrate(ControlLaw.TRAINED, case.initial_energy_ft, case.final_energy_ft, states, rows,
+                     law.shared_params, max_step_ft=max_step_ft)
+
+
 def fly(case: FlightCase, controller: str, lambda_cl_per_s: float = DEFAULT_LAMBDA_CL_PER_S,
-        feedback: bool = True, node_count: int = OptimizerOptions().node_count) -> Trajectory:
+        feedback: bool = True, node_count: int = OptimizerOptions().node_count,
+        law: TrainedLaw | None = None) -> Trajectory:
     """The trajectory of ``controller`` from ``case``; ``lambda_cl_per_s`` and ``feedback`` set the QEG laws,
-    ``node_count`` the optimal profile."""
+    ``node_count`` the optimal profile, ``law`` the trained law."""
+    if controller == "trained":
+        if law is None:
+            raise ValueError("the trained controller needs a trained law (taem law train)")
+        return fly_law(law, case)
     if controller == "optimal":
         plan = optimize_case(case, OptimizerOptions(node_count=node_count))
         if not plan.converged:

@@ -23,6 +23,7 @@ from numba import njit
 
 from taem_guidance.laws import QegMode, qeg_alpha_command_kernel
 from taem_guidance.profile import deviation_at
+from taem_guidance.trained_law import trained_alpha_kernel
 from taem_sim.aero import alpha_star_deg
 from taem_sim.dynamics import altitude_from_energy_ft, energy_rates, flight_condition
 
@@ -45,6 +46,9 @@ class ControlLaw(IntEnum):
     # A QEG law's value is its QegMode's, so the law id is the mode.
     CVQEG = int(QegMode.CVQEG)
     CDPQEG = int(QegMode.CDPQEG)
+    # alpha*(Mach) + f(features; theta): batch params one theta per row, shared params the law's layout
+    # (taem_guidance.trained_law).
+    TRAINED = 3
 
 
 @njit(cache=True)
@@ -72,6 +76,9 @@ def alpha_command_deg(law, energy_ft, velocity_fps, flight_path_angle_rad, altit
     """Angle of attack (deg) that ``law`` (a ControlLaw value) commands for a batch of states."""
     if law == ControlLaw.CVQEG or law == ControlLaw.CDPQEG:
         return qeg_law(law, velocity_fps, flight_path_angle_rad, altitude_ft, shared_params)
+    if law == ControlLaw.TRAINED:
+        return trained_alpha_kernel(energy_ft, velocity_fps, flight_path_angle_rad, altitude_ft, mach, batch_params,
+                                    shared_params)
     return profile_law(energy_ft, velocity_fps, flight_path_angle_rad, altitude_ft, mach, batch_params, shared_params)
 
 

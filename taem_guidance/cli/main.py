@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 from taem_guidance.cli import UsageError
 
-_MODULE_NAMES = ("simulate", "optimize", "valley", "bounds", "fly", "play", "topics", "mcap", "report")
+_MODULE_NAMES = ("simulate", "optimize", "valley", "bounds", "fly", "play", "topics", "mcap", "report", "law")
 
 COMMAND_MODULES = [importlib.import_module(f"taem_guidance.cli.{name}") for name in _MODULE_NAMES]
 

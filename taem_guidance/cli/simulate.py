@@ -4,11 +4,13 @@ cvqeg and cdpqeg start at their own quasi-equilibrium flight-path angle at (V0, 
 does, unless --gamma0-deg is given; the other controllers start at -7.56 deg (Table 3.1) unless
 it is given. optimal first solves for the maximum-range profile over --nodes nodes from max L/D
 (``taem_guidance.optimize``), then flies it; it refuses to fly a solve that did not converge.
+trained flies the feedback law of --law (a file of ``taem law train``).
 """
 
 import argparse
 import json
 import math
+from pathlib import Path
 
 from taem_guidance.cli import UsageError
 from taem_guidance.cli.case_args import add_case_arguments, case_from_args
@@ -16,6 +18,7 @@ from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, qeg_initial_cas
 from taem_guidance.offline import CONTROLLERS, QEG_LAWS, fly
 from taem_guidance.optimize import OptimizerOptions
 from taem_guidance.predict import Trajectory
+from taem_guidance.trained_law import TrainedLaw, load_law
 from taem_sim.case import FlightCase
 from taem_sim.constants import NOMINAL_FLIGHT_PATH_ANGLE_DEG, RAD_TO_DEG
 
@@ -37,6 +40,8 @@ def add_parser(subparsers) -> None:
     optimal = parser.add_argument_group("optimal (thesis Sec. 3)")
     optimal.add_argument("--nodes", type=int, default=None,
                          help=f"control nodes of the optimized profile (default {OptimizerOptions().node_count})")
+    trained = parser.add_argument_group("trained (taem law train)")
+    trained.add_argument("--law", type=Path, default=None, metavar="LAW", help="JSON file of the trained law")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     parser.set_defaults(func=run)
 
@@ -106,12 +111,27 @@ def node_count_setting(args: argparse.Namespace) -> int:
     return args.nodes
 
 
+def trained_law_setting(args: argparse.Namespace) -> TrainedLaw | None:
+    """The law of --law, checked against the controller."""
+    if args.controller != "trained":
+        if args.law is not None:
+            raise UsageError(f"--law applies to trained only, not to {args.controller}")
+        return None
+    if args.law is None:
+        raise UsageError("--controller trained needs --law FILE, a law of taem law train (e.g. config/trained_law.json)")
+    try:
+        return load_law(args.law)
+    except ValueError as error:
+        raise UsageError(str(error)) from None
+
+
 def run(args: argparse.Namespace) -> int:
     lambda_cl_per_s, feedback = qeg_settings(args)
     node_count = node_count_setting(args)
+    law = trained_law_setting(args)
     case = case_for(args)
     try:
-        trajectory = fly(case, args.controller, lambda_cl_per_s, feedback, node_count)
+        trajectory = fly(case, args.controller, lambda_cl_per_s, feedback, node_count, law)
     except ValueError as error:
         raise UsageError(str(error)) from None
     check_flight(trajectory)

@@ -1,0 +1,95 @@
+"""``taem law train``: train a feedback law of angle of attack by SQP and save it as JSON.
+
+The training set is flights 0 .. N-1 of the dispersion file drawn with --seed
+(``taem_guidance.campaign.spec``): their initial states (the hand-over scatter) are flown by the
+onboard predictor, which knows no winds or aerodynamic errors, so the law is trained for the
+initial-state scatter and meets the other dispersions only as feedback. The law's file records
+the form, the features and their normalization, the parameters, the training set, the seed and
+the achieved figures (``taem_guidance.trained_law``).
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+from taem_guidance.cli import UsageError
+from taem_guidance.law_training import DEFAULT_MAX_ITERATIONS, InterfaceTarget, train_law
+from taem_guidance.trained_law import MAX_DEGREE, MAX_NEURONS, LawForm, save_law
+
+DEFAULT_DEGREE = 2
+DEFAULT_NEURONS = 4
+
+
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser("law", help="trained feedback laws of angle of attack (train)",
+                                   description=__doc__)
+    commands = parser.add_subparsers(dest="law_command", required=True, metavar="LAW_COMMAND")
+    train = commands.add_parser("train", help="train a polynomial or neural law by SLSQP over a dispersion file's "
+                                              "initial states", description=__doc__)
+    train.add_argument("--form", choices=[form.label for form in LawForm], required=True, help="law family")
+    size = train.add_mutually_exclusive_group()
+    size.add_argument("--degree", type=int, help=f"polynomial degree, 0-{MAX_DEGREE} (default {DEFAULT_DEGREE})")
+    size.add_argument("--neurons", type=int,
+                      help=f"hidden tanh neurons, 1-{MAX_NEURONS} (default {DEFAULT_NEURONS})")
+    train.add_argument("--dispersions", type=Path, required=True, metavar="FILE",
+                       help="dispersion YAML file (e.g. config/dispersions.yaml)")
+    train.add_argument("--cases", type=int, required=True, metavar="N", help="training flights 0 .. N-1 of the file")
+    train.add_argument("--seed", type=int, default=0, help="seed of the draws and of a network's initial weights")
+    train.add_argument("--max-iterations", type=int, default=DEFAULT_MAX_ITERATIONS, help="SLSQP iteration limit")
+    train.add_argument("--interface-gamma-deg", type=float, default=None,
+                       help="final flight-path angle every training flight must reach, deg (default: free)")
+    train.add_argument("--interface-gamma-tolerance-deg", type=float, default=1.0,
+                       help="tolerance of --interface-gamma-deg, deg")
+    train.add_argument("--out", type=Path, required=True, metavar="LAW", help="JSON file to write")
+    train.set_defaults(func=run_train)
+
+
+def _size(args: argparse.Namespace, form: LawForm) -> int:
+    if form is LawForm.POLYNOMIAL:
+        if args.neurons is not None:
+            raise UsageError("--neurons applies to --form neural; a polynomial takes --degree")
+        degree = DEFAULT_DEGREE if args.degree is None else args.degree
+        if not 0 <= degree <= MAX_DEGREE:
+            raise UsageError(f"--degree must be a whole number in [0, {MAX_DEGREE}], got {degree}")
+        return degree
+    if args.degree is not None:
+        raise UsageError("--degree applies to --form polynomial; a network takes --neurons")
+    neurons = DEFAULT_NEURONS if args.neurons is None else args.neurons
+    if not 1 <= neurons <= MAX_NEURONS:
+        raise UsageError(f"--neurons must be a whole number in [1, {MAX_NEURONS}], got {neurons}")
+    return neurons
+
+
+def run_train(args: argparse.Namespace) -> int:
+    from taem_guidance.campaign.spec import DispersionSpec
+
+    form = next(f for f in LawForm if f.label == args.form)
+    size = _size(args, form)
+    if args.cases < 1:
+        raise UsageError(f"--cases must be a whole number >= 1, got {args.cases}")
+    if args.seed < 0:
+        raise UsageError(f"--seed must be a whole number >= 0, got {args.seed}")
+    if args.max_iterations < 1:
+        raise UsageError(f"--max-iterations must be a whole number >= 1, got {args.max_iterations}")
+    if args.out.is_dir() or not args.out.parent.is_dir():
+        raise UsageError(f"--out {args.out}: must be a file in an existing folder")
+    try:
+        target = None if args.interface_gamma_deg is None else InterfaceTarget(args.interface_gamma_deg,
+                                                                               args.interface_gamma_tolerance_deg)
+        spec = DispersionSpec.load(args.dispersions)
+        cases = [spec.draw(args.seed, i).case for i in range(args.cases)]
+    except ValueError as error:
+        raise UsageError(str(error)) from None
+    print(f"training a {form.label} law of {'degree' if form is LawForm.POLYNOMIAL else 'width'} {size} on "
+          f"{len(cases)} flights of {args.dispersions} (seed {args.seed})", file=sys.stderr, flush=True)
+    record = {"dispersions": str(args.dispersions), "draws": f"flights 0..{args.cases - 1} of seed {args.seed}"}
+    try:
+        result = train_law(form, size, cases, args.seed, args.max_iterations, target, record)
+    except ValueError as error:
+        raise UsageError(str(error)) from None
+    save_law(result.law, args.out)
+    print(f"mean range gain over max L/D {result.initial_mean_gain_percent:+.3f} % -> "
+          f"{result.mean_gain_percent:+.3f} % (worst case {result.gains_percent.min():+.3f} %), "
+          f"{result.iterations} SLSQP iterations in {result.train_time_s:.1f} s: {result.message}")
+    print(f"law written to {args.out}")
+    return 0
