@@ -42,7 +42,7 @@ REQUIREMENTS := requirements/build.txt requirements/ros.txt requirements/py.txt 
 # install/setup.bash` / `ros2 run` view); .venv sees sources live (editable).
 PKG_SOURCES := package.xml setup.py setup.cfg resource/taem_guidance \
                $(shell find taem_guidance taem_sim config -type f \
-                       \( -name '*.py' -o -name '*.yaml' \) 2>/dev/null)
+                       \( -name '*.py' -o -name '*.yaml' -o -name '*.json' \) 2>/dev/null)
 # A top-level package appearing later needs a new editable install.
 EDITABLE_SOURCES := setup.py setup.cfg package.xml \
                     $(wildcard taem_guidance/__init__.py taem_sim/__init__.py)
@@ -66,7 +66,7 @@ MSGS_CMAKE_ARGS := -DCMAKE_INSTALL_RPATH=$(ROOT)/install/taem_msgs/lib \
                    -DCMAKE_BUILD_WITH_INSTALL_RPATH=ON \
                    -DPython3_EXECUTABLE=$(VPY) -DBUILD_TESTING=OFF
 
-.PHONY: venv build test bench fly clean distclean
+.PHONY: venv build test bench fly trained-laws clean distclean
 
 venv: $(VENV_STAMP)
 
@@ -115,6 +115,14 @@ bench: build
 
 fly: build
 	$(VENV)/bin/taem fly $(FLY_ARGS)
+
+# The shipped trained fallback laws (fallback_law: trained; bench/trained_law.py compares them):
+# the neural one is config/trained_law.json. About 1 and 0.5 min of CPU each.
+trained-laws: build
+	$(VENV)/bin/taem law train --form neural --neurons 4 --dispersions config/dispersions.yaml --cases 12 \
+	  --seed 0 --max-iterations 100 --out config/trained_law.json
+	$(VENV)/bin/taem law train --form polynomial --degree 2 --dispersions config/dispersions.yaml --cases 12 \
+	  --seed 0 --max-iterations 100 --out config/trained_law_polynomial.json
 
 clean:
 	rm -rf build install log taem_guidance.egg-info .pytest_cache

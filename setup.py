@@ -15,7 +15,7 @@ DATA_FILES = [
     ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
     ('share/' + PACKAGE, ['package.xml']),
 ]
-CONFIG_FILES = sorted(glob('config/*.yaml'))
+CONFIG_FILES = sorted(glob('config/*.yaml') + glob('config/*.json'))
 if CONFIG_FILES:  # an empty entry would still create an empty share/.../config
     DATA_FILES.append(('share/' + PACKAGE + '/config', CONFIG_FILES))
 

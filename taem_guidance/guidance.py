@@ -13,8 +13,9 @@ The node (``guidance_node.py``) only translates messages; this module decides:
   (energy within its node span, velocity and flight-path angle within limits of that prediction
   at the current energy);
 * which law commands (``GuidanceCore.command_for``): the plan, alpha = alpha*(Mach) + dalpha(e)
-  (``predict.profile_law``), or else the fallback law (max L/D, or the CDPQEG feedback law of
-  ``laws``), always finite and limited to [-6, 21] deg; from the last valid state when the newest
+  (``predict.profile_law``), or else the fallback law (max L/D, the CDPQEG feedback law of
+  ``laws``, or a trained feedback law of ``trained_law``), always finite and limited to
+  [-6, 21] deg; from the last valid state when the newest
   one is invalid or the state input has gone stale (no valid state for ``state_timeout_s`` of
   wall time).
 
@@ -38,6 +39,7 @@ from taem_guidance.optimize import (
     OptimizationResult, OptimizationStatus, OptimizerOptions, TerminalConstraints, optimize_range,
 )
 from taem_guidance.predict import predict_profile, profile_law
+from taem_guidance.trained_law import TrainedLaw, load_law
 from taem_sim.aero import limit_alpha_deg, max_ld_alpha_deg
 from taem_sim.case import ALTITUDE_RANGE_FT, FLIGHT_PATH_ANGLE_RANGE_DEG, VELOCITY_RANGE_FPS
 from taem_sim.constants import (
@@ -73,6 +75,7 @@ class CommandSource(IntEnum):
     MAX_LD = 1
     CDPQEG = 2
     CVQEG = 3
+    TRAINED = 4
 
 
 class FallbackLaw(Enum):
@@ -80,10 +83,11 @@ class FallbackLaw(Enum):
 
     MAX_LD = "max_ld"
     CDPQEG = "cdpqeg"
+    TRAINED = "trained"  # the law of parameter trained_law_file (taem_guidance.trained_law)
 
     @property
     def source(self) -> CommandSource:
-        return CommandSource.MAX_LD if self is FallbackLaw.MAX_LD else CommandSource.CDPQEG
+        return CommandSource[self.name]
 
 
 class SolverFault(Enum):
@@ -114,8 +118,10 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   f"{WATCHDOG_GRACE_S:g} s later and discards a late result", 0.1, 600.0),
     ParameterSpec("max_iterations", 200, "", "SLSQP iteration limit of one solve", 1, 10000),
     ParameterSpec("fallback_law", FallbackLaw.MAX_LD.value, "", "law flown without a usable plan: max_ld (alpha of "
-                  "maximum L/D) or cdpqeg (constant-dynamic-pressure QEG feedback law)",
-                  choices=tuple(law.value for law in FallbackLaw)),
+                  "maximum L/D), cdpqeg (constant-dynamic-pressure QEG feedback law) or trained (the feedback law "
+                  "of trained_law_file)", choices=tuple(law.value for law in FallbackLaw)),
+    ParameterSpec("trained_law_file", "", "", "JSON file of the trained fallback law (taem law train; "
+                  "config/trained_law.json ships one); needed by fallback_law trained; empty: none", any_text=True),
     ParameterSpec("lambda_cl_per_s", DEFAULT_LAMBDA_CL_PER_S, "1/s", "closed-loop pole of the CDPQEG fallback's "
                   "flight-path-angle feedback (must be negative: stable)", -10.0, -1e-4),
     ParameterSpec("state_timeout_s", 1.0, "s", "wall time without a valid state after which the state is stale "
@@ -152,6 +158,7 @@ class GuidanceSettings:
     solve_time_limit_s: float
     max_iterations: int
     fallback_law: FallbackLaw
+    trained_law: TrainedLaw | None  # loaded from trained_law_file when given
     lambda_cl_per_s: float
     state_timeout_s: float
     final_energy_ft: float
@@ -169,13 +176,24 @@ class GuidanceSettings:
             raise SettingsError("; ".join(problems))
         velocity_fps = float(values["interface_velocity_mps"]) * M_TO_FT
         altitude_ft = float(values["interface_altitude_m"]) * M_TO_FT
+        fallback_law = FallbackLaw(values["fallback_law"])
+        trained_law = None
+        if values["trained_law_file"]:
+            try:
+                trained_law = load_law(str(values["trained_law_file"]))
+            except ValueError as error:
+                raise SettingsError(f"trained_law_file: {error}") from None
+        elif fallback_law is FallbackLaw.TRAINED:
+            raise SettingsError("fallback_law trained needs trained_law_file, the JSON file of a trained law "
+                                "(e.g. config/trained_law.json)")
         return cls(
             replan_period_s=float(values["replan_period_s"]),
             control_rate_hz=float(values["control_rate_hz"]),
             node_count=int(values["node_count"]),
             solve_time_limit_s=float(values["solve_time_limit_s"]),
             max_iterations=int(values["max_iterations"]),
-            fallback_law=FallbackLaw(values["fallback_law"]),
+            fallback_law=fallback_law,
+            trained_law=trained_law,
             lambda_cl_per_s=float(values["lambda_cl_per_s"]),
             state_timeout_s=float(values["state_timeout_s"]),
             final_energy_ft=float(energy_height_ft(velocity_fps, altitude_ft)),
@@ -248,8 +266,11 @@ def state_problem(sample: VehicleSample) -> str | None:
 
 # -- laws -------------------------------------------------------------------------------------
 
-def fallback_alpha_deg(law: FallbackLaw, sample: VehicleSample, lambda_cl_per_s: float) -> float:
-    """Angle of attack (deg) of the fallback ``law`` at ``sample`` (a valid state)."""
+def fallback_alpha_deg(law: FallbackLaw, sample: VehicleSample, lambda_cl_per_s: float,
+                       trained_law: TrainedLaw | None = None) -> float:
+    """Angle of attack (deg) of the fallback ``law`` at ``sample`` (a valid state); TRAINED flies ``trained_law``."""
+    if law is FallbackLaw.TRAINED:
+        return trained_law.alpha_deg(sample.velocity_fps, sample.flight_path_angle_rad, sample.altitude_ft)
     if law is FallbackLaw.CDPQEG:
         return float(qeg_alpha_command_deg(QegMode.CDPQEG, sample.velocity_fps, sample.flight_path_angle_rad,
                                            sample.altitude_ft, lambda_cl_per_s))
@@ -649,7 +670,7 @@ class GuidanceCore:
             if math.isfinite(alpha):
                 return Command(limit_alpha_deg(alpha), CommandSource.OPTIMAL_PLAN, plan.plan_id, state_stamp_ns)
         law = self._settings.fallback_law
-        alpha = fallback_alpha_deg(law, sample, self._settings.lambda_cl_per_s)
+        alpha = fallback_alpha_deg(law, sample, self._settings.lambda_cl_per_s, self._settings.trained_law)
         if not math.isfinite(alpha):
             law = FallbackLaw.MAX_LD
             alpha = fallback_alpha_deg(law, sample, self._settings.lambda_cl_per_s)
@@ -675,7 +696,8 @@ class GuidanceCore:
                                settings.final_energy_ft + WARM_UP_SPAN_FT - velocity_fps**2 / (2.0 * GRAVITY_FPS2),
                                0.0, 0.0)
         for law in FallbackLaw:
-            fallback_alpha_deg(law, sample, settings.lambda_cl_per_s)
+            if law is not FallbackLaw.TRAINED or settings.trained_law is not None:
+                fallback_alpha_deg(law, sample, settings.lambda_cl_per_s, settings.trained_law)
         options = OptimizerOptions(node_count=2, max_iterations=1, time_limit_s=WARM_UP_TIME_LIMIT_S)
         result = self._solver(sample.energy_ft, sample.predictor_state, settings.final_energy_ft, options, None, None)
         predict_from(sample, settings.final_energy_ft, result.node_energies_ft, result.deviations_deg)

@@ -29,7 +29,7 @@ PROBE_READER_DEPTH = 100000
 
 NS_PER_S = 1_000_000_000
 COMMAND_SOURCES = {AlphaCommand.SOURCE_OPTIMAL_PLAN, AlphaCommand.SOURCE_MAX_LD, AlphaCommand.SOURCE_CDPQEG,
-                   AlphaCommand.SOURCE_CVQEG}
+                   AlphaCommand.SOURCE_CVQEG, AlphaCommand.SOURCE_TRAINED}
 
 
 def stamp_ns(stamp) -> int:

@@ -5,6 +5,7 @@ import math
 import threading
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,6 +27,7 @@ from taem_sim.dynamics import flight_condition
 
 CASE = FlightCase()
 NS = 1_000_000_000
+SHIPPED_LAW = Path(__file__).resolve().parent.parent / "config" / "trained_law.json"
 
 
 def nominal_sample(t_s: float = 0.0, **changes) -> VehicleSample:
@@ -107,7 +109,7 @@ def test_every_default_is_inside_its_own_range():
     ("replan_period_s", math.nan, "replan_period_s = nan s is outside"),
     ("node_count", 17.0, "node_count must be an integer"),
     ("node_count", 1, "node_count = 1 is outside the allowed range [2, 65]"),
-    ("fallback_law", "cvqeg", "fallback_law = 'cvqeg' is not allowed; choose one of max_ld, cdpqeg"),
+    ("fallback_law", "cvqeg", "fallback_law = 'cvqeg' is not allowed; choose one of max_ld, cdpqeg, trained"),
     ("solver_fault", "sometimes", "choose one of none, raise, hang"),
     ("state_timeout_s", "1", "state_timeout_s must be a number"),
     ("max_iterations", True, "max_iterations must be an integer"),
@@ -179,7 +181,8 @@ def test_cdpqeg_fallback_flies_the_qeg_feedback_law_with_the_set_pole():
 
 @pytest.mark.parametrize("law", list(FallbackLaw))
 def test_fallback_commands_are_finite_and_limited_over_the_whole_state_envelope(law):
-    core = GuidanceCore(settings(fallback_law=law.value), FakeSolver())
+    law_file = str(SHIPPED_LAW) if law is FallbackLaw.TRAINED else ""
+    core = GuidanceCore(settings(fallback_law=law.value, trained_law_file=law_file), FakeSolver())
     for velocity in np.linspace(*VELOCITY_RANGE_FPS, 7):
         for altitude in np.linspace(*ALTITUDE_RANGE_FT, 7):
             for gamma_deg in np.linspace(*FLIGHT_PATH_ANGLE_RANGE_DEG, 5):

@@ -38,7 +38,8 @@ def test_config_file_holds_the_declared_defaults():
 def test_core_enums_are_the_message_constants():
     assert {s.name: s.value for s in CommandSource} == {
         "OPTIMAL_PLAN": AlphaCommand.SOURCE_OPTIMAL_PLAN, "MAX_LD": AlphaCommand.SOURCE_MAX_LD,
-        "CDPQEG": AlphaCommand.SOURCE_CDPQEG, "CVQEG": AlphaCommand.SOURCE_CVQEG}
+        "CDPQEG": AlphaCommand.SOURCE_CDPQEG, "CVQEG": AlphaCommand.SOURCE_CVQEG,
+        "TRAINED": AlphaCommand.SOURCE_TRAINED}
     assert {s.name: s.value for s in OptimizationStatus} == {
         "CONVERGED": GuidancePlan.STATUS_CONVERGED, "ITERATION_LIMIT": GuidancePlan.STATUS_ITERATION_LIMIT,
         "TIME_LIMIT": GuidancePlan.STATUS_TIME_LIMIT, "FAILED": GuidancePlan.STATUS_FAILED}
@@ -46,7 +47,7 @@ def test_core_enums_are_the_message_constants():
 
 @pytest.mark.ros
 @pytest.mark.parametrize("parameter, says", [
-    ("fallback_law:=cvqeg", "fallback_law = 'cvqeg' is not allowed; choose one of max_ld, cdpqeg"),
+    ("fallback_law:=cvqeg", "fallback_law = 'cvqeg' is not allowed; choose one of max_ld, cdpqeg, trained"),
     ("lambda_cl_per_s:=0.5", "lambda_cl_per_s out of range"),
     ("node_count:=17.5", "'node_count' to '17.5' of type 'DOUBLE', expecting type 'INTEGER'"),
 ])

@@ -6,7 +6,9 @@ import math
 import numpy as np
 import pytest
 
+from taem_guidance import guidance
 from taem_guidance.cli.main import main
+from taem_guidance.guidance import CommandSource, GuidanceCore, GuidanceSettings, SettingsError, VehicleSample
 from taem_guidance.law_training import feature_normalization, initial_theta, train_law
 from taem_guidance.offline import fly, fly_law
 from taem_guidance.trained_law import (
@@ -155,9 +157,38 @@ def test_law_train_refuses_bad_options(tmp_path, capsys):
     out = str(tmp_path / "law.json")
     common = ["law", "train", "--dispersions", "config/dispersions.yaml", "--out", out]
     assert main([*common, "--form", "polynomial", "--neurons", "3", "--cases", "2"]) == 2
-    assert "--neurons applies to --form neural" in capsys.readouterr().err
+    assert "--neurons does not apply to --form polynomial" in capsys.readouterr().err
     assert main([*common, "--form", "neural", "--neurons", "0", "--cases", "2"]) == 2
     assert main([*common, "--form", "neural", "--cases", "0"]) == 2
     assert main(["law", "train", "--form", "neural", "--cases", "2", "--out", out,
                  "--dispersions", str(tmp_path / "none.yaml")]) == 2
     assert "cannot be read" in capsys.readouterr().err
+
+
+# -- the guidance node's fallback --------------------------------------------------------------
+
+def guidance_settings(**changes):
+    values = dict(guidance.PARAMETER_DEFAULTS)
+    values.update(changes)
+    return GuidanceSettings.from_parameters(values)
+
+
+def test_the_trained_fallback_flies_the_law_of_its_file(tmp_path):
+    path = tmp_path / "law.json"
+    law = random_law(LawForm.NEURAL, 3, sigma=0.2)
+    save_law(law, path)
+    core = GuidanceCore(guidance_settings(fallback_law="trained", trained_law_file=str(path)))
+    sample = VehicleSample(0, 1300.0, -0.1, 60000.0, 0.0, 0.0)
+    command = core.command_for(sample, 7, use_plan=True)
+    assert command.source is CommandSource.TRAINED and command.plan_id == 0
+    assert command.alpha_deg == law.alpha_deg(1300.0, -0.1, 60000.0)
+
+
+def test_the_trained_fallback_needs_a_good_file(tmp_path):
+    with pytest.raises(SettingsError, match="fallback_law trained needs trained_law_file"):
+        guidance_settings(fallback_law="trained")
+    with pytest.raises(SettingsError, match="trained_law_file: trained-law file .* cannot read it"):
+        guidance_settings(fallback_law="trained", trained_law_file=str(tmp_path / "none.json"))
+    (tmp_path / "bad.json").write_text("[1, 2]")
+    with pytest.raises(SettingsError, match="not a trained-law file"):
+        guidance_settings(fallback_law="max_ld", trained_law_file=str(tmp_path / "bad.json"))

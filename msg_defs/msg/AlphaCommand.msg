@@ -5,6 +5,7 @@ uint8 SOURCE_OPTIMAL_PLAN=0   # alpha*(Mach) + deviation from the active optimal
 uint8 SOURCE_MAX_LD=1         # fallback: alpha of maximum lift-to-drag ratio
 uint8 SOURCE_CDPQEG=2         # fallback: constant dynamic pressure, equilibrium glide
 uint8 SOURCE_CVQEG=3          # fallback: constant velocity, equilibrium glide
+uint8 SOURCE_TRAINED=4        # fallback: trained feedback law alpha*(Mach) + f(state; theta)
 
 # stamp = simulation time at which the command was issued.
 std_msgs/Header header

@@ -125,7 +125,8 @@ def _source_names() -> dict[int, str]:
     from taem_msgs.msg import AlphaCommand
 
     return {AlphaCommand.SOURCE_OPTIMAL_PLAN: "optimal plan", AlphaCommand.SOURCE_MAX_LD: "max-L/D",
-            AlphaCommand.SOURCE_CDPQEG: "CDPQEG", AlphaCommand.SOURCE_CVQEG: "CVQEG"}
+            AlphaCommand.SOURCE_CDPQEG: "CDPQEG", AlphaCommand.SOURCE_CVQEG: "CVQEG",
+            AlphaCommand.SOURCE_TRAINED: "trained law"}
 
 
 def _progress_line(monitor) -> str:

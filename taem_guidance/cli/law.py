@@ -44,20 +44,19 @@ def add_parser(subparsers) -> None:
     train.set_defaults(func=run_train)
 
 
+# Per form: its size flag, the other form's flag, the allowed sizes and the default.
+_SIZES = {LawForm.POLYNOMIAL: ("degree", "neurons", 0, MAX_DEGREE, DEFAULT_DEGREE),
+          LawForm.NEURAL: ("neurons", "degree", 1, MAX_NEURONS, DEFAULT_NEURONS)}
+
+
 def _size(args: argparse.Namespace, form: LawForm) -> int:
-    if form is LawForm.POLYNOMIAL:
-        if args.neurons is not None:
-            raise UsageError("--neurons applies to --form neural; a polynomial takes --degree")
-        degree = DEFAULT_DEGREE if args.degree is None else args.degree
-        if not 0 <= degree <= MAX_DEGREE:
-            raise UsageError(f"--degree must be a whole number in [0, {MAX_DEGREE}], got {degree}")
-        return degree
-    if args.degree is not None:
-        raise UsageError("--degree applies to --form polynomial; a network takes --neurons")
-    neurons = DEFAULT_NEURONS if args.neurons is None else args.neurons
-    if not 1 <= neurons <= MAX_NEURONS:
-        raise UsageError(f"--neurons must be a whole number in [1, {MAX_NEURONS}], got {neurons}")
-    return neurons
+    flag, other, low, high, default = _SIZES[form]
+    if getattr(args, other) is not None:
+        raise UsageError(f"--{other} does not apply to --form {form.label}, which takes --{flag}")
+    size = default if getattr(args, flag) is None else getattr(args, flag)
+    if not low <= size <= high:
+        raise UsageError(f"--{flag} must be a whole number in [{low}, {high}], got {size}")
+    return size
 
 
 def run_train(args: argparse.Namespace) -> int:
@@ -82,7 +81,13 @@ def run_train(args: argparse.Namespace) -> int:
         raise UsageError(str(error)) from None
     print(f"training a {form.label} law of {'degree' if form is LawForm.POLYNOMIAL else 'width'} {size} on "
           f"{len(cases)} flights of {args.dispersions} (seed {args.seed})", file=sys.stderr, flush=True)
-    record = {"dispersions": str(args.dispersions), "draws": f"flights 0..{args.cases - 1} of seed {args.seed}"}
+    size_flag = f"--{_SIZES[form][0]}"
+    target_flags = "" if target is None else (f" --interface-gamma-deg {target.flight_path_angle_deg:g} "
+                                              f"--interface-gamma-tolerance-deg {target.tolerance_deg:g}")
+    record = {"command": f"taem law train --form {form.label} {size_flag} {size} --dispersions {args.dispersions} "
+                         f"--cases {args.cases} --seed {args.seed} --max-iterations {args.max_iterations}"
+                         f"{target_flags} --out {args.out}",
+              "dispersions": str(args.dispersions), "draws": f"flights 0..{args.cases - 1} of seed {args.seed}"}
     try:
         result = train_law(form, size, cases, args.seed, args.max_iterations, target, record)
     except ValueError as error:
