@@ -24,6 +24,7 @@ import itertools
 import json
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from enum import IntEnum
 from pathlib import Path
 
@@ -136,6 +137,17 @@ def trained_alpha_kernel(energy_ft, velocity_fps, flight_path_angle_rad, altitud
     return saturate_alpha_deg(alpha_star_deg(mach) + deviation)
 
 
+@njit(cache=True)
+def trained_alpha_at_state(velocity_fps, flight_path_angle_rad, altitude_ft, theta, shared_params):
+    """``trained_alpha_kernel`` at one state (floats): one compiled call, as the guidance node's fallback
+    commands at every state."""
+    velocity = np.array([velocity_fps])
+    altitude = np.array([altitude_ft])
+    mach, _, _, _ = flight_condition(velocity, altitude)
+    return trained_alpha_kernel(energy_height_ft(velocity_fps, altitude_ft), velocity,
+                                np.array([flight_path_angle_rad]), altitude, mach, theta, shared_params)[0]
+
+
 @dataclass(frozen=True)
 class TrainedLaw:
     """A trained law: its form and size, the features' normalization, the parameters, and its record.
@@ -171,13 +183,18 @@ class TrainedLaw:
         if not all(math.isfinite(t) for t in self.theta):
             raise ValueError("law parameters must be finite numbers")
 
-    @property
+    @cached_property
     def theta_array(self) -> np.ndarray:
+        """theta as a (P,) array (computed once: do not modify)."""
         return np.array(self.theta, dtype=float)
 
-    @property
+    @cached_property
+    def _theta_row(self) -> np.ndarray:
+        return self.theta_array[None, :]
+
+    @cached_property
     def shared_params(self) -> np.ndarray:
-        """The law's layout for ``trained_alpha_kernel`` and ``ControlLaw.TRAINED``."""
+        """The law's layout for ``trained_alpha_kernel`` and ``ControlLaw.TRAINED`` (computed once: do not modify)."""
         header = [float(self.form), float(self.parameter_terms), *self.centers, *self.scales]
         table = polynomial_exponents(self.size).ravel() if self.form is LawForm.POLYNOMIAL else np.zeros(0)
         return np.concatenate([np.array(header, dtype=float), table])
@@ -193,12 +210,8 @@ class TrainedLaw:
 
     def alpha_deg(self, velocity_fps: float, flight_path_angle_rad: float, altitude_ft: float) -> float:
         """The command (deg) at one state, as the guidance node's fallback flies it."""
-        velocity = np.array([float(velocity_fps)])
-        altitude = np.array([float(altitude_ft)])
-        mach = flight_condition(velocity, altitude)[0]
-        energy = float(energy_height_ft(velocity[0], altitude[0]))
-        return float(trained_alpha_kernel(energy, velocity, np.array([float(flight_path_angle_rad)]), altitude, mach,
-                                          self.theta_array[None, :], self.shared_params)[0])
+        return float(trained_alpha_at_state(float(velocity_fps), float(flight_path_angle_rad), float(altitude_ft),
+                                            self._theta_row, self.shared_params))
 
     def to_json(self) -> dict:
         return {
