@@ -20,3 +20,4 @@ guidance_node:
     plan_envelope_velocity_mps: 30.0 # m/s, largest |V - V_plan(e)|
     plan_envelope_flight_path_angle_rad: 0.05  # rad, largest |gamma - gamma_plan(e)|
     solver_fault: none               # TESTS ONLY: none | raise | hang
+    solve_worker: process            # process | thread (shares the GIL with the commands)

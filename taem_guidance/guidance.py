@@ -4,9 +4,10 @@ The node (``guidance_node.py``) only translates messages; this module decides:
 
 * which states to trust (``state_problem``): finite, inside the model's flight envelope;
 * when to plan: from the first valid state, then every ``replan_period_s`` of sim time, and at
-  once when the active plan is dropped; a solve runs in ``SolveWorker``'s thread (one at a time,
-  a ``cancel`` event, a wall-clock watchdog, late results discarded), warm-started from the last
-  good plan, so the command path never waits for the optimizer;
+  once when the active plan is dropped; a solve runs in a worker (``SolveWorker``'s thread, or the
+  process of ``solve_process.SolveProcess`` in the node: one at a time, a cancel, a wall-clock
+  watchdog, late results discarded), warm-started from the last good plan, so the command path
+  never waits for the optimizer;
 * which plans to fly (``make_plan``, ``plan_problem``): converged, finite, predicting from the
   state where the vehicle is when the result arrives at least the max-L/D range from there, not
   older than ``plan_max_age_s``, and only while the vehicle stays inside the plan's envelope
@@ -31,6 +32,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from enum import Enum, IntEnum
+from typing import Protocol
 
 import numpy as np
 
@@ -98,6 +100,13 @@ class SolverFault(Enum):
     HANG = "hang"     # the solver ignores cancel and runs HANG_FAULT_LIMITS time limits before solving
 
 
+class SolveWorkerKind(Enum):
+    """Where guidance_node runs its solves (parameter ``solve_worker``)."""
+
+    PROCESS = "process"   # taem_guidance.solve_process.SolveProcess: the solve never delays a command
+    THREAD = "thread"     # SolveWorker: the solve shares the GIL with the command callbacks
+
+
 class InjectedSolverFault(RuntimeError):
     """Raised by the solver when ``solver_fault`` is ``raise``."""
 
@@ -144,6 +153,10 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("solver_fault", SolverFault.NONE.value, "", "FAULT INJECTION FOR TESTS ONLY: none (flight), raise "
                   "(every solve raises), hang (every solve ignores cancel and overruns its time limit "
                   f"{HANG_FAULT_LIMITS:g}-fold)", choices=tuple(fault.value for fault in SolverFault)),
+    ParameterSpec("solve_worker", SolveWorkerKind.PROCESS.value, "", "where solves run: process (a worker process of "
+                  "its own, restarted if it dies or hangs, so that a solve never delays a command) or thread (in the "
+                  "node's process, sharing the GIL with the command callbacks; the baseline of "
+                  "bench/command_latency.py)", choices=tuple(kind.value for kind in SolveWorkerKind), read_only=True),
 )
 PARAMETER_DEFAULTS: dict[str, object] = {spec.name: spec.default for spec in PARAMETERS}
 
@@ -167,6 +180,7 @@ class GuidanceSettings:
     plan_envelope_velocity_fps: float
     plan_envelope_flight_path_angle_rad: float
     solver_fault: SolverFault
+    solve_worker: SolveWorkerKind = SolveWorkerKind.PROCESS
 
     @classmethod
     def from_parameters(cls, values: Mapping[str, object]) -> "GuidanceSettings":
@@ -202,6 +216,7 @@ class GuidanceSettings:
             plan_envelope_velocity_fps=float(values["plan_envelope_velocity_mps"]) * M_TO_FT,
             plan_envelope_flight_path_angle_rad=float(values["plan_envelope_flight_path_angle_rad"]),
             solver_fault=SolverFault(values["solver_fault"]),
+            solve_worker=SolveWorkerKind(values["solve_worker"]),
         )
 
     @property
@@ -424,7 +439,7 @@ class SolveRequest:
 
 
 def run_solver(request: SolveRequest, cancel: threading.Event, solver: Solver = optimize_range) -> OptimizationResult:
-    """The worker thread's job: ``solver`` on ``request``, with the injected fault if any."""
+    """A worker's job: ``solver`` on ``request``, with the injected fault if any."""
     if request.fault is SolverFault.RAISE:
         raise InjectedSolverFault("solver_fault=raise: injected solver exception")
     if request.fault is SolverFault.HANG:
@@ -436,9 +451,10 @@ def run_solver(request: SolveRequest, cancel: threading.Event, solver: Solver = 
 
 class OutcomeKind(Enum):
     FINISHED = "finished"     # the job returned an OptimizationResult
-    RAISED = "raised"         # the job raised
+    RAISED = "raised"         # the job raised (or the process running it died)
     TIMED_OUT = "timed out"   # the watchdog gave up on it and cancelled it
     LATE = "late"             # a job the watchdog had given up on returned after all: discarded
+    LOST = "lost"             # a job the watchdog had given up on never returned: its process ended
 
 
 @dataclass(frozen=True)
@@ -450,6 +466,49 @@ class SolveOutcome:
     error: str = ""
 
 
+# What a worker reports when a job ends: the request, its result (None if it raised), the error
+# ("Type: message") and the job's own duration (s).
+Finished = tuple[SolveRequest, OptimizationResult | None, str, float]
+
+
+class SolveLedger:
+    """The bookkeeping every solve worker shares: which solve the watchdog watches, since when,
+    which ones it gave up on, and the outcomes that follows from the jobs that ended."""
+
+    def __init__(self) -> None:
+        self.request: SolveRequest | None = None  # the watched solve; None once ended or given up on
+        self.started_wall_s = 0.0
+        self.abandoned: set[int] = set()
+
+    def begin(self, request: SolveRequest, wall_now_s: float) -> None:
+        self.request = request
+        self.started_wall_s = wall_now_s
+
+    def settle(self, finished: list[Finished], wall_now_s: float) -> tuple[list[SolveOutcome], bool]:
+        """The outcomes of the ``finished`` jobs, then TIMED_OUT for a watched solve past its limit
+        (the second value: True when the caller must cancel it)."""
+        outcomes = []
+        for request, result, error, elapsed_s in finished:
+            if request.request_id in self.abandoned:
+                self.abandoned.discard(request.request_id)
+                outcomes.append(SolveOutcome(OutcomeKind.LATE, request, elapsed_s, result, error))
+                continue
+            # (A newer solve may have started already: it began after this one ended.)
+            if self.request is not None and self.request.request_id == request.request_id:
+                self.request = None
+            kind = OutcomeKind.RAISED if result is None else OutcomeKind.FINISHED
+            outcomes.append(SolveOutcome(kind, request, elapsed_s, result, error))
+        request = self.request
+        if request is not None:
+            elapsed_s = wall_now_s - self.started_wall_s
+            if elapsed_s > request.options.time_limit_s + WATCHDOG_GRACE_S:
+                self.abandoned.add(request.request_id)
+                self.request = None
+                outcomes.append(SolveOutcome(OutcomeKind.TIMED_OUT, request, elapsed_s))
+                return outcomes, True
+        return outcomes, False
+
+
 class SolveWorker:
     """Runs one solve at a time in a daemon thread; ``poll`` collects outcomes and enforces the limit.
 
@@ -457,6 +516,9 @@ class SolveWorker:
     running ``WATCHDOG_GRACE_S`` after its time limit and reports it TIMED_OUT; if it returns later
     its result is reported LATE and never used. A new solve starts only when the thread has ended,
     so a solver that ignores ``cancel`` delays the next plan but never piles up threads.
+
+    The thread shares the GIL with the caller: a node's callbacks wait while the solve holds it
+    (``taem_guidance.solve_process.SolveProcess`` runs the solve in a process of its own instead).
     """
 
     def __init__(self, job: Callable[[SolveRequest, threading.Event], OptimizationResult]) -> None:
@@ -464,21 +526,22 @@ class SolveWorker:
         self._done: queue.SimpleQueue = queue.SimpleQueue()
         self._thread: threading.Thread | None = None
         self._cancel = threading.Event()
-        self._request: SolveRequest | None = None
-        self._started_wall_s = 0.0
-        self._abandoned: set[int] = set()
+        self._ledger = SolveLedger()
 
     @property
     def busy(self) -> bool:
         return self._thread is not None and self._thread.is_alive()
+
+    def warm_up(self, request: SolveRequest) -> OptimizationResult:
+        """Run ``request`` at once in the calling thread (numba compiles at a function's first call)."""
+        return self._job(request, threading.Event())
 
     def start(self, request: SolveRequest, wall_now_s: float) -> bool:
         """Start ``request`` unless a thread is still running; True if started."""
         if self.busy:
             return False
         self._cancel = threading.Event()
-        self._request = request
-        self._started_wall_s = wall_now_s
+        self._ledger.begin(request, wall_now_s)
         self._thread = threading.Thread(target=self._run, args=(request, self._cancel),
                                         name=f"solve-{request.request_id}", daemon=True)
         self._thread.start()
@@ -495,29 +558,15 @@ class SolveWorker:
 
     def poll(self, wall_now_s: float) -> list[SolveOutcome]:
         """Outcomes since the last poll, and a TIMED_OUT one when the running solve is past its limit."""
-        outcomes = []
+        finished = []
         while True:
             try:
-                request, result, error, elapsed_s = self._done.get_nowait()
+                finished.append(self._done.get_nowait())
             except queue.Empty:
                 break
-            if request.request_id in self._abandoned:
-                self._abandoned.discard(request.request_id)
-                outcomes.append(SolveOutcome(OutcomeKind.LATE, request, elapsed_s, result, error))
-                continue
-            # (A newer solve may have started already: its thread began after this one ended.)
-            if self._request is not None and self._request.request_id == request.request_id:
-                self._request = None
-            kind = OutcomeKind.RAISED if result is None else OutcomeKind.FINISHED
-            outcomes.append(SolveOutcome(kind, request, elapsed_s, result, error))
-        request = self._request
-        if request is not None:
-            elapsed_s = wall_now_s - self._started_wall_s
-            if elapsed_s > request.options.time_limit_s + WATCHDOG_GRACE_S:
-                self._cancel.set()
-                self._abandoned.add(request.request_id)
-                self._request = None
-                outcomes.append(SolveOutcome(OutcomeKind.TIMED_OUT, request, elapsed_s))
+        outcomes, overdue = self._ledger.settle(finished, wall_now_s)
+        if overdue:
+            self._cancel.set()
         return outcomes
 
     def shutdown(self, timeout_s: float = 1.0) -> None:
@@ -525,6 +574,22 @@ class SolveWorker:
         self._cancel.set()
         if self._thread is not None:
             self._thread.join(timeout_s)
+
+
+class Worker(Protocol):
+    """What ``GuidanceCore`` needs of a solve worker: ``SolveWorker`` (a thread, the default) or
+    ``taem_guidance.solve_process.SolveProcess`` (a process of its own, what guidance_node uses)."""
+
+    @property
+    def busy(self) -> bool: ...
+
+    def warm_up(self, request: SolveRequest) -> OptimizationResult: ...
+
+    def start(self, request: SolveRequest, wall_now_s: float) -> bool: ...
+
+    def poll(self, wall_now_s: float) -> list[SolveOutcome]: ...
+
+    def shutdown(self, timeout_s: float = 1.0) -> None: ...
 
 
 # -- the guidance core ------------------------------------------------------------------------
@@ -589,10 +654,11 @@ class _Pending:
 class GuidanceCore:
     """The guidance node's state machine; call it from one thread (the node's executor)."""
 
-    def __init__(self, settings: GuidanceSettings, solver: Solver = optimize_range) -> None:
+    def __init__(self, settings: GuidanceSettings, solver: Solver = optimize_range,
+                 worker: Worker | None = None) -> None:
+        """``solver`` runs in a ``SolveWorker`` thread, unless a ``worker`` (which has its own) is given."""
         self._settings = settings
-        self._solver = solver
-        self._worker = SolveWorker(lambda request, cancel: run_solver(request, cancel, solver))
+        self._worker = worker or SolveWorker(lambda request, cancel: run_solver(request, cancel, solver))
         self._plan: Plan | None = None
         self._last_good_plan: Plan | None = None
         self._last_valid: VehicleSample | None = None
@@ -699,7 +765,8 @@ class GuidanceCore:
             if law is not FallbackLaw.TRAINED or settings.trained_law is not None:
                 fallback_alpha_deg(law, sample, settings.lambda_cl_per_s, settings.trained_law)
         options = OptimizerOptions(node_count=2, max_iterations=1, time_limit_s=WARM_UP_TIME_LIMIT_S)
-        result = self._solver(sample.energy_ft, sample.predictor_state, settings.final_energy_ft, options, None, None)
+        result = self._worker.warm_up(SolveRequest(0, sample, settings.final_energy_ft, options, None,
+                                                   SolverFault.NONE))
         predict_from(sample, settings.final_energy_ft, result.node_energies_ft, result.deviations_deg)
         profile_alpha_deg(sample, result.node_energies_ft, result.deviations_deg)
 
@@ -757,6 +824,9 @@ class GuidanceCore:
         if outcome.kind is OutcomeKind.LATE:
             self._emit(pending, f"late result of the solve from t = {t0:.2f} s discarded "
                                 f"(returned after {outcome.elapsed_s:.2f} s)", warning=True)
+            return
+        if outcome.kind is OutcomeKind.LOST:
+            self._emit(pending, f"the solve from t = {t0:.2f} s never returned: {outcome.error}", warning=True)
             return
         self._last_solve_time_s = outcome.elapsed_s
         if outcome.kind is OutcomeKind.TIMED_OUT:

@@ -203,24 +203,24 @@ def run(args: argparse.Namespace) -> int:
     # Imported here: rclpy and the report's plotting are only needed once the arguments are good.
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
 
     from taem_guidance.ros.flight_monitor import FlightMonitor
+    from taem_sim.ros.signals import STOPPED, init_rclpy
 
     started = time.monotonic()
     context = rclpy.Context()
-    # Ctrl-C must reach this process as KeyboardInterrupt, to stop the nodes in order: rclpy's own
-    # handler would shut the context down under a spinning executor instead.
-    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+    # Ctrl-C and SIGTERM reach this process as exceptions (taem_sim.ros.signals), to stop the
+    # nodes in order; the exit status is the signal's (cli.main).
+    init_rclpy(context=context)
     try:
         monitor = FlightMonitor(context)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(monitor)
         _fly(nodes, monitor, executor, progress_stream)
-    except KeyboardInterrupt:
+    except STOPPED:
         stop_all(nodes)
         print(f"\ninterrupted: all nodes stopped; the recording so far is {out / 'flight.mcap'}", file=sys.stderr)
-        return 130
+        raise
     except RuntimeError as error:
         print(f"taem fly: error: {error}", file=sys.stderr)
         return 1

@@ -3,7 +3,9 @@
 Each subcommand lives in its own module of ``taem_guidance.cli`` exposing
 ``add_parser(subparsers)``, which registers the subcommand and sets ``func(args) -> int``.
 Errors the user can fix (bad input, missing files) are raised as ``UsageError`` and printed as
-one line on stderr with exit status 2, never as a traceback.
+one line on stderr with exit status 2, never as a traceback. Ctrl-C and SIGTERM end any
+subcommand as an exception that unwinds it (``taem_sim.ros.signals``), with exit status 130 and
+143, and no traceback.
 """
 
 import argparse
@@ -12,6 +14,7 @@ import sys
 from collections.abc import Sequence
 
 from taem_guidance.cli import UsageError
+from taem_sim.ros.signals import STOPPED, exit_status, stop_signals_raise
 
 _MODULE_NAMES = ("simulate", "optimize", "valley", "bounds", "fly", "play", "topics", "mcap", "report", "law")
 
@@ -30,12 +33,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return args.func(args)
+        with stop_signals_raise():
+            return args.func(args)
     except UsageError as error:
         print(f"taem {args.command}: error: {error}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        return 130
+    except STOPPED as stop:
+        return exit_status(stop)
 
 
 if __name__ == "__main__":

@@ -94,8 +94,9 @@ def run(args: argparse.Namespace) -> int:
     from rclpy.qos import ReliabilityPolicy
 
     from taem_guidance.ros.graph import message_class
+    from taem_sim.ros.signals import init_rclpy
 
-    rclpy.init(args=[])
+    init_rclpy(args=[])
     try:
         node = rclpy.create_node("player")
         try:

@@ -116,7 +116,9 @@ class _Session:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
 
-        rclpy.init(args=[])
+        from taem_sim.ros.signals import init_rclpy
+
+        init_rclpy(args=[])
         self._rclpy = rclpy
         self.node = rclpy.create_node("taem_topics")
         self.executor = SingleThreadedExecutor()

@@ -21,7 +21,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from taem_msgs.msg import AlphaCommand, GuidancePlan, GuidanceStatus, VehicleState
 
-from taem_guidance.guidance import PARAMETERS, GuidanceCore, GuidanceSettings, Update, VehicleSample
+from taem_guidance.guidance import PARAMETERS, GuidanceCore, GuidanceSettings, SolveWorkerKind, Update, VehicleSample
+from taem_guidance.solve_process import SolveProcess
 from taem_sim.ros.conversions import alpha_command_message, plan_message, stamp_of, vehicle_state
 from taem_sim.ros.parameters import change_validator, declare_parameters, parameter_values
 from taem_sim.ros.qos import (
@@ -40,9 +41,12 @@ class GuidanceNode(Node):
     def __init__(self) -> None:
         super().__init__("guidance_node")
         declare_parameters(self, PARAMETERS)
-        self._core = GuidanceCore(GuidanceSettings.from_parameters(parameter_values(self, PARAMETERS)))
+        settings = GuidanceSettings.from_parameters(parameter_values(self, PARAMETERS))
+        # In a process of its own a solve cannot hold this process's GIL while a command waits.
+        worker = SolveProcess() if settings.solve_worker is SolveWorkerKind.PROCESS else None
+        self._core = GuidanceCore(settings, worker=worker)
         started = time.monotonic()
-        self._core.warm_up()  # before subscribing: no state waits for numba
+        self._core.warm_up()  # before subscribing: no state waits for numba (nor a solve, in its process)
         self.get_logger().info(f"numerical code ready in {time.monotonic() - started:.2f} s")
         self.add_on_set_parameters_callback(change_validator(self, PARAMETERS, GuidanceSettings.from_parameters))
         self.add_post_set_parameters_callback(self._apply_parameters)

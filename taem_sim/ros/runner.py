@@ -1,9 +1,10 @@
 """The ``main()`` of every node of the stack: start rclpy, build the node, spin, shut down cleanly.
 
-Ctrl-C and SIGTERM end the spin: ``rclpy.init`` installs its handlers for both, which shut the
-context down (``ExternalShutdownException`` or ``KeyboardInterrupt`` in the spin). A node that
-cannot start because of what it was given (bad parameters, a file it may not write) says so in
-one line on stderr and the process exits with status 2, never with a traceback.
+Ctrl-C and SIGTERM end the spin (or the node's construction) as exceptions in this thread
+(``taem_sim.ros.signals``): the node's ``on_exit``, the executor's and the node's destruction and
+rclpy's shutdown run in order, while the context is still valid, and the process exits 0. A node
+that cannot start because of what it was given (bad parameters, a file it may not write) says so
+in one line on stderr and the process exits with status 2, never with a traceback.
 """
 
 import sys
@@ -12,10 +13,13 @@ from typing import TypeVar
 
 import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
-# A node that ends by itself is looked at this often (wall time, s).
+from taem_sim.ros.signals import STOPPED, init_rclpy, stop_signals_raise
+
+# A node that ends by itself is looked at this often (wall time, s); a stop signal is handled
+# within this long too (it is raised once the wait returns to Python).
 SPIN_TIMEOUT_S = 0.1
 USAGE_EXIT_STATUS = 2
 
@@ -38,23 +42,27 @@ def run(node_factory: Callable[[], NodeType], name: str, *, args: Sequence[str] 
     argv = list(sys.argv if args is None else args)
     if default_ros_arguments:
         argv = [argv[0], "--ros-args", *default_ros_arguments, *argv[1:]]
-    rclpy.init(args=argv)
-    try:
-        node = node_factory()
-    except startup_errors as error:
-        print(f"{name}: {error_label}: {error}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return USAGE_EXIT_STATUS
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        while rclpy.ok() and not finished(node):
-            executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        on_exit(node)
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
+    with stop_signals_raise():
+        init_rclpy(args=argv)
+        try:
+            node = node_factory()
+        except startup_errors as error:
+            print(f"{name}: {error_label}: {error}", file=sys.stderr)
+            rclpy.try_shutdown()
+            return USAGE_EXIT_STATUS
+        except STOPPED:
+            rclpy.try_shutdown()
+            return 0
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        try:
+            while rclpy.ok() and not finished(node):
+                executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+        except STOPPED:
+            pass
+        finally:
+            on_exit(node)
+            executor.shutdown()
+            node.destroy_node()
+            rclpy.try_shutdown()
     return 0

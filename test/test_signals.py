@@ -1,0 +1,99 @@
+"""Every long-running ``taem`` subcommand, as a process, ends on SIGINT with status 130 and on
+SIGTERM with status 143, without a traceback (taem_sim.ros.signals). ``taem fly`` is in
+test_fly.py (it also has nodes to stop)."""
+
+import signal
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import spin_until
+from test_play_topics import write_recording
+from taem_sim.ros.signals import STOPPED, exit_status
+
+STOP_SIGNALS = [signal.SIGINT, signal.SIGTERM]
+READY_TIMEOUT_S = 120.0  # several Python processes starting at once on a loaded machine
+
+
+def catches(pid: int, number: int) -> bool:
+    """True once process ``pid`` has a handler of its own for signal ``number`` (/proc SigCgt):
+    then ``taem`` has installed its handlers and runs the subcommand."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    mask = next(int(line.split()[1], 16) for line in status.splitlines() if line.startswith("SigCgt:"))
+    return bool(mask >> (number - 1) & 1)
+
+
+def wait_for(predicate, timeout_s: float) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.02)
+    return True
+
+
+def test_exit_status_is_the_shell_s_for_the_signal():
+    assert [exit_status(stop()) for stop in STOPPED] == [130, 143]
+
+
+class Command:
+    """A ``taem`` subcommand started as a process, its output in files."""
+
+    def __init__(self, ros_env, tmp_path: Path, name: str, *args: str) -> None:
+        self.out, self.err = tmp_path / f"{name}.out", tmp_path / f"{name}.err"
+        with open(self.out, "w") as out, open(self.err, "w") as err:
+            self.process = ros_env.popen([ros_env.bin("taem"), *args], stdout=out, stderr=err)
+
+    def printed(self) -> bool:
+        return self.out.stat().st_size > 0
+
+    def stop(self, number: int) -> tuple[int, str]:
+        self.process.send_signal(number)
+        return self.process.wait(30), self.err.read_text()
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.parametrize("number", STOP_SIGNALS, ids=["SIGINT", "SIGTERM"])
+def test_live_graph_commands_end_cleanly_on_a_stop_signal(ros_env, rclpy_context, tmp_path, number):
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    recording = tmp_path / "flight.mcap"
+    write_recording(recording)
+    player = Command(ros_env, tmp_path, "play", "play", str(recording), "--loop")
+    echo = Command(ros_env, tmp_path, "echo", "topics", "echo", "/taem/state")
+    hz = Command(ros_env, tmp_path, "hz", "topics", "hz", "/taem/state")
+    waiting = Command(ros_env, tmp_path, "waiting", "topics", "echo", "/taem/nothing_here", "--timeout", "120")
+    listing = Command(ros_env, tmp_path, "list", "topics", "list", "--wait", "120")
+    # Spinning here only lets time pass: the commands talk to each other.
+    executor = SingleThreadedExecutor(context=rclpy_context)
+    executor.add_node(rclpy.create_node("bystander", context=rclpy_context))
+    commands = [player, echo, hz, waiting, listing]
+    assert spin_until(executor, lambda: echo.printed() and hz.printed()
+                      and all(catches(c.process.pid, signal.SIGTERM) for c in commands), READY_TIMEOUT_S), \
+        "the commands did not get going: " + "; ".join(
+            f"{c.process.args[1:]}: {c.printed()}, {catches(c.process.pid, signal.SIGTERM)}, {c.err.read_text()}"
+            for c in commands)
+    executor.shutdown()
+    expected = 128 + number
+    # The player last: echo and hz are stopped while messages flow.
+    for command in [echo, hz, waiting, listing, player]:
+        returncode, err = command.stop(number)
+        assert (returncode, err) == (expected, ""), f"taem {command.process.args[1:]}: {err}"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("number", STOP_SIGNALS, ids=["SIGINT", "SIGTERM"])
+def test_offline_commands_end_cleanly_on_a_stop_signal(ros_env, tmp_path, number):
+    # Each computes for seconds: a 65-node solve, the drag valley over its grid.
+    commands = [Command(ros_env, tmp_path, "optimize", "optimize", "--nodes", "65"),
+                Command(ros_env, tmp_path, "valley", "valley", "--out", str(tmp_path / "valley"))]
+    for command in commands:
+        assert wait_for(lambda: catches(command.process.pid, signal.SIGTERM), READY_TIMEOUT_S)
+        returncode, err = command.stop(number)
+        assert (returncode, err) == (128 + number, ""), f"taem {command.process.args[1:]}: {err}"

@@ -1,0 +1,177 @@
+"""The solve worker process (taem_guidance.solve_process) without ROS: real child processes
+running the real optimizer, with the thread worker's outcomes, a dead or stuck child restarted,
+and no process left behind however its parent ends."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from taem_guidance import solve_process
+from taem_guidance.guidance import (
+    HANG_FAULT_LIMITS, WATCHDOG_GRACE_S, GuidanceCore, OptimizerOptions, OutcomeKind, SolveRequest, SolverFault,
+    VehicleSample, default_settings,
+)
+from taem_guidance.optimize import OptimizationStatus
+from taem_guidance.solve_process import KILL_AFTER_LIMITS, SolveProcess
+from taem_sim.case import FlightCase
+
+CASE = FlightCase()
+SETTINGS = default_settings()
+# A cold numba cache compiles the optimizer in each new child's warm-up (tens of seconds on a
+# loaded machine); a warm one loads it in a few seconds.
+RESTART_TIMEOUT_S = 240.0
+
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(600)]
+
+
+def request(request_id: int, fault: SolverFault = SolverFault.NONE, time_limit_s: float = 10.0) -> SolveRequest:
+    sample = VehicleSample(0, CASE.velocity_fps, CASE.flight_path_angle_rad, CASE.altitude_ft, 0.0, 0.0)
+    return SolveRequest(request_id, sample, CASE.final_energy_ft,
+                        OptimizerOptions(node_count=5, time_limit_s=time_limit_s), None, fault)
+
+
+def outcomes_until(worker: SolveProcess, count: int, timeout_s: float = 60.0) -> list:
+    """Poll (on the real clock) until ``count`` outcomes have come."""
+    outcomes = []
+    deadline = time.monotonic() + timeout_s
+    while len(outcomes) < count:
+        assert time.monotonic() < deadline, f"only {outcomes} after {timeout_s:g} s"
+        outcomes += worker.poll(time.monotonic())
+        time.sleep(0.01)
+    return outcomes
+
+
+def wait_until_idle(worker: SolveProcess) -> None:
+    deadline = time.monotonic() + RESTART_TIMEOUT_S
+    while worker.busy:
+        assert time.monotonic() < deadline, "the solve process never came back"
+        worker.poll(time.monotonic())
+        time.sleep(0.05)
+
+
+def alive(pid: int) -> bool:
+    """True while ``pid`` exists and is not a zombie."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(") ")[1][0] != "Z"
+    except (OSError, IndexError):
+        return False
+
+
+@pytest.fixture(scope="module")
+def worker():
+    worker = SolveProcess()
+    GuidanceCore(SETTINGS, worker=worker).warm_up()
+    yield worker
+    worker.shutdown()
+
+
+def test_a_solve_in_the_process_is_the_optimizer_s_own(worker):
+    from taem_guidance.optimize import optimize_range
+
+    first = request(1)
+    assert worker.start(first, time.monotonic())
+    assert not worker.start(request(2), time.monotonic())  # one at a time
+    (outcome,) = outcomes_until(worker, 1)
+    assert outcome.kind is OutcomeKind.FINISHED and outcome.request == first
+    assert outcome.result.status == OptimizationStatus.CONVERGED
+    here = optimize_range(first.state.energy_ft, first.state.predictor_state, first.final_energy_ft, first.options)
+    assert outcome.result.range_ft == pytest.approx(here.range_ft, abs=1e-6)
+    assert not worker.busy
+
+
+def test_injected_raise_fault_is_an_exception_outcome(worker):
+    assert worker.start(request(3, SolverFault.RAISE), time.monotonic())
+    (outcome,) = outcomes_until(worker, 1)
+    assert outcome.kind is OutcomeKind.RAISED
+    assert outcome.error == "InjectedSolverFault: solver_fault=raise: injected solver exception"
+
+
+def test_a_solve_past_its_limit_times_out_and_its_late_result_is_discarded(worker):
+    # Hangs HANG_FAULT_LIMITS (3) s; the watchdog gives up at 1 + 1 s; killed only at 5 + 1 s.
+    assert HANG_FAULT_LIMITS < KILL_AFTER_LIMITS
+    pid = worker.pid
+    hung = request(4, SolverFault.HANG, time_limit_s=1.0)
+    started = time.monotonic()
+    assert worker.start(hung, started)
+    timed_out, late = outcomes_until(worker, 2, timeout_s=30.0)
+    assert timed_out.kind is OutcomeKind.TIMED_OUT and timed_out.elapsed_s > 1.0 + WATCHDOG_GRACE_S
+    assert late.kind is OutcomeKind.LATE and late.request == hung and late.elapsed_s >= HANG_FAULT_LIMITS * 1.0
+    assert worker.pid == pid  # the same process: a late answer is not a stuck process
+
+
+def test_a_killed_process_is_restarted_and_its_solve_reported_raised(worker):
+    pid = worker.pid
+    assert worker.start(request(5, SolverFault.HANG, time_limit_s=5.0), time.monotonic())
+    os.kill(pid, signal.SIGKILL)
+    (outcome,) = outcomes_until(worker, 1)
+    assert outcome.kind is OutcomeKind.RAISED
+    assert outcome.error == "SolveProcessError: its process exited with status -9; restarted"
+    assert worker.pid not in (None, pid) and not alive(pid)
+    wait_until_idle(worker)
+    assert worker.start(request(6), time.monotonic())
+    (outcome,) = outcomes_until(worker, 1)
+    assert outcome.kind is OutcomeKind.FINISHED and outcome.result.status == OptimizationStatus.CONVERGED
+
+
+def test_a_stuck_process_is_killed_after_its_limits_and_restarted(worker):
+    pid = worker.pid
+    limit_s = 0.2
+    started = time.monotonic()
+    assert worker.start(request(7, SolverFault.HANG, time_limit_s=limit_s), started)
+    os.kill(pid, signal.SIGSTOP)  # stuck: it will never answer
+    timed_out, lost = outcomes_until(worker, 2, timeout_s=30.0)
+    assert timed_out.kind is OutcomeKind.TIMED_OUT
+    assert lost.kind is OutcomeKind.LOST and lost.request.request_id == 7
+    assert time.monotonic() - started >= KILL_AFTER_LIMITS * limit_s + WATCHDOG_GRACE_S
+    assert "did not answer" in lost.error and "killed; restarted" in lost.error
+    assert not alive(pid) and worker.pid != pid
+    wait_until_idle(worker)
+    assert worker.start(request(8), time.monotonic())
+    assert [o.kind for o in outcomes_until(worker, 1)] == [OutcomeKind.FINISHED]
+
+
+def test_ctrl_c_of_the_process_group_leaves_the_worker_to_its_node(worker):
+    pid = worker.pid
+    os.kill(pid, signal.SIGINT)
+    assert worker.start(request(9), time.monotonic())
+    assert [o.kind for o in outcomes_until(worker, 1)] == [OutcomeKind.FINISHED]
+    assert worker.pid == pid
+
+
+def test_shutdown_ends_the_process_at_once_even_mid_solve():
+    worker = SolveProcess()
+    GuidanceCore(SETTINGS, worker=worker).warm_up()
+    pid = worker.pid
+    assert worker.start(request(1, SolverFault.HANG, time_limit_s=60.0), time.monotonic())
+    started = time.monotonic()
+    worker.shutdown()
+    assert time.monotonic() - started < solve_process.EXIT_GRACE_S
+    assert not alive(pid) and worker.pid is None
+    assert worker.poll(time.monotonic() + 1000.0) == [] and not worker.start(request(2), time.monotonic())
+
+
+def test_the_process_ends_when_its_parent_is_killed(tmp_path):
+    """However the node dies (here SIGKILL), its solve process sees its pipe close and exits."""
+    script = ("import time\n"
+              "from taem_guidance.guidance import GuidanceCore, default_settings\n"
+              "from taem_guidance.solve_process import SolveProcess\n"
+              "worker = SolveProcess()\n"
+              "GuidanceCore(default_settings(), worker=worker).warm_up()\n"
+              "print(worker.pid, flush=True)\n"
+              "time.sleep(600)\n")
+    parent = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    try:
+        child = int(parent.stdout.readline())
+        assert alive(child)
+    finally:
+        parent.kill()
+        parent.wait()
+    deadline = time.monotonic() + 10.0
+    while alive(child) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not alive(child)
