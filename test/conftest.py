@@ -158,6 +158,27 @@ def probe(rclpy_context):
     probe.close()
 
 
+def alive(pid):
+    """True while process ``pid`` exists and is not a zombie."""
+    try:
+        return Path(f'/proc/{pid}/stat').read_text().rsplit(') ', 1)[1][0] != 'Z'
+    except (OSError, IndexError):
+        return False
+
+
+def child_pids(pid):
+    """The pids of the living children of process ``pid``."""
+    children = []
+    for stat in Path('/proc').glob('[0-9]*/stat'):
+        try:
+            fields = stat.read_text().rsplit(') ', 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if int(fields[1]) == pid and fields[0] != 'Z':
+            children.append(int(stat.parent.name))
+    return children
+
+
 def spin_until(executor, predicate, timeout=10.0, step=0.05):
     """Spin ``executor`` until ``predicate()`` is true; return its last value."""
     deadline = time.monotonic() + timeout

@@ -13,6 +13,7 @@ import time
 import pytest
 from taem_msgs.msg import AlphaCommand, FlightSummary
 
+from conftest import alive, child_pids
 from guidance_probe import stamp_ns, start_guidance, start_sim, stop, unsafe_commands
 from taem_sim.constants import DEG_TO_RAD
 
@@ -114,10 +115,12 @@ def test_guidance_killed_and_restarted_mid_flight(ros_env, probe, tmp_path):
     guidance, sim = start_flight(ros_env, probe, tmp_path)
     assert probe.wait_for_sim_time(FAULT_TIME_S)
     plans_before = len(probe.plans)
+    (solve_process,) = child_pids(guidance.pid)
     guidance.send_signal(signal.SIGKILL)
     guidance.wait()
     killed_at = probe.latest_state_time_s()
     probe.spin_for(2.0)
+    assert probe.spin_until(lambda: not alive(solve_process), 10.0), "the solve process outlived its node"
     statuses_before = len(probe.statuses)
     start_guidance(ros_env, tmp_path, name="guidance_node_restarted")
     restarted = probe.spin_until(

@@ -35,7 +35,7 @@ def decoded_by_topic(path: Path) -> dict[str, list]:
 
 
 def processes_in_domain(domain_id: int) -> list[int]:
-    """Pids of node processes whose environment has this ROS_DOMAIN_ID."""
+    """Pids of node processes (and guidance's solve processes) whose environment has this ROS_DOMAIN_ID."""
     pids = []
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit() or int(entry.name) == os.getpid():
@@ -46,7 +46,7 @@ def processes_in_domain(domain_id: int) -> list[int]:
         except OSError:
             continue
         if f"ROS_DOMAIN_ID={domain_id}".encode() in environ and any(
-                name in cmdline for name in (b"sim_node", b"guidance_node", b"recorder_node")):
+                name in cmdline for name in (b"sim_node", b"guidance_node", b"recorder_node", b"solve_process")):
             pids.append(int(entry.name))
     return pids
 
@@ -88,7 +88,8 @@ def test_fly_refuses_bad_input_before_starting_anything(ros_env, tmp_path):
     assert not (tmp_path / "x").exists()
 
 
-def test_ctrl_c_stops_every_node_and_keeps_a_readable_recording(ros_env, rclpy_context, tmp_path):
+@pytest.mark.parametrize("number", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_ctrl_c_or_sigterm_stops_every_node_and_keeps_a_readable_recording(ros_env, rclpy_context, tmp_path, number):
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from taem_msgs.msg import VehicleState
@@ -105,10 +106,10 @@ def test_ctrl_c_stops_every_node_and_keeps_a_readable_recording(ros_env, rclpy_c
                            env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     # Interrupt mid-flight: 20 s of sim time (4 s of wall time) after the first state.
     assert spin_until(executor, lambda: states and states[-1].time_since_start > 20.0, timeout=FLY_TIMEOUT_S)
-    fly.send_signal(signal.SIGINT)
+    fly.send_signal(number)
     _, stderr = fly.communicate(timeout=60)
-    assert fly.returncode == 130, stderr
-    assert "interrupted" in stderr
+    assert fly.returncode == 128 + number, stderr
+    assert "interrupted" in stderr and "Traceback" not in stderr
     assert processes_in_domain(ros_env.domain_id) == []
     recorded = decoded_by_topic(out / "flight.mcap")
     assert len(recorded["/taem/state"]) > 10

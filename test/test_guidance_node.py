@@ -2,15 +2,18 @@
 its steady command timer, and its parameter checks at start-up and at run time."""
 
 import math
+import os
+import signal
 import subprocess
+import time
 
 import numpy as np
 import pytest
 import yaml
 from taem_msgs.msg import AlphaCommand, GuidancePlan
 
-from conftest import REPO
-from guidance_probe import stamp_ns, start_node, unsafe_commands
+from conftest import REPO, alive, child_pids
+from guidance_probe import stamp_ns, start_node, stop, unsafe_commands
 from taem_guidance.guidance import PARAMETER_DEFAULTS, CommandSource
 from taem_guidance.optimize import OptimizationStatus, optimize_range
 from taem_sim.aero import alpha_star_deg
@@ -117,8 +120,12 @@ def test_answers_each_state_publishes_a_latched_plan_then_flies_it(ros_env, prob
 
 @pytest.mark.ros
 def test_parameters_are_validated_at_run_time(ros_env, probe, tmp_path):
-    start_node(ros_env, tmp_path, "guidance_node", "control_rate_hz:=2.0", "replan_period_s:=3600.0")
+    # The thread worker here (the process one everywhere else): the same outcomes.
+    start_node(ros_env, tmp_path, "guidance_node", "control_rate_hz:=2.0", "replan_period_s:=3600.0",
+               "solve_worker:=thread")
     assert probe.wait_for_guidance()
+    (result,) = probe.set_parameters("guidance_node", solve_worker="process")
+    assert not result.successful and "read-only" in result.reason
     (result,) = probe.set_parameters("guidance_node", lambda_cl_per_s=0.1)
     assert not result.successful and "lambda_cl_per_s" in result.reason
     assert probe.get_parameter("guidance_node", "lambda_cl_per_s") == -0.05
@@ -147,3 +154,29 @@ def test_parameters_are_validated_at_run_time(ros_env, probe, tmp_path):
     fast = len(probe.commands) - count
     assert fast > 3 * slow, (slow, fast)
     assert all(math.isfinite(c.alpha) for c in probe.commands)
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.timeout(300)
+def test_a_killed_solve_process_is_restarted_and_none_outlives_the_node(ros_env, probe, tmp_path):
+    guidance = start_node(ros_env, tmp_path, "guidance_node", "state_timeout_s:=30.0", "replan_period_s:=1.0")
+    assert probe.wait_for_guidance()
+    (first,) = probe.spin_until(lambda: child_pids(guidance.pid), 30.0)
+    first_state = probe.publish_state(1.0, V0_MPS, GAMMA0_RAD, H0_M)
+    os.kill(first, signal.SIGKILL)  # mid-solve or just before it
+    (answer,) = probe.spin_until(lambda: probe.commands_answering(first_state)[:1])
+    assert answer.source == AlphaCommand.SOURCE_MAX_LD
+    # A new solve process; a state a replan period later gets its solve, and the plan is flown.
+    (second,) = probe.spin_until(lambda: [pid for pid in child_pids(guidance.pid) if pid != first], 30.0)
+    deadline = time.monotonic() + 240.0
+    time_s = 2.0
+    while not probe.plans and time.monotonic() < deadline:
+        probe.publish_state(time_s, V0_MPS - 0.3, GAMMA0_RAD, H0_M - 60.0)
+        probe.spin_for(1.0)
+        time_s += 1.0
+    assert probe.plans, "no plan after the restart"
+    assert not alive(first)
+    stop(guidance)
+    assert guidance.returncode == 0 and not alive(second)
+    assert "Traceback" not in (tmp_path / "guidance_node.log").read_text()

@@ -7,10 +7,10 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
+from conftest import alive
 from taem_guidance import solve_process
 from taem_guidance.guidance import (
     HANG_FAULT_LIMITS, WATCHDOG_GRACE_S, GuidanceCore, OptimizerOptions, OutcomeKind, SolveRequest, SolverFault,
@@ -52,14 +52,6 @@ def wait_until_idle(worker: SolveProcess) -> None:
         assert time.monotonic() < deadline, "the solve process never came back"
         worker.poll(time.monotonic())
         time.sleep(0.05)
-
-
-def alive(pid: int) -> bool:
-    """True while ``pid`` exists and is not a zombie."""
-    try:
-        return Path(f"/proc/{pid}/stat").read_text().split(") ")[1][0] != "Z"
-    except (OSError, IndexError):
-        return False
 
 
 @pytest.fixture(scope="module")
