@@ -5,8 +5,7 @@ from pathlib import Path
 
 from taem_guidance.cli import UsageError
 from taem_guidance.recording.mcap_io import ReadEnd, RecordingError, load_recording, recover_recording
-
-NS_PER_S = 1e9
+from taem_sim.stamps import NS_PER_S
 
 
 def add_parser(subparsers) -> None:

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from taem_guidance.cli import UsageError
 from taem_guidance.recording.mcap_io import RecordedMessage, RecordingError, TopicInfo, load_recording
+from taem_sim.stamps import seconds
 
 ACK_TIMEOUT_S = 2.0   # how long to wait at the end for reliable subscribers to acknowledge
 MAX_SLEEP_S = 0.1     # sleep in slices so Ctrl-C is handled promptly
@@ -39,7 +40,7 @@ def playback_offsets_s(messages: list[RecordedMessage], rate: float) -> list[flo
     if not messages:
         return []
     first_ns = messages[0].log_time_ns
-    return [(message.log_time_ns - first_ns) / 1e9 / rate for message in messages]
+    return [seconds(message.log_time_ns - first_ns) / rate for message in messages]
 
 
 def _sleep_until(deadline: float) -> None:

@@ -35,6 +35,8 @@ from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.writer import CompressionType, Writer
 from mcap_ros2.decoder import DecoderFactory
 
+from taem_sim.stamps import joined
+
 ROS2_PROFILE = "ros2"
 SCHEMA_ENCODING = "ros2msg"
 MESSAGE_ENCODING = "cdr"
@@ -215,8 +217,7 @@ def leading_stamp_ns(cdr: bytes) -> int | None:
     """
     if len(cdr) < 12 or cdr[1] not in _CDR_LITTLE_ENDIAN:
         return None
-    seconds, nanoseconds = struct.unpack_from("<iI" if _CDR_LITTLE_ENDIAN[cdr[1]] else ">iI", cdr, 4)
-    return seconds * 1_000_000_000 + nanoseconds
+    return joined(*struct.unpack_from("<iI" if _CDR_LITTLE_ENDIAN[cdr[1]] else ">iI", cdr, 4))
 
 
 # ---------------------------------------------------------------------------------------------

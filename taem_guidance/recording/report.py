@@ -28,6 +28,7 @@ import numpy as np  # noqa: E402
 from taem_guidance.recording.mcap_io import decoded_messages, load_recording, message_constants  # noqa: E402
 from taem_sim.aero import alpha_star_deg  # noqa: E402
 from taem_sim.constants import FT_TO_M, M_TO_FT, PSF_TO_PA, RAD_TO_DEG  # noqa: E402
+from taem_sim.stamps import joined, seconds  # noqa: E402
 
 STATE_TYPE = "taem_msgs/msg/VehicleState"
 COMMAND_TYPE = "taem_msgs/msg/AlphaCommand"
@@ -46,7 +47,8 @@ class ReportError(Exception):
 
 
 def _stamp_s(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
+    """Seconds of a decoded builtin_interfaces/Time."""
+    return seconds(joined(stamp.sec, stamp.nanosec))
 
 
 def _constant_names(definition: str, prefix: str) -> dict[int, str]:
