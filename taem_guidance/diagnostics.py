@@ -16,7 +16,7 @@ from taem_sim.diagnostics import Diagnosis, Level, diagnose, increase
 
 # The laws' names as a reader of the diagnostics says them.
 SOURCE_NAMES = {CommandSource.OPTIMAL_PLAN: "optimal plan", CommandSource.MAX_LD: "max-L/D",
-                CommandSource.CDPQEG: "CDPQEG", CommandSource.CVQEG: "CVQEG"}
+                CommandSource.CDPQEG: "CDPQEG", CommandSource.CVQEG: "CVQEG", CommandSource.TRAINED: "trained law"}
 # Counters whose growth is a warning, with what the reason calls them.
 _TROUBLE_COUNTERS = {"invalid_states": "invalid states ignored", "solve_failures": "solves failed",
                      "solve_timeouts": "solves timed out", "solve_exceptions": "solves raised",

@@ -4,17 +4,19 @@ The node (``guidance_node.py``) only translates messages; this module decides:
 
 * which states to trust (``state_problem``): finite, inside the model's flight envelope;
 * when to plan: from the first valid state, then every ``replan_period_s`` of sim time, and at
-  once when the active plan is dropped; a solve runs in ``SolveWorker``'s thread (one at a time,
-  a ``cancel`` event, a wall-clock watchdog, late results discarded), warm-started from the last
-  good plan, so the command path never waits for the optimizer;
+  once when the active plan is dropped; a solve runs in a worker (``SolveWorker``'s thread, or the
+  process of ``solve_process.SolveProcess`` in the node: one at a time, a cancel, a wall-clock
+  watchdog, late results discarded), warm-started from the last good plan, so the command path
+  never waits for the optimizer;
 * which plans to fly (``make_plan``, ``plan_problem``): converged, finite, predicting from the
   state where the vehicle is when the result arrives at least the max-L/D range from there, not
   older than ``plan_max_age_s``, and only while the vehicle stays inside the plan's envelope
   (energy within its node span, velocity and flight-path angle within limits of that prediction
   at the current energy);
 * which law commands (``GuidanceCore.command_for``): the plan, alpha = alpha*(Mach) + dalpha(e)
-  (``predict.profile_law``), or else the fallback law (max L/D, or the CDPQEG feedback law of
-  ``laws``), always finite and limited to [-6, 21] deg; from the last valid state when the newest
+  (``predict.profile_law``), or else the fallback law (max L/D, the CDPQEG feedback law of
+  ``laws``, or a trained feedback law of ``trained_law``), always finite and limited to
+  [-6, 21] deg; from the last valid state when the newest
   one is invalid or the state input has gone stale (no valid state for ``state_timeout_s`` of
   wall time).
 
@@ -30,6 +32,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from enum import Enum, IntEnum
+from typing import Protocol
 
 import numpy as np
 
@@ -38,6 +41,7 @@ from taem_guidance.optimize import (
     OptimizationResult, OptimizationStatus, OptimizerOptions, TerminalConstraints, optimize_range,
 )
 from taem_guidance.predict import predict_profile, profile_law
+from taem_guidance.trained_law import TrainedLaw, load_law
 from taem_sim.aero import limit_alpha_deg, max_ld_alpha_deg
 from taem_sim.case import ALTITUDE_RANGE_FT, FLIGHT_PATH_ANGLE_RANGE_DEG, VELOCITY_RANGE_FPS
 from taem_sim.constants import (
@@ -73,6 +77,7 @@ class CommandSource(IntEnum):
     MAX_LD = 1
     CDPQEG = 2
     CVQEG = 3
+    TRAINED = 4
 
 
 class FallbackLaw(Enum):
@@ -80,10 +85,11 @@ class FallbackLaw(Enum):
 
     MAX_LD = "max_ld"
     CDPQEG = "cdpqeg"
+    TRAINED = "trained"  # the law of parameter trained_law_file (taem_guidance.trained_law)
 
     @property
     def source(self) -> CommandSource:
-        return CommandSource.MAX_LD if self is FallbackLaw.MAX_LD else CommandSource.CDPQEG
+        return CommandSource[self.name]
 
 
 class SolverFault(Enum):
@@ -92,6 +98,13 @@ class SolverFault(Enum):
     NONE = "none"
     RAISE = "raise"   # the solver raises InjectedSolverFault
     HANG = "hang"     # the solver ignores cancel and runs HANG_FAULT_LIMITS time limits before solving
+
+
+class SolveWorkerKind(Enum):
+    """Where guidance_node runs its solves (parameter ``solve_worker``)."""
+
+    PROCESS = "process"   # taem_guidance.solve_process.SolveProcess: the solve never delays a command
+    THREAD = "thread"     # SolveWorker: the solve shares the GIL with the command callbacks
 
 
 class InjectedSolverFault(RuntimeError):
@@ -114,8 +127,10 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   f"{WATCHDOG_GRACE_S:g} s later and discards a late result", 0.1, 600.0),
     ParameterSpec("max_iterations", 200, "", "SLSQP iteration limit of one solve", 1, 10000),
     ParameterSpec("fallback_law", FallbackLaw.MAX_LD.value, "", "law flown without a usable plan: max_ld (alpha of "
-                  "maximum L/D) or cdpqeg (constant-dynamic-pressure QEG feedback law)",
-                  choices=tuple(law.value for law in FallbackLaw)),
+                  "maximum L/D), cdpqeg (constant-dynamic-pressure QEG feedback law) or trained (the feedback law "
+                  "of trained_law_file)", choices=tuple(law.value for law in FallbackLaw)),
+    ParameterSpec("trained_law_file", "", "", "JSON file of the trained fallback law (taem law train; "
+                  "config/trained_law.json ships one); needed by fallback_law trained; empty: none", any_text=True),
     ParameterSpec("lambda_cl_per_s", DEFAULT_LAMBDA_CL_PER_S, "1/s", "closed-loop pole of the CDPQEG fallback's "
                   "flight-path-angle feedback (must be negative: stable)", -10.0, -1e-4),
     ParameterSpec("state_timeout_s", 1.0, "s", "wall time without a valid state after which the state is stale "
@@ -138,6 +153,10 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("solver_fault", SolverFault.NONE.value, "", "FAULT INJECTION FOR TESTS ONLY: none (flight), raise "
                   "(every solve raises), hang (every solve ignores cancel and overruns its time limit "
                   f"{HANG_FAULT_LIMITS:g}-fold)", choices=tuple(fault.value for fault in SolverFault)),
+    ParameterSpec("solve_worker", SolveWorkerKind.PROCESS.value, "", "where solves run: process (a worker process of "
+                  "its own, restarted if it dies or hangs, so that a solve never delays a command) or thread (in the "
+                  "node's process, sharing the GIL with the command callbacks; the baseline of "
+                  "bench/command_latency.py)", choices=tuple(kind.value for kind in SolveWorkerKind), read_only=True),
 )
 PARAMETER_DEFAULTS: dict[str, object] = {spec.name: spec.default for spec in PARAMETERS}
 
@@ -152,6 +171,7 @@ class GuidanceSettings:
     solve_time_limit_s: float
     max_iterations: int
     fallback_law: FallbackLaw
+    trained_law: TrainedLaw | None  # loaded from trained_law_file when given
     lambda_cl_per_s: float
     state_timeout_s: float
     final_energy_ft: float
@@ -160,6 +180,7 @@ class GuidanceSettings:
     plan_envelope_velocity_fps: float
     plan_envelope_flight_path_angle_rad: float
     solver_fault: SolverFault
+    solve_worker: SolveWorkerKind = SolveWorkerKind.PROCESS
 
     @classmethod
     def from_parameters(cls, values: Mapping[str, object]) -> "GuidanceSettings":
@@ -169,13 +190,24 @@ class GuidanceSettings:
             raise SettingsError("; ".join(problems))
         velocity_fps = float(values["interface_velocity_mps"]) * M_TO_FT
         altitude_ft = float(values["interface_altitude_m"]) * M_TO_FT
+        fallback_law = FallbackLaw(values["fallback_law"])
+        trained_law = None
+        if values["trained_law_file"]:
+            try:
+                trained_law = load_law(str(values["trained_law_file"]))
+            except ValueError as error:
+                raise SettingsError(f"trained_law_file: {error}") from None
+        elif fallback_law is FallbackLaw.TRAINED:
+            raise SettingsError("fallback_law trained needs trained_law_file, the JSON file of a trained law "
+                                "(e.g. config/trained_law.json)")
         return cls(
             replan_period_s=float(values["replan_period_s"]),
             control_rate_hz=float(values["control_rate_hz"]),
             node_count=int(values["node_count"]),
             solve_time_limit_s=float(values["solve_time_limit_s"]),
             max_iterations=int(values["max_iterations"]),
-            fallback_law=FallbackLaw(values["fallback_law"]),
+            fallback_law=fallback_law,
+            trained_law=trained_law,
             lambda_cl_per_s=float(values["lambda_cl_per_s"]),
             state_timeout_s=float(values["state_timeout_s"]),
             final_energy_ft=float(energy_height_ft(velocity_fps, altitude_ft)),
@@ -184,6 +216,7 @@ class GuidanceSettings:
             plan_envelope_velocity_fps=float(values["plan_envelope_velocity_mps"]) * M_TO_FT,
             plan_envelope_flight_path_angle_rad=float(values["plan_envelope_flight_path_angle_rad"]),
             solver_fault=SolverFault(values["solver_fault"]),
+            solve_worker=SolveWorkerKind(values["solve_worker"]),
         )
 
     @property
@@ -248,8 +281,11 @@ def state_problem(sample: VehicleSample) -> str | None:
 
 # -- laws -------------------------------------------------------------------------------------
 
-def fallback_alpha_deg(law: FallbackLaw, sample: VehicleSample, lambda_cl_per_s: float) -> float:
-    """Angle of attack (deg) of the fallback ``law`` at ``sample`` (a valid state)."""
+def fallback_alpha_deg(law: FallbackLaw, sample: VehicleSample, lambda_cl_per_s: float,
+                       trained_law: TrainedLaw | None = None) -> float:
+    """Angle of attack (deg) of the fallback ``law`` at ``sample`` (a valid state); TRAINED flies ``trained_law``."""
+    if law is FallbackLaw.TRAINED:
+        return trained_law.alpha_deg(sample.velocity_fps, sample.flight_path_angle_rad, sample.altitude_ft)
     if law is FallbackLaw.CDPQEG:
         return float(qeg_alpha_command_deg(QegMode.CDPQEG, sample.velocity_fps, sample.flight_path_angle_rad,
                                            sample.altitude_ft, lambda_cl_per_s))
@@ -403,7 +439,7 @@ class SolveRequest:
 
 
 def run_solver(request: SolveRequest, cancel: threading.Event, solver: Solver = optimize_range) -> OptimizationResult:
-    """The worker thread's job: ``solver`` on ``request``, with the injected fault if any."""
+    """A worker's job: ``solver`` on ``request``, with the injected fault if any."""
     if request.fault is SolverFault.RAISE:
         raise InjectedSolverFault("solver_fault=raise: injected solver exception")
     if request.fault is SolverFault.HANG:
@@ -415,9 +451,10 @@ def run_solver(request: SolveRequest, cancel: threading.Event, solver: Solver = 
 
 class OutcomeKind(Enum):
     FINISHED = "finished"     # the job returned an OptimizationResult
-    RAISED = "raised"         # the job raised
+    RAISED = "raised"         # the job raised (or the process running it died)
     TIMED_OUT = "timed out"   # the watchdog gave up on it and cancelled it
     LATE = "late"             # a job the watchdog had given up on returned after all: discarded
+    LOST = "lost"             # a job the watchdog had given up on never returned: its process ended
 
 
 @dataclass(frozen=True)
@@ -429,6 +466,49 @@ class SolveOutcome:
     error: str = ""
 
 
+# What a worker reports when a job ends: the request, its result (None if it raised), the error
+# ("Type: message") and the job's own duration (s).
+Finished = tuple[SolveRequest, OptimizationResult | None, str, float]
+
+
+class SolveLedger:
+    """The bookkeeping every solve worker shares: which solve the watchdog watches, since when,
+    which ones it gave up on, and the outcomes that follows from the jobs that ended."""
+
+    def __init__(self) -> None:
+        self.request: SolveRequest | None = None  # the watched solve; None once ended or given up on
+        self.started_wall_s = 0.0
+        self.abandoned: set[int] = set()
+
+    def begin(self, request: SolveRequest, wall_now_s: float) -> None:
+        self.request = request
+        self.started_wall_s = wall_now_s
+
+    def settle(self, finished: list[Finished], wall_now_s: float) -> tuple[list[SolveOutcome], bool]:
+        """The outcomes of the ``finished`` jobs, then TIMED_OUT for a watched solve past its limit
+        (the second value: True when the caller must cancel it)."""
+        outcomes = []
+        for request, result, error, elapsed_s in finished:
+            if request.request_id in self.abandoned:
+                self.abandoned.discard(request.request_id)
+                outcomes.append(SolveOutcome(OutcomeKind.LATE, request, elapsed_s, result, error))
+                continue
+            # (A newer solve may have started already: it began after this one ended.)
+            if self.request is not None and self.request.request_id == request.request_id:
+                self.request = None
+            kind = OutcomeKind.RAISED if result is None else OutcomeKind.FINISHED
+            outcomes.append(SolveOutcome(kind, request, elapsed_s, result, error))
+        request = self.request
+        if request is not None:
+            elapsed_s = wall_now_s - self.started_wall_s
+            if elapsed_s > request.options.time_limit_s + WATCHDOG_GRACE_S:
+                self.abandoned.add(request.request_id)
+                self.request = None
+                outcomes.append(SolveOutcome(OutcomeKind.TIMED_OUT, request, elapsed_s))
+                return outcomes, True
+        return outcomes, False
+
+
 class SolveWorker:
     """Runs one solve at a time in a daemon thread; ``poll`` collects outcomes and enforces the limit.
 
@@ -436,6 +516,9 @@ class SolveWorker:
     running ``WATCHDOG_GRACE_S`` after its time limit and reports it TIMED_OUT; if it returns later
     its result is reported LATE and never used. A new solve starts only when the thread has ended,
     so a solver that ignores ``cancel`` delays the next plan but never piles up threads.
+
+    The thread shares the GIL with the caller: a node's callbacks wait while the solve holds it
+    (``taem_guidance.solve_process.SolveProcess`` runs the solve in a process of its own instead).
     """
 
     def __init__(self, job: Callable[[SolveRequest, threading.Event], OptimizationResult]) -> None:
@@ -443,21 +526,22 @@ class SolveWorker:
         self._done: queue.SimpleQueue = queue.SimpleQueue()
         self._thread: threading.Thread | None = None
         self._cancel = threading.Event()
-        self._request: SolveRequest | None = None
-        self._started_wall_s = 0.0
-        self._abandoned: set[int] = set()
+        self._ledger = SolveLedger()
 
     @property
     def busy(self) -> bool:
         return self._thread is not None and self._thread.is_alive()
+
+    def warm_up(self, request: SolveRequest) -> OptimizationResult:
+        """Run ``request`` at once in the calling thread (numba compiles at a function's first call)."""
+        return self._job(request, threading.Event())
 
     def start(self, request: SolveRequest, wall_now_s: float) -> bool:
         """Start ``request`` unless a thread is still running; True if started."""
         if self.busy:
             return False
         self._cancel = threading.Event()
-        self._request = request
-        self._started_wall_s = wall_now_s
+        self._ledger.begin(request, wall_now_s)
         self._thread = threading.Thread(target=self._run, args=(request, self._cancel),
                                         name=f"solve-{request.request_id}", daemon=True)
         self._thread.start()
@@ -474,29 +558,15 @@ class SolveWorker:
 
     def poll(self, wall_now_s: float) -> list[SolveOutcome]:
         """Outcomes since the last poll, and a TIMED_OUT one when the running solve is past its limit."""
-        outcomes = []
+        finished = []
         while True:
             try:
-                request, result, error, elapsed_s = self._done.get_nowait()
+                finished.append(self._done.get_nowait())
             except queue.Empty:
                 break
-            if request.request_id in self._abandoned:
-                self._abandoned.discard(request.request_id)
-                outcomes.append(SolveOutcome(OutcomeKind.LATE, request, elapsed_s, result, error))
-                continue
-            # (A newer solve may have started already: its thread began after this one ended.)
-            if self._request is not None and self._request.request_id == request.request_id:
-                self._request = None
-            kind = OutcomeKind.RAISED if result is None else OutcomeKind.FINISHED
-            outcomes.append(SolveOutcome(kind, request, elapsed_s, result, error))
-        request = self._request
-        if request is not None:
-            elapsed_s = wall_now_s - self._started_wall_s
-            if elapsed_s > request.options.time_limit_s + WATCHDOG_GRACE_S:
-                self._cancel.set()
-                self._abandoned.add(request.request_id)
-                self._request = None
-                outcomes.append(SolveOutcome(OutcomeKind.TIMED_OUT, request, elapsed_s))
+        outcomes, overdue = self._ledger.settle(finished, wall_now_s)
+        if overdue:
+            self._cancel.set()
         return outcomes
 
     def shutdown(self, timeout_s: float = 1.0) -> None:
@@ -504,6 +574,22 @@ class SolveWorker:
         self._cancel.set()
         if self._thread is not None:
             self._thread.join(timeout_s)
+
+
+class Worker(Protocol):
+    """What ``GuidanceCore`` needs of a solve worker: ``SolveWorker`` (a thread, the default) or
+    ``taem_guidance.solve_process.SolveProcess`` (a process of its own, what guidance_node uses)."""
+
+    @property
+    def busy(self) -> bool: ...
+
+    def warm_up(self, request: SolveRequest) -> OptimizationResult: ...
+
+    def start(self, request: SolveRequest, wall_now_s: float) -> bool: ...
+
+    def poll(self, wall_now_s: float) -> list[SolveOutcome]: ...
+
+    def shutdown(self, timeout_s: float = 1.0) -> None: ...
 
 
 # -- the guidance core ------------------------------------------------------------------------
@@ -568,10 +654,11 @@ class _Pending:
 class GuidanceCore:
     """The guidance node's state machine; call it from one thread (the node's executor)."""
 
-    def __init__(self, settings: GuidanceSettings, solver: Solver = optimize_range) -> None:
+    def __init__(self, settings: GuidanceSettings, solver: Solver = optimize_range,
+                 worker: Worker | None = None) -> None:
+        """``solver`` runs in a ``SolveWorker`` thread, unless a ``worker`` (which has its own) is given."""
         self._settings = settings
-        self._solver = solver
-        self._worker = SolveWorker(lambda request, cancel: run_solver(request, cancel, solver))
+        self._worker = worker or SolveWorker(lambda request, cancel: run_solver(request, cancel, solver))
         self._plan: Plan | None = None
         self._last_good_plan: Plan | None = None
         self._last_valid: VehicleSample | None = None
@@ -649,7 +736,7 @@ class GuidanceCore:
             if math.isfinite(alpha):
                 return Command(limit_alpha_deg(alpha), CommandSource.OPTIMAL_PLAN, plan.plan_id, state_stamp_ns)
         law = self._settings.fallback_law
-        alpha = fallback_alpha_deg(law, sample, self._settings.lambda_cl_per_s)
+        alpha = fallback_alpha_deg(law, sample, self._settings.lambda_cl_per_s, self._settings.trained_law)
         if not math.isfinite(alpha):
             law = FallbackLaw.MAX_LD
             alpha = fallback_alpha_deg(law, sample, self._settings.lambda_cl_per_s)
@@ -675,9 +762,11 @@ class GuidanceCore:
                                settings.final_energy_ft + WARM_UP_SPAN_FT - velocity_fps**2 / (2.0 * GRAVITY_FPS2),
                                0.0, 0.0)
         for law in FallbackLaw:
-            fallback_alpha_deg(law, sample, settings.lambda_cl_per_s)
+            if law is not FallbackLaw.TRAINED or settings.trained_law is not None:
+                fallback_alpha_deg(law, sample, settings.lambda_cl_per_s, settings.trained_law)
         options = OptimizerOptions(node_count=2, max_iterations=1, time_limit_s=WARM_UP_TIME_LIMIT_S)
-        result = self._solver(sample.energy_ft, sample.predictor_state, settings.final_energy_ft, options, None, None)
+        result = self._worker.warm_up(SolveRequest(0, sample, settings.final_energy_ft, options, None,
+                                                   SolverFault.NONE))
         predict_from(sample, settings.final_energy_ft, result.node_energies_ft, result.deviations_deg)
         profile_alpha_deg(sample, result.node_energies_ft, result.deviations_deg)
 
@@ -735,6 +824,9 @@ class GuidanceCore:
         if outcome.kind is OutcomeKind.LATE:
             self._emit(pending, f"late result of the solve from t = {t0:.2f} s discarded "
                                 f"(returned after {outcome.elapsed_s:.2f} s)", warning=True)
+            return
+        if outcome.kind is OutcomeKind.LOST:
+            self._emit(pending, f"the solve from t = {t0:.2f} s never returned: {outcome.error}", warning=True)
             return
         self._last_solve_time_s = outcome.elapsed_s
         if outcome.kind is OutcomeKind.TIMED_OUT:

@@ -36,7 +36,7 @@ def decoded_by_topic(path: Path) -> dict[str, list]:
 
 
 def processes_in_domain(domain_id: int) -> list[int]:
-    """Pids of node processes whose environment has this ROS_DOMAIN_ID."""
+    """Pids of node processes (and guidance's solve processes) whose environment has this ROS_DOMAIN_ID."""
     pids = []
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit() or int(entry.name) == os.getpid():
@@ -47,7 +47,7 @@ def processes_in_domain(domain_id: int) -> list[int]:
         except OSError:
             continue
         if f"ROS_DOMAIN_ID={domain_id}".encode() in environ and any(
-                name in cmdline for name in (b"sim_node", b"guidance_node", b"recorder_node")):
+                name in cmdline for name in (b"sim_node", b"guidance_node", b"recorder_node", b"solve_process")):
             pids.append(int(entry.name))
     return pids
 
@@ -60,8 +60,8 @@ def test_fly_json_summary_matches_the_recording(ros_env, tmp_path):
     summary = json.loads(result.stdout)
     # The nodes' lifecycle, as driven: configure all, then activate recorder, guidance, simulator.
     transitions = [line.split()[1:4] for line in result.stderr.splitlines() if line.startswith("lifecycle ")]
-    assert transitions == [["/recorder", "configure", "->"], ["/guidance_node", "configure", "->"],
-                           ["/sim_node", "configure", "->"], ["/recorder", "activate", "->"],
+    assert transitions == [["/recorder_node", "configure", "->"], ["/guidance_node", "configure", "->"],
+                           ["/sim_node", "configure", "->"], ["/recorder_node", "activate", "->"],
                            ["/guidance_node", "activate", "->"], ["/sim_node", "activate", "->"]]
     # A rosbag2 bag folder: rosbags' rosbag2 reader opens it through its metadata.yaml.
     bag = out / "flight"
@@ -94,12 +94,14 @@ def test_fly_refuses_bad_input_before_starting_anything(ros_env, tmp_path):
     result = subprocess.run([ros_env.bin("taem"), "fly", "--out", str(tmp_path / "x"), "--lift-scale", "-1"],
                             env=ros_env, capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
-    assert "lift_scale must be > 0" in result.stderr
+    assert result.stderr == ("taem fly: error: --lift-scale -1 is not allowed: it must be > 0 and <= 10 "
+                             "(sim_node parameter lift_scale)\n")
     assert "Traceback" not in result.stderr
     assert not (tmp_path / "x").exists()
 
 
-def test_ctrl_c_stops_every_node_and_keeps_a_readable_recording(ros_env, rclpy_context, tmp_path):
+@pytest.mark.parametrize("number", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_ctrl_c_or_sigterm_stops_every_node_and_keeps_a_readable_recording(ros_env, rclpy_context, tmp_path, number):
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from taem_msgs.msg import VehicleState
@@ -116,10 +118,10 @@ def test_ctrl_c_stops_every_node_and_keeps_a_readable_recording(ros_env, rclpy_c
                            env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     # Interrupt mid-flight: 20 s of sim time (4 s of wall time) after the first state.
     assert spin_until(executor, lambda: states and states[-1].time_since_start > 20.0, timeout=FLY_TIMEOUT_S)
-    fly.send_signal(signal.SIGINT)
+    fly.send_signal(number)
     _, stderr = fly.communicate(timeout=60)
-    assert fly.returncode == 130, stderr
-    assert "interrupted" in stderr
+    assert fly.returncode == 128 + number, stderr
+    assert "interrupted" in stderr and "Traceback" not in stderr
     assert processes_in_domain(ros_env.domain_id) == []
     recorded = decoded_by_topic(out / "flight" / "flight_0.mcap")
     assert len(recorded["/taem/state"]) > 10

@@ -10,8 +10,7 @@ from taem_guidance.cli import UsageError
 from taem_guidance.recording.mcap_io import (
     ReadEnd, Recording, RecordingError, load_recording, read_bag_metadata, recover_recording,
 )
-
-NS_PER_S = 1e9
+from taem_sim.stamps import NS_PER_S
 
 
 def add_parser(subparsers) -> None:

@@ -16,7 +16,9 @@ class RosSession:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
 
-        rclpy.init(args=[])
+        from taem_sim.ros.signals import init_rclpy
+
+        init_rclpy(args=[])
         self._rclpy = rclpy
         self.node = rclpy.create_node(self._node_name)
         self.executor = SingleThreadedExecutor()

@@ -23,7 +23,8 @@ from rclpy.parameter import Parameter
 from taem_msgs.msg import AlphaCommand, GuidancePlan, GuidanceStatus, VehicleState
 
 from taem_guidance.diagnostics import guidance_diagnosis
-from taem_guidance.guidance import PARAMETERS, GuidanceCore, GuidanceSettings, Update, VehicleSample
+from taem_guidance.guidance import PARAMETERS, GuidanceCore, GuidanceSettings, SolveWorkerKind, Update, VehicleSample
+from taem_guidance.solve_process import SolveProcess
 from taem_sim.ros.conversions import alpha_command_message, plan_message, stamp_of, vehicle_state
 from taem_sim.ros.diagnostics import DiagnosticsPublisher
 from taem_sim.ros.lifecycle import ManagedNode
@@ -52,9 +53,12 @@ class GuidanceNode(ManagedNode):
     # -- lifecycle -----------------------------------------------------------------------------
 
     def configure(self) -> None:
-        self._core = GuidanceCore(GuidanceSettings.from_parameters(parameter_values(self, PARAMETERS)))
+        settings = GuidanceSettings.from_parameters(parameter_values(self, PARAMETERS))
+        # In a process of its own a solve cannot hold this process's GIL while a command waits.
+        worker = SolveProcess() if settings.solve_worker is SolveWorkerKind.PROCESS else None
+        self._core = GuidanceCore(settings, worker=worker)
         started = time.monotonic()
-        self._core.warm_up()  # before subscribing: no state waits for numba
+        self._core.warm_up()  # before subscribing: no state waits for numba (nor a solve, in its process)
         self.get_logger().info(f"numerical code ready in {time.monotonic() - started:.2f} s")
         self._command_pub = self.create_lifecycle_publisher(AlphaCommand, COMMAND_TOPIC, COMMAND_PUBLISHER_QOS)
         self._plan_pub = self.create_lifecycle_publisher(GuidancePlan, PLAN_TOPIC, PLAN_QOS)
@@ -139,7 +143,6 @@ class GuidanceNode(ManagedNode):
             stale_states=counters.stale_states, state_stale=status.state_stale, last_event=status.last_event)
         msg.header.stamp = self.get_clock().now().to_msg()
         self._status_pub.publish(msg)
-
 
 
 def main(args: list[str] | None = None) -> int:
