@@ -155,7 +155,7 @@ def test_stamp_detection_and_reading():
 
 def test_constants_come_from_the_root_definition():
     assert message_constants(definition("taem_msgs/msg/AlphaCommand")) == {
-        "SOURCE_OPTIMAL_PLAN": 0, "SOURCE_MAX_LD": 1, "SOURCE_CDPQEG": 2, "SOURCE_CVQEG": 3}
+        "SOURCE_OPTIMAL_PLAN": 0, "SOURCE_MAX_LD": 1, "SOURCE_CDPQEG": 2, "SOURCE_CVQEG": 3, "SOURCE_TRAINED": 4}
     assert message_constants(definition(STATE)) == {}
 
 
