@@ -146,7 +146,7 @@ class ParameterSpec:
             if self.low_open:
                 raise ValueError(f"parameter {self.name}: an open lower bound cannot become an upper one")
             low, high = high, low
-        default = self.default * factor if self.is_float else self.default
+        default = self.default * factor + 0.0 if self.is_float else self.default  # + 0.0: no -0
         return replace(self, name=name, unit=unit, default=default, low=low, high=high)
 
     def _bounds(self) -> str:

@@ -63,5 +63,5 @@ def test_every_option_names_a_parameter_of_its_node_and_the_help_gives_its_defau
     assert gamma.help(guidance_specs[gamma.parameter], "t") == "t (default: nan deg)"
     nodes = NodeOption("--nodes", "node_count")
     assert nodes.help(guidance_specs["node_count"], "n") == "n (default: 17)" and nodes.dest == "nodes"
-    help_text = build_parser()._subparsers._group_actions[0].choices["fly"].format_help()
-    assert "(default: 60 s)" in help_text and "(default: 0 ft/s)" in help_text
+    help_text = " ".join(build_parser()._subparsers._group_actions[0].choices["fly"].format_help().split())
+    assert "(default: 60 s)" in help_text and "(negative: tailwind) (default: 0 ft/s)" in help_text
