@@ -30,7 +30,7 @@ node). Stamps are integer nanoseconds of sim time (``taem_sim.stamps``). Units: 
 model's (ft, ft/s, rad for gamma, deg for alpha).
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import Enum
 
 from taem_sim.case import FlightCase
@@ -106,7 +106,9 @@ class CommandResult:
 
 
 @dataclass
-class _Counters:
+class Counters:
+    """What went wrong so far (``FlightEnd`` carries the final counts)."""
+
     command_timeouts: int = 0
     lockstep_timeouts: int = 0
     invalid_commands: int = 0
@@ -145,7 +147,7 @@ class SimCore:
         self.vehicle = TruthVehicle(settings.case, settings.dispersions, settings.step_s, settings.max_flight_time_s)
         self._pacing = _Pacing()
         self._command = _Command()
-        self._counters = _Counters()
+        self._counters = Counters()
         self._flight_end: FlightEnd | None = None
 
     # -- what the node asks ------------------------------------------------------------------
@@ -165,6 +167,11 @@ class SimCore:
     @property
     def flight_end(self) -> FlightEnd | None:
         return self._flight_end
+
+    @property
+    def counters(self) -> Counters:
+        """A copy of the counts so far."""
+        return replace(self._counters)
 
     @property
     def last_state_stamp_ns(self) -> int:

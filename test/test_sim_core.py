@@ -86,11 +86,11 @@ def test_a_command_after_the_backup_takes_over_again():
     core.start(0.0)
     for _ in range(10):  # 0.5 s: on the backup since 0.25 s
         core.step(0.0)
-    timeouts = core._counters.command_timeouts
+    timeouts = core.counters.command_timeouts
     result = core.command(12.0, core.last_state_stamp_ns)
     assert result.outcome is CommandOutcome.HELD and [e.kind for e in result.events] == [EventKind.BACKUP_OFF]
     core.step(0.0)
-    assert core.vehicle.alpha_command_deg == 12.0 and core._counters.command_timeouts == timeouts
+    assert core.vehicle.alpha_command_deg == 12.0 and core.counters.command_timeouts == timeouts
 
 
 def test_invalid_and_out_of_order_commands_are_ignored_and_the_held_one_stays():
@@ -119,10 +119,10 @@ def test_a_missed_lockstep_answer_times_out_and_its_steps_count():
     assert [e.kind for e in events] == [EventKind.LOCKSTEP_TIMEOUT] and core.may_step()
     result = core.step_to_next_state(100.51)  # two steps with the held command, both counted
     assert result.state.time_s == pytest.approx(0.1)
-    assert core._counters.command_timeouts == 2 and core._counters.lockstep_timeouts == 1
+    assert core.counters.command_timeouts == 2 and core.counters.lockstep_timeouts == 1
     assert core.command(5.0, core.last_state_stamp_ns).outcome is CommandOutcome.ANSWERED
     core.step(100.6)
-    assert core._counters.command_timeouts == 2  # the next state's answer came: no longer counted
+    assert core.counters.command_timeouts == 2  # the next state's answer came: no longer counted
 
 
 def test_real_time_pacing_owes_sim_time_by_the_wall_clock_and_catches_up_only_so_far():
