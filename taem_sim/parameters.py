@@ -1,7 +1,7 @@
 """Node parameters as data: name, default, unit, allowed values, and the check of a value.
 
 The parameter tables of the nodes (``taem_sim.sim_settings.PARAMETERS``,
-``taem_guidance.guidance.PARAMETERS``, ``taem_guidance.recording.mcap_io.RECORDER_PARAMETERS``) are tuples of ``ParameterSpec``. The nodes declare their
+``taem_guidance.guidance.PARAMETERS``, ``taem_guidance.recording.settings.PARAMETERS``) are tuples of ``ParameterSpec``. The nodes declare their
 ROS parameters from them (``taem_sim.ros.parameters``) and check every value with
 ``ParameterSpec.problem``, at start-up and at run time; the pure cores check their settings with
 the same specs. No ROS here.
