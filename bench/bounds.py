@@ -67,6 +67,17 @@ def bounds_table(report: BoundsReport) -> str:
         f"{fields['intermediate_model_euler_lagrange_residual']:.2e} at the smooth nodes, "
         f"{fields['intermediate_model_kinked_nodes']} nodes on kinks of the model.",
         "",
+    ]
+    for key, label in (("reference_on_locus", f"point-mass optimum, {fields['reference_nodes']} nodes"),
+                       ("max_ld_on_locus", "point-mass max-L/D glide")):
+        entry = fields[key]
+        arc_low, arc_high = entry["interior_arc_energy_ft"]
+        where = "nowhere" if arc_low is None else f"from e = {arc_low:,.0f} to {arc_high:,.0f} ft"
+        lines.append(f"{label}: within {fields['interior_arc_tolerance_ft']:g} ft of the locus {where} (at most "
+                     f"{entry['interior_arc_max_deviation_ft']:.0f} ft off there); "
+                     f"{entry['largest_deviation_ft']:,.0f} ft off at most overall.")
+    lines += [
+        "",
         "| second-order check | min eigenvalue ft/deg^2 | max eigenvalue ft/deg^2 | active constraints "
         "| largest range change over 256 random directions at 0.05 deg | strict local maximum |",
         "|---|---|---|---|---|---|",

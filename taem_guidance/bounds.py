@@ -286,6 +286,8 @@ class BoundsReport:
     extrapolation: Extrapolation
     # The second-order checks of the 17- and 65-node optima.
     checks: dict[int, SecondOrderCheck]
+    # The reference optimum flown on the study grid.
+    reference_trajectory: Trajectory
 
     @property
     def max_ld_range_ft(self) -> float:
@@ -311,7 +313,10 @@ def compute_bounds(case: FlightCase = FlightCase(), reference_nodes: int = DEFAU
     extrapolation = richardson(node_counts, [result.range_ft for result in study])
     checks = {count: second_order_check(case, next(r for r in study if r.node_energies_ft.size == count), step_ft)
               for count in CHECKED_NODE_COUNTS}
-    return BoundsReport(case, max_ld, intermediate, study, step_ft, extrapolation, checks)
+    state = np.array([case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0])
+    reference = predict_profile(case.initial_energy_ft, case.final_energy_ft, state, study[-1].node_energies_ft,
+                                study[-1].deviations_deg, step_ft)
+    return BoundsReport(case, max_ld, intermediate, study, step_ft, extrapolation, checks, reference)
 
 
 def plot_paths(path: Path, report: BoundsReport) -> None:
@@ -321,10 +326,7 @@ def plot_paths(path: Path, report: BoundsReport) -> None:
     flight-path angle against energy, and the angle of attack flown minus alpha*(Mach).
     """
     case, intermediate, locus = report.case, report.intermediate, report.intermediate.locus
-    state = np.array([case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0])
-    reference = report.reference
-    optimum = predict_profile(case.initial_energy_ft, case.final_energy_ft, state, reference.node_energies_ft,
-                              reference.deviations_deg, report.study_max_step_ft)
+    reference, optimum = report.reference, report.reference_trajectory
     figure = Figure(figsize=FIGURE_SIZE_IN, layout="constrained")
     FigureCanvasAgg(figure)
     (vh, dh), (fpa, alpha) = figure.subplots(2, 2)

@@ -251,24 +251,33 @@ class IntermediateSolution:
         return float(self.flight_path_angle_rad[-1])
 
     def interior_arc(self, tolerance_ft: float = INTERIOR_ARC_TOLERANCE_FT) -> tuple[float, float, float]:
-        """The longest energy interval on which the path stays within ``tolerance_ft`` of the locus h*(e).
+        """``arc_on_locus`` of this path."""
+        return arc_on_locus(self.energy_ft, self.altitude_ft, self.locus, tolerance_ft)
 
-        Returns (lowest energy ft, highest energy ft, largest |h - h*| ft on it).
-        """
-        deviation = np.abs(self.altitude_ft - self.locus.altitude_ft)
-        near = np.append(deviation <= tolerance_ft, False)
-        best, start, run = (0, 0), None, 0
-        for i, inside in enumerate(near):
-            if inside and start is None:
-                start = i
-            elif not inside and start is not None:
-                if i - start > run:
-                    best, run = (start, i - 1), i - start
-                start = None
-        if run == 0:
-            return math.nan, math.nan, math.nan
-        low, high = best
-        return float(self.energy_ft[low]), float(self.energy_ft[high]), float(deviation[low:high + 1].max())
+
+def arc_on_locus(energy_ft: np.ndarray, altitude_ft: np.ndarray, locus: EnergyStatePath,
+                 tolerance_ft: float = INTERIOR_ARC_TOLERANCE_FT) -> tuple[float, float, float]:
+    """The longest energy interval on which a path h(e) stays within ``tolerance_ft`` of the locus h*(e).
+
+    The path's points may run either way in energy; the locus is interpolated at them. Returns
+    (lowest energy ft, highest energy ft, largest |h - h*| ft on it), NaNs if no point is near.
+    """
+    order = np.argsort(energy_ft)
+    energy, altitude = np.asarray(energy_ft, dtype=float)[order], np.asarray(altitude_ft, dtype=float)[order]
+    deviation = np.abs(altitude - np.interp(energy, locus.energy_ft, locus.altitude_ft))
+    near = np.append(deviation <= tolerance_ft, False)
+    best, start, run = (0, 0), None, 0
+    for i, inside in enumerate(near):
+        if inside and start is None:
+            start = i
+        elif not inside and start is not None:
+            if i - start > run:
+                best, run = (start, i - 1), i - start
+            start = None
+    if run == 0:
+        return math.nan, math.nan, math.nan
+    low, high = best
+    return float(energy[low]), float(energy[high]), float(deviation[low:high + 1].max())
 
 
 class _Transcription:

@@ -15,10 +15,12 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
+
 from taem_guidance.bounds import BoundsReport, compute_bounds, plot_paths, study_node_counts
 from taem_guidance.cli import UsageError
 from taem_guidance.cli.case_args import add_case_arguments, case_from_args
-from taem_guidance.intermediate_model import DEFAULT_SEGMENTS, INTERIOR_ARC_TOLERANCE_FT
+from taem_guidance.intermediate_model import DEFAULT_SEGMENTS, INTERIOR_ARC_TOLERANCE_FT, arc_on_locus
 from taem_sim.constants import RAD_TO_DEG
 
 _DEFAULT_REFERENCE_NODES = 257
@@ -50,6 +52,14 @@ def summary(report: BoundsReport) -> dict:
     span_ft = report.case.initial_energy_ft - report.case.final_energy_ft
     nodes_17, nodes_65, reference = report.optimum(17), report.optimum(65), report.reference
     limit = report.extrapolation
+
+    def off_locus(trajectory) -> dict:
+        energy, altitude = trajectory.energy_height_ft, trajectory.altitude_ft[:, 0]
+        arc_low, arc_high, arc_deviation = arc_on_locus(energy, altitude, intermediate.locus)
+        largest = np.max(np.abs(altitude - np.interp(energy, intermediate.locus.energy_ft, intermediate.locus.altitude_ft)))
+        return {"interior_arc_energy_ft": [_number(arc_low), _number(arc_high)],
+                "interior_arc_max_deviation_ft": _number(arc_deviation), "largest_deviation_ft": float(largest)}
+
     fields = {
         "max_ld_range_ft": report.max_ld_range_ft,
         "max_ld_flight_time_s": float(report.max_ld.time_s[-1, 0]),
@@ -77,6 +87,8 @@ def summary(report: BoundsReport) -> dict:
         "reference_solve_time_s": reference.solve_time_s,
         "reference_limit_ft": _number(limit.limit_ft),
         "observed_order": _number(limit.observed_order),
+        "reference_on_locus": off_locus(report.reference_trajectory),
+        "max_ld_on_locus": off_locus(report.max_ld),
         "study_max_step_ft": report.study_max_step_ft,
         "study": [{"nodes": int(r.node_energies_ft.size), "range_ft": r.range_ft, "flight_time_s": r.flight_time_s,
                    "solve_time_s": r.solve_time_s, "iterations": r.iterations, "status": r.status.name}
@@ -109,6 +121,12 @@ def _print_table(fields: dict, report: BoundsReport) -> None:
               f"{high:,.0f} ft ({100.0 * fields['interior_arc_fraction']:.0f} % of the energy span), at most "
               f"{fields['interior_arc_max_deviation_ft']:.0f} ft off; gamma {fields['intermediate_model_initial_gamma_deg']:+.1f}"
               f" deg at the start, {fields['intermediate_model_final_gamma_deg']:+.1f} deg at the end")
+    for key, label in (("reference_on_locus", f"point-mass optimum, {fields['reference_nodes']} nodes"),
+                       ("max_ld_on_locus", "point-mass max-L/D glide")):
+        entry = fields[key]
+        arc_low, arc_high = entry["interior_arc_energy_ft"]
+        where = "nowhere" if arc_low is None else f"from e = {arc_low:,.0f} to {arc_high:,.0f} ft"
+        print(f"  {label}: on the locus {where}, {entry['largest_deviation_ft']:,.0f} ft off at most overall")
     print(f"point-mass optimum, inherited initials, RK4 step {fields['study_max_step_ft']:.1f} ft:")
     for entry in fields["study"]:
         status = "" if entry["status"] == "CONVERGED" else f" {entry['status']}"
