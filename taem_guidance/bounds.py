@@ -45,9 +45,11 @@ STEPS_PER_FINEST_INTERVAL = 4
 # Large solves need more SLSQP iterations and time than a guidance replan.
 STUDY_MAX_ITERATIONS = 2000
 STUDY_TIME_LIMIT_S = 3600.0
-# Second-difference step: the range is a smooth function of the nodes on the fixed grid, so
-# truncation (~step^2) dominates round-off down to well below this (test_bounds.py halves it).
-HESSIAN_STEP_DEG = 0.01
+# Second-difference step. The discrete range is only piecewise smooth (see second_order_check):
+# below ~0.02 deg the second differences straddle single kinks and the 65-node Hessian on the
+# 88 ft grid shows kink artefacts (eigenvalues down to -175 ft/deg^2 at 0.01 deg); at 0.02 and
+# 0.05 deg it is positive definite (smallest eigenvalue 1.7 and 9.4 ft/deg^2).
+HESSIAN_STEP_DEG = 0.05
 # A node angle of attack or deviation this close to its limit counts as an active constraint.
 ACTIVE_TOLERANCE_DEG = 1e-4
 FIGURE_SIZE_IN = (13.0, 9.0)

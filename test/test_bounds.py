@@ -16,6 +16,10 @@ from taem_guidance.bounds import (
 from taem_guidance.cli.main import main
 from taem_sim.case import FlightCase
 
+# About 10 s of CPU for the module and 15 s for the command test, but minutes of wall time on a
+# loaded 2-core machine: room beyond the 120 s default.
+pytestmark = pytest.mark.timeout(600)
+
 CASE = FlightCase()
 SMALL_STUDY = study_node_counts(65)
 
@@ -78,16 +82,17 @@ def test_study_optima_on_the_common_grid(study):
 
 def test_17_node_optimum_is_a_strict_local_maximum(study):
     check = second_order_check(CASE, study[0], study_max_step_ft(CASE, SMALL_STUDY))
-    # No constraint active at the nominal optimum; measured min eigenvalue 38.4 ft/deg^2 at a 0.01 deg
-    # step (35.4 at 0.005: the discrete range has kinks, see second_order_check), max 14,194.
+    # No constraint active at the nominal optimum; measured min eigenvalue 42.7 ft/deg^2 at the default
+    # 0.05 deg step, 42.9 at 0.025 deg (below ~0.02 deg the kinks of the discrete range show, see
+    # second_order_check), max 12,900.
     assert check.active_constraints == 0
     assert check.positive_definite
-    assert check.min_eigenvalue == pytest.approx(38.4, abs=10.0)
+    assert check.min_eigenvalue == pytest.approx(42.7, abs=5.0)
     # Every one of 256 random directions 0.05 deg away loses range (at least 0.72 ft).
     assert check.largest_sampled_change_ft < -0.5
     assert check.strict_local_maximum
-    finer = second_order_check(CASE, study[0], study_max_step_ft(CASE, SMALL_STUDY), step_deg=0.005)
-    assert finer.positive_definite
+    finer = second_order_check(CASE, study[0], study_max_step_ft(CASE, SMALL_STUDY), step_deg=0.025)
+    assert finer.min_eigenvalue == pytest.approx(check.min_eigenvalue, rel=0.1)
 
 
 def test_a_non_optimal_profile_fails_the_check(study):
@@ -126,7 +131,8 @@ def test_bounds_command_json_and_figure(capsys, tmp_path):
     # 17, 33, 65: differences grow (135, 359 ft), so there is no limit from these three yet.
     assert fields["reference_limit_ft"] is None and fields["observed_order"] is None
     assert fields["hessian_17_strict_local_maximum"] and fields["hessian_65_strict_local_maximum"]
-    assert fields["hessian_65_min_eigenvalue"] > 0.0
+    # Measured 10.3 ft/deg^2 (0.05 deg step, 353 ft grid).
+    assert fields["hessian_65_min_eigenvalue"] == pytest.approx(10.3, abs=3.0)
     assert fields["energy_state_range_ft"] > fields["intermediate_model_range_ft"]
     assert [entry["nodes"] for entry in fields["study"]] == [17, 33, 65]
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
