@@ -94,47 +94,62 @@ def saturate_alpha_deg(alpha_deg):
 
 
 @njit(cache=True)
+def trained_deviation_point(x, theta_row, shared_params):
+    """f(x; theta) (deg) at one state: ``x`` the 4 normalized features, ``theta_row`` the law's (P,) parameters."""
+    form = int(shared_params[0])
+    size = int(shared_params[1])
+    total = 0.0
+    if form == 0:
+        for term in range(size):
+            value = theta_row[term]
+            for i in range(FEATURE_COUNT):
+                power = int(shared_params[_HEADER + term * FEATURE_COUNT + i])
+                for _ in range(power):
+                    value *= x[i]
+            total += value
+    else:
+        # theta = [W1 (K x 4, row-major), b1 (K), w2 (K), b2]
+        w2_start = size * FEATURE_COUNT + size
+        for k in range(size):
+            activation = theta_row[size * FEATURE_COUNT + k]
+            for i in range(FEATURE_COUNT):
+                activation += theta_row[k * FEATURE_COUNT + i] * x[i]
+            total += theta_row[w2_start + k] * math.tanh(activation)
+        total += theta_row[w2_start + size]
+    return total
+
+
+@njit(cache=True)
+def trained_alpha_point(energy_ft, velocity_fps, flight_path_angle_rad, dynamic_pressure_psf, mach, theta_row,
+                        shared_params):
+    """The command (deg) at one state from its features (``dynamic_pressure_psf`` of the nominal atmosphere)
+    and its alpha*(Mach): the point form a scalar predictor kernel calls."""
+    x = np.empty(FEATURE_COUNT)
+    x[0] = (energy_ft - shared_params[2]) / shared_params[2 + FEATURE_COUNT]
+    x[1] = (velocity_fps - shared_params[3]) / shared_params[3 + FEATURE_COUNT]
+    x[2] = (flight_path_angle_rad - shared_params[4]) / shared_params[4 + FEATURE_COUNT]
+    x[3] = (dynamic_pressure_psf - shared_params[5]) / shared_params[5 + FEATURE_COUNT]
+    return saturate_alpha_deg(alpha_star_deg(np.array([mach]))[0] + trained_deviation_point(x, theta_row,
+                                                                                              shared_params))
+
+
+@njit(cache=True)
 def trained_alpha_kernel(energy_ft, velocity_fps, flight_path_angle_rad, altitude_ft, mach, theta, shared_params):
-    """Angle of attack (deg) of a trained law for a batch of B states (1-D arrays; ``energy_ft`` may be a scalar).
+    """Angle of attack (deg) of a trained law for a batch of B states (1-D arrays) at one energy height
+    ``energy_ft`` (a number: the predictor's stage energy, shared by its batch).
 
     ``theta`` is (B, P), one parameter row per state, or (1, P) for the same law at every state;
     ``shared_params`` is ``TrainedLaw.shared_params``.
     """
     batch = velocity_fps.size
     _, dynamic_pressure_psf, _, _ = flight_condition(velocity_fps, altitude_ft)
-    form = int(shared_params[0])
-    size = int(shared_params[1])
-    center = shared_params[2:2 + FEATURE_COUNT]
-    scale = shared_params[2 + FEATURE_COUNT:_HEADER]
-    x = np.empty((batch, FEATURE_COUNT))
-    x[:, 0] = (energy_ft - center[0]) / scale[0]
-    x[:, 1] = (velocity_fps - center[1]) / scale[1]
-    x[:, 2] = (flight_path_angle_rad - center[2]) / scale[2]
-    x[:, 3] = (dynamic_pressure_psf - center[3]) / scale[3]
     single = theta.shape[0] == 1
-    deviation = np.zeros(batch)
+    alpha = np.empty(batch)
     for b in range(batch):
-        row = 0 if single else b
-        total = 0.0
-        if form == 0:
-            for term in range(size):
-                value = theta[row, term]
-                for i in range(FEATURE_COUNT):
-                    power = int(shared_params[_HEADER + term * FEATURE_COUNT + i])
-                    for _ in range(power):
-                        value *= x[b, i]
-                total += value
-        else:
-            # theta = [W1 (K x 4, row-major), b1 (K), w2 (K), b2]
-            w2_start = size * FEATURE_COUNT + size
-            for k in range(size):
-                activation = theta[row, size * FEATURE_COUNT + k]
-                for i in range(FEATURE_COUNT):
-                    activation += theta[row, k * FEATURE_COUNT + i] * x[b, i]
-                total += theta[row, w2_start + k] * math.tanh(activation)
-            total += theta[row, w2_start + size]
-        deviation[b] = total
-    return saturate_alpha_deg(alpha_star_deg(mach) + deviation)
+        row = theta[0] if single else theta[b]
+        alpha[b] = trained_alpha_point(energy_ft, velocity_fps[b], flight_path_angle_rad[b],
+                                       dynamic_pressure_psf[b], mach[b], row, shared_params)
+    return alpha
 
 
 @njit(cache=True)
