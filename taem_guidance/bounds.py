@@ -45,9 +45,11 @@ STEPS_PER_FINEST_INTERVAL = 4
 # Large solves need more SLSQP iterations and time than a guidance replan.
 STUDY_MAX_ITERATIONS = 2000
 STUDY_TIME_LIMIT_S = 3600.0
-# Second-difference step: the range is a smooth function of the nodes on the fixed grid, so
-# truncation (~step^2) dominates round-off down to well below this (test_bounds.py halves it).
-HESSIAN_STEP_DEG = 0.01
+# Second-difference step. The discrete range is only piecewise smooth (see second_order_check):
+# below ~0.02 deg the second differences straddle single kinks and the 65-node Hessian on the
+# 88 ft grid shows kink artefacts (eigenvalues down to -175 ft/deg^2 at 0.01 deg); at 0.02 and
+# 0.05 deg it is positive definite (smallest eigenvalue 1.7 and 9.4 ft/deg^2).
+HESSIAN_STEP_DEG = 0.05
 # A node angle of attack or deviation this close to its limit counts as an active constraint.
 ACTIVE_TOLERANCE_DEG = 1e-4
 FIGURE_SIZE_IN = (13.0, 9.0)
@@ -286,6 +288,8 @@ class BoundsReport:
     extrapolation: Extrapolation
     # The second-order checks of the 17- and 65-node optima.
     checks: dict[int, SecondOrderCheck]
+    # The reference optimum flown on the study grid.
+    reference_trajectory: Trajectory
 
     @property
     def max_ld_range_ft(self) -> float:
@@ -311,7 +315,10 @@ def compute_bounds(case: FlightCase = FlightCase(), reference_nodes: int = DEFAU
     extrapolation = richardson(node_counts, [result.range_ft for result in study])
     checks = {count: second_order_check(case, next(r for r in study if r.node_energies_ft.size == count), step_ft)
               for count in CHECKED_NODE_COUNTS}
-    return BoundsReport(case, max_ld, intermediate, study, step_ft, extrapolation, checks)
+    state = np.array([case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0])
+    reference = predict_profile(case.initial_energy_ft, case.final_energy_ft, state, study[-1].node_energies_ft,
+                                study[-1].deviations_deg, step_ft)
+    return BoundsReport(case, max_ld, intermediate, study, step_ft, extrapolation, checks, reference)
 
 
 def plot_paths(path: Path, report: BoundsReport) -> None:
@@ -321,10 +328,7 @@ def plot_paths(path: Path, report: BoundsReport) -> None:
     flight-path angle against energy, and the angle of attack flown minus alpha*(Mach).
     """
     case, intermediate, locus = report.case, report.intermediate, report.intermediate.locus
-    state = np.array([case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0])
-    reference = report.reference
-    optimum = predict_profile(case.initial_energy_ft, case.final_energy_ft, state, reference.node_energies_ft,
-                              reference.deviations_deg, report.study_max_step_ft)
+    reference, optimum = report.reference, report.reference_trajectory
     figure = Figure(figsize=FIGURE_SIZE_IN, layout="constrained")
     FigureCanvasAgg(figure)
     (vh, dh), (fpa, alpha) = figure.subplots(2, 2)

@@ -1,7 +1,7 @@
 """Node parameters as data: name, default, unit, allowed values, and the check of a value.
 
 The parameter tables of the nodes (``taem_sim.sim_settings.PARAMETERS``,
-``taem_guidance.guidance.PARAMETERS``, ``taem_guidance.recording.mcap_io.RECORDER_PARAMETERS``) are tuples of ``ParameterSpec``. The nodes declare their
+``taem_guidance.guidance.PARAMETERS``, ``taem_guidance.recording.settings.PARAMETERS``) are tuples of ``ParameterSpec``. The nodes declare their
 ROS parameters from them (``taem_sim.ros.parameters``) and check every value with
 ``ParameterSpec.problem``, at start-up and at run time; the pure cores check their settings with
 the same specs. No ROS here.
@@ -146,7 +146,7 @@ class ParameterSpec:
             if self.low_open:
                 raise ValueError(f"parameter {self.name}: an open lower bound cannot become an upper one")
             low, high = high, low
-        default = self.default * factor if self.is_float else self.default
+        default = self.default * factor + 0.0 if self.is_float else self.default  # + 0.0: no -0
         return replace(self, name=name, unit=unit, default=default, low=low, high=high)
 
     def _bounds(self) -> str:
