@@ -194,7 +194,10 @@ def _fly(nodes: list[NodeProcess], monitor, executor, progress_stream) -> None:
                 "the nodes' lifecycle services")
 
     def transition(node: NodeProcess, label: str) -> None:
-        result = clients[node.executable].change_state(label, timeout_s=max(deadline - time.monotonic(), 1.0))
+        try:
+            result = clients[node.executable].change_state(label, timeout_s=max(deadline - time.monotonic(), 1.0))
+        except TimeoutError as error:
+            _fail(nodes, f"{error} (a first start compiles the numerical code)")
         if not result.success:
             _fail(nodes, f"{node.executable}: {label} failed" + (f": {result.reason}" if result.reason else ""))
         print(f"lifecycle      {result.node:<15} {label:<10} -> {result.state} ({result.elapsed_s:.2f} s)",
