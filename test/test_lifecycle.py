@@ -73,7 +73,8 @@ def test_guidance_deactivated_mid_flight_leaves_the_simulator_on_its_backup_unti
     start_guidance(ros_env, tmp_path, *SHORT)
     guidance = LifecycleClient(probe.node, "guidance_node", lambda done, timeout: probe.spin_until(done, timeout))
     assert guidance.wait_for_services(60)
-    assert probe.spin_until(lambda: guidance.state()[0] == "active", 120)
+    # It answers once it spins: after its autostart (configure with the numba warm-up, activate).
+    assert guidance.state(timeout_s=180)[0] == "active"
     start_sim(ros_env, tmp_path, "real_time_factor:=4.0", "start_subscribers:=1", *SHORT, lockstep=False)
     assert probe.wait_for_sim_time(20.0)
     assert probe.commands and not simulator[-1].message.startswith("flying the max-L/D backup")
