@@ -1,0 +1,223 @@
+"""One closed-loop glide in process: ``GuidanceCore`` against the truth vehicle, without middleware.
+
+The same decisions as ``guidance_node`` (the same ``GuidanceCore``: state checks, solver, plan
+acceptance and envelope, fallback laws) fly the same truth vehicle as ``sim_node``
+(``taem_sim.truth.TruthVehicle``: RK4 at ``step_s``, the command held over each step, the exact
+end at the interface), sampled as ``sim_node`` publishes it: a state at t = 0, then one every
+1 / ``state_rate_hz`` of sim time and the final one, each answered by a command before the next
+step, as in lockstep.
+
+Plan latency. Guidance solves while the vehicle flies on: in ``guidance_node`` a solve runs in a
+thread and its plan flies from the first state after it ends. Here the solve runs at once, in
+the caller, and ``DelayedSolveWorker`` hands its outcome to the core ``plan_latency_s`` of sim
+time after the request (the core's clock is sim time, as a real-time flight's wall clock would
+be). ``DEFAULT_PLAN_LATENCY_S`` is fixed, not measured, so that a flight is reproducible to the
+bit on any machine under any load (``taem campaign rerun`` must give the same range); it bounds
+what a real-time flight sees, the solve's wall time: 0.2 s for a 17-node solve on this project's
+machine, with margin for a slower flight computer. ``plan_latency_s=None`` uses each solve's
+measured wall time instead (real-time factor 1: one wall second is one sim second).
+
+Units: ft, ft/s, rad for gamma, deg for alpha, s (the flight model's).
+"""
+
+import math
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from taem_guidance.guidance import (
+    WATCHDOG_GRACE_S, CommandSource, GuidanceCore, GuidanceSettings, OutcomeKind, SolveJob, SolveOutcome,
+    SolveRequest, Solver, VehicleSample, default_settings,
+)
+from taem_guidance.optimize import optimize_range
+from taem_sim.case import FlightCase
+from taem_sim.constants import RAD_TO_DEG
+from taem_sim.dispersions import Dispersions
+from taem_sim.truth import DEFAULT_MAX_FLIGHT_TIME_S, DEFAULT_STEP_S, EndReason, TruthState, TruthVehicle, fly
+
+DEFAULT_PLAN_LATENCY_S = 0.5
+DEFAULT_STATE_RATE_HZ = 10.0
+# Two sim times closer than this are the same instant (float steps vs state periods), as in sim_node.
+_TIME_EPSILON_S = 1e-9
+
+
+class DelayedSolveWorker:
+    """Runs each solve at once in the caller's thread; its outcome becomes visible to ``poll``
+    ``latency_s`` later on the caller's clock (None: the solve's measured wall time).
+
+    The watchdog of ``SolveWorker`` is kept: a latency beyond the time limit plus
+    ``WATCHDOG_GRACE_S`` gives a TIMED_OUT outcome at that deadline and the result LATE after it.
+    ``busy`` is true until the outcome has been handed over, as the node's thread is alive until
+    its solve ends.
+    """
+
+    def __init__(self, job: SolveJob, latency_s: float | None = DEFAULT_PLAN_LATENCY_S) -> None:
+        if latency_s is not None and not (math.isfinite(latency_s) and latency_s >= 0.0):
+            raise ValueError(f"plan latency must be a finite number >= 0 s (or None: measured), got {latency_s!r}")
+        self._job = job
+        self._latency_s = latency_s
+        self._queue: list[tuple[float, SolveOutcome]] = []  # (due on the caller's clock, outcome)
+        self._now_s = -math.inf
+        self.solve_times_s: list[float] = []  # measured wall time of every solve started
+
+    @property
+    def busy(self) -> bool:
+        return any(due > self._now_s for due, _ in self._queue)
+
+    def start(self, request: SolveRequest, wall_now_s: float) -> bool:
+        self._now_s = wall_now_s
+        if self.busy:
+            return False
+        started = time.perf_counter()
+        try:
+            result, error = self._job(request, threading.Event()), ""
+        except Exception as exception:  # noqa: BLE001 -- as SolveWorker: a solver failure is an outcome
+            result, error = None, f"{type(exception).__name__}: {exception}"
+        elapsed_s = time.perf_counter() - started
+        self.solve_times_s.append(elapsed_s)
+        latency_s = elapsed_s if self._latency_s is None else self._latency_s
+        deadline_s = request.options.time_limit_s + WATCHDOG_GRACE_S
+        if latency_s > deadline_s:
+            self._queue.append((wall_now_s + deadline_s, SolveOutcome(OutcomeKind.TIMED_OUT, request, deadline_s)))
+            self._queue.append((wall_now_s + latency_s, SolveOutcome(OutcomeKind.LATE, request, latency_s, result,
+                                                                     error)))
+        else:
+            kind = OutcomeKind.RAISED if result is None else OutcomeKind.FINISHED
+            self._queue.append((wall_now_s + latency_s, SolveOutcome(kind, request, elapsed_s, result, error)))
+        return True
+
+    def poll(self, wall_now_s: float) -> list[SolveOutcome]:
+        self._now_s = wall_now_s
+        ready = [outcome for due, outcome in self._queue if due <= wall_now_s]
+        self._queue = [(due, outcome) for due, outcome in self._queue if due > wall_now_s]
+        return ready
+
+    def shutdown(self, timeout_s: float = 1.0) -> None:
+        self._queue.clear()
+
+
+@dataclass(frozen=True)
+class LoopSettings:
+    """How the in-process loop flies: the simulator's step, state rate and time limit, the plan
+    latency, and the guidance settings (the guidance node's defaults unless given)."""
+
+    step_s: float = DEFAULT_STEP_S
+    state_rate_hz: float = DEFAULT_STATE_RATE_HZ
+    max_flight_time_s: float = DEFAULT_MAX_FLIGHT_TIME_S
+    plan_latency_s: float | None = DEFAULT_PLAN_LATENCY_S
+    guidance: GuidanceSettings = field(default_factory=default_settings)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.state_rate_hz) and 0.0 < self.state_rate_hz * self.step_s <= 1.0 + 1e-12):
+            raise ValueError(f"state_rate_hz must be > 0 and at most 1/step_s = {1.0 / self.step_s:g} Hz, "
+                             f"got {self.state_rate_hz!r}")
+        DelayedSolveWorker(lambda request, cancel: None, self.plan_latency_s)  # checks the latency
+
+
+@dataclass(frozen=True)
+class FlightResult:
+    """What one in-process closed-loop flight did."""
+
+    final: TruthState
+    end_reason: EndReason
+    time_on_source_s: dict[str, float]   # CommandSource name -> sim time its commands were flown
+    plans_accepted: int
+    plans_rejected: int
+    plans_dropped: int                   # accepted plans later dropped (too old, outside their envelope)
+    solve_failures: int
+    solve_timeouts: int
+    solve_exceptions: int
+    solve_times_s: tuple[float, ...]     # measured wall time of each solve
+    final_flight_path_angle_target_rad: float  # NaN: free
+
+    @property
+    def range_ft(self) -> float:
+        return self.final.range_ft
+
+
+def _sample(state: TruthState) -> VehicleSample:
+    """The state guidance receives from ``sim_node`` (stamped with its sim time)."""
+    return VehicleSample(round(state.time_s * 1e9), state.velocity_fps, state.flight_path_angle_rad,
+                         state.altitude_ft, state.range_ft, state.time_s)
+
+
+def fly_closed_loop(case: FlightCase, dispersions: Dispersions = Dispersions(), settings: LoopSettings = LoopSettings(),
+                    solver: Solver = optimize_range,
+                    on_state: Callable[[TruthState], None] | None = None) -> FlightResult:
+    """Fly ``case`` on the dispersed truth with the guidance core, to the end of the flight.
+
+    The guidance's interface energy is the case's. ``on_state`` (if given) sees each sampled state.
+    """
+    guidance = replace(settings.guidance, final_energy_ft=case.final_energy_ft)
+    workers: list[DelayedSolveWorker] = []
+
+    def make_worker(job: SolveJob) -> DelayedSolveWorker:
+        workers.append(DelayedSolveWorker(job, settings.plan_latency_s))
+        return workers[-1]
+
+    core = GuidanceCore(guidance, solver, worker=make_worker)
+    vehicle = TruthVehicle(case, dispersions, settings.step_s, settings.max_flight_time_s)
+    state_period_s = 1.0 / settings.state_rate_hz
+    time_on = {source.name: 0.0 for source in CommandSource}
+    plans_dropped = 0
+    source = guidance.fallback_law.source
+    last_time_s = 0.0
+    next_state_s = 0.0
+    state = vehicle.state
+    try:
+        while True:
+            # A sampled state: the command answering it is held until the next one (lockstep).
+            if on_state is not None:
+                on_state(state)
+            time_on[source.name] += state.time_s - last_time_s
+            last_time_s = state.time_s
+            while next_state_s <= state.time_s + _TIME_EPSILON_S:
+                next_state_s += state_period_s
+            if vehicle.end_reason is not None:
+                break
+            had_plan = core.plan
+            update = core.on_state(_sample(state), wall_now_s=state.time_s)
+            if core.plan is None and (had_plan is not None or update.new_plan is not None):
+                plans_dropped += 1
+            if update.command is not None:
+                vehicle.command(update.command.alpha_deg)
+                source = update.command.source
+            while True:
+                state = vehicle.step()
+                if vehicle.end_reason is not None or state.time_s >= next_state_s - _TIME_EPSILON_S:
+                    break
+    finally:
+        core.shutdown()
+    counters = core.status().counters
+    return FlightResult(state, vehicle.end_reason, time_on, counters.plans_accepted, counters.plans_rejected,
+                        plans_dropped, counters.solve_failures, counters.solve_timeouts, counters.solve_exceptions,
+                        tuple(workers[0].solve_times_s), guidance.final_flight_path_angle_rad)
+
+
+def max_ld_range_ft(case: FlightCase, dispersions: Dispersions, step_s: float = DEFAULT_STEP_S) -> float:
+    """Range (ft) of the same truth vehicle flying max L/D only (the baseline of the gain)."""
+    return fly(TruthVehicle(case, dispersions, step_s)).range_ft
+
+
+def final_errors(result: FlightResult, case: FlightCase) -> dict[str, float]:
+    """The final state's differences from the A&L interface: V (ft/s), h (ft), gamma (deg; NaN when free)."""
+    final = result.final
+    target = result.final_flight_path_angle_target_rad
+    return {"final_velocity_error_fps": final.velocity_fps - case.final_velocity_fps,
+            "final_altitude_error_ft": final.altitude_ft - case.final_altitude_ft,
+            "final_flight_path_angle_error_deg": (final.flight_path_angle_rad - target) * RAD_TO_DEG
+            if math.isfinite(target) else math.nan}
+
+
+def solve_time_stats(times_s: tuple[float, ...]) -> dict[str, float]:
+    """Count, mean, median and largest solve wall time (s); NaN without solves."""
+    times = np.asarray(times_s, dtype=float)
+    if times.size == 0:
+        return {"solves": 0, "solve_time_mean_s": math.nan, "solve_time_median_s": math.nan,
+                "solve_time_max_s": math.nan}
+    return {"solves": int(times.size), "solve_time_mean_s": float(times.mean()),
+            "solve_time_median_s": float(np.median(times)), "solve_time_max_s": float(times.max())}
+

@@ -1,0 +1,199 @@
+"""Statistics and figures of a campaign's results table: ``summary.json``, ``summary.md``, PNGs.
+
+Success is ``runner.SUCCESS_CRITERIA``; its rate gets a Clopper-Pearson 95 % interval (exact
+binomial: with no failure in N flights its upper end for the failure rate is about 3/N).
+Range and gain percentiles are over the flights that succeeded (a ground contact's range is not
+a range to the interface); the gain is over max L/D flown on the same dispersed truth.
+"""
+
+import json
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only, never a display
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pyarrow as pa  # noqa: E402
+from scipy.stats import beta  # noqa: E402
+
+from taem_guidance.campaign.runner import SUCCESS_CRITERIA, TIME_ON_COLUMNS  # noqa: E402
+from taem_guidance.campaign.spec import DispersionSpec  # noqa: E402
+
+PERCENTILES = (1, 5, 50, 95, 99)
+CONFIDENCE = 0.95
+FIGURE_DPI = 100
+FIGURE_NAMES = ("range_histogram.png", "gain_histogram.png", "gain_vs_dispersions.png", "interface_states.png",
+                "time_on_laws.png")
+
+
+def clopper_pearson(successes: int, trials: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
+    """Exact (Clopper-Pearson) two-sided interval of a binomial proportion; (0, 1) without trials."""
+    if trials == 0:
+        return (0.0, 1.0)
+    tail = (1.0 - confidence) / 2.0
+    low = 0.0 if successes == 0 else float(beta.ppf(tail, successes, trials - successes + 1))
+    high = 1.0 if successes == trials else float(beta.ppf(1.0 - tail, successes + 1, trials - successes))
+    return (low, high)
+
+
+def _percentiles(values: np.ndarray, which=PERCENTILES) -> dict[str, float | None]:
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return {f"p{p}": None for p in which}
+    return {f"p{p}": float(np.percentile(values, p)) for p in which}
+
+
+def _column(table: pa.Table, name: str, mask: np.ndarray | None = None) -> np.ndarray:
+    values = np.array([math.nan if v is None else v for v in table[name].to_pylist()], dtype=float)
+    return values if mask is None else values[mask]
+
+
+def summarize(table: pa.Table, wall_time_s: float, requested: int, interrupted: bool) -> dict:
+    """The campaign's statistics (the ``--json`` object, less the paths)."""
+    success = np.array([bool(v) for v in table["success"].to_pylist()], dtype=bool)
+    flights, succeeded = int(table.num_rows), int(success.sum())
+    reasons: dict[str, int] = {}
+    for reason in table["end_reason"].to_pylist():
+        reasons[reason] = reasons.get(reason, 0) + 1
+    low, high = clopper_pearson(succeeded, flights)
+    flight_time = _column(table, "flight_time_s", success)
+    return {
+        "flights": flights,
+        "flights_requested": requested,
+        "interrupted": interrupted,
+        "succeeded": succeeded,
+        "success_rate": succeeded / flights if flights else None,
+        "success_rate_ci95": [low, high],
+        "success_criteria": SUCCESS_CRITERIA,
+        "end_reasons": reasons,
+        "gain_pct": _percentiles(_column(table, "gain_pct", success)),
+        "range_ft": _percentiles(_column(table, "range_ft", success)),
+        "max_ld_range_ft": _percentiles(_column(table, "max_ld_range_ft", success)),
+        "time_on_plan_fraction": _percentiles(_column(table, "time_on_plan_fraction", success), (5, 50)),
+        "final_velocity_error_fps": _percentiles(_column(table, "final_velocity_error_fps", success)),
+        "final_altitude_error_ft": _percentiles(_column(table, "final_altitude_error_ft", success)),
+        "flight_time_s": _percentiles(flight_time),
+        "solve_time_median_s": _percentiles(_column(table, "solve_time_median_s"), (50, 95)),
+        "flight_wall_time_s": _percentiles(_column(table, "wall_time_s"), (50, 95)),
+        "wall_time_s": wall_time_s,
+        "flights_per_minute": 60.0 * flights / wall_time_s if wall_time_s > 0 else None,
+        "failed_flights": [int(f) for f, ok in zip(table["flight"].to_pylist(), success) if not ok][:100],
+    }
+
+
+def _fmt(value: float | None, spec: str) -> str:
+    return "n/a" if value is None else format(value, spec)
+
+
+def summary_markdown(summary: dict, title: str) -> str:
+    ci = summary["success_rate_ci95"]
+    rows = [
+        "| quantity | p1 | p5 | p50 | p95 | p99 |", "|---|---|---|---|---|---|",
+        "| gain over max-L/D, same truth (%) | " + " | ".join(_fmt(summary["gain_pct"][f"p{p}"], "+.2f")
+                                                   for p in PERCENTILES) + " |",
+        "| range (ft) | " + " | ".join(_fmt(summary["range_ft"][f"p{p}"], ",.0f") for p in PERCENTILES) + " |",
+        "| max-L/D range, same truth (ft) | " + " | ".join(_fmt(summary["max_ld_range_ft"][f"p{p}"], ",.0f")
+                                                        for p in PERCENTILES) + " |",
+        "| final velocity - interface (ft/s) | " + " | ".join(
+            _fmt(summary["final_velocity_error_fps"][f"p{p}"], "+.1f") for p in PERCENTILES) + " |",
+        "| final altitude - interface (ft) | " + " | ".join(
+            _fmt(summary["final_altitude_error_ft"][f"p{p}"], "+,.0f") for p in PERCENTILES) + " |",
+    ]
+    rate = summary["success_rate"]
+    lines = [
+        f"# Campaign {title}", "",
+        f"- flights: {summary['flights']} of {summary['flights_requested']} requested"
+        + (" (interrupted)" if summary["interrupted"] else ""),
+        f"- success: {summary['succeeded']} ({_fmt(None if rate is None else 100 * rate, '.2f')} %), 95 % "
+        f"Clopper-Pearson interval [{100 * ci[0]:.2f} %, {100 * ci[1]:.2f} %]",
+        f"- success criteria: {summary['success_criteria']}",
+        f"- end reasons: " + ", ".join(f"{k} {v}" for k, v in sorted(summary["end_reasons"].items())),
+        f"- time on the optimal plan (fraction of flight time): p5 "
+        f"{_fmt(summary['time_on_plan_fraction']['p5'], '.3f')}, p50 {_fmt(summary['time_on_plan_fraction']['p50'], '.3f')}",
+        f"- wall time: {summary['wall_time_s']:.0f} s ({_fmt(summary['flights_per_minute'], '.1f')} flights/min)",
+        "", "Percentiles over the flights that succeeded:", "", *rows, "",
+    ]
+    return "\n".join(lines)
+
+
+def _histogram(values: np.ndarray, label: str, title: str, path: Path) -> None:
+    fig, ax = plt.subplots(figsize=(8, 5))
+    values = values[np.isfinite(values)]
+    ax.hist(values, bins=max(10, min(60, int(np.sqrt(values.size)) * 2)) if values.size else 10, color="tab:blue")
+    ax.set(xlabel=label, ylabel="flights", title=title)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=FIGURE_DPI)
+    plt.close(fig)
+
+
+def write_figures(table: pa.Table, spec: DispersionSpec, out: Path, title: str) -> list[Path]:
+    """The campaign's PNG figures in ``out``; their paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / name for name in FIGURE_NAMES]
+    success = np.array([bool(v) for v in table["success"].to_pylist()], dtype=bool)
+    gain = _column(table, "gain_pct")
+    _histogram(_column(table, "range_ft", success), "range to the A&L interface (ft)",
+               f"{title}: range of the {int(success.sum())} flights that succeeded", paths[0])
+    _histogram(gain[success], "gain over max L/D on the same truth (%)", f"{title}: gain over max L/D", paths[1])
+
+    keys = spec.dispersed_keys() or ("lift_scale",)
+    columns = min(3, len(keys))
+    rows = math.ceil(len(keys) / columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(4.5 * columns, 3.4 * rows), squeeze=False)
+    for ax, key in zip(axes.flat, keys):
+        x = _column(table, key)
+        ax.scatter(x[success], gain[success], s=6, color="tab:blue", label="succeeded")
+        if (~success).any():
+            ax.scatter(x[~success], np.where(np.isfinite(gain[~success]), gain[~success], 0.0), s=12,
+                       color="tab:red", marker="x", label="failed")
+        ax.set(xlabel=key, ylabel="gain (%)")
+        ax.grid(alpha=0.3)
+    for ax in list(axes.flat)[len(keys):]:
+        ax.set_visible(False)
+    axes.flat[0].legend(fontsize=8)
+    fig.suptitle(f"{title}: gain over max L/D against each dispersed quantity")
+    fig.tight_layout()
+    fig.savefig(paths[2], dpi=FIGURE_DPI)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(8, 6))
+    velocity, altitude = _column(table, "final_velocity_fps"), _column(table, "final_altitude_ft")
+    gamma = _column(table, "final_flight_path_angle_deg")
+    points = ax.scatter(velocity, altitude, c=gamma, s=10, cmap="viridis")
+    fig.colorbar(points, ax=ax, label="final flight-path angle (deg)")
+    ax.plot([spec.case.final_velocity_fps], [spec.case.final_altitude_ft], "r*", markersize=14,
+            label="A&L interface")
+    ax.set(xlabel="final velocity (ft/s)", ylabel="final altitude (ft)", title=f"{title}: state at the end")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(paths[3], dpi=FIGURE_DPI)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(8, 5))
+    flight_time = _column(table, "flight_time_s")
+    for column in TIME_ON_COLUMNS:
+        fraction = _column(table, column) / flight_time
+        if np.nansum(fraction) > 0:
+            ax.hist(fraction[np.isfinite(fraction)], bins=20, range=(0, 1), alpha=0.6,
+                    label=column.removeprefix("time_on_").removesuffix("_s"))
+    ax.set(xlabel="fraction of flight time on the law", ylabel="flights", title=f"{title}: time on each law")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(paths[4], dpi=FIGURE_DPI)
+    plt.close(fig)
+    return paths
+
+
+def write_report(table: pa.Table, spec: DispersionSpec, out: Path, wall_time_s: float, requested: int,
+                 interrupted: bool) -> tuple[dict, list[Path]]:
+    """``summary.json``, ``summary.md`` and the figures (``out/figures``) of a campaign."""
+    summary = summarize(table, wall_time_s, requested, interrupted)
+    figures = write_figures(table, spec, out / "figures", out.name)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    (out / "summary.md").write_text(summary_markdown(summary, out.name))
+    return summary, figures

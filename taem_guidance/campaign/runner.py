@@ -1,0 +1,322 @@
+"""A Monte Carlo campaign: flights drawn from a dispersion spec, flown on Dask, one row each.
+
+``fly_flight`` is one flight as a row of ``ROW_SCHEMA`` (it never raises: an exception is a row
+with its reason). ``run_campaign`` sends flights 0 .. N-1 to a Dask cluster (a ``LocalCluster``
+of one single-threaded worker process per core on 127.0.0.1, or an existing scheduler), writes
+finished rows to Parquet part files as they arrive (so an interrupt or a crash keeps them), and
+on the way out (end, Ctrl-C, SIGTERM) joins them into ``flights.parquet``, sorted by flight.
+
+A campaign folder holds ``campaign.json`` (seed, flight count, loop and guidance settings, the
+dispersion spec: everything ``rerun_flight`` needs), ``dispersions.yaml`` (the spec as flown),
+``flights.parquet``, and what ``campaign.report`` adds (summary and figures).
+"""
+
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import asdict, dataclass, field
+from functools import cache
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+import yaml
+
+from taem_guidance.campaign.flight import (
+    LoopSettings, final_errors, fly_closed_loop, max_ld_range_ft, solve_time_stats,
+)
+from taem_guidance.campaign.spec import QUANTITY_KEYS, DispersionSpec
+from taem_guidance.guidance import PARAMETER_DEFAULTS, CommandSource, GuidanceCore, GuidanceSettings
+from taem_sim.constants import FT_TO_M, RAD_TO_DEG
+from taem_sim.truth import EndReason, TruthVehicle
+
+CAMPAIGN_FILE = "campaign.json"
+SPEC_FILE = "dispersions.yaml"
+RESULTS_FILE = "flights.parquet"
+PARTS_DIR = "flights.parts"
+CAMPAIGN_FORMAT = 1
+# Rows are written in part files of at most this many rows, or this often: an interrupt loses none.
+FLUSH_ROWS = 50
+FLUSH_PERIOD_S = 10.0
+# The end reason of a flight that raised (the others are taem_sim.truth.EndReason names).
+EXCEPTION_END = "EXCEPTION"
+SUCCESS_CRITERIA = ("the flight reached the A&L-interface energy height (end reason INTERFACE_ENERGY): no ground "
+                    "contact, no time limit, no exception")
+
+
+class InjectedFlightFault(RuntimeError):
+    """Raised mid-flight in the flights of ``CampaignSettings.fault_flights`` (tests only)."""
+
+
+_TIME_ON_COLUMNS = {source.name: f"time_on_{source.name.lower()}_s" for source in CommandSource}
+ROW_SCHEMA = pa.schema(
+    [("flight", pa.int64())]
+    + [(key, pa.float64()) for key in QUANTITY_KEYS]
+    + [("wind_noise_seed", pa.int64()),
+       ("initial_velocity_fps", pa.float64()), ("initial_altitude_ft", pa.float64()),
+       ("initial_flight_path_angle_deg", pa.float64()),
+       ("success", pa.bool_()), ("end_reason", pa.string()), ("error", pa.string()),
+       ("range_ft", pa.float64()), ("max_ld_range_ft", pa.float64()), ("gain_pct", pa.float64()),
+       ("flight_time_s", pa.float64()),
+       ("final_velocity_fps", pa.float64()), ("final_altitude_ft", pa.float64()),
+       ("final_flight_path_angle_deg", pa.float64()),
+       ("final_velocity_error_fps", pa.float64()), ("final_altitude_error_ft", pa.float64()),
+       ("final_flight_path_angle_error_deg", pa.float64())]
+    + [(column, pa.float64()) for column in _TIME_ON_COLUMNS.values()]
+    + [("time_on_plan_fraction", pa.float64()),
+       ("plans_accepted", pa.int64()), ("plans_rejected", pa.int64()), ("plans_dropped", pa.int64()),
+       ("solve_failures", pa.int64()), ("solve_timeouts", pa.int64()), ("solve_exceptions", pa.int64()),
+       ("solves", pa.int64()), ("solve_time_mean_s", pa.float64()), ("solve_time_median_s", pa.float64()),
+       ("solve_time_max_s", pa.float64()), ("wall_time_s", pa.float64()), ("worker", pa.string())])
+TIME_ON_COLUMNS: tuple[str, ...] = tuple(_TIME_ON_COLUMNS.values())
+
+
+@dataclass(frozen=True)
+class CampaignSettings:
+    """What a campaign flies: how many flights, the seed, and how each flight is flown.
+
+    ``guidance_parameters`` are guidance_node parameter values (SI, ``guidance.PARAMETERS``
+    names) over the node's defaults; the interface comes from the spec's case.
+    ``fault_flights``: FAULT INJECTION FOR TESTS ONLY, these flights raise ``InjectedFlightFault``.
+    """
+
+    flights: int
+    seed: int = 0
+    step_s: float = LoopSettings.step_s
+    state_rate_hz: float = LoopSettings.state_rate_hz
+    max_flight_time_s: float = LoopSettings.max_flight_time_s
+    plan_latency_s: float | None = LoopSettings.plan_latency_s
+    guidance_parameters: Mapping[str, object] = field(default_factory=dict)
+    fault_flights: tuple[int, ...] = ()
+
+    def __post_init__(self) -> None:
+        if isinstance(self.flights, bool) or not isinstance(self.flights, int) or self.flights < 1:
+            raise ValueError(f"flights must be an integer >= 1, got {self.flights!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
+        unknown = sorted(set(self.guidance_parameters) - set(PARAMETER_DEFAULTS))
+        if unknown:
+            raise ValueError(f"unknown guidance parameter(s) {', '.join(unknown)}")
+        self.loop_settings(DispersionSpec())  # every value checked before anything flies
+
+    def loop_settings(self, spec: DispersionSpec) -> LoopSettings:
+        """The in-process loop's settings for flights of ``spec`` (its interface is the guidance's)."""
+        values = {**PARAMETER_DEFAULTS, **self.guidance_parameters,
+                  "interface_velocity_mps": spec.case.final_velocity_fps * FT_TO_M,
+                  "interface_altitude_m": spec.case.final_altitude_ft * FT_TO_M}
+        return LoopSettings(self.step_s, self.state_rate_hz, self.max_flight_time_s, self.plan_latency_s,
+                            GuidanceSettings.from_parameters(values))
+
+    def to_mapping(self) -> dict:
+        return {**asdict(self), "guidance_parameters": dict(self.guidance_parameters),
+                "fault_flights": list(self.fault_flights)}
+
+    @classmethod
+    def from_mapping(cls, data: Mapping) -> "CampaignSettings":
+        return cls(**{**data, "fault_flights": tuple(data.get("fault_flights", ()))})
+
+
+@cache
+def warm_up() -> None:
+    """Compile (or load from numba's cache) every kernel of a flight, once per process."""
+    settings = GuidanceSettings.from_parameters(PARAMETER_DEFAULTS)
+    GuidanceCore(settings).warm_up()
+    vehicle = TruthVehicle(DispersionSpec().case)
+    vehicle.step()
+
+
+def _nan_row(flight: int) -> dict:
+    row = {name: None for name in ROW_SCHEMA.names}
+    row["flight"] = flight
+    return row
+
+
+def fly_flight(spec: DispersionSpec, settings: CampaignSettings, flight: int) -> dict:
+    """Fly flight ``flight`` of the campaign in process; its row (never raises)."""
+    started = time.perf_counter()
+    warm_up()
+    row = _nan_row(flight)
+    row["worker"] = f"{os.uname().nodename}:{os.getpid()}"
+    try:
+        draw = spec.draw(settings.seed, flight)
+        row.update(draw.values)
+        row.update(wind_noise_seed=draw.dispersions.seed, initial_velocity_fps=draw.case.velocity_fps,
+                   initial_altitude_ft=draw.case.altitude_ft,
+                   initial_flight_path_angle_deg=draw.case.flight_path_angle_deg)
+        on_state = None
+        if flight in settings.fault_flights:
+            def on_state(state):
+                if state.time_s > 1.0:
+                    raise InjectedFlightFault(f"fault injected in flight {flight} at t = {state.time_s:.1f} s")
+        loop = settings.loop_settings(spec)
+        result = fly_closed_loop(draw.case, draw.dispersions, loop, on_state=on_state)
+        max_ld_ft = max_ld_range_ft(draw.case, draw.dispersions, loop.step_s)
+        final = result.final
+        time_on = {_TIME_ON_COLUMNS[name]: seconds for name, seconds in result.time_on_source_s.items()}
+        row.update(
+            success=result.end_reason is EndReason.INTERFACE_ENERGY, end_reason=result.end_reason.name, error="",
+            range_ft=result.range_ft, max_ld_range_ft=max_ld_ft, gain_pct=100.0 * (result.range_ft / max_ld_ft - 1.0),
+            flight_time_s=final.time_s, final_velocity_fps=final.velocity_fps, final_altitude_ft=final.altitude_ft,
+            final_flight_path_angle_deg=final.flight_path_angle_rad * RAD_TO_DEG,
+            **final_errors(result, draw.case), **time_on,
+            time_on_plan_fraction=result.time_on_source_s[CommandSource.OPTIMAL_PLAN.name] / final.time_s
+            if final.time_s > 0 else math.nan,
+            plans_accepted=result.plans_accepted, plans_rejected=result.plans_rejected,
+            plans_dropped=result.plans_dropped, solve_failures=result.solve_failures,
+            solve_timeouts=result.solve_timeouts, solve_exceptions=result.solve_exceptions,
+            **solve_time_stats(result.solve_times_s))
+    except Exception as error:  # noqa: BLE001 -- a failed flight is a row with its reason, never the end
+        row.update(success=False, end_reason=EXCEPTION_END, error=f"{type(error).__name__}: {error}")
+    row["wall_time_s"] = time.perf_counter() - started
+    return row
+
+
+def rows_table(rows: Iterable[dict]) -> pa.Table:
+    return pa.Table.from_pylist(list(rows), schema=ROW_SCHEMA)
+
+
+class ResultWriter:
+    """Rows to Parquet part files in ``out/flights.parts`` as they come; ``finish`` joins them."""
+
+    def __init__(self, out: Path) -> None:
+        self._parts = out / PARTS_DIR
+        self._parts.mkdir(parents=True, exist_ok=True)
+        self._results = out / RESULTS_FILE
+        self._pending: list[dict] = []
+        self._count = len(list(self._parts.glob("part-*.parquet")))
+        self._flushed_at = time.monotonic()
+
+    def add(self, row: dict) -> None:
+        self._pending.append(row)
+        if len(self._pending) >= FLUSH_ROWS or time.monotonic() - self._flushed_at >= FLUSH_PERIOD_S:
+            self.flush()
+
+    def flush(self) -> None:
+        if self._pending:
+            path = self._parts / f"part-{self._count:05d}.parquet"
+            pq.write_table(rows_table(self._pending), path.with_suffix(".tmp"))
+            path.with_suffix(".tmp").rename(path)  # a part is whole or absent
+            self._count += 1
+            self._pending = []
+        self._flushed_at = time.monotonic()
+
+    def finish(self) -> Path:
+        """Flush, join the parts into ``flights.parquet`` (sorted by flight), remove the parts."""
+        self.flush()
+        parts = sorted(self._parts.glob("part-*.parquet"))
+        tables = [pq.read_table(path, schema=ROW_SCHEMA) for path in parts]
+        table = pa.concat_tables(tables) if tables else rows_table([])
+        table = table.sort_by("flight")
+        pq.write_table(table, self._results.with_suffix(".tmp"))
+        self._results.with_suffix(".tmp").rename(self._results)
+        for path in parts:
+            path.unlink()
+        self._parts.rmdir()
+        return self._results
+
+
+def write_campaign_files(out: Path, spec: DispersionSpec, settings: CampaignSettings) -> None:
+    """``campaign.json`` and ``dispersions.yaml`` in ``out``: everything a rerun needs."""
+    (out / SPEC_FILE).write_text(yaml.safe_dump(spec.to_mapping(), sort_keys=False))
+    (out / CAMPAIGN_FILE).write_text(json.dumps({"format": CAMPAIGN_FORMAT, "settings": settings.to_mapping(),
+                                                 "dispersions": spec.to_mapping()}, indent=2) + "\n")
+
+
+def load_campaign(out: Path) -> tuple[DispersionSpec, CampaignSettings]:
+    """The spec and settings of the campaign in ``out``; ValueError says what is missing or wrong."""
+    path = Path(out) / CAMPAIGN_FILE
+    try:
+        data = json.loads(path.read_text())
+    except OSError as error:
+        raise ValueError(f"{path}: cannot be read ({error.strerror}); is {out} a campaign folder?") from None
+    except json.JSONDecodeError as error:
+        raise ValueError(f"{path}: not valid JSON ({error})") from None
+    if not isinstance(data, dict) or data.get("format") != CAMPAIGN_FORMAT:
+        raise ValueError(f"{path}: not a campaign file of format {CAMPAIGN_FORMAT}")
+    return DispersionSpec.from_mapping(data["dispersions"]), CampaignSettings.from_mapping(data["settings"])
+
+
+def read_results(out: Path) -> pa.Table:
+    """The results table of the campaign in ``out`` (joined, or its part files after a hard kill)."""
+    path = Path(out) / RESULTS_FILE
+    if path.exists():
+        return pq.read_table(path, schema=ROW_SCHEMA)
+    parts = sorted((Path(out) / PARTS_DIR).glob("part-*.parquet"))
+    if not parts:
+        raise ValueError(f"{out}: no {RESULTS_FILE} (and no part files): not a campaign folder, or no flight finished")
+    return pa.concat_tables([pq.read_table(p, schema=ROW_SCHEMA) for p in parts]).sort_by("flight")
+
+
+def flight_row(out: Path, flight: int) -> dict:
+    """The recorded row of ``flight`` in the campaign in ``out``; ValueError if there is none."""
+    table = read_results(out)
+    rows = table.filter(pa.compute.equal(table["flight"], flight)).to_pylist()
+    if not rows:
+        raise ValueError(f"flight {flight} is not in {out / RESULTS_FILE} ({table.num_rows} flights recorded)")
+    return rows[0]
+
+
+@dataclass(frozen=True)
+class CampaignOutcome:
+    results: Path
+    flights_done: int
+    interrupted: bool
+    wall_time_s: float
+
+
+def run_campaign(spec: DispersionSpec, settings: CampaignSettings, out: Path, scheduler: str | None = None,
+                 workers: int | None = None, progress: Callable[[dict], None] | None = None) -> CampaignOutcome:
+    """Fly the campaign on Dask and write ``out/flights.parquet``; KeyboardInterrupt keeps every finished row.
+
+    ``scheduler``: address of an existing Dask scheduler (tcp://HOST:PORT); else a LocalCluster of
+    ``workers`` processes (default: one per core), one thread each, on 127.0.0.1 with no dashboard.
+    ``progress(row)`` is called with each finished row.
+    """
+    from distributed import Client, LocalCluster, as_completed
+
+    started = time.monotonic()
+    out.mkdir(parents=True, exist_ok=True)
+    write_campaign_files(out, spec, settings)
+    writer = ResultWriter(out)
+    done = 0
+    interrupted = False
+    cluster = None
+    # LocalCluster's worker processes inherit this before they import numpy: one OpenBLAS thread
+    # each (SLSQP's small algebra gains nothing from more); workers of another cluster need it set.
+    os.environ["OPENBLAS_NUM_THREADS"] = "1"
+    try:
+        if scheduler is None:
+            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                                   host="127.0.0.1", dashboard_address=None, silence_logs=40)
+            client = Client(cluster)
+        else:
+            client = Client(scheduler, timeout="30s")
+        try:
+            futures = client.map(fly_flight, [spec] * settings.flights, [settings] * settings.flights,
+                                 range(settings.flights), pure=False)
+            flight_of = {future.key: flight for flight, future in enumerate(futures)}
+            try:
+                for future in as_completed(futures):
+                    try:
+                        row = future.result()
+                    except Exception as error:  # noqa: BLE001 -- a worker lost mid-flight: that flight's row
+                        row = {**_nan_row(flight_of[future.key]), "success": False, "end_reason": EXCEPTION_END,
+                               "error": f"{type(error).__name__}: {error}"}
+                    writer.add(row)
+                    done += 1
+                    if progress is not None:
+                        progress(row)
+            except KeyboardInterrupt:
+                interrupted = True
+                client.cancel(futures)
+        finally:
+            client.close()
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        if cluster is not None:
+            cluster.close()
+        results = writer.finish()
+    return CampaignOutcome(results, done, interrupted, time.monotonic() - started)

@@ -1,0 +1,220 @@
+"""``taem campaign``: Monte Carlo campaigns of closed-loop glides on Dask, and reruns of one flight.
+
+``run`` flies N glides, each with dispersions drawn from a dispersion file
+(``config/dispersions.yaml`` documents the format), with the guidance node's decisions
+(``GuidanceCore``) against the simulator's truth vehicle, in process, on a Dask cluster: a
+LocalCluster of one worker process per core on 127.0.0.1 by default, or ``--scheduler`` for an
+existing one. Results, summary and figures go to ``--out``. Ctrl-C stops it and keeps every
+finished flight. ``rerun`` reflies one flight of a campaign in process to the same range.
+"""
+
+import argparse
+import json
+import math
+import re
+import signal
+import sys
+import time
+from pathlib import Path
+
+from taem_guidance.cli import UsageError
+from taem_guidance.guidance import FallbackLaw
+
+_SCHEDULER_ADDRESS = re.compile(r"^tcp://[^\s:/]+:\d{1,5}$")
+
+
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser("campaign", help="Monte Carlo dispersion campaigns of closed-loop glides on Dask",
+                                   description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    commands = parser.add_subparsers(dest="campaign_command", required=True, metavar="{run,rerun}")
+
+    run_parser = commands.add_parser("run", help="fly N dispersed closed-loop glides and report their statistics")
+    run_parser.add_argument("--flights", type=int, required=True, help="number of flights N (flights 0 .. N-1)")
+    run_parser.add_argument("--dispersions", type=Path, required=True,
+                            help="dispersion file (YAML; see config/dispersions.yaml)")
+    run_parser.add_argument("--out", type=Path, required=True, help="new (or empty) folder for results and figures")
+    run_parser.add_argument("--seed", type=int, default=0, help="campaign seed: flight i draws from (seed, i) alone")
+    run_parser.add_argument("--workers", type=int, help="LocalCluster worker processes (default: one per core)")
+    run_parser.add_argument("--scheduler", help="address of an existing Dask scheduler, tcp://HOST:PORT, instead of "
+                                                "a LocalCluster (its workers need OPENBLAS_NUM_THREADS=1 and this "
+                                                "package installed)")
+    run_parser.add_argument("--plan-latency-s", default=None,
+                            help="sim time between a solve's request and its plan flying, s, or 'measured' (each "
+                                 "solve's wall time, as at real-time factor 1); default: fixed "
+                                 "DEFAULT_PLAN_LATENCY_S (0.5 s), reproducible on any machine")
+    run_parser.add_argument("--max-flight-time-s", type=float, default=None, help="sim time limit of a flight, s")
+    guidance = run_parser.add_argument_group("guidance (guidance_node parameters)")
+    guidance.add_argument("--replan-period-s", type=float, help="sim time between solves, s (default 60)")
+    guidance.add_argument("--nodes", type=int, help="alpha-deviation nodes per plan (default 17)")
+    guidance.add_argument("--fallback", choices=[law.value for law in FallbackLaw], help="law flown without a plan")
+    guidance.add_argument("--interface-gamma-deg", type=float,
+                          help="flight-path angle every plan must reach at the interface energy, deg (default free)")
+    run_parser.add_argument("--inject-fault-flights", default="",
+                            help="FAULT INJECTION FOR TESTS ONLY: comma-separated flights that raise mid-flight")
+    run_parser.add_argument("--json", action="store_true", help="print the summary as one JSON object "
+                                                                "(progress on stderr)")
+    run_parser.set_defaults(func=run)
+
+    rerun_parser = commands.add_parser("rerun", help="refly one flight of a campaign in process")
+    rerun_parser.add_argument("dir", type=Path, help="the campaign's folder (--out of campaign run)")
+    rerun_parser.add_argument("--flight", type=int, required=True, help="the flight's index")
+    rerun_parser.add_argument("--json", action="store_true", help="print the flight's row as one JSON object")
+    rerun_parser.set_defaults(func=rerun)
+
+
+def _plan_latency(text: str | None) -> float | None | str:
+    """The --plan-latency-s value: a float, None for 'measured', or the default marker."""
+    if text is None:
+        return "default"
+    if text == "measured":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise UsageError(f"--plan-latency-s must be a number of seconds >= 0 or 'measured', got {text!r}") from None
+    if not (math.isfinite(value) and value >= 0.0):
+        raise UsageError(f"--plan-latency-s must be a finite number >= 0 s or 'measured', got {text}")
+    return value
+
+
+def _guidance_parameters(args: argparse.Namespace) -> dict:
+    from taem_sim.constants import DEG_TO_RAD
+
+    values = {"replan_period_s": args.replan_period_s, "node_count": args.nodes,
+              "fallback_law": args.fallback,
+              "interface_flight_path_angle_rad": None if args.interface_gamma_deg is None
+              else args.interface_gamma_deg * DEG_TO_RAD}
+    return {name: value for name, value in values.items() if value is not None}
+
+
+def _fault_flights(text: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(part) for part in text.split(",") if part.strip())
+    except ValueError:
+        raise UsageError(f"--inject-fault-flights must be comma-separated flight indices, got {text!r}") from None
+
+
+def _settings(args: argparse.Namespace):
+    from taem_guidance.campaign.runner import CampaignSettings
+
+    latency = _plan_latency(args.plan_latency_s)
+    options = {"plan_latency_s": latency} if latency != "default" else {}
+    if args.max_flight_time_s is not None:
+        options["max_flight_time_s"] = args.max_flight_time_s
+    try:
+        return CampaignSettings(flights=args.flights, seed=args.seed, guidance_parameters=_guidance_parameters(args),
+                                fault_flights=_fault_flights(args.inject_fault_flights), **options)
+    except ValueError as error:
+        message = str(error)
+        for name, flag in (("flights", "--flights"), ("seed", "--seed"), ("max_flight_time_s", "--max-flight-time-s")):
+            if message.startswith(name):
+                message = flag + message[len(name):]
+        raise UsageError(message) from None
+
+
+def _check_out(out: Path) -> None:
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise UsageError(f"--out {out} exists and is not an empty folder; each campaign gets a new one")
+
+
+def _raise_interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
+def run(args: argparse.Namespace) -> int:
+    from taem_guidance.campaign.spec import DispersionSpec
+
+    try:
+        spec = DispersionSpec.load(args.dispersions)
+    except ValueError as error:
+        raise UsageError(f"--dispersions {error}") from None
+    settings = _settings(args)
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be at least 1, got {args.workers}")
+    if args.scheduler is not None and not _SCHEDULER_ADDRESS.match(args.scheduler):
+        raise UsageError(f"--scheduler must be a Dask scheduler address tcp://HOST:PORT, got {args.scheduler!r}")
+    if args.scheduler is not None and args.workers is not None:
+        raise UsageError("--workers is for the LocalCluster; an existing cluster (--scheduler) has its own workers")
+    _check_out(args.out)
+
+    # Imported once the arguments are good: Dask, pyarrow and matplotlib take a while.
+    from tqdm import tqdm
+
+    from taem_guidance.campaign.report import write_report
+    from taem_guidance.campaign.runner import read_results, run_campaign
+
+    out = args.out.resolve()
+    stream = sys.stderr if args.json else sys.stdout
+    interactive = stream.isatty()
+    bar = tqdm(total=settings.flights, unit="flight", file=stream, dynamic_ncols=interactive,
+               mininterval=0.5 if interactive else 10.0, desc="flights", smoothing=0.1)
+    failed = 0
+
+    def progress(row: dict) -> None:
+        nonlocal failed
+        failed += not row["success"]
+        bar.set_postfix(failed=failed, refresh=False)
+        bar.update(1)
+
+    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    started = time.monotonic()
+    try:
+        outcome = run_campaign(spec, settings, out, scheduler=args.scheduler, workers=args.workers,
+                               progress=progress)
+    except OSError as error:
+        raise UsageError(f"--scheduler {args.scheduler}: cannot connect ({error})") from None
+    finally:
+        bar.close()
+        signal.signal(signal.SIGTERM, previous)
+    table = read_results(out)
+    summary, figures = write_report(table, spec, out, time.monotonic() - started, settings.flights,
+                                    outcome.interrupted)
+    summary = {**summary, "results": str(outcome.results), "summary_json": str(out / "summary.json"),
+               "summary_md": str(out / "summary.md"), "figures": [str(path) for path in figures]}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print((out / "summary.md").read_text())
+        print(f"results  {outcome.results}")
+        print("figures  " + "\n         ".join(summary["figures"]))
+    if outcome.interrupted:
+        print(f"interrupted: {outcome.flights_done} of {settings.flights} flights finished and kept in "
+              f"{outcome.results}", file=sys.stderr)
+        return 130
+    return 0
+
+
+# A rerun must land within this of the recorded range (the campaign's reproducibility contract).
+RERUN_TOLERANCE_FT = 1.0
+
+
+def rerun(args: argparse.Namespace) -> int:
+    from taem_guidance.campaign.runner import flight_row, fly_flight, load_campaign
+
+    try:
+        spec, settings = load_campaign(args.dir)
+        if not 0 <= args.flight < settings.flights:
+            raise ValueError(f"--flight must be in 0 .. {settings.flights - 1} (the campaign's flights), "
+                             f"got {args.flight}")
+        recorded = flight_row(args.dir, args.flight)
+    except ValueError as error:
+        raise UsageError(str(error)) from None
+    row = fly_flight(spec, settings, args.flight)
+    before, now = recorded["range_ft"], row["range_ft"]
+    difference = None if before is None or now is None else now - before
+    agrees = (difference is not None and abs(difference) <= RERUN_TOLERANCE_FT) or (before is None and now is None
+                                                                                    and row["error"] == recorded["error"])
+    result = {**row, "recorded_range_ft": before, "range_difference_ft": difference, "agrees": agrees}
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"flight {args.flight}: {row['end_reason']}" + (f" ({row['error']})" if row["error"] else ""))
+        if now is not None:
+            print(f"range          {now:12,.1f} ft (recorded {before:,.1f} ft, difference {difference:+.3f} ft)")
+            print(f"vs max-L/D     {row['gain_pct']:+11.2f} %  (max-L/D, same truth: {row['max_ld_range_ft']:,.0f} ft)")
+            print(f"plans          accepted {row['plans_accepted']}, rejected {row['plans_rejected']}, dropped "
+                  f"{row['plans_dropped']}; time on plan {100 * row['time_on_plan_fraction']:.1f} %")
+        print("agrees with the campaign" if agrees else
+              f"DIFFERS from the campaign (tolerance {RERUN_TOLERANCE_FT:g} ft)")
+    return 0 if agrees else 1
