@@ -27,7 +27,7 @@ import yaml
 from taem_guidance.campaign.flight import (
     LoopSettings, final_errors, fly_closed_loop, max_ld_range_ft, solve_time_stats,
 )
-from taem_guidance.campaign.spec import QUANTITY_KEYS, DispersionSpec
+from taem_guidance.campaign.spec import QUANTITY_KEYS, DispersionSpec, FlightDraw
 from taem_guidance.guidance import PARAMETER_DEFAULTS, CommandSource, GuidanceCore, GuidanceSettings
 from taem_sim.constants import FT_TO_M, RAD_TO_DEG
 from taem_sim.truth import EndReason, TruthVehicle
@@ -236,6 +236,14 @@ def load_campaign(out: Path) -> tuple[DispersionSpec, CampaignSettings]:
     if not isinstance(data, dict) or data.get("format") != CAMPAIGN_FORMAT:
         raise ValueError(f"{path}: not a campaign file of format {CAMPAIGN_FORMAT}")
     return DispersionSpec.from_mapping(data["dispersions"]), CampaignSettings.from_mapping(data["settings"])
+
+
+def campaign_flight(out: Path, flight: int) -> tuple[DispersionSpec, CampaignSettings, FlightDraw]:
+    """The campaign in ``out`` and its flight ``flight``'s draw; ValueError if there is no such flight."""
+    spec, settings = load_campaign(out)
+    if isinstance(flight, bool) or not isinstance(flight, int) or not 0 <= flight < settings.flights:
+        raise ValueError(f"--flight must be in 0 .. {settings.flights - 1} (the flights of {out}), got {flight!r}")
+    return spec, settings, spec.draw(settings.seed, flight)
 
 
 def read_results(out: Path) -> pa.Table:

@@ -190,13 +190,10 @@ RERUN_TOLERANCE_FT = 1.0
 
 
 def rerun(args: argparse.Namespace) -> int:
-    from taem_guidance.campaign.runner import flight_row, fly_flight, load_campaign
+    from taem_guidance.campaign.runner import campaign_flight, flight_row, fly_flight
 
     try:
-        spec, settings = load_campaign(args.dir)
-        if not 0 <= args.flight < settings.flights:
-            raise ValueError(f"--flight must be in 0 .. {settings.flights - 1} (the campaign's flights), "
-                             f"got {args.flight}")
+        spec, settings, _ = campaign_flight(args.dir, args.flight)
         recorded = flight_row(args.dir, args.flight)
     except ValueError as error:
         raise UsageError(str(error)) from None

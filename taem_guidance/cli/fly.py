@@ -89,6 +89,10 @@ def add_parser(subparsers) -> None:
                         help="pace sim time at this many sim seconds per wall second; default: lockstep, each state "
                              "answered by guidance before the next (reproducible, as fast as guidance answers: the "
                              "nominal glide takes about a minute)")
+    parser.add_argument("--from-campaign", type=Path, metavar="DIR",
+                        help="fly flight --flight of the campaign in DIR (taem campaign run --out DIR): its case, "
+                             "dispersions and guidance settings replace the options above")
+    parser.add_argument("--flight", type=int, help="with --from-campaign: the flight's index")
     parser.add_argument("--out", type=Path, help="folder for the recording and report (default flights/<time>)")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object (progress on stderr)")
     parser.set_defaults(func=run)
@@ -102,12 +106,34 @@ def _out_dir(requested: Path | None) -> Path:
     return out.resolve()
 
 
+def _campaign_parameters(args: argparse.Namespace) -> tuple[dict, dict]:
+    """sim_node and guidance_node parameters of flight --flight of the campaign --from-campaign."""
+    from taem_guidance.campaign.runner import campaign_flight
+
+    if args.flight is None:
+        raise UsageError("--from-campaign needs --flight I (the flight's index)")
+    try:
+        _, settings, draw = campaign_flight(args.from_campaign, args.flight)
+    except ValueError as error:
+        raise UsageError(f"--from-campaign {error}") from None
+    case = sim_settings.case_parameters(draw.case)
+    interface = {name: value for name, value in case.items() if name.startswith("interface_")}
+    return ({**case, **sim_settings.dispersion_parameters(draw.dispersions)},
+            {**settings.guidance_parameters, **interface})
+
+
 def node_processes(args: argparse.Namespace, out: Path) -> tuple[list[NodeProcess], sim_settings.SimSettings]:
     """The three nodes with their parameters, every one checked against its node's table (UsageError
     names a bad option), and the simulator's settings (the flight case and truth it will fly)."""
     sim = {**node_parameters(args, "sim_node", sim_settings.PARAMETERS, SIM_OPTIONS),
            "lockstep": args.real_time_factor is None, "start_subscribers": START_SUBSCRIBERS, "exit_on_finish": True}
     guidance_parameters = node_parameters(args, "guidance_node", guidance.PARAMETERS, GUIDANCE_OPTIONS)
+    if args.from_campaign is not None:
+        campaign_sim, campaign_guidance = _campaign_parameters(args)
+        sim.update(campaign_sim)
+        guidance_parameters.update(campaign_guidance)
+    elif args.flight is not None:
+        raise UsageError("--flight is the index of a flight of --from-campaign DIR")
     recorder = {"output_path": str(out / "flight.mcap"), "topics": RECORDED_TOPICS}
     try:
         settings = sim_settings.settings_from({**sim_settings.PARAMETER_DEFAULTS, **sim})

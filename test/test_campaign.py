@@ -1,0 +1,253 @@
+"""`taem campaign`: campaigns on real Dask clusters end to end, reruns, bad input, interrupts.
+
+Flights are shortened (the A&L interface moved up to 60,000 ft, 5 plan nodes: ~150 s of sim time,
+about a second of wall time each) so that a 20-flight campaign takes well under a minute.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import uuid
+import time
+
+import pyarrow.parquet as pq
+import pytest
+import yaml
+
+from conftest import VENV_BIN
+from taem_guidance.campaign.report import FIGURE_NAMES, clopper_pearson
+from taem_guidance.campaign.runner import CAMPAIGN_FILE, PARTS_DIR, RESULTS_FILE, ROW_SCHEMA
+from taem_guidance.cli.main import main
+
+SHORT_SPEC = {
+    "case": {"final_altitude_ft": 60000.0},
+    "initial_velocity_offset_fps": {"distribution": "normal", "three_sigma": 30.0, "truncate_at_sigma": 3.0},
+    "tailwind_fps": {"distribution": "normal", "three_sigma": 60.0, "truncate_at_sigma": 3.0},
+    "wind_noise_sigma_fps": {"distribution": "uniform", "low": 0.0, "high": 10.0},
+    "lift_scale": {"distribution": "normal", "three_sigma": 0.10},
+    "drag_scale": {"distribution": "normal", "three_sigma": 0.10},
+    "density_scale": {"distribution": "uniform", "low": 0.95, "high": 1.05},
+    "alpha_time_constant_s": 0.2,
+    "alpha_rate_limit_deg_s": {"distribution": "uniform", "low": 5.0, "high": 10.0},
+}
+SHORT_OPTIONS = ["--nodes", "5", "--seed", "11"]
+FLIGHTS = 20
+FAULT_FLIGHT = 7
+TAEM = str(VENV_BIN / "taem")
+
+
+def _env(mark: str = "") -> dict:
+    return {**os.environ, "OPENBLAS_NUM_THREADS": "1", "TAEM_TEST_MARK": mark}
+
+
+def processes_marked(mark: str) -> list[int]:
+    """Pids of processes whose environment carries TAEM_TEST_MARK=mark (Dask workers inherit it)."""
+    pids = []
+    for entry in os.listdir("/proc"):
+        try:
+            environ = open(f"/proc/{entry}/environ", "rb").read().split(b"\0")
+        except OSError:
+            continue
+        if f"TAEM_TEST_MARK={mark}".encode() in environ:
+            pids.append(int(entry))
+    return pids
+
+
+def _run(args: list[str], timeout_s: float = 600) -> subprocess.CompletedProcess:
+    return subprocess.run([TAEM, *args], capture_output=True, text=True, timeout=timeout_s, env=_env())
+
+
+@pytest.fixture(scope="module")
+def spec_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("spec") / "short.yaml"
+    path.write_text(yaml.safe_dump(SHORT_SPEC))
+    return path
+
+
+@pytest.fixture(scope="module")
+def campaign(spec_file, tmp_path_factory):
+    """A 20-flight campaign on a 2-worker LocalCluster, flight 7 made to raise: (folder, --json output)."""
+    out = tmp_path_factory.mktemp("campaign") / "c"
+    result = _run(["campaign", "run", "--flights", str(FLIGHTS), "--dispersions", str(spec_file), "--out", str(out),
+                   "--workers", "2", "--inject-fault-flights", str(FAULT_FLIGHT), "--json", *SHORT_OPTIONS])
+    assert result.returncode == 0, result.stderr[-3000:]
+    return out, json.loads(result.stdout)
+
+
+@pytest.mark.timeout(600)
+def test_campaign_on_a_local_cluster_writes_rows_summary_and_figures(campaign):
+    out, summary = campaign
+    table = pq.read_table(out / RESULTS_FILE)
+    assert table.schema.equals(ROW_SCHEMA)
+    rows = table.to_pylist()
+    assert [row["flight"] for row in rows] == list(range(FLIGHTS))
+    assert not (out / PARTS_DIR).exists()
+    # Two worker processes flew them.
+    assert len({row["worker"] for row in rows}) == 2
+    fault = rows[FAULT_FLIGHT]
+    assert fault["end_reason"] == "EXCEPTION" and not fault["success"]
+    assert "InjectedFlightFault" in fault["error"] and fault["range_ft"] is None
+    others = [row for row in rows if row["flight"] != FAULT_FLIGHT]
+    assert all(row["success"] and row["end_reason"] == "INTERFACE_ENERGY" and row["error"] == "" for row in others)
+    for row in others:
+        assert row["gain_pct"] == pytest.approx(100 * (row["range_ft"] / row["max_ld_range_ft"] - 1))
+        assert 100_000 < row["range_ft"] < 250_000
+        assert row["plans_accepted"] >= 1 and row["solves"] >= row["plans_accepted"]
+        on_laws = sum(row[name] for name in ("time_on_optimal_plan_s", "time_on_max_ld_s", "time_on_cdpqeg_s",
+                                             "time_on_cvqeg_s"))
+        assert on_laws == pytest.approx(row["flight_time_s"], abs=1e-6)
+        assert row["final_velocity_error_fps"] == pytest.approx(row["final_velocity_fps"] - 539.0)
+        assert row["final_altitude_error_ft"] == pytest.approx(row["final_altitude_ft"] - 60000.0)
+    # The dispersions drawn vary from flight to flight and are recorded.
+    assert len({row["lift_scale"] for row in rows}) == FLIGHTS
+    assert all(row["alpha_time_constant_s"] == 0.2 for row in rows)
+
+    assert summary["flights"] == FLIGHTS and summary["succeeded"] == FLIGHTS - 1
+    assert summary["success_rate"] == pytest.approx((FLIGHTS - 1) / FLIGHTS)
+    assert summary["success_rate_ci95"] == pytest.approx(list(clopper_pearson(FLIGHTS - 1, FLIGHTS)))
+    assert "INTERFACE_ENERGY" in summary["success_criteria"]
+    assert summary["failed_flights"] == [FAULT_FLIGHT]
+    gains = sorted(row["gain_pct"] for row in others)
+    assert gains[0] <= summary["gain_pct"]["p1"] <= summary["gain_pct"]["p50"] <= summary["gain_pct"]["p99"] <= gains[-1]
+    assert set(summary["range_ft"]) == {"p1", "p5", "p50", "p95", "p99"}
+    assert 0.5 < summary["time_on_plan_fraction"]["p5"] <= summary["time_on_plan_fraction"]["p50"] <= 1.0
+    assert summary["wall_time_s"] > 0 and summary["results"] == str(out / RESULTS_FILE)
+    assert json.loads((out / "summary.json").read_text()) == summary
+    markdown = (out / "summary.md").read_text()
+    assert f"success: {FLIGHTS - 1} (95.00 %)" in markdown and "Clopper-Pearson" in markdown
+    assert [os.path.basename(path) for path in summary["figures"]] == list(FIGURE_NAMES)
+    for path in summary["figures"]:
+        data = open(path, "rb").read()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, path
+    saved = json.loads((out / CAMPAIGN_FILE).read_text())
+    assert saved["settings"]["seed"] == 11 and saved["settings"]["guidance_parameters"] == {"node_count": 5}
+
+
+@pytest.mark.timeout(300)
+def test_rerun_reflies_a_flight_to_the_same_range(campaign):
+    out, _ = campaign
+    recorded = pq.read_table(out / RESULTS_FILE).to_pylist()[3]
+    result = _run(["campaign", "rerun", str(out), "--flight", "3", "--json"])
+    assert result.returncode == 0, result.stderr
+    row = json.loads(result.stdout)
+    assert row["agrees"] and abs(row["range_difference_ft"]) <= 1.0
+    assert row["range_ft"] == pytest.approx(recorded["range_ft"], abs=1.0)
+    assert {key: row[key] for key in ("lift_scale", "tailwind_fps", "wind_noise_seed", "plans_accepted")} == \
+           {key: recorded[key] for key in ("lift_scale", "tailwind_fps", "wind_noise_seed", "plans_accepted")}
+    # The flight that raised raises again, with the same reason.
+    result = _run(["campaign", "rerun", str(out), "--flight", str(FAULT_FLIGHT)])
+    assert result.returncode == 0 and "agrees with the campaign" in result.stdout, result.stdout
+    result = _run(["campaign", "rerun", str(out), "--flight", str(FLIGHTS)])
+    assert result.returncode == 2 and result.stderr.count("\n") == 1 and "--flight must be in 0 .. 19" in result.stderr
+
+
+@pytest.mark.timeout(300)
+def test_campaign_on_a_separate_scheduler_and_worker_gives_the_same_flights(campaign, spec_file, tmp_path):
+    """A scheduler and a worker started as their own processes on 127.0.0.1; the same flights fly the same."""
+    scheduler_file = tmp_path / "scheduler.json"
+    processes = [subprocess.Popen([str(VENV_BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", "0",
+                                   "--no-dashboard", "--scheduler-file", str(scheduler_file)],
+                                  env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        deadline = time.monotonic() + 120
+        while not scheduler_file.exists() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        address = json.loads(scheduler_file.read_text())["address"]
+        assert address.startswith("tcp://127.0.0.1:")
+        processes.append(subprocess.Popen([str(VENV_BIN / "dask"), "worker", address, "--nthreads", "1",
+                                           "--nworkers", "1", "--host", "127.0.0.1", "--no-dashboard"],
+                                          env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        out = tmp_path / "remote"
+        result = _run(["campaign", "run", "--flights", "4", "--dispersions", str(spec_file), "--out", str(out),
+                       "--scheduler", address, "--json", *SHORT_OPTIONS], timeout_s=240)
+        assert result.returncode == 0, result.stderr[-3000:]
+    finally:
+        for process in reversed(processes):
+            process.send_signal(signal.SIGINT)
+        for process in reversed(processes):
+            try:
+                process.wait(30)
+            except subprocess.TimeoutExpired:
+                process.kill()
+    remote = pq.read_table(out / RESULTS_FILE).to_pylist()
+    local = pq.read_table(campaign[0] / RESULTS_FILE).to_pylist()[:4]
+    assert [row["worker"] for row in remote] == [remote[0]["worker"]] * 4  # the one external worker
+    assert remote[0]["worker"] not in {row["worker"] for row in local}
+    for mine, theirs in zip(remote, local):
+        assert mine["range_ft"] == pytest.approx(theirs["range_ft"], abs=1.0)
+        assert mine["lift_scale"] == theirs["lift_scale"]
+
+
+def _main_error(capsys, argv) -> str:
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1, err
+    return err
+
+
+@pytest.mark.parametrize("content, named", [
+    ("lift_scael: 1.0\n", "lift_scael: unknown key"),
+    ("drag_scale: {distribution: normal, three_sigma: ten}\n", "drag_scale.three_sigma: must be a number"),
+    ("density_scale: {distribution: normal, three_sigma: -0.05}\n", "density_scale.three_sigma: must be >= 0"),
+    ("lift_scale: {distribution: uniform, low: -1.0, high: 1.0}\n", "lift_scale: the distribution reaches -1"),
+])
+def test_bad_dispersion_file_is_refused_with_one_line_before_anything_runs(capsys, tmp_path, content, named):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(content)
+    out = tmp_path / "out"
+    err = _main_error(capsys, ["campaign", "run", "--flights", "3", "--dispersions", str(bad), "--out", str(out)])
+    assert err.startswith(f"taem campaign: error: --dispersions {bad}: {named}"), err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("options, named", [
+    (["--flights", "0"], "--flights must be an integer >= 1"),
+    (["--flights", "2", "--seed", "-3"], "--seed must be an integer >= 0"),
+    (["--flights", "2", "--plan-latency-s", "-1"], "--plan-latency-s must be a finite number >= 0"),
+    (["--flights", "2", "--nodes", "1"], "node_count = 1"),
+    (["--flights", "2", "--scheduler", "localhost"], "--scheduler must be a Dask scheduler address"),
+    (["--flights", "2", "--workers", "0"], "--workers must be at least 1"),
+])
+def test_bad_options_are_refused_with_one_line(capsys, tmp_path, spec_file, options, named):
+    out = tmp_path / "out"
+    err = _main_error(capsys, ["campaign", "run", "--dispersions", str(spec_file), "--out", str(out), *options])
+    assert named in err
+    assert not out.exists()
+
+
+def test_rerun_of_a_folder_that_is_no_campaign_is_refused(capsys, tmp_path):
+    err = _main_error(capsys, ["campaign", "rerun", str(tmp_path), "--flight", "0"])
+    assert "campaign.json: cannot be read" in err
+
+
+@pytest.mark.timeout(300)
+def test_ctrl_c_stops_the_campaign_and_keeps_every_finished_flight(spec_file, tmp_path):
+    out = tmp_path / "interrupted"
+    mark = uuid.uuid4().hex
+    process = subprocess.Popen([TAEM, "campaign", "run", "--flights", "500", "--dispersions", str(spec_file),
+                                "--out", str(out), "--workers", "2", "--json", *SHORT_OPTIONS],
+                               env=_env(mark), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 240
+        # The first part file: rows are on disk (written every 10 s of a running campaign).
+        while not list((out / PARTS_DIR).glob("part-*.parquet")) and time.monotonic() < deadline:
+            assert process.poll() is None, process.communicate()[1][-3000:]
+            time.sleep(0.5)
+        process.send_signal(signal.SIGINT)
+        stdout, stderr = process.communicate(timeout=120)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130, stderr[-3000:]
+    summary = json.loads(stdout)
+    rows = pq.read_table(out / RESULTS_FILE).to_pylist()
+    assert summary["interrupted"] and 1 <= summary["flights"] == len(rows) < 500
+    assert len({row["flight"] for row in rows}) == len(rows)
+    assert all(row["success"] for row in rows)
+    assert "interrupted:" in stderr
+    # The LocalCluster's worker processes are gone with it.
+    deadline = time.monotonic() + 30
+    while processes_marked(mark) and time.monotonic() < deadline:
+        time.sleep(0.5)
+    assert processes_marked(mark) == []
