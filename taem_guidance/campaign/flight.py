@@ -1,11 +1,11 @@
-"""One closed-loop glide in process: ``GuidanceCore`` against the truth vehicle, without middleware.
+"""One closed-loop glide in process: ``GuidanceCore`` against ``SimCore``, without middleware.
 
 The same decisions as ``guidance_node`` (the same ``GuidanceCore``: state checks, solver, plan
-acceptance and envelope, fallback laws) fly the same truth vehicle as ``sim_node``
-(``taem_sim.truth.TruthVehicle``: RK4 at ``step_s``, the command held over each step, the exact
-end at the interface), sampled as ``sim_node`` publishes it: a state at t = 0, then one every
-1 / ``state_rate_hz`` of sim time and the final one, each answered by a command before the next
-step, as in lockstep.
+acceptance and envelope, fallback laws) fly the same simulator as ``sim_node`` (the same
+``taem_sim.sim_core.SimCore`` in lockstep, with sim_node's defaults: RK4 at ``step_s``, the
+command held over each step, a state every 1 / ``state_rate_hz`` of sim time and the final one
+at the exact interface, the max-L/D backup without a timely command), each state answered by a
+command before the next step.
 
 Plan latency. Guidance solves while the vehicle flies on: in ``guidance_node`` a solve runs in a
 thread and its plan flies from the first state after it ends. Here the solve runs at once, in
@@ -36,17 +36,24 @@ from taem_guidance.optimize import optimize_range
 from taem_sim.case import FlightCase
 from taem_sim.constants import RAD_TO_DEG
 from taem_sim.dispersions import Dispersions
+from taem_sim.sim_core import SimCore
+from taem_sim.sim_settings import PARAMETER_DEFAULTS as SIM_PARAMETER_DEFAULTS
+from taem_sim.sim_settings import SimSettings
+from taem_sim.sim_settings import settings_from as sim_settings_from
+from taem_sim.stamps import stamp_ns
 from taem_sim.truth import DEFAULT_MAX_FLIGHT_TIME_S, DEFAULT_STEP_S, EndReason, TruthState, TruthVehicle, fly
 
 DEFAULT_PLAN_LATENCY_S = 0.5
-DEFAULT_STATE_RATE_HZ = 10.0
-# Two sim times closer than this are the same instant (float steps vs state periods), as in sim_node.
-_TIME_EPSILON_S = 1e-9
+
+
+# Sim time from a solve's request to its outcome: fixed (s), None (the solve's measured wall time),
+# or one value per solve in order (the last repeats), e.g. the latencies a recorded flight saw.
+PlanLatency = float | None | tuple[float, ...]
 
 
 class DelayedSolveWorker:
     """Runs each solve at once in the caller's thread; its outcome becomes visible to ``poll``
-    ``latency_s`` later on the caller's clock (None: the solve's measured wall time).
+    ``latency_s`` (``PlanLatency``) later on the caller's clock.
 
     The watchdog of ``SolveWorker`` is kept: a latency beyond the time limit plus
     ``WATCHDOG_GRACE_S`` gives a TIMED_OUT outcome at that deadline and the result LATE after it.
@@ -54,11 +61,14 @@ class DelayedSolveWorker:
     its solve ends.
     """
 
-    def __init__(self, job: SolveJob, latency_s: float | None = DEFAULT_PLAN_LATENCY_S) -> None:
-        if latency_s is not None and not (math.isfinite(latency_s) and latency_s >= 0.0):
-            raise ValueError(f"plan latency must be a finite number >= 0 s (or None: measured), got {latency_s!r}")
+    def __init__(self, job: SolveJob, latency_s: PlanLatency = DEFAULT_PLAN_LATENCY_S) -> None:
+        values = latency_s if isinstance(latency_s, tuple) else (latency_s,)
+        if not values or not all(value is None or (isinstance(value, (int, float)) and math.isfinite(value)
+                                                   and value >= 0.0) for value in values):
+            raise ValueError(f"plan latency must be a finite number >= 0 s, None (measured) or a non-empty tuple of "
+                             f"such numbers, got {latency_s!r}")
         self._job = job
-        self._latency_s = latency_s
+        self._latencies_s = values
         self._queue: list[tuple[float, SolveOutcome]] = []  # (due on the caller's clock, outcome)
         self._now_s = -math.inf
         self.solve_times_s: list[float] = []  # measured wall time of every solve started
@@ -78,7 +88,9 @@ class DelayedSolveWorker:
             result, error = None, f"{type(exception).__name__}: {exception}"
         elapsed_s = time.perf_counter() - started
         self.solve_times_s.append(elapsed_s)
-        latency_s = elapsed_s if self._latency_s is None else self._latency_s
+        # The k-th solve's latency; the last one of a tuple repeats.
+        latency_s = self._latencies_s[min(len(self.solve_times_s), len(self._latencies_s)) - 1]
+        latency_s = elapsed_s if latency_s is None else latency_s
         deadline_s = request.options.time_limit_s + WATCHDOG_GRACE_S
         if latency_s > deadline_s:
             self._queue.append((wall_now_s + deadline_s, SolveOutcome(OutcomeKind.TIMED_OUT, request, deadline_s)))
@@ -105,16 +117,15 @@ class LoopSettings:
     latency, and the guidance settings (the guidance node's defaults unless given)."""
 
     step_s: float = DEFAULT_STEP_S
-    state_rate_hz: float = DEFAULT_STATE_RATE_HZ
+    state_rate_hz: float = SIM_PARAMETER_DEFAULTS["state_rate_hz"]
     max_flight_time_s: float = DEFAULT_MAX_FLIGHT_TIME_S
-    plan_latency_s: float | None = DEFAULT_PLAN_LATENCY_S
+    plan_latency_s: PlanLatency = DEFAULT_PLAN_LATENCY_S
     guidance: GuidanceSettings = field(default_factory=default_settings)
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.state_rate_hz) and 0.0 < self.state_rate_hz * self.step_s <= 1.0 + 1e-12):
-            raise ValueError(f"state_rate_hz must be > 0 and at most 1/step_s = {1.0 / self.step_s:g} Hz, "
-                             f"got {self.state_rate_hz!r}")
-        DelayedSolveWorker(lambda request, cancel: None, self.plan_latency_s)  # checks the latency
+        # sim_node's checks of step, state rate and time limit, and the worker's of the latency.
+        sim_settings(FlightCase(), Dispersions(), self)
+        DelayedSolveWorker(lambda request, cancel: None, self.plan_latency_s)
 
 
 @dataclass(frozen=True)
@@ -132,6 +143,7 @@ class FlightResult:
     solve_exceptions: int
     solve_times_s: tuple[float, ...]     # measured wall time of each solve
     final_flight_path_angle_target_rad: float  # NaN: free
+    command_timeouts: int                # steps the simulator flew its own backup (no timely command)
 
     @property
     def range_ft(self) -> float:
@@ -140,8 +152,16 @@ class FlightResult:
 
 def _sample(state: TruthState) -> VehicleSample:
     """The state guidance receives from ``sim_node`` (stamped with its sim time)."""
-    return VehicleSample(round(state.time_s * 1e9), state.velocity_fps, state.flight_path_angle_rad,
+    return VehicleSample(stamp_ns(state.time_s), state.velocity_fps, state.flight_path_angle_rad,
                          state.altitude_ft, state.range_ft, state.time_s)
+
+
+def sim_settings(case: FlightCase, dispersions: Dispersions, settings: LoopSettings) -> SimSettings:
+    """sim_node's settings for this flight: its defaults, in lockstep, with the loop's step, state rate
+    and time limit (the case and dispersions as given, not round-tripped through SI parameters)."""
+    values = {**SIM_PARAMETER_DEFAULTS, "step_s": settings.step_s, "state_rate_hz": settings.state_rate_hz,
+              "max_flight_time_s": settings.max_flight_time_s, "lockstep": True}
+    return replace(sim_settings_from(values), case=case, dispersions=dispersions)
 
 
 def fly_closed_loop(case: FlightCase, dispersions: Dispersions = Dispersions(), settings: LoopSettings = LoopSettings(),
@@ -149,7 +169,8 @@ def fly_closed_loop(case: FlightCase, dispersions: Dispersions = Dispersions(), 
                     on_state: Callable[[TruthState], None] | None = None) -> FlightResult:
     """Fly ``case`` on the dispersed truth with the guidance core, to the end of the flight.
 
-    The guidance's interface energy is the case's. ``on_state`` (if given) sees each sampled state.
+    The simulator is sim_node's ``SimCore`` in lockstep, driven state by state; both cores' clocks
+    are sim time. The guidance's interface energy is the case's. ``on_state`` sees each state.
     """
     guidance = replace(settings.guidance, final_energy_ft=case.final_energy_ft)
     workers: list[DelayedSolveWorker] = []
@@ -159,42 +180,36 @@ def fly_closed_loop(case: FlightCase, dispersions: Dispersions = Dispersions(), 
         return workers[-1]
 
     core = GuidanceCore(guidance, solver, worker=make_worker)
-    vehicle = TruthVehicle(case, dispersions, settings.step_s, settings.max_flight_time_s)
-    state_period_s = 1.0 / settings.state_rate_hz
+    sim = SimCore(sim_settings(case, dispersions, settings))
     time_on = {source.name: 0.0 for source in CommandSource}
     plans_dropped = 0
     source = guidance.fallback_law.source
     last_time_s = 0.0
-    next_state_s = 0.0
-    state = vehicle.state
+    step = sim.start(now_wall_s=0.0)
     try:
         while True:
-            # A sampled state: the command answering it is held until the next one (lockstep).
+            # A published state: the command answering it is held until the next one (lockstep).
+            state = step.state
             if on_state is not None:
                 on_state(state)
             time_on[source.name] += state.time_s - last_time_s
             last_time_s = state.time_s
-            while next_state_s <= state.time_s + _TIME_EPSILON_S:
-                next_state_s += state_period_s
-            if vehicle.end_reason is not None:
+            if step.flight_end is not None:
                 break
             had_plan = core.plan
             update = core.on_state(_sample(state), wall_now_s=state.time_s)
             if core.plan is None and (had_plan is not None or update.new_plan is not None):
                 plans_dropped += 1
             if update.command is not None:
-                vehicle.command(update.command.alpha_deg)
+                sim.command(update.command.alpha_deg, update.command.state_stamp_ns)
                 source = update.command.source
-            while True:
-                state = vehicle.step()
-                if vehicle.end_reason is not None or state.time_s >= next_state_s - _TIME_EPSILON_S:
-                    break
+            step = sim.step_to_next_state(now_wall_s=state.time_s)
     finally:
         core.shutdown()
-    counters = core.status().counters
-    return FlightResult(state, vehicle.end_reason, time_on, counters.plans_accepted, counters.plans_rejected,
+    counters, end = core.status().counters, step.flight_end
+    return FlightResult(end.final, end.reason, time_on, counters.plans_accepted, counters.plans_rejected,
                         plans_dropped, counters.solve_failures, counters.solve_timeouts, counters.solve_exceptions,
-                        tuple(workers[0].solve_times_s), guidance.final_flight_path_angle_rad)
+                        tuple(workers[0].solve_times_s), guidance.final_flight_path_angle_rad, end.command_timeouts)
 
 
 def max_ld_range_ft(case: FlightCase, dispersions: Dispersions, step_s: float = DEFAULT_STEP_S) -> float:

@@ -25,7 +25,7 @@ import pyarrow.parquet as pq
 import yaml
 
 from taem_guidance.campaign.flight import (
-    LoopSettings, final_errors, fly_closed_loop, max_ld_range_ft, solve_time_stats,
+    LoopSettings, PlanLatency, final_errors, fly_closed_loop, max_ld_range_ft, solve_time_stats,
 )
 from taem_guidance.campaign.spec import QUANTITY_KEYS, DispersionSpec, FlightDraw
 from taem_guidance.guidance import PARAMETER_DEFAULTS, CommandSource, GuidanceCore, GuidanceSettings
@@ -69,7 +69,8 @@ ROW_SCHEMA = pa.schema(
        ("plans_accepted", pa.int64()), ("plans_rejected", pa.int64()), ("plans_dropped", pa.int64()),
        ("solve_failures", pa.int64()), ("solve_timeouts", pa.int64()), ("solve_exceptions", pa.int64()),
        ("solves", pa.int64()), ("solve_time_mean_s", pa.float64()), ("solve_time_median_s", pa.float64()),
-       ("solve_time_max_s", pa.float64()), ("wall_time_s", pa.float64()), ("worker", pa.string())])
+       ("solve_time_max_s", pa.float64()), ("command_timeouts", pa.int64()), ("wall_time_s", pa.float64()),
+       ("worker", pa.string())])
 TIME_ON_COLUMNS: tuple[str, ...] = tuple(_TIME_ON_COLUMNS.values())
 
 
@@ -87,7 +88,7 @@ class CampaignSettings:
     step_s: float = LoopSettings.step_s
     state_rate_hz: float = LoopSettings.state_rate_hz
     max_flight_time_s: float = LoopSettings.max_flight_time_s
-    plan_latency_s: float | None = LoopSettings.plan_latency_s
+    plan_latency_s: PlanLatency = LoopSettings.plan_latency_s
     guidance_parameters: Mapping[str, object] = field(default_factory=dict)
     fault_flights: tuple[int, ...] = ()
 
@@ -115,7 +116,9 @@ class CampaignSettings:
 
     @classmethod
     def from_mapping(cls, data: Mapping) -> "CampaignSettings":
-        return cls(**{**data, "fault_flights": tuple(data.get("fault_flights", ()))})
+        latency = data.get("plan_latency_s", LoopSettings.plan_latency_s)
+        return cls(**{**data, "fault_flights": tuple(data.get("fault_flights", ())),
+                      "plan_latency_s": tuple(latency) if isinstance(latency, list) else latency})
 
 
 @cache
@@ -166,7 +169,7 @@ def fly_flight(spec: DispersionSpec, settings: CampaignSettings, flight: int) ->
             plans_accepted=result.plans_accepted, plans_rejected=result.plans_rejected,
             plans_dropped=result.plans_dropped, solve_failures=result.solve_failures,
             solve_timeouts=result.solve_timeouts, solve_exceptions=result.solve_exceptions,
-            **solve_time_stats(result.solve_times_s))
+            command_timeouts=result.command_timeouts, **solve_time_stats(result.solve_times_s))
     except Exception as error:  # noqa: BLE001 -- a failed flight is a row with its reason, never the end
         row.update(success=False, end_reason=EXCEPTION_END, error=f"{type(error).__name__}: {error}")
     row["wall_time_s"] = time.perf_counter() - started
