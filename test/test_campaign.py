@@ -75,6 +75,7 @@ def campaign(spec_file, tmp_path_factory):
     return out, json.loads(result.stdout)
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(600)
 def test_campaign_on_a_local_cluster_writes_rows_summary_and_figures(campaign):
     out, summary = campaign
@@ -124,6 +125,7 @@ def test_campaign_on_a_local_cluster_writes_rows_summary_and_figures(campaign):
     assert saved["settings"]["seed"] == 11 and saved["settings"]["guidance_parameters"] == {"node_count": 5}
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(300)
 def test_rerun_reflies_a_flight_to_the_same_range(campaign):
     out, _ = campaign
@@ -142,6 +144,7 @@ def test_rerun_reflies_a_flight_to_the_same_range(campaign):
     assert result.returncode == 2 and result.stderr.count("\n") == 1 and "--flight must be in 0 .. 19" in result.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(300)
 def test_campaign_on_a_separate_scheduler_and_worker_gives_the_same_flights(campaign, spec_file, tmp_path):
     """A scheduler and a worker started as their own processes on 127.0.0.1; the same flights fly the same."""
@@ -221,6 +224,7 @@ def test_rerun_of_a_folder_that_is_no_campaign_is_refused(capsys, tmp_path):
     assert "campaign.json: cannot be read" in err
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(300)
 def test_ctrl_c_stops_the_campaign_and_keeps_every_finished_flight(spec_file, tmp_path):
     out = tmp_path / "interrupted"

@@ -118,15 +118,19 @@ def summary_markdown(summary: dict, title: str) -> str:
     return "\n".join(lines)
 
 
+def _save(fig, path: Path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=FIGURE_DPI)
+    plt.close(fig)
+
+
 def _histogram(values: np.ndarray, label: str, title: str, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(8, 5))
     values = values[np.isfinite(values)]
     ax.hist(values, bins=max(10, min(60, int(np.sqrt(values.size)) * 2)) if values.size else 10, color="tab:blue")
     ax.set(xlabel=label, ylabel="flights", title=title)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=FIGURE_DPI)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def write_figures(table: pa.Table, spec: DispersionSpec, out: Path, title: str) -> list[Path]:
@@ -155,9 +159,7 @@ def write_figures(table: pa.Table, spec: DispersionSpec, out: Path, title: str) 
         ax.set_visible(False)
     axes.flat[0].legend(fontsize=8)
     fig.suptitle(f"{title}: gain over max L/D against each dispersed quantity")
-    fig.tight_layout()
-    fig.savefig(paths[2], dpi=FIGURE_DPI)
-    plt.close(fig)
+    _save(fig, paths[2])
 
     fig, ax = plt.subplots(figsize=(8, 6))
     velocity, altitude = _column(table, "final_velocity_fps"), _column(table, "final_altitude_ft")
@@ -169,9 +171,7 @@ def write_figures(table: pa.Table, spec: DispersionSpec, out: Path, title: str) 
     ax.set(xlabel="final velocity (ft/s)", ylabel="final altitude (ft)", title=f"{title}: state at the end")
     ax.legend()
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(paths[3], dpi=FIGURE_DPI)
-    plt.close(fig)
+    _save(fig, paths[3])
 
     fig, ax = plt.subplots(figsize=(8, 5))
     flight_time = _column(table, "flight_time_s")
@@ -183,9 +183,7 @@ def write_figures(table: pa.Table, spec: DispersionSpec, out: Path, title: str) 
     ax.set(xlabel="fraction of flight time on the law", ylabel="flights", title=f"{title}: time on each law")
     ax.legend()
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(paths[4], dpi=FIGURE_DPI)
-    plt.close(fig)
+    _save(fig, paths[4])
     return paths
 
 

@@ -27,7 +27,7 @@ import yaml
 from taem_guidance.campaign.flight import (
     LoopSettings, PlanLatency, final_errors, fly_closed_loop, max_ld_range_ft, solve_time_stats,
 )
-from taem_guidance.campaign.spec import QUANTITY_KEYS, DispersionSpec, FlightDraw
+from taem_guidance.campaign.spec import QUANTITY_KEYS, DispersionSpec, FlightDraw, parsed_file
 from taem_guidance.guidance import PARAMETER_DEFAULTS, CommandSource, GuidanceCore, GuidanceSettings
 from taem_sim.constants import FT_TO_M, RAD_TO_DEG
 from taem_sim.truth import EndReason, TruthVehicle
@@ -230,12 +230,7 @@ def write_campaign_files(out: Path, spec: DispersionSpec, settings: CampaignSett
 def load_campaign(out: Path) -> tuple[DispersionSpec, CampaignSettings]:
     """The spec and settings of the campaign in ``out``; ValueError says what is missing or wrong."""
     path = Path(out) / CAMPAIGN_FILE
-    try:
-        data = json.loads(path.read_text())
-    except OSError as error:
-        raise ValueError(f"{path}: cannot be read ({error.strerror}); is {out} a campaign folder?") from None
-    except json.JSONDecodeError as error:
-        raise ValueError(f"{path}: not valid JSON ({error})") from None
+    data = parsed_file(path, json.loads, json.JSONDecodeError, "JSON")
     if not isinstance(data, dict) or data.get("format") != CAMPAIGN_FORMAT:
         raise ValueError(f"{path}: not a campaign file of format {CAMPAIGN_FORMAT}")
     return DispersionSpec.from_mapping(data["dispersions"]), CampaignSettings.from_mapping(data["settings"])

@@ -31,7 +31,7 @@ Units are those of the flight model: ft, ft/s, deg, s.
 
 import itertools
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
@@ -92,6 +92,16 @@ def _number(key: str, value: object, allow_inf: bool = False) -> float:
     if math.isnan(value) or (math.isinf(value) and not allow_inf):
         raise ValueError(f"{key}: must be a finite number, got {value!r}")
     return value
+
+
+def parsed_file(path: Path, parse: Callable[[str], object], errors: type[Exception], kind: str) -> object:
+    """``parse`` of the text of ``path``; ValueError naming the file if it cannot be read or parsed."""
+    try:
+        return parse(path.read_text())
+    except OSError as error:
+        raise ValueError(f"{path}: cannot be read ({error.strerror})") from None
+    except errors as error:
+        raise ValueError(f"{path}: not valid {kind} ({str(error).splitlines()[0]})") from None
 
 
 # -- distributions ------------------------------------------------------------------------------
@@ -262,12 +272,7 @@ class DispersionSpec:
     def load(cls, path: Path) -> "DispersionSpec":
         """Read and check a dispersion file; ValueError names the file and what is wrong."""
         path = Path(path)
-        try:
-            data = yaml.safe_load(path.read_text())
-        except OSError as error:
-            raise ValueError(f"{path}: cannot be read ({error.strerror})") from None
-        except yaml.YAMLError as error:
-            raise ValueError(f"{path}: not valid YAML ({str(error).splitlines()[0]})") from None
+        data = parsed_file(path, yaml.safe_load, yaml.YAMLError, "YAML")
         try:
             return cls.from_mapping(data)
         except ValueError as error:
