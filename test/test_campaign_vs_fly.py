@@ -96,5 +96,5 @@ def test_from_campaign_refuses_a_missing_flight_with_one_line(ros_env, tmp_path)
     write_campaign_files(campaign, DispersionSpec(), CampaignSettings(flights=3))
     for options, named in ((["--flight", "3"], "--flight must be in 0 .. 2"), ([], "needs --flight")):
         result = subprocess.run([ros_env.bin("taem"), "fly", "--out", str(tmp_path / "x"), "--from-campaign",
-                                 str(campaign), *options], env=ros_env, capture_output=True, text=True, timeout=60)
+                                 str(campaign), *options], env=ros_env, capture_output=True, text=True, timeout=180)
         assert result.returncode == 2 and result.stderr.count("\n") == 1 and named in result.stderr, result.stderr

@@ -116,9 +116,13 @@ def _campaign_parameters(args: argparse.Namespace) -> tuple[dict, dict]:
         _, settings, draw = campaign_flight(args.from_campaign, args.flight)
     except ValueError as error:
         raise UsageError(f"--from-campaign {error}") from None
-    case = sim_settings.case_parameters(draw.case)
+
+    def si(values, fields) -> dict:  # the sim_node parameters of a FlightCase's or Dispersions' fields
+        return {name: getattr(values, field) * (unit.to_si if unit else 1) for name, field, unit in fields}
+
+    case = si(draw.case, sim_settings.CASE_FIELDS)
     interface = {name: value for name, value in case.items() if name.startswith("interface_")}
-    return ({**case, **sim_settings.dispersion_parameters(draw.dispersions)},
+    return ({**case, **si(draw.dispersions, sim_settings.DISPERSION_FIELDS)},
             {**settings.guidance_parameters, **interface})
 
 
