@@ -29,10 +29,10 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from taem_guidance.guidance import (
-    WATCHDOG_GRACE_S, CommandSource, GuidanceCore, GuidanceSettings, OutcomeKind, SolveJob, SolveOutcome,
-    SolveRequest, Solver, VehicleSample, default_settings,
+    WATCHDOG_GRACE_S, CommandSource, GuidanceCore, GuidanceSettings, OutcomeKind, SolveOutcome, SolveRequest, Solver,
+    VehicleSample, default_settings, run_solver,
 )
-from taem_guidance.optimize import optimize_range
+from taem_guidance.optimize import OptimizationResult, optimize_range
 from taem_sim.case import FlightCase
 from taem_sim.constants import RAD_TO_DEG
 from taem_sim.dispersions import Dispersions
@@ -44,6 +44,7 @@ from taem_sim.stamps import stamp_ns
 from taem_sim.truth import DEFAULT_MAX_FLIGHT_TIME_S, DEFAULT_STEP_S, EndReason, TruthState, TruthVehicle, fly
 
 DEFAULT_PLAN_LATENCY_S = 0.5
+SolveJob = Callable[[SolveRequest, threading.Event], OptimizationResult]
 
 
 # Sim time from a solve's request to its outcome: fixed (s), None (the solve's measured wall time),
@@ -76,6 +77,10 @@ class DelayedSolveWorker:
     @property
     def busy(self) -> bool:
         return any(due > self._now_s for due, _ in self._queue)
+
+    def warm_up(self, request: SolveRequest) -> OptimizationResult:
+        """Run ``request`` at once (numba compiles at a function's first call); no outcome."""
+        return self._job(request, threading.Event())
 
     def start(self, request: SolveRequest, wall_now_s: float) -> bool:
         self._now_s = wall_now_s
@@ -173,13 +178,8 @@ def fly_closed_loop(case: FlightCase, dispersions: Dispersions = Dispersions(), 
     are sim time. The guidance's interface energy is the case's. ``on_state`` sees each state.
     """
     guidance = replace(settings.guidance, final_energy_ft=case.final_energy_ft)
-    workers: list[DelayedSolveWorker] = []
-
-    def make_worker(job: SolveJob) -> DelayedSolveWorker:
-        workers.append(DelayedSolveWorker(job, settings.plan_latency_s))
-        return workers[-1]
-
-    core = GuidanceCore(guidance, solver, worker=make_worker)
+    worker = DelayedSolveWorker(lambda request, cancel: run_solver(request, cancel, solver), settings.plan_latency_s)
+    core = GuidanceCore(guidance, solver, worker=worker)
     sim = SimCore(sim_settings(case, dispersions, settings))
     time_on = {source.name: 0.0 for source in CommandSource}
     plans_dropped = 0
@@ -209,7 +209,7 @@ def fly_closed_loop(case: FlightCase, dispersions: Dispersions = Dispersions(), 
     counters, end = core.status().counters, step.flight_end
     return FlightResult(end.final, end.reason, time_on, counters.plans_accepted, counters.plans_rejected,
                         plans_dropped, counters.solve_failures, counters.solve_timeouts, counters.solve_exceptions,
-                        tuple(workers[0].solve_times_s), guidance.final_flight_path_angle_rad, end.command_timeouts)
+                        tuple(worker.solve_times_s), guidance.final_flight_path_angle_rad, end.command_timeouts)
 
 
 def max_ld_range_ft(case: FlightCase, dispersions: Dispersions, step_s: float = DEFAULT_STEP_S) -> float:
