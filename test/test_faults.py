@@ -100,8 +100,10 @@ def test_solver_past_its_limit_is_cancelled_and_commands_keep_flowing(ros_env, p
     assert probe.wait_for_sim_time(FAULT_TIME_S)
     assert [r.successful for r in probe.set_parameters("guidance_node", solver_fault="hang")] == [True]
     # Watchdog at 3 + 1 s; the hung solve returns after 9 s, when its result is discarded.
-    timed_out = probe.status_where(lambda s: s.solve_timeouts >= 1, timeout_s=60.0)
-    assert timed_out is not None and "cancelled, result will be discarded" in timed_out.last_event
+    # (On a loaded machine a solve before the fault can end at its own limit, TIME_LIMIT, which
+    # also counts as a timeout: look for the watchdog's event.)
+    timed_out = probe.status_where(lambda s: "cancelled, result will be discarded" in s.last_event, timeout_s=60.0)
+    assert timed_out is not None and timed_out.solve_timeouts >= 1
     plans_at_timeout = len(probe.plans)
     summary = finish_flight(probe, sim)
     late = probe.status_where(lambda s: s.last_event.startswith("late result of the solve"), timeout_s=30.0)
