@@ -176,7 +176,7 @@ class TrainedLaw:
     centers: tuple[float, ...]
     scales: tuple[float, ...]
     theta: tuple[float, ...]
-    training: dict = field(default_factory=dict, compare=False)
+    training: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         form = LawForm(self.form)

@@ -40,7 +40,7 @@ def test_bad_law_file_exits_2_with_one_line_at_start_up(ros_env, tmp_path, file_
 def test_with_every_solve_failing_the_trained_fallback_still_gains_over_max_ld(ros_env, probe, tmp_path):
     guidance = start_guidance(ros_env, tmp_path, "solver_fault:=raise", "fallback_law:=trained",
                               f"trained_law_file:={SHIPPED_LAW}")
-    assert probe.wait_for_guidance(), "guidance_node did not come up"
+    assert probe.wait_for_guidance(timeout_s=120.0), "guidance_node did not come up"  # room for a cold numba compile
     sim = start_sim(ros_env, tmp_path)
     summary = probe.wait_for_summary()
     stop(sim)
