@@ -13,6 +13,8 @@ from taem_sim import sim_settings
 from taem_sim.constants import FT_TO_M
 from taem_sim.parameters import DEGREES
 
+from conftest import REPO
+
 
 @pytest.mark.parametrize("options, says", [
     (["--nodes", "100"], "--nodes 100 is not allowed: it must be in [2, 65] (guidance_node parameter node_count)"),
@@ -27,6 +29,8 @@ from taem_sim.parameters import DEGREES
     (["--seed", "-3"], "--seed -3 is not allowed: it must be in [0, 2147483647] (sim_node parameter random_seed)"),
     (["--v0-fps", "5000"], "--v0-fps 5000 is not allowed: it must be in [100, 3000] ft/s"),
     (["--hf-ft", "110000"], "initial_* / interface_* parameters: the A&L-interface energy height"),
+    (["--fallback", "trained"], "fallback_law trained needs trained_law_file"),
+    (["--fallback", "trained", "--trained-law", "no_such_law.json"], "no_such_law.json': cannot read it"),
 ])
 def test_a_bad_option_is_one_line_and_exit_2_before_anything_starts(options, says, tmp_path, capsys):
     out = tmp_path / "flight"
@@ -49,6 +53,7 @@ def test_the_parameters_are_the_options_in_si_and_the_nodes_defaults_otherwise(t
     assert recorder.parameters["topics"][0] == "/clock" and recorder.parameters["output_path"].endswith("flight.mcap")
     assert settings.case.altitude_ft == pytest.approx(60000.0) and settings.dispersions.tailwind_fps == pytest.approx(-50.0)
     assert settings.dispersions.alpha_rate_limit_deg_s == pytest.approx(10.0)
+    assert "trained_law_file" not in guidance_node.parameters
     assert "--ros-args" in sim.command() and "tailwind_mps:=-15.24" in sim.command()
     assert "topics:=[/clock, /taem/state, /taem/alpha_command, /taem/plan, /taem/guidance_status, " \
            "/taem/flight_summary]" in recorder.command()
@@ -65,3 +70,10 @@ def test_every_option_names_a_parameter_of_its_node_and_the_help_gives_its_defau
     assert nodes.help(guidance_specs["node_count"], "n") == "n (default: 17)" and nodes.dest == "nodes"
     help_text = " ".join(build_parser()._subparsers._group_actions[0].choices["fly"].format_help().split())
     assert "(default: 60 s)" in help_text and "(negative: tailwind) (default: 0 ft/s)" in help_text
+
+
+def test_a_trained_law_file_is_passed_to_the_guidance_as_an_absolute_path(tmp_path, monkeypatch):
+    monkeypatch.chdir(REPO)
+    args = build_parser().parse_args(["fly", "--fallback", "trained", "--trained-law", "config/trained_law.json"])
+    (_, guidance_node, _), _ = node_processes(args, tmp_path)
+    assert guidance_node.parameters["trained_law_file"] == str(REPO / "config" / "trained_law.json")

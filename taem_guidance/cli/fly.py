@@ -63,6 +63,8 @@ _GUIDANCE_OWN_OPTIONS = (
     (NodeOption("--replan-period-s", "replan_period_s"), "sim time between solves"),
     (NodeOption("--nodes", "node_count"), "alpha-deviation nodes per plan"),
     (NodeOption("--fallback", "fallback_law"), "law flown without a valid plan"),
+    (NodeOption("--trained-law", "trained_law_file"), "JSON file of the --fallback trained law, e.g. "
+     "config/trained_law.json"),
     (NodeOption("--interface-gamma-deg", "interface_flight_path_angle_rad", DEGREES),
      "flight-path angle every plan must reach at the interface energy; NaN: free, as in the thesis (range-optimal "
      "plans then dive into the interface)"),
@@ -75,7 +77,12 @@ _SPECS = {"sim_node": {spec.name: spec for spec in sim_settings.PARAMETERS},
 def _add_options(group, node: str, options) -> None:
     for option, text in options:
         spec = _SPECS[node][option.parameter]
-        kind = {"choices": spec.choices} if spec.choices else {"type": int if spec.is_integer else float}
+        if spec.choices:
+            kind = {"choices": spec.choices}
+        elif spec.any_text:  # a file: absolute, since the nodes need not share our working directory
+            kind = {"type": lambda text: str(Path(text).resolve())}
+        else:
+            kind = {"type": int if spec.is_integer else float}
         group.add_argument(option.flag, **kind, help=option.help(spec, text))
 
 

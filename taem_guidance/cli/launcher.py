@@ -59,7 +59,7 @@ class NodeOption:
     def help(self, spec: ParameterSpec, text: str) -> str:
         """``text`` with the default the node takes when the option is not given, in the option's unit."""
         default = self.option_spec(spec).default
-        shown = f"{default:.6g}" if isinstance(default, float) else str(default)
+        shown = f"{default:.6g}" if isinstance(default, float) else str(default) or "none"
         unit = f" {self.unit.unit if self.unit else spec.unit}" if (self.unit or spec.unit) else ""
         return f"{text} (default: {shown}{unit})"
 
