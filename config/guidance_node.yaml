@@ -16,8 +16,10 @@ guidance_node:
     interface_velocity_mps: 164.2872 # m/s (539 ft/s), A&L interface
     interface_altitude_m: 3048.0     # m (10,000 ft), A&L interface
     interface_flight_path_angle_rad: .nan  # rad at the interface energy; .nan: free (thesis)
+    interface_mode: state            # state (altitude and velocity at the interface energy) | energy (thesis)
+    tracking_frequency_rad_s: 0.2    # rad/s, plan tracking feedback (damping 0.7); 0: open loop (thesis)
     plan_max_age_s: 180.0            # s of sim time after the plan's state
     plan_envelope_velocity_mps: 30.0 # m/s, largest |V - V_plan(e)|
-    plan_envelope_flight_path_angle_rad: 0.05  # rad, largest |gamma - gamma_plan(e)|
+    plan_envelope_flight_path_angle_rad: 0.1   # rad, largest |gamma - gamma_plan(e)|
     solver_fault: none               # TESTS ONLY: none | raise | hang
     solve_worker: process            # process | thread (shares the GIL with the commands)

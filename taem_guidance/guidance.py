@@ -13,12 +13,19 @@ The node (``guidance_node.py``) only translates messages; this module decides:
   older than ``plan_max_age_s``, and only while the vehicle stays inside the plan's envelope
   (energy within its node span, velocity and flight-path angle within limits of that prediction
   at the current energy);
-* which law commands (``GuidanceCore.command_for``): the plan, alpha = alpha*(Mach) + dalpha(e)
-  (``predict.profile_law``), or else the fallback law (max L/D, the CDPQEG feedback law of
-  ``laws``, or a trained feedback law of ``trained_law``), always finite and limited to
-  [-6, 21] deg; from the last valid state when the newest
-  one is invalid or the state input has gone stale (no valid state for ``state_timeout_s`` of
-  wall time).
+* which law commands (``GuidanceCore.command_for``): the plan, its profile alpha*(Mach) + dalpha(e)
+  (``predict.profile_law``) with the tracking feedback of ``tracking`` on the velocity and
+  flight-path-angle errors from the plan's prediction at the same energy, or else the fallback law
+  (max L/D, the CDPQEG feedback law of ``laws``, or a trained feedback law of ``trained_law``),
+  always finite and limited to [-6, 21] deg; from the last valid state when the newest one is
+  invalid or the state input has gone stale (no valid state for ``state_timeout_s`` of wall time);
+* how a plan survives drift: beyond REPLAN_ENVELOPE_FRACTION of its envelope a new solve starts at
+  once while the plan keeps flying, tracked; it is dropped only outside the envelope itself or when
+  its tracking correction has stayed saturated for MAX_SATURATED_S (it cannot recover);
+* what the vehicle is: ``estimate.ModelEstimator`` learns lift, drag and density factors and the
+  wind from every valid state (published with the status);
+* what the interface is (``interface_mode``): its energy only (the thesis's problem) or its state,
+  altitude and velocity met at its energy (a terminal altitude constraint of every plan).
 
 Wall time (staleness, solve limits) is passed in by the caller as ``time.monotonic()`` seconds;
 sim time comes from the states' stamps. Units: ft, ft/s, rad, deg for alpha (as the flight
@@ -36,11 +43,15 @@ from typing import Protocol
 
 import numpy as np
 
+from taem_guidance.estimate import ModelEstimate, ModelEstimator, StateMeasurement
 from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, qeg_alpha_command_deg
 from taem_guidance.optimize import (
     OptimizationResult, OptimizationStatus, OptimizerOptions, TerminalConstraints, optimize_range,
 )
 from taem_guidance.predict import predict_profile, profile_law
+from taem_guidance.tracking import (
+    DEFAULT_TRACKING_FREQUENCY_RAD_S, tracking_correction_deg, tracking_gains,
+)
 from taem_guidance.trained_law import TrainedLaw, load_law
 from taem_sim.aero import limit_alpha_deg, max_ld_alpha_deg
 from taem_sim.case import ALTITUDE_RANGE_FT, FLIGHT_PATH_ANGLE_RANGE_DEG, VELOCITY_RANGE_FPS
@@ -68,6 +79,11 @@ WARM_UP_TIME_LIMIT_S = 600.0
 # A plan must predict at least the max-L/D range from the same state (on the same energy grid),
 # less this round-off margin.
 RANGE_MARGIN_FT = 1.0
+# Beyond this fraction of its envelope a plan is drifting: a new solve starts at once, the plan
+# keeps flying (tracked) until it arrives.
+REPLAN_ENVELOPE_FRACTION = 0.5
+# A plan whose tracking correction stays at its limit this long (sim time) cannot recover: dropped.
+MAX_SATURATED_S = 10.0
 
 
 class CommandSource(IntEnum):
@@ -90,6 +106,13 @@ class FallbackLaw(Enum):
     @property
     def source(self) -> CommandSource:
         return CommandSource[self.name]
+
+
+class InterfaceMode(Enum):
+    """What every plan must meet at the A&L interface (parameter ``interface_mode``)."""
+
+    ENERGY = "energy"   # its energy height only: the thesis's problem (the results table)
+    STATE = "state"     # its altitude and velocity at its energy (a terminal altitude constraint)
 
 
 class SolverFault(Enum):
@@ -144,12 +167,20 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   "the interface energy (a terminal constraint of the optimizer); NaN: free, the thesis's "
                   "problem, whose range-optimal plans push alpha down in their last node interval and so dive "
                   "into the interface", -1.5, 0.5, read_only=True, nan_means="free"),
+    ParameterSpec("interface_mode", InterfaceMode.STATE.value, "", "what every plan meets at the A&L interface: "
+                  "energy (its energy height only, the thesis's problem) or state (its altitude and velocity, met "
+                  "at its energy)", choices=tuple(mode.value for mode in InterfaceMode), read_only=True),
+    ParameterSpec("tracking_frequency_rad_s", DEFAULT_TRACKING_FREQUENCY_RAD_S, "rad/s", "natural frequency of the "
+                  "plan's tracking feedback on the velocity and flight-path-angle errors at the same energy "
+                  "(damping 0.7, gains placed at every command); 0: the plan flies open loop, as in the thesis",
+                  0.0, 2.0),
     ParameterSpec("plan_max_age_s", 180.0, "s", "sim time after the plan's state beyond which a plan is dropped",
                   1.0, 3600.0),
     ParameterSpec("plan_envelope_velocity_mps", 30.0, "m/s", "largest |V - V_plan(e)| (the plan's predicted "
-                  "velocity at the current energy) before the plan is dropped", 0.1, 300.0),
-    ParameterSpec("plan_envelope_flight_path_angle_rad", 0.05, "rad", "largest |gamma - gamma_plan(e)| before the "
-                  "plan is dropped", 1e-3, 1.0),
+                  "velocity at the current energy) before the plan is dropped; beyond "
+                  f"{REPLAN_ENVELOPE_FRACTION:g} of it a new solve starts while the plan keeps flying", 0.1, 300.0),
+    ParameterSpec("plan_envelope_flight_path_angle_rad", 0.1, "rad", "largest |gamma - gamma_plan(e)| before the "
+                  f"plan is dropped; beyond {REPLAN_ENVELOPE_FRACTION:g} of it a new solve starts", 1e-3, 1.0),
     ParameterSpec("solver_fault", SolverFault.NONE.value, "", "FAULT INJECTION FOR TESTS ONLY: none (flight), raise "
                   "(every solve raises), hang (every solve ignores cancel and overruns its time limit "
                   f"{HANG_FAULT_LIMITS:g}-fold)", choices=tuple(fault.value for fault in SolverFault)),
@@ -175,7 +206,10 @@ class GuidanceSettings:
     lambda_cl_per_s: float
     state_timeout_s: float
     final_energy_ft: float
+    final_altitude_ft: float
     final_flight_path_angle_rad: float  # NaN: free
+    interface_mode: InterfaceMode
+    tracking_frequency_rad_s: float
     plan_max_age_s: float
     plan_envelope_velocity_fps: float
     plan_envelope_flight_path_angle_rad: float
@@ -211,7 +245,10 @@ class GuidanceSettings:
             lambda_cl_per_s=float(values["lambda_cl_per_s"]),
             state_timeout_s=float(values["state_timeout_s"]),
             final_energy_ft=float(energy_height_ft(velocity_fps, altitude_ft)),
+            final_altitude_ft=altitude_ft,
             final_flight_path_angle_rad=float(values["interface_flight_path_angle_rad"]),
+            interface_mode=InterfaceMode(values["interface_mode"]),
+            tracking_frequency_rad_s=float(values["tracking_frequency_rad_s"]),
             plan_max_age_s=float(values["plan_max_age_s"]),
             plan_envelope_velocity_fps=float(values["plan_envelope_velocity_mps"]) * M_TO_FT,
             plan_envelope_flight_path_angle_rad=float(values["plan_envelope_flight_path_angle_rad"]),
@@ -222,8 +259,10 @@ class GuidanceSettings:
     @property
     def optimizer_options(self) -> OptimizerOptions:
         terminal = None
-        if not math.isnan(self.final_flight_path_angle_rad):
-            terminal = TerminalConstraints(flight_path_angle_deg=self.final_flight_path_angle_rad * RAD_TO_DEG)
+        gamma_deg = None if math.isnan(self.final_flight_path_angle_rad) else self.final_flight_path_angle_rad * RAD_TO_DEG
+        altitude_ft = self.final_altitude_ft if self.interface_mode is InterfaceMode.STATE else None
+        if gamma_deg is not None or altitude_ft is not None:
+            terminal = TerminalConstraints(altitude_ft=altitude_ft, flight_path_angle_deg=gamma_deg)
         return OptimizerOptions(node_count=self.node_count, max_iterations=self.max_iterations,
                                 time_limit_s=self.solve_time_limit_s, terminal=terminal)
 
@@ -244,6 +283,14 @@ class VehicleSample:
     altitude_ft: float
     range_ft: float
     time_s: float
+    # What the estimator needs besides (NaN when unknown: then only the wind is learnt).
+    dynamic_pressure_psf: float = math.nan
+    alpha_deg: float = math.nan   # flown
+
+    @property
+    def measurement(self) -> StateMeasurement:
+        return StateMeasurement(self.stamp_s, self.velocity_fps, self.flight_path_angle_rad, self.altitude_ft,
+                                self.range_ft, self.dynamic_pressure_psf, self.alpha_deg)
 
     @property
     def stamp_s(self) -> float:
@@ -362,7 +409,7 @@ class Plan:
     max_ld_range_ft: float
 
     def alpha_deg(self, sample: VehicleSample) -> float:
-        """alpha*(Mach) + dalpha(e) of the plan at ``sample``."""
+        """alpha*(Mach) + dalpha(e) of the plan's profile at ``sample`` (open loop)."""
         return profile_alpha_deg(sample, self.result.node_energies_ft, self.result.deviations_deg)
 
     def predicted_at(self, energy_ft: float) -> tuple[float, float]:
@@ -371,13 +418,40 @@ class Plan:
         return (float(np.interp(energy_ft, p.energy_ft, p.velocity_fps)),
                 float(np.interp(energy_ft, p.energy_ft, p.flight_path_angle_rad)))
 
+    def tracked(self, sample: VehicleSample, frequency_rad_s: float) -> "TrackedCommand":
+        """The plan flown closed loop at ``sample`` (``tracking``): the profile's alpha at the predicted
+        state of the same energy, corrected by the feedback on the errors from that state."""
+        energy = sample.energy_ft
+        velocity_fps, gamma_rad = self.predicted_at(energy)
+        velocity_error, gamma_error = sample.velocity_fps - velocity_fps, sample.flight_path_angle_rad - gamma_rad
+        if frequency_rad_s <= 0.0:
+            return TrackedCommand(self.alpha_deg(sample), False, velocity_error, gamma_error)
+        reference = replace(sample, velocity_fps=velocity_fps, flight_path_angle_rad=gamma_rad,
+                            altitude_ft=energy - velocity_fps ** 2 / (2.0 * GRAVITY_FPS2))
+        alpha = self.alpha_deg(reference)
+        gains = tracking_gains(energy, velocity_fps, gamma_rad, alpha, frequency_rad_s)
+        correction, saturated = tracking_correction_deg(gains, velocity_error, gamma_error)
+        return TrackedCommand(alpha + correction, saturated, velocity_error, gamma_error)
+
+
+@dataclass(frozen=True)
+class TrackedCommand:
+    """A plan's command at a state: alpha (deg, before the limits), whether the tracking correction is at
+    its limit, and the errors it corrects (V - V_plan ft/s, gamma - gamma_plan rad at the same energy)."""
+
+    alpha_deg: float
+    saturated: bool
+    velocity_error_fps: float
+    flight_path_angle_error_rad: float
+
 
 def make_plan(plan_id: int, state: VehicleSample, result: OptimizationResult, anchor: VehicleSample,
-              final_energy_ft: float) -> Plan:
+              final_energy_ft: float, beat_max_ld: bool = True) -> Plan:
     """The plan of a solve from ``state``, anchored at ``anchor``; PlanRejected says why there is none.
 
-    A plan must have converged, be finite, still span the anchor's energy, and predict from the
-    anchor at least the range that max L/D would reach from there.
+    A plan must have converged, be finite, still span the anchor's energy, and (``beat_max_ld``,
+    the energy mode's test) predict from the anchor at least the range that max L/D would reach
+    from there. A plan meeting the interface state need not: max L/D does not meet it.
     """
     if result.status != OptimizationStatus.CONVERGED:
         raise PlanRejected(f"solve ended {result.status.name}: {result.message}")
@@ -391,7 +465,7 @@ def make_plan(plan_id: int, state: VehicleSample, result: OptimizationResult, an
     if not prediction.finite:
         raise PlanRejected("the plan's prediction from the current state is not finite")
     max_ld_ft = max_ld_range_ft(anchor, final_energy_ft, nodes)
-    if prediction.range_ft < max_ld_ft - RANGE_MARGIN_FT:
+    if beat_max_ld and prediction.range_ft < max_ld_ft - RANGE_MARGIN_FT:
         raise PlanRejected(f"from t = {anchor.stamp_s:.2f} s the plan predicts {prediction.range_ft * FT_TO_M:.0f} m, "
                            f"less than max L/D ({max_ld_ft * FT_TO_M:.0f} m)")
     return Plan(plan_id, state, result, anchor, prediction, max_ld_ft)
@@ -421,6 +495,18 @@ def plan_problem(plan: Plan, sample: VehicleSample, settings: GuidanceSettings) 
     return None
 
 
+def plan_drift(plan: Plan, sample: VehicleSample, settings: GuidanceSettings) -> str | None:
+    """How ``sample`` is drifting off ``plan`` (beyond REPLAN_ENVELOPE_FRACTION of its envelope), or None."""
+    velocity_fps, gamma_rad = plan.predicted_at(sample.energy_ft)
+    velocity_error = abs(sample.velocity_fps - velocity_fps)
+    if velocity_error > REPLAN_ENVELOPE_FRACTION * settings.plan_envelope_velocity_fps:
+        return f"velocity {velocity_error * FT_TO_M:.1f} m/s off"
+    gamma_error = abs(sample.flight_path_angle_rad - gamma_rad)
+    if gamma_error > REPLAN_ENVELOPE_FRACTION * settings.plan_envelope_flight_path_angle_rad:
+        return f"flight-path angle {gamma_error:.4f} rad off"
+    return None
+
+
 # -- the solve worker -------------------------------------------------------------------------
 
 Solver = Callable[..., OptimizationResult]
@@ -436,6 +522,7 @@ class SolveRequest:
     options: OptimizerOptions
     warm_start: tuple[np.ndarray, np.ndarray] | None
     fault: SolverFault
+    estimate: ModelEstimate | None = None   # what the guidance had learnt when the solve started
 
 
 def run_solver(request: SolveRequest, cancel: threading.Event, solver: Solver = optimize_range) -> OptimizationResult:
@@ -626,6 +713,11 @@ class StatusSnapshot:
     counters: GuidanceCounters
     state_stale: bool
     last_event: str
+    estimate: ModelEstimate
+    # The active plan's tracking at the last command: V - V_plan (ft/s), gamma - gamma_plan (rad) at
+    # the same energy; NaN without a plan.
+    plan_velocity_error_fps: float = math.nan
+    plan_flight_path_angle_error_rad: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -674,6 +766,10 @@ class GuidanceCore:
         self._last_solve_time_s = 0.0
         self._active_source = settings.fallback_law.source
         self._last_event = "guidance started, no plan yet"
+        self._estimator = ModelEstimator()
+        self._tracking: TrackedCommand | None = None
+        self._saturated_since_s: float | None = None
+        self._drift_replanned = False
 
     @property
     def settings(self) -> GuidanceSettings:
@@ -704,6 +800,7 @@ class GuidanceCore:
         self._last_valid = sample
         self._last_valid_wall_s = wall_now_s
         self._in_invalid_run = False
+        self._estimator.update(sample.measurement)
         if self._stale:
             self._stale = False
             self._emit(pending, f"state fresh again at t = {sample.stamp_s:.2f} s")
@@ -731,10 +828,13 @@ class GuidanceCore:
     def command_for(self, sample: VehicleSample, state_stamp_ns: int, use_plan: bool) -> Command:
         """The command at ``sample``: the active plan if allowed and usable there, else the fallback law."""
         plan = self._plan
+        self._tracking = None
         if use_plan and plan is not None and plan_problem(plan, sample, self._settings) is None:
-            alpha = plan.alpha_deg(sample)
-            if math.isfinite(alpha):
-                return Command(limit_alpha_deg(alpha), CommandSource.OPTIMAL_PLAN, plan.plan_id, state_stamp_ns)
+            tracked = plan.tracked(sample, self._settings.tracking_frequency_rad_s)
+            if math.isfinite(tracked.alpha_deg):
+                self._tracking = tracked
+                return Command(limit_alpha_deg(tracked.alpha_deg), CommandSource.OPTIMAL_PLAN, plan.plan_id,
+                               state_stamp_ns)
         law = self._settings.fallback_law
         alpha = fallback_alpha_deg(law, sample, self._settings.lambda_cl_per_s, self._settings.trained_law)
         if not math.isfinite(alpha):
@@ -747,8 +847,15 @@ class GuidanceCore:
         age = -1.0
         if plan is not None and self._last_valid is not None:
             age = self._last_valid.stamp_s - plan.state.stamp_s
+        tracking = self._tracking if plan is not None else None
         return StatusSnapshot(self._active_source, plan.plan_id if plan else 0, age, self._last_solve_time_s,
-                              replace(self._counters), self._stale, self._last_event)
+                              replace(self._counters), self._stale, self._last_event, self._estimator.estimate(),
+                              tracking.velocity_error_fps if tracking else math.nan,
+                              tracking.flight_path_angle_error_rad if tracking else math.nan)
+
+    def estimate(self) -> ModelEstimate:
+        """What the guidance has learnt about the vehicle and its air so far."""
+        return self._estimator.estimate()
 
     def warm_up(self) -> None:
         """Run every numba function of the command path and of a solve once, on a made-up state.
@@ -785,13 +892,35 @@ class GuidanceCore:
         return Update(command, pending.new_plan, tuple(pending.events))
 
     def _check_plan(self, pending: _Pending, sample: VehicleSample) -> None:
-        if self._plan is None:
+        plan = self._plan
+        if plan is None:
             return
-        problem = plan_problem(self._plan, sample, self._settings)
+        problem = plan_problem(plan, sample, self._settings)
+        if problem is None:
+            problem = self._saturation_problem(plan, sample)
         if problem is not None:
-            self._emit(pending, f"plan {self._plan.plan_id} dropped: {problem}; replanning", warning=True)
+            self._emit(pending, f"plan {plan.plan_id} dropped: {problem}; replanning", warning=True)
             self._plan = None
             self._replan_now = True
+            return
+        drift = plan_drift(plan, sample, self._settings)
+        if drift is not None and not self._drift_replanned:
+            self._drift_replanned = True
+            self._replan_now = True
+            self._emit(pending, f"plan {plan.plan_id} drifting ({drift}): replanning, the plan keeps flying tracked")
+
+    def _saturation_problem(self, plan: Plan, sample: VehicleSample) -> str | None:
+        """Why the plan cannot recover: its tracking correction has been at its limit MAX_SATURATED_S."""
+        tracking = self._tracking
+        if tracking is None or not tracking.saturated:
+            self._saturated_since_s = None
+            return None
+        if self._saturated_since_s is None:
+            self._saturated_since_s = sample.stamp_s
+        saturated_s = sample.stamp_s - self._saturated_since_s
+        if saturated_s < MAX_SATURATED_S:
+            return None
+        return f"its tracking correction has been at its limit for {saturated_s:.1f} s: the plan cannot recover"
 
     def _maybe_request(self, pending: _Pending, sample: VehicleSample, wall_now_s: float) -> None:
         last = self._last_request_stamp_s
@@ -804,7 +933,7 @@ class GuidanceCore:
         good = self._last_good_plan
         request = SolveRequest(self._next_request_id, sample, settings.final_energy_ft, settings.optimizer_options,
                                (good.result.node_energies_ft, good.result.deviations_deg) if good else None,
-                               settings.solver_fault)
+                               settings.solver_fault, self._estimator.estimate())
         if not self._worker.start(request, wall_now_s):
             if not self._busy_reported:
                 self._busy_reported = True
@@ -846,7 +975,8 @@ class GuidanceCore:
             self._counters.solve_timeouts += 1
         try:
             plan = make_plan(self._next_plan_id, outcome.request.state, result, self._last_valid,
-                             outcome.request.final_energy_ft)
+                             outcome.request.final_energy_ft,
+                             beat_max_ld=self._settings.interface_mode is InterfaceMode.ENERGY)
         except PlanRejected as rejection:
             self._counters.plans_rejected += 1
             self._emit(pending, f"plan from t = {t0:.2f} s rejected: {rejection}", warning=True)
@@ -855,6 +985,8 @@ class GuidanceCore:
         self._counters.plans_accepted += 1
         self._plan = plan
         self._last_good_plan = plan
+        self._drift_replanned = False
+        self._saturated_since_s = None
         pending.new_plan = plan
         self._emit(pending, f"plan {plan.plan_id} accepted: solved from t = {t0:.2f} s, flown from "
                             f"t = {plan.anchor.stamp_s:.2f} s, predicted range "

@@ -12,7 +12,8 @@ import pytest
 
 from taem_guidance import guidance
 from taem_guidance.guidance import (
-    PARAMETERS, CommandSource, FallbackLaw, GuidanceCore, GuidanceSettings, InjectedSolverFault, OutcomeKind,
+    PARAMETERS, CommandSource, FallbackLaw, GuidanceCore, GuidanceSettings, InjectedSolverFault, InterfaceMode,
+    OutcomeKind,
     SettingsError, SolveRequest, SolverFault, SolveWorker, VehicleSample, default_settings, run_solver,
     state_problem,
 )
@@ -137,10 +138,19 @@ def test_settings_convert_si_parameters_to_model_units():
 
 
 def test_interface_flight_path_angle_is_free_by_default_and_a_terminal_constraint_when_set():
-    assert default_settings().optimizer_options.terminal is None
-    terminal = settings(interface_flight_path_angle_rad=-7.0 * DEG_TO_RAD).optimizer_options.terminal
+    assert settings(interface_mode="energy").optimizer_options.terminal is None
+    terminal = settings(interface_mode="energy", interface_flight_path_angle_rad=-7.0 * DEG_TO_RAD
+                        ).optimizer_options.terminal
     assert terminal.flight_path_angle_deg == pytest.approx(-7.0)
     assert terminal.altitude_ft is None and terminal.velocity_fps is None
+
+
+def test_state_mode_is_the_default_and_fixes_the_interface_altitude():
+    assert default_settings().interface_mode is InterfaceMode.STATE
+    terminal = settings(interface_altitude_m=12000 * FT_TO_M).optimizer_options.terminal
+    assert terminal.altitude_ft == pytest.approx(12000.0) and terminal.flight_path_angle_deg is None
+    both = settings(interface_flight_path_angle_rad=-7.0 * DEG_TO_RAD).optimizer_options.terminal
+    assert both.altitude_ft == pytest.approx(10000.0) and both.flight_path_angle_deg == pytest.approx(-7.0)
 
 
 # -- states and laws ---------------------------------------------------------------------------
@@ -212,7 +222,8 @@ def test_first_valid_state_starts_a_solve_and_its_plan_then_commands():
 
 
 def test_plan_command_is_alpha_star_plus_the_interpolated_deviation():
-    core = GuidanceCore(default_settings())  # the real optimizer
+    # The thesis's problem, flown open loop (no tracking feedback).
+    core = GuidanceCore(settings(interface_mode="energy", tracking_frequency_rad_s=0.0))  # the real optimizer
     start = nominal_sample(0.0)
     core.on_state(start, 0.0)
     plan = run_until(core, new_plan, wall_s=0.1, timeout_s=60).new_plan
@@ -232,9 +243,10 @@ def test_plan_command_is_alpha_star_plus_the_interpolated_deviation():
 
 def test_replans_every_period_of_sim_time_warm_started_from_the_last_plan():
     solver = FakeSolver()
-    # Wide envelopes: these made-up states need not follow the plans' predictions.
+    # Wide envelopes and no tracking (which would saturate): these made-up states need not follow the
+    # plans' predictions.
     core = GuidanceCore(settings(replan_period_s=60.0, plan_envelope_velocity_mps=300.0,
-                                 plan_envelope_flight_path_angle_rad=1.0), solver)
+                                 plan_envelope_flight_path_angle_rad=1.0, tracking_frequency_rad_s=0.0), solver)
     velocity = CASE.velocity_fps
     for step, t_s in enumerate(np.arange(0.0, 150.0, 10.0)):
         # Slowly lose energy so that every state lies inside the previous plan's span.
@@ -289,12 +301,19 @@ def test_a_plan_that_arrives_when_the_vehicle_is_above_its_span_is_rejected():
 
 
 def test_plan_worse_than_max_ld_is_rejected():
-    core = GuidanceCore(default_settings(), FakeSolver(deviation_deg=4.0))
+    core = GuidanceCore(settings(interface_mode="energy"), FakeSolver(deviation_deg=4.0))
     core.on_state(nominal_sample(), 0.0)
     update = run_until(core, event_containing("rejected"), wall_s=0.1)
     assert "from t = 0.00 s the plan predicts" in update.events[-1].text
     assert "less than max L/D" in update.events[-1].text
     assert core.status().counters.plans_rejected == 1 and core.plan is None
+
+
+def test_in_state_mode_a_plan_need_not_beat_max_ld_which_misses_the_interface_state():
+    core = GuidanceCore(settings(interface_mode="state"), FakeSolver(deviation_deg=4.0))
+    core.on_state(nominal_sample(), 0.0)
+    update = run_until(core, new_plan, wall_s=0.1)
+    assert update.new_plan.prediction.range_ft < update.new_plan.max_ld_range_ft
 
 
 @pytest.mark.parametrize("status, counter", [

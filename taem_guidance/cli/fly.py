@@ -68,6 +68,11 @@ _GUIDANCE_OWN_OPTIONS = (
     (NodeOption("--interface-gamma-deg", "interface_flight_path_angle_rad", DEGREES),
      "flight-path angle every plan must reach at the interface energy; NaN: free, as in the thesis (range-optimal "
      "plans then dive into the interface)"),
+    (NodeOption("--interface-gamma-window-deg", "interface_flight_path_angle_tolerance_rad", DEGREES),
+     "half-width of a window about --interface-gamma-deg instead of an equality"),
+    (NodeOption("--interface-mode", "interface_mode"),
+     "what every plan meets at the A&L interface: its altitude and velocity (state) or its energy only (energy, "
+     "the thesis's problem)"),
 )
 GUIDANCE_OPTIONS = (*_INTERFACE_OPTIONS, *(option for option, _ in _GUIDANCE_OWN_OPTIONS))
 _SPECS = {"sim_node": {spec.name: spec for spec in sim_settings.PARAMETERS},
@@ -264,7 +269,7 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if context.ok():
             rclpy.shutdown(context=context)
-    summary = flight_report(out, settings.case, settings.dispersions, time.monotonic() - started)
+    summary = flight_report(out, settings.case, settings.dispersions, time.monotonic() - started, args.interface_mode)
     if args.json:
         print(json.dumps(summary))
     else:
@@ -272,7 +277,8 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def flight_report(out: Path, case: FlightCase, dispersions: Dispersions, wall_time_s: float) -> dict:
+def flight_report(out: Path, case: FlightCase, dispersions: Dispersions, wall_time_s: float,
+                  interface_mode: str) -> dict:
     """The report of the recording, and the summary printed by ``taem fly``.
 
     The gain is measured against a max-L/D-only flight of the same truth vehicle (same
@@ -297,6 +303,10 @@ def flight_report(out: Path, case: FlightCase, dispersions: Dispersions, wall_ti
         "end_reason": report["end_reason"],
         "final": report["final"],
         "target": report["target"],
+        "interface_mode": interface_mode,
+        # At the interface energy: final minus A&L interface (ft, ft/s, and SI); None without a summary.
+        "interface_error": report["final_minus_target"],
+        "final_estimate": report["final_estimate"],
         "command_timeouts": report["command_timeouts"],
         "solve_time_s": report["solve_time_s"],
         "wall_time_s": wall_time_s,
@@ -324,6 +334,14 @@ def summary_text(summary: dict) -> str:
     if target:
         lines.append(f"A&L interface  V {target['velocity_fps']:.1f} ft/s, h {target['altitude_ft']:,.0f} ft, "
                      f"e {target['energy_height_ft']:,.1f} ft")
+    miss = summary["interface_error"]
+    if miss:
+        lines.append(f"interface miss V {miss['velocity_fps']:+.1f} ft/s, h {miss['altitude_ft']:+,.0f} ft  "
+                     f"(interface mode {summary['interface_mode']})")
+    estimate = summary["final_estimate"]
+    if estimate:
+        lines.append(f"learnt         lift x{estimate['lift_scale']:.3f}, drag x{estimate['drag_scale']:.3f}, "
+                     f"density x{estimate['density_scale']:.3f}, wind {estimate['tailwind_fps']:+.1f} ft/s")
     lines += [f"recording      {summary['mcap']}", f"report         {summary['report_dir']}"]
     lines += [f"  {figure}" for figure in summary["figures"]]
     return "\n".join(lines)

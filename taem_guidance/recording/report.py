@@ -9,6 +9,9 @@ Input: decoded messages (any objects with the taem_msgs field names, e.g. from
 * ``time_histories.png``: the same against time since TAEM start;
 * ``guidance_timeline.png``: which law was flying (AlphaCommand.source) over time, plan arrivals
   marked (GuidancePlan, by status), and each plan's solve time;
+* ``estimates.png`` (when the recording has GuidanceStatus messages with estimates): what the
+  guidance learnt from the state stream, the lift, drag and density factors and the wind, each
+  with its 1-sigma band, and the active plan's tracking errors;
 * ``summary.json`` (ft and SI) and ``summary.md``.
 
 Plots are in ft, ft/s, deg, psf (the thesis's units); the messages are SI (REP 103).
@@ -34,12 +37,15 @@ STATE_TYPE = "taem_msgs/msg/VehicleState"
 COMMAND_TYPE = "taem_msgs/msg/AlphaCommand"
 PLAN_TYPE = "taem_msgs/msg/GuidancePlan"
 SUMMARY_TYPE = "taem_msgs/msg/FlightSummary"
-REPORT_TYPES = (STATE_TYPE, COMMAND_TYPE, PLAN_TYPE, SUMMARY_TYPE)
+STATUS_TYPE = "taem_msgs/msg/GuidanceStatus"
+REPORT_TYPES = (STATE_TYPE, COMMAND_TYPE, PLAN_TYPE, SUMMARY_TYPE, STATUS_TYPE)
 
 FIGURE_DPI = 100
 PROFILE_FIGSIZE_IN = (12.0, 14.0)
 TIMELINE_FIGSIZE_IN = (12.0, 7.0)
+ESTIMATES_FIGSIZE_IN = (12.0, 10.0)
 FIGURE_NAMES = ("energy_profiles.png", "time_histories.png", "guidance_timeline.png")
+ESTIMATES_FIGURE_NAME = "estimates.png"
 
 
 class ReportError(Exception):
@@ -98,6 +104,32 @@ class PlanHistory:
 
 
 @dataclass(frozen=True)
+class EstimateHistory:
+    """The estimates of GuidanceStatus messages (ft, ft/s, rad; factors dimensionless), time since TAEM start."""
+
+    time_s: np.ndarray
+    lift_scale: np.ndarray
+    lift_scale_sigma: np.ndarray
+    drag_scale: np.ndarray
+    drag_scale_sigma: np.ndarray
+    density_scale: np.ndarray
+    density_scale_sigma: np.ndarray
+    tailwind_fps: np.ndarray
+    tailwind_sigma_fps: np.ndarray
+    plan_velocity_error_fps: np.ndarray
+    plan_flight_path_angle_error_deg: np.ndarray
+
+    def final(self) -> dict | None:
+        """The last estimates (the summary's ``final_estimate``), or None when none were recorded."""
+        if self.time_s.size == 0:
+            return None
+        last = int(np.argmax(self.time_s))
+        names = ("lift_scale", "lift_scale_sigma", "drag_scale", "drag_scale_sigma", "density_scale",
+                 "density_scale_sigma", "tailwind_fps", "tailwind_sigma_fps")
+        return {name: float(getattr(self, name)[last]) for name in names}
+
+
+@dataclass(frozen=True)
 class FlightEnd:
     """The FlightSummary message in both unit systems."""
 
@@ -125,6 +157,7 @@ class FlightData:
     end: FlightEnd | None
     source_names: dict[int, str]
     status_names: dict[int, str]
+    estimates: EstimateHistory | None = None   # None: the recording's statuses carry no estimates
 
 
 def flight_data(messages: Iterable[tuple[str, object]], definitions: dict[str, str]) -> FlightData:
@@ -169,6 +202,23 @@ def flight_data(messages: Iterable[tuple[str, object]], definitions: dict[str, s
         solve_time_s=column(plans, lambda p: p.solve_time),
         predicted_range_ft=column(plans, lambda p: p.predicted_range, M_TO_FT))
 
+    # Statuses of recordings made before the estimator have no estimate fields: no estimates then.
+    statuses = [status for status in by_type[STATUS_TYPE] if hasattr(status, "lift_scale")]
+    estimates = None
+    if statuses:
+        estimates = EstimateHistory(
+            time_s=column(statuses, lambda m: _stamp_s(m.header.stamp) - start_s),
+            lift_scale=column(statuses, lambda m: m.lift_scale),
+            lift_scale_sigma=column(statuses, lambda m: m.lift_scale_sigma),
+            drag_scale=column(statuses, lambda m: m.drag_scale),
+            drag_scale_sigma=column(statuses, lambda m: m.drag_scale_sigma),
+            density_scale=column(statuses, lambda m: m.density_scale),
+            density_scale_sigma=column(statuses, lambda m: m.density_scale_sigma),
+            tailwind_fps=column(statuses, lambda m: m.tailwind, M_TO_FT),
+            tailwind_sigma_fps=column(statuses, lambda m: m.tailwind_sigma, M_TO_FT),
+            plan_velocity_error_fps=column(statuses, lambda m: m.plan_velocity_error, M_TO_FT),
+            plan_flight_path_angle_error_deg=column(statuses, lambda m: m.plan_flight_path_angle_error, RAD_TO_DEG))
+
     summaries = by_type[SUMMARY_TYPE]
     end_names = _constant_names(definitions.get(SUMMARY_TYPE, ""), "END_")
     end = None
@@ -185,7 +235,7 @@ def flight_data(messages: Iterable[tuple[str, object]], definitions: dict[str, s
             command_timeouts=last.command_timeouts)
     return FlightData(state_history, command_history, plan_history, end,
                       source_names=_constant_names(definitions.get(COMMAND_TYPE, ""), "SOURCE_"),
-                      status_names=_constant_names(definitions.get(PLAN_TYPE, ""), "STATUS_"))
+                      status_names=_constant_names(definitions.get(PLAN_TYPE, ""), "STATUS_"), estimates=estimates)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -271,6 +321,7 @@ def flight_summary(data: FlightData) -> dict:
         "commands": {"count": int(data.commands.source.size), "by_source": by_source},
         "steps": end.steps if end else None,
         "command_timeouts": end.command_timeouts if end else None,
+        "final_estimate": data.estimates.final() if data.estimates else None,
     }
 
 
@@ -384,6 +435,33 @@ def _timeline_figure(data: FlightData, title: str, path: Path) -> None:
     plt.close(figure)
 
 
+def _estimates_figure(estimates: EstimateHistory, title: str, path: Path) -> None:
+    order = np.argsort(estimates.time_s, kind="stable")
+    t = estimates.time_s[order]
+    figure, axes = plt.subplots(3, 2, figsize=ESTIMATES_FIGSIZE_IN, sharex=True, layout="constrained")
+    panels = [("Lift factor (C_L / model)", estimates.lift_scale, estimates.lift_scale_sigma),
+              ("Drag factor (C_D / model)", estimates.drag_scale, estimates.drag_scale_sigma),
+              ("Density factor (ρ / model)", estimates.density_scale, estimates.density_scale_sigma),
+              ("Tailwind at the vehicle, W (ft/s)", estimates.tailwind_fps, estimates.tailwind_sigma_fps)]
+    for axis, (label, value, sigma) in zip(axes.flat, panels):
+        axis.plot(t, value[order], label="estimate", **_FLOWN)
+        axis.fill_between(t, (value - sigma)[order], (value + sigma)[order], alpha=0.3, label="±1σ")
+        axis.set_ylabel(label)
+        axis.legend(loc="best", fontsize=9)
+    tracking = [("V − V_plan(e) (ft/s)", estimates.plan_velocity_error_fps),
+                ("γ − γ_plan(e) (deg)", estimates.plan_flight_path_angle_error_deg)]
+    for axis, (label, value) in zip(axes[2], tracking):
+        axis.plot(t, value[order], **_FLOWN)   # NaN (no plan flying) leaves gaps
+        axis.axhline(0.0, **_REFERENCE)
+        axis.set_ylabel(f"Tracking: {label}")
+        axis.set_xlabel("Time since TAEM start, t (s)")
+    for axis in axes.flat:
+        axis.grid(True, alpha=0.3)
+    figure.suptitle(title)
+    figure.savefig(path, dpi=FIGURE_DPI)
+    plt.close(figure)
+
+
 def report_from_recording(recording_path: Path, out_dir: Path, title: str) -> tuple[list[Path], dict]:
     """Read a flight recording and write its report into ``out_dir``; returns the written paths and
     the summary. Raises RecordingError or ReportError on a file that cannot be reported."""
@@ -402,6 +480,9 @@ def write_report(data: FlightData, out_dir: Path, title: str) -> list[Path]:
                     f"{title}: profiles against energy height", paths[0])
     _history_figure(data, data.states.time_s, "Time since TAEM start, t (s)", f"{title}: time histories", paths[1])
     _timeline_figure(data, f"{title}: guidance timeline", paths[2])
+    if data.estimates is not None:
+        paths.append(out_dir / ESTIMATES_FIGURE_NAME)
+        _estimates_figure(data.estimates, f"{title}: what guidance learnt, and its tracking", paths[-1])
     summary = flight_summary(data)
     summary_path, markdown_path = out_dir / "summary.json", out_dir / "summary.md"
     summary_path.write_text(json.dumps(summary, indent=2) + "\n")

@@ -23,6 +23,7 @@ from taem_msgs.msg import AlphaCommand, GuidancePlan, GuidanceStatus, VehicleSta
 
 from taem_guidance.guidance import PARAMETERS, GuidanceCore, GuidanceSettings, SolveWorkerKind, Update, VehicleSample
 from taem_guidance.solve_process import SolveProcess
+from taem_sim.constants import FT_TO_M
 from taem_sim.ros.conversions import alpha_command_message, plan_message, stamp_of, vehicle_state
 from taem_sim.ros.parameters import change_validator, declare_parameters, parameter_values
 from taem_sim.ros.qos import (
@@ -76,7 +77,8 @@ class GuidanceNode(Node):
     def _on_state(self, msg: VehicleState) -> None:
         state = vehicle_state(msg)
         sample = VehicleSample(stamp_of(msg.header.stamp), state.velocity_fps, state.flight_path_angle_rad,
-                               state.altitude_ft, state.range_ft, state.time_s)
+                               state.altitude_ft, state.range_ft, state.time_s, state.dynamic_pressure_psf,
+                               state.alpha_deg)
         self._publish(self._core.on_state(sample, time.monotonic()))
 
     def _on_control_timer(self) -> None:
@@ -103,14 +105,21 @@ class GuidanceNode(Node):
 
     def _publish_status(self) -> None:
         status = self._core.status()
-        counters = status.counters
+        counters, estimate = status.counters, status.estimate
         msg = GuidanceStatus(
             active_source=int(status.active_source), active_plan_id=status.active_plan_id,
             plan_age=status.plan_age_s, last_solve_time=status.last_solve_time_s,
             plans_accepted=counters.plans_accepted, plans_rejected=counters.plans_rejected,
             solve_failures=counters.solve_failures, solve_timeouts=counters.solve_timeouts,
             solve_exceptions=counters.solve_exceptions, invalid_states=counters.invalid_states,
-            stale_states=counters.stale_states, state_stale=status.state_stale, last_event=status.last_event)
+            stale_states=counters.stale_states, state_stale=status.state_stale, last_event=status.last_event,
+            lift_scale=estimate.lift_scale, lift_scale_sigma=estimate.lift_scale_sigma,
+            drag_scale=estimate.drag_scale, drag_scale_sigma=estimate.drag_scale_sigma,
+            density_scale=estimate.density_scale, density_scale_sigma=estimate.density_scale_sigma,
+            tailwind=estimate.tailwind_fps * FT_TO_M, tailwind_sigma=estimate.tailwind_sigma_fps * FT_TO_M,
+            tailwind_shear=estimate.tailwind_shear_per_s, estimate_samples=estimate.samples,
+            plan_velocity_error=status.plan_velocity_error_fps * FT_TO_M,
+            plan_flight_path_angle_error=status.plan_flight_path_angle_error_rad)
         msg.header.stamp = self.get_clock().now().to_msg()
         self._status_pub.publish(msg)
 

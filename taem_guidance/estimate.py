@@ -1,0 +1,309 @@
+"""What the guidance learns about the vehicle and its air while it flies, from the state stream only.
+
+FNPEG's lesson (GNC_PRACTICE.md): the predictor must fly the vehicle it has, not the one in the
+tables. The model (``taem_sim.dynamics``) is corrected by five numbers, the ones the predictor
+and the optimizer take: factors on lift and drag, a factor on air density, and an along-track
+wind W(h) = W_0 + (dW/dh) h. ``ModelEstimator`` infers them from consecutive vehicle states
+(air-relative V and gamma, altitude, downrange, dynamic pressure and the flown alpha), never from
+the truth:
+
+* density: the published dynamic pressure holds the true density, rho = 2 q / V^2, against the
+  model atmosphere's rho(h);
+* wind: the ground speed dR/dt (downrange over one sample interval) minus the air-relative
+  V cos(gamma) (trapezoidal over the same interval) is the along-track wind at the mid altitude;
+* lift and drag per unit mass from the point-mass equations (``dynamics.time_rates``) solved for
+  the forces with central differences of V and gamma over two intervals, including the shear
+  terms with the wind's own rate dW/dt:
+  D/m = -dV/dt - g sin(gamma) - dW/dt cos(gamma), L/m = V dgamma/dt + g cos(gamma) - dW/dt sin(gamma),
+  against the model's forces at the flown alpha, the Mach number and the measured dynamic pressure
+  (so that the density error does not leak into the aerodynamic factors).
+
+Differentiating a 10 Hz signal amplifies its noise, so no instantaneous force is used: each
+factor is a fading-memory (exponentially weighted, time constant tau) least-squares fit of the
+measured force on the model's, k = sum(w x y) / sum(w x^2), which weights each sample by the
+model force it explains (a small lift at low alpha says little about the lift factor). The wind
+is a fading-memory straight-line fit W = W_0 + s h with a prior on the shear s (ridge), so a
+short stretch of altitude cannot make the extrapolated shear wild.
+
+Uncertainty (1 sigma) of a factor: the weighted least-squares standard error, the residual
+variance times sum(w^2 x^2) / (sum(w x^2))^2, with the prior's sigma until MIN_SAMPLES
+measurements have been taken; of the wind: the fit's covariance propagated to the current
+altitude. Estimates that are not finite or leave the physically meaningful range are not used
+(``ModelEstimate.model`` falls back to the prior).
+
+Units: ft, ft/s, s, rad; scale factors are dimensionless (1 = the model).
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from taem_sim.aero import polynomial_coefficients
+from taem_sim.atmosphere import piecewise_thermal
+from taem_sim.constants import GRAVITY_FPS2, MASS_SLUG, WING_AREA_FT2
+
+# Fading memory of the factor and wind fits: the truth's errors are slow (a vehicle's lift error
+# drifts with Mach over minutes), the flight lasts 10-15 minutes and a plan is solved every minute.
+FACTOR_TIME_CONSTANT_S = 30.0
+WIND_TIME_CONSTANT_S = 60.0
+# Before this many force or wind measurements (1 s at 10 Hz) an estimate is its prior.
+MIN_SAMPLES = 10
+# Prior 1-sigma of the factors (GNC teams carry 10-20 % 3-sigma on C_L and C_D, 5-10 % on density)
+# and of the wind (tens of ft/s) and its shear (tens of ft/s over the 60,000 ft of the glide).
+FACTOR_PRIOR_SIGMA = 0.05
+WIND_PRIOR_SIGMA_FPS = 30.0
+SHEAR_PRIOR_SIGMA_PER_S = 5e-4
+# The scatter of a wind measurement about the fitted line (the wind-profile error the line cannot
+# follow), which weighs the shear prior against the measurements.
+WIND_MEASUREMENT_SIGMA_FPS = 5.0
+# Factors outside this range are not a vehicle this model can describe: not used.
+FACTOR_RANGE = (0.3, 3.0)
+# Consecutive states further apart than this (a gap, a restart) are not differentiated.
+MAX_SAMPLE_INTERVAL_S = 1.0
+# Altitudes about which the wind is fitted, for conditioning (the middle of the glide).
+WIND_REFERENCE_ALTITUDE_FT = 30000.0
+
+
+@dataclass(frozen=True)
+class StateMeasurement:
+    """One vehicle state as the estimator needs it (air-relative V and gamma, the flown alpha)."""
+
+    time_s: float
+    velocity_fps: float
+    flight_path_angle_rad: float
+    altitude_ft: float
+    range_ft: float
+    dynamic_pressure_psf: float
+    alpha_deg: float
+
+
+@dataclass(frozen=True)
+class ModelCorrection:
+    """The model corrections prediction and optimization fly with (1, 1, 1, 0, 0: the model itself);
+    the wind is W(h) = tailwind_fps + tailwind_shear_per_s h."""
+
+    lift_scale: float = 1.0
+    drag_scale: float = 1.0
+    density_scale: float = 1.0
+    tailwind_fps: float = 0.0
+    tailwind_shear_per_s: float = 0.0
+
+    def wind_at_fps(self, altitude_ft: float) -> float:
+        return self.tailwind_fps + self.tailwind_shear_per_s * altitude_ft
+
+
+NOMINAL_MODEL = ModelCorrection()
+
+
+@dataclass(frozen=True)
+class ModelEstimate:
+    """The estimates, each with its 1-sigma uncertainty, and the wind at ``altitude_ft``."""
+
+    lift_scale: float
+    lift_scale_sigma: float
+    drag_scale: float
+    drag_scale_sigma: float
+    density_scale: float
+    density_scale_sigma: float
+    surface_tailwind_fps: float
+    tailwind_shear_per_s: float
+    altitude_ft: float           # where the wind below was evaluated (the last state's altitude)
+    tailwind_fps: float
+    tailwind_sigma_fps: float
+    samples: int                 # force measurements taken
+
+    @property
+    def model(self) -> ModelCorrection:
+        """The corrections to predict with; a factor outside FACTOR_RANGE or not finite stays at 1."""
+        def factor(value: float) -> float:
+            return value if math.isfinite(value) and FACTOR_RANGE[0] <= value <= FACTOR_RANGE[1] else 1.0
+
+        wind_ok = math.isfinite(self.surface_tailwind_fps) and math.isfinite(self.tailwind_shear_per_s)
+        return ModelCorrection(factor(self.lift_scale), factor(self.drag_scale), factor(self.density_scale),
+                               self.surface_tailwind_fps if wind_ok else 0.0,
+                               self.tailwind_shear_per_s if wind_ok else 0.0)
+
+
+PRIOR_ESTIMATE = ModelEstimate(1.0, FACTOR_PRIOR_SIGMA, 1.0, FACTOR_PRIOR_SIGMA, 1.0, FACTOR_PRIOR_SIGMA, 0.0, 0.0,
+                               0.0, 0.0, WIND_PRIOR_SIGMA_FPS, 0)
+
+
+class FadingRatio:
+    """Fading-memory least-squares factor k of y = k x, with its standard error (see the module docstring)."""
+
+    def __init__(self, time_constant_s: float) -> None:
+        self.time_constant_s = time_constant_s
+        self.reset()
+
+    def reset(self) -> None:
+        self._xy = self._xx = self._yy = self._w2xx = self._w = 0.0
+        self.count = 0
+
+    def update(self, x: float, y: float, dt_s: float) -> None:
+        """Fade the memory by ``dt_s`` and add the measurement y (model value x)."""
+        fade = math.exp(-dt_s / self.time_constant_s)
+        self._xy = fade * self._xy + x * y
+        self._xx = fade * self._xx + x * x
+        self._yy = fade * self._yy + y * y
+        self._w2xx = fade * fade * self._w2xx + x * x
+        self._w = fade * self._w + 1.0
+        self.count += 1
+
+    def estimate(self, prior: float, prior_sigma: float) -> tuple[float, float]:
+        """(k, sigma); the prior until MIN_SAMPLES measurements."""
+        if self.count < MIN_SAMPLES or self._xx <= 0.0:
+            return prior, prior_sigma
+        k = self._xy / self._xx
+        residual = max(self._yy - k * self._xy, 0.0) / self._w   # weighted mean square residual
+        return k, math.sqrt(residual * self._w2xx) / self._xx
+
+
+class FadingLine:
+    """Fading-memory straight-line fit y = a + b (z - z_ref), with a ridge prior b ~ N(0, slope_prior_sigma).
+
+    The prior is weighed as a Bayesian one with measurements of ``measurement_sigma`` each: the
+    ridge adds (measurement_sigma / slope_prior_sigma)^2 to the normal matrix, so the slope is
+    held near zero until the measurements span enough of z to say otherwise.
+    """
+
+    def __init__(self, time_constant_s: float, reference: float, measurement_sigma: float,
+                 slope_prior_sigma: float, prior_sigma: float) -> None:
+        self.time_constant_s = time_constant_s
+        self.reference = reference
+        self.ridge = (measurement_sigma / slope_prior_sigma) ** 2
+        self.prior_sigma = prior_sigma
+        self.reset()
+
+    def reset(self) -> None:
+        self._normal = np.zeros((2, 2))
+        self._rhs = np.zeros(2)
+        self._yy = self._w = 0.0
+        self.count = 0
+
+    def update(self, z: float, y: float, dt_s: float) -> None:
+        """Fade the memory by ``dt_s`` and add the measurement y at z."""
+        fade = math.exp(-dt_s / self.time_constant_s)
+        row = np.array([1.0, z - self.reference])
+        self._normal = fade * self._normal + np.outer(row, row)
+        self._rhs = fade * self._rhs + row * y
+        self._yy = fade * self._yy + y * y
+        self._w = fade * self._w + 1.0
+        self.count += 1
+
+    def estimate(self, z: float) -> tuple[float, float, float, float]:
+        """(a, b, y at z, sigma of y at z); zeros and the prior sigma until MIN_SAMPLES measurements."""
+        if self.count < MIN_SAMPLES:
+            return 0.0, 0.0, 0.0, self.prior_sigma
+        normal = self._normal + np.diag([0.0, self.ridge])
+        coefficients = np.linalg.solve(normal, self._rhs)
+        a, b = float(coefficients[0]), float(coefficients[1])
+        # Weighted mean square residual of the measurements (the ridge's own term left out).
+        residual = max(self._yy - 2.0 * coefficients @ self._rhs + coefficients @ self._normal @ coefficients,
+                       0.0) / self._w
+        row = np.array([1.0, z - self.reference])
+        sigma = math.sqrt(residual * float(row @ np.linalg.solve(normal, row)))
+        return a, b, a + b * (z - self.reference), sigma
+
+
+def _model_forces_per_mass(velocity_fps: float, altitude_ft: float, alpha_deg: float,
+                           dynamic_pressure_psf: float) -> tuple[float, float]:
+    """Model lift and drag per unit mass (ft/s^2) at the flown alpha and the measured dynamic pressure."""
+    _, sound_speed_fps, _ = piecewise_thermal(np.array([altitude_ft]))
+    lift_coefficient, drag_coefficient = polynomial_coefficients(np.array([alpha_deg]),
+                                                                 np.array([velocity_fps]) / sound_speed_fps)
+    force_per_coefficient = dynamic_pressure_psf * WING_AREA_FT2 / MASS_SLUG
+    return force_per_coefficient * float(lift_coefficient[0]), force_per_coefficient * float(drag_coefficient[0])
+
+
+class ModelEstimator:
+    """Fading-memory estimates of the lift, drag and density factors and of the wind (module docstring).
+
+    ``update`` with every valid state, in time order; ``estimate`` at any time. Sim time going
+    backwards (a new flight, a restarted simulator) starts over; a gap longer than
+    MAX_SAMPLE_INTERVAL_S restarts the differences but keeps what was learnt.
+    """
+
+    def __init__(self) -> None:
+        self._lift = FadingRatio(FACTOR_TIME_CONSTANT_S)
+        self._drag = FadingRatio(FACTOR_TIME_CONSTANT_S)
+        self._density = FadingRatio(FACTOR_TIME_CONSTANT_S)
+        self._wind = FadingLine(WIND_TIME_CONSTANT_S, WIND_REFERENCE_ALTITUDE_FT, WIND_MEASUREMENT_SIGMA_FPS,
+                                SHEAR_PRIOR_SIGMA_PER_S, WIND_PRIOR_SIGMA_FPS)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything: back to the prior."""
+        for fit in (self._lift, self._drag, self._density, self._wind):
+            fit.reset()
+        self._states: list[StateMeasurement] = []
+        self._winds: list[tuple[float, float]] = []   # (time s, W ft/s) at the last two interval midpoints
+        self._altitude_ft = 0.0
+
+    def update(self, state: StateMeasurement) -> None:
+        """Learn from one more state (ignored when its kinematic values are not finite)."""
+        kinematics = (state.time_s, state.velocity_fps, state.flight_path_angle_rad, state.altitude_ft, state.range_ft)
+        if not all(math.isfinite(value) for value in kinematics) or state.velocity_fps <= 0.0:
+            return
+        if self._states:
+            interval_s = state.time_s - self._states[-1].time_s
+            if interval_s < 0.0:
+                self.reset()
+            elif interval_s == 0.0:
+                return
+            elif interval_s > MAX_SAMPLE_INTERVAL_S:
+                self._states, self._winds = [], []
+        self._altitude_ft = state.altitude_ft
+        previous = self._states[-1] if self._states else None
+        self._states = (self._states + [state])[-3:]
+        if previous is None:
+            self._update_density(state, 0.0)
+            return
+        dt_s = state.time_s - previous.time_s
+        self._update_density(state, dt_s)
+        self._update_wind(previous, state, dt_s)
+        if len(self._states) == 3 and len(self._winds) == 2:
+            self._update_forces(dt_s)
+
+    def _update_density(self, state: StateMeasurement, dt_s: float) -> None:
+        if not (math.isfinite(state.dynamic_pressure_psf) and state.dynamic_pressure_psf > 0.0):
+            return
+        model_density, _, _ = piecewise_thermal(np.array([state.altitude_ft]))
+        measured_density = 2.0 * state.dynamic_pressure_psf / state.velocity_fps ** 2
+        self._density.update(1.0, measured_density / float(model_density[0]), dt_s)
+
+    def _update_wind(self, previous: StateMeasurement, state: StateMeasurement, dt_s: float) -> None:
+        ground_speed_fps = (state.range_ft - previous.range_ft) / dt_s
+        air_speed_fps = 0.5 * (previous.velocity_fps * math.cos(previous.flight_path_angle_rad)
+                               + state.velocity_fps * math.cos(state.flight_path_angle_rad))
+        tailwind_fps = ground_speed_fps - air_speed_fps
+        self._wind.update(0.5 * (previous.altitude_ft + state.altitude_ft), tailwind_fps, dt_s)
+        self._winds = (self._winds + [(0.5 * (previous.time_s + state.time_s), tailwind_fps)])[-2:]
+
+    def _update_forces(self, dt_s: float) -> None:
+        before, centre, after = self._states
+        if not (math.isfinite(centre.alpha_deg) and math.isfinite(centre.dynamic_pressure_psf)
+                and centre.dynamic_pressure_psf > 0.0):
+            return
+        span_s = after.time_s - before.time_s
+        velocity_rate = (after.velocity_fps - before.velocity_fps) / span_s
+        gamma_rate = (after.flight_path_angle_rad - before.flight_path_angle_rad) / span_s
+        (t0, w0), (t1, w1) = self._winds
+        wind_rate = (w1 - w0) / (t1 - t0)
+        sin_gamma, cos_gamma = math.sin(centre.flight_path_angle_rad), math.cos(centre.flight_path_angle_rad)
+        drag = -velocity_rate - GRAVITY_FPS2 * sin_gamma - wind_rate * cos_gamma
+        lift = centre.velocity_fps * gamma_rate + GRAVITY_FPS2 * cos_gamma - wind_rate * sin_gamma
+        model_lift, model_drag = _model_forces_per_mass(centre.velocity_fps, centre.altitude_ft, centre.alpha_deg,
+                                                        centre.dynamic_pressure_psf)
+        self._lift.update(model_lift, lift, dt_s)
+        self._drag.update(model_drag, drag, dt_s)
+
+    def estimate(self) -> ModelEstimate:
+        """The current estimates and their 1-sigma uncertainties."""
+        lift, lift_sigma = self._lift.estimate(1.0, FACTOR_PRIOR_SIGMA)
+        drag, drag_sigma = self._drag.estimate(1.0, FACTOR_PRIOR_SIGMA)
+        density, density_sigma = self._density.estimate(1.0, FACTOR_PRIOR_SIGMA)
+        a, shear, tailwind, tailwind_sigma = self._wind.estimate(self._altitude_ft)
+        return ModelEstimate(lift, lift_sigma, drag, drag_sigma, density, density_sigma,
+                             a - shear * WIND_REFERENCE_ALTITUDE_FT, shear, self._altitude_ft, tailwind,
+                             tailwind_sigma, self._lift.count)

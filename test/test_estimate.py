@@ -1,0 +1,99 @@
+"""The model estimator against the truth vehicle: it learns the dispersions from the state stream only."""
+
+import math
+
+import pytest
+
+from taem_guidance.estimate import (
+    FACTOR_PRIOR_SIGMA, PRIOR_ESTIMATE, ModelEstimator, StateMeasurement,
+)
+from taem_sim.case import FlightCase
+from taem_sim.dispersions import Dispersions
+from taem_sim.aero import max_ld_alpha_deg
+from taem_sim.truth import TruthVehicle
+
+STATE_PERIOD_STEPS = 2   # the simulator's 10 Hz state stream at its 0.05 s step
+
+
+def measurement(state) -> StateMeasurement:
+    """What the state stream carries (``VehicleState``), in the estimator's units: no truth parameter."""
+    return StateMeasurement(state.time_s, state.velocity_fps, state.flight_path_angle_rad, state.altitude_ft,
+                            state.range_ft, state.dynamic_pressure_psf, state.alpha_deg)
+
+
+def max_ld(state) -> float:
+    return float(max_ld_alpha_deg(state.mach))
+
+
+def learn(dispersions: Dispersions, seconds: float, law=max_ld) -> ModelEstimator:
+    vehicle = TruthVehicle(FlightCase(), dispersions)
+    estimator = ModelEstimator()
+    estimator.update(measurement(vehicle.state))
+    while vehicle.end_reason is None and vehicle.state.time_s < seconds:
+        vehicle.command(law(vehicle.state))
+        vehicle.step()
+        if vehicle.steps % STATE_PERIOD_STEPS == 0:
+            estimator.update(measurement(vehicle.state))
+    return estimator
+
+
+def test_before_any_state_the_estimate_is_the_prior():
+    assert ModelEstimator().estimate() == PRIOR_ESTIMATE
+    assert PRIOR_ESTIMATE.model.lift_scale == 1.0 and PRIOR_ESTIMATE.lift_scale_sigma == FACTOR_PRIOR_SIGMA
+
+
+def test_nominal_truth_is_estimated_as_the_model():
+    estimate = learn(Dispersions(), 120.0).estimate()
+    assert estimate.lift_scale == pytest.approx(1.0, abs=0.005)
+    assert estimate.drag_scale == pytest.approx(1.0, abs=0.005)
+    assert estimate.density_scale == pytest.approx(1.0, abs=1e-6)
+    assert estimate.tailwind_fps == pytest.approx(0.0, abs=0.5)
+
+
+def test_lift_drag_density_and_wind_errors_are_learnt_with_honest_sigmas():
+    truth = Dispersions(tailwind_fps=-80.0, tailwind_shear_per_s=1e-3, lift_scale=0.9, drag_scale=1.1,
+                        density_scale=1.08, alpha_time_constant_s=0.3)
+    estimator = learn(truth, 200.0)
+    estimate = estimator.estimate()
+    assert estimate.samples > 1000
+    for name, expected, tolerance in (("lift_scale", 0.9, 0.01), ("drag_scale", 1.1, 0.01),
+                                      ("density_scale", 1.08, 1e-4)):
+        value = getattr(estimate, name)
+        assert value == pytest.approx(expected, abs=tolerance), name
+        sigma = getattr(estimate, f"{name}_sigma")
+        assert math.isfinite(sigma) and sigma < tolerance, name
+    wind_truth_fps = truth.tailwind_fps + truth.tailwind_shear_per_s * estimate.altitude_ft
+    assert estimate.tailwind_fps == pytest.approx(wind_truth_fps, abs=1.0)
+    assert estimate.tailwind_shear_per_s == pytest.approx(1e-3, abs=3e-4)
+    model = estimate.model
+    assert model.wind_at_fps(estimate.altitude_ft) == pytest.approx(wind_truth_fps, abs=2.0)
+
+
+def test_a_noisy_wind_profile_shows_in_the_wind_sigma():
+    calm = learn(Dispersions(tailwind_fps=30.0), 150.0).estimate()
+    gusty = learn(Dispersions(tailwind_fps=30.0, wind_noise_sigma_fps=15.0, seed=4), 150.0).estimate()
+    assert gusty.tailwind_sigma_fps > 5.0 * calm.tailwind_sigma_fps
+    assert gusty.lift_scale == pytest.approx(1.0, abs=0.03)
+
+
+def test_time_going_backwards_starts_over_and_a_gap_keeps_what_was_learnt():
+    estimator = learn(Dispersions(lift_scale=0.9), 60.0)
+    learnt = estimator.estimate()
+    later = StateMeasurement(1000.0, 500.0, -0.1, 20000.0, 1e5, 300.0, 8.0)
+    estimator.update(later)
+    assert estimator.estimate().lift_scale == learnt.lift_scale
+    estimator.update(StateMeasurement(0.0, 1500.0, -0.13, 70000.0, 0.0, 300.0, 8.0))
+    assert estimator.estimate().lift_scale == 1.0
+
+
+def test_states_without_dynamic_pressure_or_alpha_teach_only_the_wind():
+    vehicle = TruthVehicle(FlightCase(), Dispersions(tailwind_fps=40.0))
+    estimator = ModelEstimator()
+    for _ in range(100):
+        vehicle.step()
+        s = vehicle.state
+        estimator.update(StateMeasurement(s.time_s, s.velocity_fps, s.flight_path_angle_rad, s.altitude_ft,
+                                          s.range_ft, math.nan, math.nan))
+    estimate = estimator.estimate()
+    assert estimate.samples == 0 and estimate.lift_scale == 1.0 and estimate.density_scale == 1.0
+    assert estimate.tailwind_fps == pytest.approx(40.0, abs=0.5)
