@@ -167,6 +167,9 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   "the interface energy (a terminal constraint of the optimizer); NaN: free, the thesis's "
                   "problem, whose range-optimal plans push alpha down in their last node interval and so dive "
                   "into the interface", -1.5, 0.5, read_only=True, nan_means="free"),
+    ParameterSpec("interface_flight_path_angle_tolerance_rad", 0.0, "rad", "with a terminal flight-path angle set: "
+                  "0 makes it an equality, more a window of this half-width about it (inequality constraints)",
+                  0.0, 0.5, read_only=True),
     ParameterSpec("interface_mode", InterfaceMode.STATE.value, "", "what every plan meets at the A&L interface: "
                   "energy (its energy height only, the thesis's problem) or state (its altitude and velocity, met "
                   "at its energy)", choices=tuple(mode.value for mode in InterfaceMode), read_only=True),
@@ -208,6 +211,7 @@ class GuidanceSettings:
     final_energy_ft: float
     final_altitude_ft: float
     final_flight_path_angle_rad: float  # NaN: free
+    final_flight_path_angle_tolerance_rad: float  # 0: an equality
     interface_mode: InterfaceMode
     tracking_frequency_rad_s: float
     plan_max_age_s: float
@@ -247,6 +251,7 @@ class GuidanceSettings:
             final_energy_ft=float(energy_height_ft(velocity_fps, altitude_ft)),
             final_altitude_ft=altitude_ft,
             final_flight_path_angle_rad=float(values["interface_flight_path_angle_rad"]),
+            final_flight_path_angle_tolerance_rad=float(values["interface_flight_path_angle_tolerance_rad"]),
             interface_mode=InterfaceMode(values["interface_mode"]),
             tracking_frequency_rad_s=float(values["tracking_frequency_rad_s"]),
             plan_max_age_s=float(values["plan_max_age_s"]),
@@ -262,7 +267,9 @@ class GuidanceSettings:
         gamma_deg = None if math.isnan(self.final_flight_path_angle_rad) else self.final_flight_path_angle_rad * RAD_TO_DEG
         altitude_ft = self.final_altitude_ft if self.interface_mode is InterfaceMode.STATE else None
         if gamma_deg is not None or altitude_ft is not None:
-            terminal = TerminalConstraints(altitude_ft=altitude_ft, flight_path_angle_deg=gamma_deg)
+            terminal = TerminalConstraints(altitude_ft=altitude_ft, flight_path_angle_deg=gamma_deg,
+                                           flight_path_angle_tolerance_deg=self.final_flight_path_angle_tolerance_rad
+                                           * RAD_TO_DEG)
         return OptimizerOptions(node_count=self.node_count, max_iterations=self.max_iterations,
                                 time_limit_s=self.solve_time_limit_s, terminal=terminal)
 

@@ -112,15 +112,23 @@ def _require_finite(name: str, value: float | None) -> None:
 
 @dataclass(frozen=True)
 class TerminalConstraints:
-    """Final-state equality constraints at the A&L-interface energy (thesis Eqs. 3.2-3.4); None = free."""
+    """Final-state equality constraints at the A&L-interface energy (thesis Eqs. 3.2-3.4); None = free.
+
+    With ``flight_path_angle_tolerance_deg`` > 0 the flight-path angle is not an equality but a
+    window, flight_path_angle_deg +- tolerance (two inequality constraints).
+    """
 
     altitude_ft: float | None = None
     velocity_fps: float | None = None
     flight_path_angle_deg: float | None = None
+    flight_path_angle_tolerance_deg: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("altitude_ft", "velocity_fps", "flight_path_angle_deg"):
+        for name in ("altitude_ft", "velocity_fps", "flight_path_angle_deg", "flight_path_angle_tolerance_deg"):
             _require_finite(f"terminal {name}", getattr(self, name))
+        if self.flight_path_angle_tolerance_deg < 0.0:
+            raise ValueError("terminal flight_path_angle_tolerance_deg must be >= 0 deg (0: an equality), "
+                             f"got {self.flight_path_angle_tolerance_deg:g}")
         if self.altitude_ft is not None and self.altitude_ft < 0.0:
             raise ValueError(f"terminal altitude_ft must be >= 0 ft (the ground), got {self.altitude_ft:g}")
         if self.velocity_fps is not None and self.velocity_fps <= 0.0:
@@ -286,7 +294,10 @@ class _RangeProblem:
                 self.equalities.append(self._final_altitude_error(terminal.altitude_ft))
             elif terminal.velocity_fps is not None:
                 self.equalities.append(self._final_velocity_error(terminal.velocity_fps))
-            if terminal.flight_path_angle_deg is not None:
+            if terminal.flight_path_angle_deg is not None and terminal.flight_path_angle_tolerance_deg > 0.0:
+                self.inequalities.append(self._final_flight_path_angle_margins(
+                    terminal.flight_path_angle_deg, terminal.flight_path_angle_tolerance_deg))
+            elif terminal.flight_path_angle_deg is not None:
                 self.equalities.append(self._final_flight_path_angle_error(terminal.flight_path_angle_deg))
         path = options.path
         if path is not None:
@@ -317,6 +328,14 @@ class _RangeProblem:
     def _final_flight_path_angle_error(target_deg: float) -> _ConstraintFunction:
         return lambda trajectory, _: (trajectory.flight_path_angle_rad[-1:] * RAD_TO_DEG - target_deg) \
             / FLIGHT_PATH_ANGLE_SCALE_DEG
+
+    @staticmethod
+    def _final_flight_path_angle_margins(target_deg: float, tolerance_deg: float) -> _ConstraintFunction:
+        def margins(trajectory: Trajectory, _: np.ndarray) -> np.ndarray:
+            gamma_deg = trajectory.flight_path_angle_rad[-1:] * RAD_TO_DEG
+            return np.vstack([gamma_deg - (target_deg - tolerance_deg),
+                              target_deg + tolerance_deg - gamma_deg]) / FLIGHT_PATH_ANGLE_SCALE_DEG
+        return margins
 
     @staticmethod
     def _dynamic_pressure_margins(limit_psf: float) -> _ConstraintFunction:
