@@ -24,9 +24,9 @@ REPLAN_PERIOD_S = 60.0
 HEADWIND = ("tailwind_mps:=-15.24", "lift_scale:=0.95")
 
 
-def fly_closed_loop(ros_env, probe, log_dir, *sim_parameters):
+def fly_closed_loop(ros_env, probe, log_dir, *sim_parameters, guidance_parameters: tuple[str, ...] = ()):
     """Guidance first, then the simulator in lockstep; the summary and the flight's wall time."""
-    start_guidance(ros_env, log_dir)
+    start_guidance(ros_env, log_dir, *guidance_parameters)
     assert probe.wait_for_guidance(), "guidance_node did not come up"
     count = len(probe.summaries) + 1
     started = time.monotonic()
@@ -56,7 +56,8 @@ def test_nominal_lockstep_flight_nearly_reaches_the_optimum_and_beats_max_ld(ros
                                                                              record_property):
     max_ld = probe.fly_alone(ros_env, tmp_path)
     assert_reached_interface(max_ld)
-    summary, wall_s = fly_closed_loop(ros_env, probe, tmp_path)
+    # The thesis's problem (the interface energy only), against its open-loop optimum.
+    summary, wall_s = fly_closed_loop(ros_env, probe, tmp_path, guidance_parameters=("interface_mode:=energy",))
     optimum = optimize_range(CASE.initial_energy_ft, np.array([CASE.velocity_fps, CASE.flight_path_angle_rad, 0, 0]),
                              CASE.final_energy_ft)
     range_ft = summary.range * M_TO_FT
@@ -97,3 +98,6 @@ def test_headwind_and_lift_loss_flight_ends_at_the_interface_beating_max_ld(ros_
     assert_reached_interface(summary)
     assert summary.range > 1.01 * max_ld.range
     assert unsafe_commands(probe.commands) == []
+    # The default interface mode is the state: altitude and velocity met at the interface energy.
+    assert abs(summary.final_altitude - summary.target_altitude) * M_TO_FT <= 500.0
+    assert abs(summary.final_velocity - summary.target_velocity) * M_TO_FT <= 30.0

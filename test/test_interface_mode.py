@@ -39,7 +39,9 @@ def test_a_flight_path_angle_window_is_met_as_inequalities():
 def test_default_guidance_targets_the_interface_state():
     settings = default_settings()
     assert settings.interface_mode is InterfaceMode.STATE
-    assert settings.optimizer_options.terminal == TerminalConstraints(altitude_ft=pytest.approx(10000.0))
+    terminal = settings.optimizer_options.terminal
+    assert terminal.altitude_ft == pytest.approx(10000.0)
+    assert terminal.velocity_fps is None and terminal.flight_path_angle_deg is None
 
 
 @pytest.mark.parametrize("dispersions", [
