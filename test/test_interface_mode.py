@@ -8,7 +8,8 @@ from taem_guidance.guidance import InterfaceMode, VehicleSample, default_setting
 from taem_guidance.optimize import OptimizerOptions, TerminalConstraints, optimize_case, optimize_range
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
-from taem_sim.truth import TruthVehicle, max_ld_alpha_deg
+from taem_sim.aero import max_ld_alpha_deg
+from taem_sim.truth import TruthVehicle
 
 CASE = FlightCase()
 STATE = TerminalConstraints(altitude_ft=CASE.final_altitude_ft)
@@ -60,7 +61,7 @@ def test_state_mode_converges_from_states_of_dispersed_flights(dispersions):
         if state.time_s >= next_time_s and state.energy_height_ft - final_energy_ft > 3000.0:
             starts.append(state)
             next_time_s += 120.0
-        vehicle.command(max_ld_alpha_deg(state))
+        vehicle.command(float(max_ld_alpha_deg(state.mach)))
         vehicle.step()
     assert len(starts) >= 4
     for state in starts:
