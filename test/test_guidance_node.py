@@ -14,8 +14,8 @@ from taem_msgs.msg import AlphaCommand, GuidancePlan
 
 from conftest import REPO, alive, child_pids
 from guidance_probe import stamp_ns, start_node, stop, unsafe_commands
-from taem_guidance.guidance import PARAMETER_DEFAULTS, CommandSource
-from taem_guidance.optimize import OptimizationStatus, optimize_range
+from taem_guidance.guidance import PARAMETER_DEFAULTS, CommandSource, default_settings
+from taem_guidance.optimize import OptimizationStatus, OptimizerOptions, optimize_range
 from taem_sim.aero import alpha_star_deg
 from taem_sim.case import FlightCase
 from taem_sim.constants import DEG_TO_RAD, FT_TO_M
@@ -80,8 +80,10 @@ def test_answers_each_state_publishes_a_latched_plan_then_flies_it(ros_env, prob
 
     assert probe.spin_until(lambda: probe.plans, 60.0), "no plan"
     (plan,) = probe.plans
+    # The node's default problem: the interface state (its altitude at its energy).
     reference = optimize_range(CASE.initial_energy_ft, np.array([CASE.velocity_fps, GAMMA0_RAD, 0.0, 1.0]),
-                               CASE.final_energy_ft)
+                               CASE.final_energy_ft,
+                               OptimizerOptions(terminal=default_settings().optimizer_options.terminal))
     assert plan.plan_id == 1 and plan.status == GuidancePlan.STATUS_CONVERGED
     assert stamp_ns(plan.state_stamp) == first
     # SI on the wire: nodes in m, deviations in rad, range in m.
