@@ -883,6 +883,9 @@ class GuidanceCore:
                                                    SolverFault.NONE))
         predict_from(sample, settings.final_energy_ft, result.node_energies_ft, result.deviations_deg)
         profile_alpha_deg(sample, result.node_energies_ft, result.deviations_deg)
+        tracking_gains(sample.energy_ft, velocity_fps, sample.flight_path_angle_rad, 0.0,
+                       DEFAULT_TRACKING_FREQUENCY_RAD_S)
+        ModelEstimator().update(replace(sample, dynamic_pressure_psf=1.0, alpha_deg=0.0).measurement)
 
     def shutdown(self) -> None:
         self._worker.shutdown()
