@@ -66,9 +66,16 @@ _GUIDANCE_OWN_OPTIONS = (
     (NodeOption("--replan-period-s", "replan_period_s"), "sim time between solves"),
     (NodeOption("--nodes", "node_count"), "alpha-deviation nodes per plan"),
     (NodeOption("--fallback", "fallback_law"), "law flown without a valid plan"),
+    (NodeOption("--trained-law", "trained_law_file"), "JSON file of the --fallback trained law, e.g. "
+     "config/trained_law.json"),
     (NodeOption("--interface-gamma-deg", "interface_flight_path_angle_rad", DEGREES),
      "flight-path angle every plan must reach at the interface energy; NaN: free, as in the thesis (range-optimal "
      "plans then dive into the interface)"),
+    (NodeOption("--interface-gamma-window-deg", "interface_flight_path_angle_tolerance_rad", DEGREES),
+     "half-width of a window about --interface-gamma-deg instead of an equality"),
+    (NodeOption("--interface-mode", "interface_mode"),
+     "what every plan meets at the A&L interface: its altitude and velocity (state) or its energy only (energy, "
+     "the thesis's problem)"),
 )
 GUIDANCE_OPTIONS = (*_INTERFACE_OPTIONS, *(option for option, _ in _GUIDANCE_OWN_OPTIONS))
 _SPECS = {"sim_node": {spec.name: spec for spec in sim_settings.PARAMETERS},
@@ -78,7 +85,12 @@ _SPECS = {"sim_node": {spec.name: spec for spec in sim_settings.PARAMETERS},
 def _add_options(group, node: str, options) -> None:
     for option, text in options:
         spec = _SPECS[node][option.parameter]
-        kind = {"choices": spec.choices} if spec.choices else {"type": int if spec.is_integer else float}
+        if spec.choices:
+            kind = {"choices": spec.choices}
+        elif spec.any_text:  # a file: absolute, since the nodes need not share our working directory
+            kind = {"type": lambda text: str(Path(text).resolve())}
+        else:
+            kind = {"type": int if spec.is_integer else float}
         group.add_argument(option.flag, **kind, help=option.help(spec, text))
 
 
@@ -92,6 +104,10 @@ def add_parser(subparsers) -> None:
                         help="pace sim time at this many sim seconds per wall second; default: lockstep, each state "
                              "answered by guidance before the next (reproducible, as fast as guidance answers: the "
                              "nominal glide takes about a minute)")
+    parser.add_argument("--from-campaign", type=Path, metavar="DIR",
+                        help="fly flight --flight of the campaign in DIR (taem campaign run --out DIR): its case, "
+                             "dispersions and guidance settings replace the options above")
+    parser.add_argument("--flight", type=int, help="with --from-campaign: the flight's index")
     parser.add_argument("--out", type=Path, help="folder for the recording and report (default flights/<time>)")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object (progress on stderr)")
     parser.set_defaults(func=run)
@@ -105,12 +121,38 @@ def _out_dir(requested: Path | None) -> Path:
     return out.resolve()
 
 
+def _campaign_parameters(args: argparse.Namespace) -> tuple[dict, dict]:
+    """sim_node and guidance_node parameters of flight --flight of the campaign --from-campaign."""
+    from taem_guidance.campaign.runner import campaign_flight
+
+    if args.flight is None:
+        raise UsageError("--from-campaign needs --flight I (the flight's index)")
+    try:
+        _, settings, draw = campaign_flight(args.from_campaign, args.flight)
+    except ValueError as error:
+        raise UsageError(f"--from-campaign {error}") from None
+
+    def si(values, fields) -> dict:  # the sim_node parameters of a FlightCase's or Dispersions' fields
+        return {name: getattr(values, field) * (unit.to_si if unit else 1) for name, field, unit in fields}
+
+    case = si(draw.case, sim_settings.CASE_FIELDS)
+    interface = {name: value for name, value in case.items() if name.startswith("interface_")}
+    return ({**case, **si(draw.dispersions, sim_settings.DISPERSION_FIELDS)},
+            {**settings.guidance_parameters, **interface})
+
+
 def node_processes(args: argparse.Namespace, out: Path) -> tuple[list[NodeProcess], sim_settings.SimSettings]:
     """The three nodes with their parameters, every one checked against its node's table (UsageError
     names a bad option), and the simulator's settings (the flight case and truth it will fly)."""
     sim = {**node_parameters(args, "sim_node", sim_settings.PARAMETERS, SIM_OPTIONS),
            "lockstep": args.real_time_factor is None, "start_subscribers": START_SUBSCRIBERS, "exit_on_finish": True}
     guidance_parameters = node_parameters(args, "guidance_node", guidance.PARAMETERS, GUIDANCE_OPTIONS)
+    if args.from_campaign is not None:
+        campaign_sim, campaign_guidance = _campaign_parameters(args)
+        sim.update(campaign_sim)
+        guidance_parameters.update(campaign_guidance)
+    elif args.flight is not None:
+        raise UsageError("--flight is the index of a flight of --from-campaign DIR")
     recorder = {"output_path": str(out / BAG_FOLDER), "topics": RECORDED_TOPICS}
     try:
         settings = sim_settings.settings_from({**sim_settings.PARAMETER_DEFAULTS, **sim})
@@ -262,7 +304,7 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if context.ok():
             rclpy.shutdown(context=context)
-    summary = flight_report(out, settings.case, settings.dispersions, time.monotonic() - started)
+    summary = flight_report(out, settings.case, settings.dispersions, time.monotonic() - started, args.interface_mode)
     if args.json:
         print(json.dumps(summary))
     else:
@@ -270,7 +312,8 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def flight_report(out: Path, case: FlightCase, dispersions: Dispersions, wall_time_s: float) -> dict:
+def flight_report(out: Path, case: FlightCase, dispersions: Dispersions, wall_time_s: float,
+                  interface_mode: str) -> dict:
     """The report of the recording, and the summary printed by ``taem fly``.
 
     The gain is measured against a max-L/D-only flight of the same truth vehicle (same
@@ -296,6 +339,10 @@ def flight_report(out: Path, case: FlightCase, dispersions: Dispersions, wall_ti
         "end_reason": report["end_reason"],
         "final": report["final"],
         "target": report["target"],
+        "interface_mode": interface_mode,
+        # At the interface energy: final minus A&L interface (ft, ft/s, and SI); None without a summary.
+        "interface_error": report["final_minus_target"],
+        "final_estimate": report["final_estimate"],
         "command_timeouts": report["command_timeouts"],
         "solve_time_s": report["solve_time_s"],
         "wall_time_s": wall_time_s,
@@ -324,6 +371,14 @@ def summary_text(summary: dict) -> str:
     if target:
         lines.append(f"A&L interface  V {target['velocity_fps']:.1f} ft/s, h {target['altitude_ft']:,.0f} ft, "
                      f"e {target['energy_height_ft']:,.1f} ft")
+    miss = summary["interface_error"]
+    if miss:
+        lines.append(f"interface miss V {miss['velocity_fps']:+.1f} ft/s, h {miss['altitude_ft']:+,.0f} ft  "
+                     f"(interface mode {summary['interface_mode']})")
+    estimate = summary["final_estimate"]
+    if estimate:
+        lines.append(f"learnt         lift x{estimate['lift_scale']:.3f}, drag x{estimate['drag_scale']:.3f}, "
+                     f"density x{estimate['density_scale']:.3f}, wind {estimate['tailwind_fps']:+.1f} ft/s")
     lines += [f"recording      {summary['bag']}  (rosbag2 bag folder)", f"report         {summary['report_dir']}"]
     lines += [f"  {figure}" for figure in summary["figures"]]
     return "\n".join(lines)

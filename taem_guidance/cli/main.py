@@ -17,7 +17,7 @@ from taem_guidance.cli import UsageError
 from taem_sim.ros.signals import STOPPED, exit_status, stop_signals_raise
 
 _MODULE_NAMES = ("simulate", "optimize", "valley", "bounds", "fly", "play", "topics", "mcap", "report", "law",
-                 "lifecycle")
+                 "campaign", "lifecycle")
 
 COMMAND_MODULES = [importlib.import_module(f"taem_guidance.cli.{name}") for name in _MODULE_NAMES]
 

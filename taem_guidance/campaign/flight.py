@@ -1,0 +1,238 @@
+"""One closed-loop glide in process: ``GuidanceCore`` against ``SimCore``, without middleware.
+
+The same decisions as ``guidance_node`` (the same ``GuidanceCore``: state checks, solver, plan
+acceptance and envelope, fallback laws) fly the same simulator as ``sim_node`` (the same
+``taem_sim.sim_core.SimCore`` in lockstep, with sim_node's defaults: RK4 at ``step_s``, the
+command held over each step, a state every 1 / ``state_rate_hz`` of sim time and the final one
+at the exact interface, the max-L/D backup without a timely command), each state answered by a
+command before the next step.
+
+Plan latency. Guidance solves while the vehicle flies on: in ``guidance_node`` a solve runs in a
+thread and its plan flies from the first state after it ends. Here the solve runs at once, in
+the caller, and ``DelayedSolveWorker`` hands its outcome to the core ``plan_latency_s`` of sim
+time after the request (the core's clock is sim time, as a real-time flight's wall clock would
+be). ``DEFAULT_PLAN_LATENCY_S`` is fixed, not measured, so that a flight is reproducible to the
+bit on any machine under any load (``taem campaign rerun`` must give the same range); it bounds
+what a real-time flight sees, the solve's wall time: 0.2 s for a 17-node solve on this project's
+machine, with margin for a slower flight computer. ``plan_latency_s=None`` uses each solve's
+measured wall time instead (real-time factor 1: one wall second is one sim second).
+
+Units: ft, ft/s, rad for gamma, deg for alpha, s (the flight model's).
+"""
+
+import math
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from taem_guidance.guidance import (
+    WATCHDOG_GRACE_S, CommandSource, GuidanceCore, GuidanceSettings, OutcomeKind, SolveOutcome, SolveRequest, Solver,
+    VehicleSample, default_settings, run_solver,
+)
+from taem_guidance.optimize import OptimizationResult, optimize_range
+from taem_sim.case import FlightCase
+from taem_sim.constants import RAD_TO_DEG
+from taem_sim.dispersions import Dispersions
+from taem_sim.sim_core import SimCore
+from taem_sim.sim_settings import PARAMETER_DEFAULTS as SIM_PARAMETER_DEFAULTS
+from taem_sim.sim_settings import SimSettings
+from taem_sim.sim_settings import settings_from as sim_settings_from
+from taem_sim.stamps import stamp_ns
+from taem_sim.truth import DEFAULT_MAX_FLIGHT_TIME_S, DEFAULT_STEP_S, EndReason, TruthState, TruthVehicle, fly
+
+DEFAULT_PLAN_LATENCY_S = 0.5
+SolveJob = Callable[[SolveRequest, threading.Event], OptimizationResult]
+
+
+# Sim time from a solve's request to its outcome: fixed (s), None (the solve's measured wall time),
+# or one value per solve in order (the last repeats), e.g. the latencies a recorded flight saw.
+PlanLatency = float | None | tuple[float, ...]
+
+
+class DelayedSolveWorker:
+    """Runs each solve at once in the caller's thread; its outcome becomes visible to ``poll``
+    ``latency_s`` (``PlanLatency``) later on the caller's clock.
+
+    The watchdog of ``SolveWorker`` is kept: a latency beyond the time limit plus
+    ``WATCHDOG_GRACE_S`` gives a TIMED_OUT outcome at that deadline and the result LATE after it.
+    ``busy`` is true until the outcome has been handed over, as the node's thread is alive until
+    its solve ends.
+    """
+
+    def __init__(self, job: SolveJob, latency_s: PlanLatency = DEFAULT_PLAN_LATENCY_S) -> None:
+        values = latency_s if isinstance(latency_s, tuple) else (latency_s,)
+        if not values or not all(value is None or (isinstance(value, (int, float)) and math.isfinite(value)
+                                                   and value >= 0.0) for value in values):
+            raise ValueError(f"plan latency must be a finite number >= 0 s, None (measured) or a non-empty tuple of "
+                             f"such numbers, got {latency_s!r}")
+        self._job = job
+        self._latencies_s = values
+        self._queue: list[tuple[float, SolveOutcome]] = []  # (due on the caller's clock, outcome)
+        self._now_s = -math.inf
+        self.solve_times_s: list[float] = []  # measured wall time of every solve started
+
+    @property
+    def busy(self) -> bool:
+        return any(due > self._now_s for due, _ in self._queue)
+
+    def warm_up(self, request: SolveRequest) -> OptimizationResult:
+        """Run ``request`` at once (numba compiles at a function's first call); no outcome."""
+        return self._job(request, threading.Event())
+
+    def start(self, request: SolveRequest, wall_now_s: float) -> bool:
+        self._now_s = wall_now_s
+        if self.busy:
+            return False
+        started = time.perf_counter()
+        try:
+            result, error = self._job(request, threading.Event()), ""
+        except Exception as exception:  # noqa: BLE001 -- as SolveWorker: a solver failure is an outcome
+            result, error = None, f"{type(exception).__name__}: {exception}"
+        elapsed_s = time.perf_counter() - started
+        self.solve_times_s.append(elapsed_s)
+        # The k-th solve's latency; the last one of a tuple repeats.
+        latency_s = self._latencies_s[min(len(self.solve_times_s), len(self._latencies_s)) - 1]
+        latency_s = elapsed_s if latency_s is None else latency_s
+        deadline_s = request.options.time_limit_s + WATCHDOG_GRACE_S
+        if latency_s > deadline_s:
+            self._queue.append((wall_now_s + deadline_s, SolveOutcome(OutcomeKind.TIMED_OUT, request, deadline_s)))
+            self._queue.append((wall_now_s + latency_s, SolveOutcome(OutcomeKind.LATE, request, latency_s, result,
+                                                                     error)))
+        else:
+            kind = OutcomeKind.RAISED if result is None else OutcomeKind.FINISHED
+            self._queue.append((wall_now_s + latency_s, SolveOutcome(kind, request, elapsed_s, result, error)))
+        return True
+
+    def poll(self, wall_now_s: float) -> list[SolveOutcome]:
+        self._now_s = wall_now_s
+        ready = [outcome for due, outcome in self._queue if due <= wall_now_s]
+        self._queue = [(due, outcome) for due, outcome in self._queue if due > wall_now_s]
+        return ready
+
+    def shutdown(self, timeout_s: float = 1.0) -> None:
+        self._queue.clear()
+
+
+@dataclass(frozen=True)
+class LoopSettings:
+    """How the in-process loop flies: the simulator's step, state rate and time limit, the plan
+    latency, and the guidance settings (the guidance node's defaults unless given)."""
+
+    step_s: float = DEFAULT_STEP_S
+    state_rate_hz: float = SIM_PARAMETER_DEFAULTS["state_rate_hz"]
+    max_flight_time_s: float = DEFAULT_MAX_FLIGHT_TIME_S
+    plan_latency_s: PlanLatency = DEFAULT_PLAN_LATENCY_S
+    guidance: GuidanceSettings = field(default_factory=default_settings)
+
+    def __post_init__(self) -> None:
+        # sim_node's checks of step, state rate and time limit, and the worker's of the latency.
+        sim_settings(FlightCase(), Dispersions(), self)
+        DelayedSolveWorker(lambda request, cancel: None, self.plan_latency_s)
+
+
+@dataclass(frozen=True)
+class FlightResult:
+    """What one in-process closed-loop flight did."""
+
+    final: TruthState
+    end_reason: EndReason
+    time_on_source_s: dict[str, float]   # CommandSource name -> sim time its commands were flown
+    plans_accepted: int
+    plans_rejected: int
+    plans_dropped: int                   # accepted plans later dropped (too old, outside their envelope)
+    solve_failures: int
+    solve_timeouts: int
+    solve_exceptions: int
+    solve_times_s: tuple[float, ...]     # measured wall time of each solve
+    final_flight_path_angle_target_rad: float  # NaN: free
+    command_timeouts: int                # steps the simulator flew its own backup (no timely command)
+
+    @property
+    def range_ft(self) -> float:
+        return self.final.range_ft
+
+
+def _sample(state: TruthState) -> VehicleSample:
+    """The state guidance receives from ``sim_node`` (stamped with its sim time)."""
+    return VehicleSample(stamp_ns(state.time_s), state.velocity_fps, state.flight_path_angle_rad,
+                         state.altitude_ft, state.range_ft, state.time_s)
+
+
+def sim_settings(case: FlightCase, dispersions: Dispersions, settings: LoopSettings) -> SimSettings:
+    """sim_node's settings for this flight: its defaults, in lockstep, with the loop's step, state rate
+    and time limit (the case and dispersions as given, not round-tripped through SI parameters)."""
+    values = {**SIM_PARAMETER_DEFAULTS, "step_s": settings.step_s, "state_rate_hz": settings.state_rate_hz,
+              "max_flight_time_s": settings.max_flight_time_s, "lockstep": True}
+    return replace(sim_settings_from(values), case=case, dispersions=dispersions)
+
+
+def fly_closed_loop(case: FlightCase, dispersions: Dispersions = Dispersions(), settings: LoopSettings = LoopSettings(),
+                    solver: Solver = optimize_range,
+                    on_state: Callable[[TruthState], None] | None = None) -> FlightResult:
+    """Fly ``case`` on the dispersed truth with the guidance core, to the end of the flight.
+
+    The simulator is sim_node's ``SimCore`` in lockstep, driven state by state; both cores' clocks
+    are sim time. The guidance's interface energy is the case's. ``on_state`` sees each state.
+    """
+    guidance = replace(settings.guidance, final_energy_ft=case.final_energy_ft)
+    worker = DelayedSolveWorker(lambda request, cancel: run_solver(request, cancel, solver), settings.plan_latency_s)
+    core = GuidanceCore(guidance, solver, worker=worker)
+    sim = SimCore(sim_settings(case, dispersions, settings))
+    time_on = {source.name: 0.0 for source in CommandSource}
+    plans_dropped = 0
+    source = guidance.fallback_law.source
+    last_time_s = 0.0
+    step = sim.start(now_wall_s=0.0)
+    try:
+        while True:
+            # A published state: the command answering it is held until the next one (lockstep).
+            state = step.state
+            if on_state is not None:
+                on_state(state)
+            time_on[source.name] += state.time_s - last_time_s
+            last_time_s = state.time_s
+            if step.flight_end is not None:
+                break
+            had_plan = core.plan
+            update = core.on_state(_sample(state), wall_now_s=state.time_s)
+            if core.plan is None and (had_plan is not None or update.new_plan is not None):
+                plans_dropped += 1
+            if update.command is not None:
+                sim.command(update.command.alpha_deg, update.command.state_stamp_ns)
+                source = update.command.source
+            step = sim.step_to_next_state(now_wall_s=state.time_s)
+    finally:
+        core.shutdown()
+    counters, end = core.status().counters, step.flight_end
+    return FlightResult(end.final, end.reason, time_on, counters.plans_accepted, counters.plans_rejected,
+                        plans_dropped, counters.solve_failures, counters.solve_timeouts, counters.solve_exceptions,
+                        tuple(worker.solve_times_s), guidance.final_flight_path_angle_rad, end.command_timeouts)
+
+
+def max_ld_range_ft(case: FlightCase, dispersions: Dispersions, step_s: float = DEFAULT_STEP_S) -> float:
+    """Range (ft) of the same truth vehicle flying max L/D only (the baseline of the gain)."""
+    return fly(TruthVehicle(case, dispersions, step_s)).range_ft
+
+
+def final_errors(result: FlightResult, case: FlightCase) -> dict[str, float]:
+    """The final state's differences from the A&L interface: V (ft/s), h (ft), gamma (deg; NaN when free)."""
+    final = result.final
+    target = result.final_flight_path_angle_target_rad
+    return {"final_velocity_error_fps": final.velocity_fps - case.final_velocity_fps,
+            "final_altitude_error_ft": final.altitude_ft - case.final_altitude_ft,
+            "final_flight_path_angle_error_deg": (final.flight_path_angle_rad - target) * RAD_TO_DEG
+            if math.isfinite(target) else math.nan}
+
+
+def solve_time_stats(times_s: tuple[float, ...]) -> dict[str, float]:
+    """Count, mean, median and largest solve wall time (s); NaN without solves."""
+    times = np.asarray(times_s, dtype=float)
+    if times.size == 0:
+        return {"solves": 0, "solve_time_mean_s": math.nan, "solve_time_median_s": math.nan,
+                "solve_time_max_s": math.nan}
+    return {"solves": int(times.size), "solve_time_mean_s": float(times.mean()),
+            "solve_time_median_s": float(np.median(times)), "solve_time_max_s": float(times.max())}
+
