@@ -9,6 +9,7 @@ from conftest import spin_until
 from guidance_probe import start_guidance, start_node
 from taem_guidance.diagnostics import guidance_diagnosis
 from taem_guidance.recording.diagnostics import RecorderHealth, recorder_diagnosis
+from taem_guidance.estimate import ModelEstimate
 from taem_guidance.guidance import CommandSource, GuidanceCounters, StatusSnapshot
 from taem_sim.diagnostics import Level, SimHealth, SimPhase, diagnose, sim_diagnosis
 
@@ -16,7 +17,8 @@ from taem_sim.diagnostics import Level, SimHealth, SimPhase, diagnose, sim_diagn
 def guidance_status(**changes) -> StatusSnapshot:
     status = StatusSnapshot(active_source=CommandSource.OPTIMAL_PLAN, active_plan_id=3, plan_age_s=12.5,
                             last_solve_time_s=0.21, counters=GuidanceCounters(plans_accepted=3),
-                            state_stale=False, last_event="plan 3 accepted")
+                            state_stale=False, last_event="plan 3 accepted",
+                            estimate=ModelEstimate(1.0, 0.1, 1.0, 0.1, 1.0, 0.1, 0.0, 0.0, 60000.0, 0.0, 5.0, 0))
     return replace(status, **changes)
 
 
