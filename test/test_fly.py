@@ -53,10 +53,16 @@ def processes_in_domain(domain_id: int) -> list[int]:
 
 def test_fly_json_summary_matches_the_recording(ros_env, tmp_path):
     out = tmp_path / "flight"
-    result = subprocess.run([ros_env.bin("taem"), "fly", "--json", "--out", str(out), *SHORT_FLIGHT],
+    # The thesis's problem: from this short case meeting the interface state costs more range than
+    # max L/D (which misses it), so the comparison with max L/D below is the energy mode's.
+    result = subprocess.run([ros_env.bin("taem"), "fly", "--json", "--out", str(out), *SHORT_FLIGHT,
+                             "--interface-mode", "energy"],
                             env=ros_env, capture_output=True, text=True, timeout=FLY_TIMEOUT_S)
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
+    assert summary["interface_mode"] == "energy"
+    assert set(summary["interface_error"]) >= {"velocity_fps", "altitude_ft"}
+    assert 0.5 < summary["final_estimate"]["lift_scale"] < 1.5
     assert Path(summary["mcap"]) == out / "flight.mcap"
     recorded = decoded_by_topic(out / "flight.mcap")
 
