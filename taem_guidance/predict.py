@@ -22,10 +22,11 @@ import numpy as np
 from numba import njit
 
 from taem_guidance.laws import QegMode, qeg_alpha_command_kernel
-from taem_guidance.profile import deviation_at
-from taem_guidance.trained_law import trained_alpha_kernel
-from taem_sim.aero import alpha_star_deg
-from taem_sim.dynamics import altitude_from_energy_ft, energy_rates, flight_condition
+from taem_guidance.profile import interpolated_deviation, node_interval
+from taem_guidance.trained_law import trained_alpha_point
+from taem_sim.aero import alpha_star_point, polynomial_point
+from taem_sim.constants import WING_AREA_FT2
+from taem_sim.dynamics import air_data_point, altitude_from_energy_ft, energy_rates_point, flight_condition
 
 # 500 ft steps put the max-L/D range within 1 ft of the step-converged value (test_predict.py).
 DEFAULT_MAX_STEP_FT = 500.0
@@ -51,10 +52,48 @@ class ControlLaw(IntEnum):
     TRAINED = 3
 
 
+@dataclass(frozen=True)
+class PredictionModel:
+    """What the prediction assumes about the vehicle and the air: factors on C_L, C_D and density,
+    and an along-track wind W(h) = tailwind_fps + tailwind_shear_per_s h (positive: tailwind).
+
+    The defaults are the nominal model of the thesis. Guidance may feed on-line estimates here;
+    never the truth's dispersions (those are the simulator's).
+    """
+
+    lift_scale: float = 1.0
+    drag_scale: float = 1.0
+    density_scale: float = 1.0
+    tailwind_fps: float = 0.0
+    tailwind_shear_per_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("lift_scale", "drag_scale", "density_scale", "tailwind_fps", "tailwind_shear_per_s"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not math.isfinite(value):
+                raise ValueError(f"{name} must be a finite number, got {value!r}")
+        for name in ("lift_scale", "drag_scale", "density_scale"):
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"{name} must be > 0 (1 = nominal), got {getattr(self, name):g}")
+
+    def as_array(self) -> np.ndarray:
+        """The kernel's ``model`` argument: [lift, drag, density scale, W0 ft/s, shear 1/s]."""
+        return np.array([self.lift_scale, self.drag_scale, self.density_scale, self.tailwind_fps,
+                         self.tailwind_shear_per_s], dtype=float)
+
+
+NOMINAL_MODEL = PredictionModel()
+
+
 @njit(cache=True)
 def profile_law(energy_ft, velocity_fps, flight_path_angle_rad, altitude_ft, mach, deviations_deg, node_energies_ft):
-    """alpha = alpha*(Mach) + dalpha(e): the open-loop profile (max L/D when the deviations are zero)."""
-    return alpha_star_deg(mach) + deviation_at(energy_ft, node_energies_ft, deviations_deg)
+    """alpha = alpha*(Mach) + dalpha(e) for a batch of states (arrays; ``deviations_deg`` (B, N)): the
+    open-loop profile (max L/D when the deviations are zero), as the predictor flies it."""
+    j, w = node_interval(energy_ft, node_energies_ft)
+    alpha = np.empty(mach.size)
+    for b in range(mach.size):
+        alpha[b] = alpha_star_point(mach[b])[0] + interpolated_deviation(deviations_deg[b], j, w)
+    return alpha
 
 
 def qeg_shared_params(lambda_cl_per_s: float, feedback: bool) -> np.ndarray:
@@ -62,77 +101,202 @@ def qeg_shared_params(lambda_cl_per_s: float, feedback: bool) -> np.ndarray:
     return np.array([float(lambda_cl_per_s), 1.0 if feedback else 0.0])
 
 
-@njit(cache=True)
-def qeg_law(mode, velocity_fps, flight_path_angle_rad, altitude_ft, shared_params):
-    """The QEG control system of ``mode`` (a QegMode value, as a plain int) with ``shared_params`` from
-    ``qeg_shared_params``; no batch parameters (see ``taem_guidance.laws.qeg_alpha_command_deg``)."""
-    return qeg_alpha_command_kernel(mode, velocity_fps, flight_path_angle_rad, altitude_ft, shared_params[0],
-                                    shared_params[1] != 0.0)
-
-
-@njit(cache=True)
-def alpha_command_deg(law, energy_ft, velocity_fps, flight_path_angle_rad, altitude_ft, mach, batch_params,
-                      shared_params):
-    """Angle of attack (deg) that ``law`` (a ControlLaw value) commands for a batch of states."""
+@njit(cache=True, inline="always")
+def _alpha_point(law, energy_ft, velocity_fps, flight_path_angle_rad, altitude_ft, mach, dmach_dv,
+                 nominal_dynamic_pressure_psf, params, shared_params, j, w):
+    """Angle of attack (deg) that ``law`` (a ControlLaw value) commands at one state, with ``params``
+    the trajectory's row of batch parameters and (j, w) the profile's ``node_interval`` at the
+    stage's energy (the same for every trajectory, so the kernel finds it once); and d alpha/dV at
+    fixed e (through Mach), for the sensitivities. A new law is one more branch here.
+    """
     if law == ControlLaw.CVQEG or law == ControlLaw.CDPQEG:
-        return qeg_law(law, velocity_fps, flight_path_angle_rad, altitude_ft, shared_params)
+        # The QEG laws are not differentiated (the optimizer flies profiles); their one-state
+        # arrays cost an allocation per stage, which their 25-ft steps can afford.
+        alpha = qeg_alpha_command_kernel(law, np.array([velocity_fps]), np.array([flight_path_angle_rad]),
+                                         np.array([altitude_ft]), shared_params[0], shared_params[1] != 0.0)[0]
+        return alpha, 0.0
     if law == ControlLaw.TRAINED:
-        return trained_alpha_kernel(energy_ft, velocity_fps, flight_path_angle_rad, altitude_ft, mach, batch_params,
-                                    shared_params)
-    return profile_law(energy_ft, velocity_fps, flight_path_angle_rad, altitude_ft, mach, batch_params, shared_params)
+        # Its features use the dynamic pressure of the nominal atmosphere (taem_guidance.trained_law).
+        return trained_alpha_point(energy_ft, velocity_fps, flight_path_angle_rad, nominal_dynamic_pressure_psf, mach,
+                                   params, shared_params), 0.0
+    alpha_star, slope = alpha_star_point(mach)
+    return alpha_star + interpolated_deviation(params, j, w), slope * dmach_dv
 
 
-@njit(cache=True)
-def _rates(law, energy_ft, velocity_fps, gamma_rad, batch_params, shared_params):
-    altitude_ft = altitude_from_energy_ft(energy_ft, velocity_fps)
-    mach, _, _, _ = flight_condition(velocity_fps, altitude_ft)
-    alpha_deg = alpha_command_deg(law, energy_ft, velocity_fps, gamma_rad, altitude_ft, mach, batch_params,
-                                  shared_params)
-    return energy_rates(energy_ft, velocity_fps, gamma_rad, alpha_deg)
+@njit(cache=True, inline="always")
+def _stage(law, energy_ft, velocity_fps, gamma_rad, params, shared_params, j, w, model):
+    """Rates and partials of one Runge-Kutta stage (``energy_rates_point``), and d alpha/dV."""
+    altitude, mach, dmach_dv, qbar, dqbar_dv = air_data_point(energy_ft, velocity_fps, model[2])
+    alpha, alpha_v = _alpha_point(law, energy_ft, velocity_fps, gamma_rad, altitude, mach, dmach_dv, qbar / model[2],
+                                  params, shared_params, j, w)
+    rates = energy_rates_point(velocity_fps, gamma_rad, alpha, altitude, mach, dmach_dv, qbar, dqbar_dv, model[0],
+                               model[1], model[3], model[4])
+    return rates, alpha_v
+
+
+@njit(cache=True, inline="always")
+def _stage_intervals(law, energy_ft, de, shared_params):
+    """``node_interval`` at a step's start, middle and end (PROFILE only; zeros for the other laws)."""
+    if law != ControlLaw.PROFILE:
+        return 0, 0.0, 0, 0.0, 0, 0.0
+    j1, w1 = node_interval(energy_ft, shared_params)
+    j2, w2 = node_interval(energy_ft + 0.5 * de, shared_params)
+    j4, w4 = node_interval(energy_ft + de, shared_params)
+    return j1, w1, j2, w2, j4, w4
 
 
 @njit(cache=True, nogil=True)  # releases the GIL so a solve in a worker thread never stalls a node's callbacks
-def _integrate(law, energy_grid_ft, initial_states, batch_params, shared_params):
-    """RK4 over the descending ``energy_grid_ft``; states are rows (V, gamma, R, t), history (K, B, 4)."""
+def _integrate(law, energy_grid_ft, initial_states, batch_params, shared_params, model):
+    """RK4 over the descending ``energy_grid_ft``; states are rows (V, gamma, R, t), history (K, B, 4).
+
+    Scalar arithmetic, no temporaries: the cost is the flight model's arithmetic. The batch is the
+    inner loop, so the processor overlaps the (independent) trajectories' long dependency chains.
+    """
     steps = energy_grid_ft.size
     batch = initial_states.shape[0]
     history = np.empty((steps, batch, 4))
     history[0] = initial_states
-    v = initial_states[:, 0].copy()
-    g = initial_states[:, 1].copy()
-    r = initial_states[:, 2].copy()
-    t = initial_states[:, 3].copy()
     for k in range(steps - 1):
         e = energy_grid_ft[k]
         de = energy_grid_ft[k + 1] - e
         half = 0.5 * de
-        k1v, k1g, k1r, k1t = _rates(law, e, v, g, batch_params, shared_params)
-        k2v, k2g, k2r, k2t = _rates(law, e + half, v + half * k1v, g + half * k1g, batch_params, shared_params)
-        k3v, k3g, k3r, k3t = _rates(law, e + half, v + half * k2v, g + half * k2g, batch_params, shared_params)
-        k4v, k4g, k4r, k4t = _rates(law, e + de, v + de * k3v, g + de * k3g, batch_params, shared_params)
         sixth = de / 6.0
-        v = v + sixth * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
-        g = g + sixth * (k1g + 2.0 * k2g + 2.0 * k3g + k4g)
-        r = r + sixth * (k1r + 2.0 * k2r + 2.0 * k3r + k4r)
-        t = t + sixth * (k1t + 2.0 * k2t + 2.0 * k3t + k4t)
-        history[k + 1, :, 0] = v
-        history[k + 1, :, 1] = g
-        history[k + 1, :, 2] = r
-        history[k + 1, :, 3] = t
+        j1, w1, j2, w2, j4, w4 = _stage_intervals(law, e, de, shared_params)
+        for b in range(batch):
+            params = batch_params[b]
+            v, g = history[k, b, 0], history[k, b, 1]
+            k1 = _stage(law, e, v, g, params, shared_params, j1, w1, model)[0]
+            k2 = _stage(law, e + half, v + half * k1[0], g + half * k1[1], params, shared_params, j2, w2, model)[0]
+            k3 = _stage(law, e + half, v + half * k2[0], g + half * k2[1], params, shared_params, j2, w2, model)[0]
+            k4 = _stage(law, e + de, v + de * k3[0], g + de * k3[1], params, shared_params, j4, w4, model)[0]
+            history[k + 1, b, 0] = v + sixth * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+            history[k + 1, b, 1] = g + sixth * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+            history[k + 1, b, 2] = history[k, b, 2] + sixth * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+            history[k + 1, b, 3] = history[k, b, 3] + sixth * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
     return history
+
+
+@njit(cache=True, inline="always")
+def _tangent_stage(rates, alpha_v, j, w, dv, dg, c, kv, kg, acc, weight):
+    """One stage of the forward tangent, in place: with the stage input s = d + c k (d the step's
+    start tangent, k = (kv, kg) the previous stage's), the new k = J s + (d rates/d alpha)(d alpha/d
+    dalpha), and acc (the step's weighted sum of stages, rows V, gamma, R, t) += weight k."""
+    n = dv.size
+    fvv, fvg, fva = rates[4] + rates[6] * alpha_v, rates[5], rates[6]
+    fgv, fgg, fga = rates[7] + rates[9] * alpha_v, rates[8], rates[9]
+    frv, frg, fra = rates[10] + rates[12] * alpha_v, rates[11], rates[12]
+    ftv, ftg, fta = rates[13] + rates[15] * alpha_v, rates[14], rates[15]
+    for i in range(n):
+        s_v = dv[i] + c * kv[i]
+        s_g = dg[i] + c * kg[i]
+        kv[i] = fvv * s_v + fvg * s_g
+        kg[i] = fgv * s_v + fgg * s_g
+        acc[0, i] += weight * kv[i]
+        acc[1, i] += weight * kg[i]
+        acc[2, i] += weight * (frv * s_v + frg * s_g)
+        acc[3, i] += weight * (ftv * s_v + ftg * s_g)
+    # alpha reads dalpha_j with weight 1 - w and dalpha_{j+1} with weight w.
+    for index, share in ((j, 1.0 - w), (j + 1, w)):
+        if share != 0.0 and index < n:
+            kv[index] += fva * share
+            kg[index] += fga * share
+            acc[0, index] += weight * fva * share
+            acc[1, index] += weight * fga * share
+            acc[2, index] += weight * fra * share
+            acc[3, index] += weight * fta * share
+
+
+@njit(cache=True, nogil=True)
+def _integrate_sensitivities(energy_grid_ft, initial_state, deviations_deg, node_energies_ft, model):
+    """``_integrate`` of one profile and, alongside, the forward tangent of the same RK4 on the same
+    grid: history (K, 4) and its derivatives with respect to the node deviations, (K, 4, N) (per deg)."""
+    steps = energy_grid_ft.size
+    n = deviations_deg.size
+    law = 0  # ControlLaw.PROFILE: the sensitivities are those of a profile
+    history = np.empty((steps, 4))
+    history[0] = initial_state
+    sensitivities = np.zeros((steps, 4, n))  # the initial state is given: zero derivatives
+    kv = np.zeros(n)
+    kg = np.zeros(n)
+    acc = np.empty((4, n))
+    for k in range(steps - 1):
+        e = energy_grid_ft[k]
+        de = energy_grid_ft[k + 1] - e
+        half = 0.5 * de
+        sixth = de / 6.0
+        j1, w1, j2, w2, j4, w4 = _stage_intervals(law, e, de, node_energies_ft)
+        v, g = history[k, 0], history[k, 1]
+        dv, dg = sensitivities[k, 0], sensitivities[k, 1]
+        acc[:] = 0.0
+        k1, a1 = _stage(law, e, v, g, deviations_deg, node_energies_ft, j1, w1, model)
+        _tangent_stage(k1, a1, j1, w1, dv, dg, 0.0, kv, kg, acc, 1.0)
+        k2, a2 = _stage(law, e + half, v + half * k1[0], g + half * k1[1], deviations_deg, node_energies_ft, j2, w2,
+                        model)
+        _tangent_stage(k2, a2, j2, w2, dv, dg, half, kv, kg, acc, 2.0)
+        k3, a3 = _stage(law, e + half, v + half * k2[0], g + half * k2[1], deviations_deg, node_energies_ft, j2, w2,
+                        model)
+        _tangent_stage(k3, a3, j2, w2, dv, dg, half, kv, kg, acc, 2.0)
+        k4, a4 = _stage(law, e + de, v + de * k3[0], g + de * k3[1], deviations_deg, node_energies_ft, j4, w4, model)
+        _tangent_stage(k4, a4, j4, w4, dv, dg, de, kv, kg, acc, 1.0)
+        history[k + 1, 0] = v + sixth * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+        history[k + 1, 1] = g + sixth * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+        history[k + 1, 2] = history[k, 2] + sixth * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+        history[k + 1, 3] = history[k, 3] + sixth * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
+        for m in range(4):
+            for i in range(n):
+                sensitivities[k + 1, m, i] = sensitivities[k, m, i] + sixth * acc[m, i]
+    return history, sensitivities
+
+
+@njit(cache=True)
+def profile_quantities(energy_ft, velocity_fps, deviation_deg, model):
+    """What the optimizer's constraints read along a profile's trajectory (1-D arrays of points, the
+    deviation dalpha(e) at each), with their derivatives with respect to V at fixed e and alpha:
+    rows Mach, dMach/dV, qbar (psf), dqbar/dV, alpha (deg), dalpha/dV, lift (lbf), dlift/dV (at fixed
+    alpha), dlift/dalpha; a (9, P) array. ``model`` as in ``_integrate``."""
+    out = np.empty((9, energy_ft.size))
+    for p in range(energy_ft.size):
+        _, mach, dmach_dv, qbar, dqbar_dv = air_data_point(energy_ft[p], velocity_fps[p], model[2])
+        alpha_star, slope = alpha_star_point(mach)
+        alpha = alpha_star + deviation_deg[p]
+        lift_c, _, lift_c_alpha, _, lift_c_mach, _ = polynomial_point(alpha, mach)
+        scale = WING_AREA_FT2 * model[0]
+        out[0, p], out[1, p], out[2, p], out[3, p] = mach, dmach_dv, qbar, dqbar_dv
+        out[4, p], out[5, p] = alpha, slope * dmach_dv
+        out[6, p] = scale * qbar * lift_c
+        out[7, p] = scale * (dqbar_dv * lift_c + qbar * lift_c_mach * dmach_dv)
+        out[8, p] = scale * qbar * lift_c_alpha
+    return out
+
+
+@njit(cache=True)
+def _energy_grid(initial_energy_ft, final_energy_ft, node_energies_ft, max_step_ft):
+    # The breaks (e_0, the nodes strictly inside, e_f) in descending order, without repeats.
+    breaks = np.sort(np.concatenate((np.array([initial_energy_ft, final_energy_ft]), node_energies_ft[
+        (node_energies_ft > final_energy_ft) & (node_energies_ft < initial_energy_ft)])))[::-1]
+    distinct = np.concatenate((np.array([True]), breaks[1:] != breaks[:-1]))
+    breaks = breaks[distinct]
+    counts = np.empty(breaks.size - 1, dtype=np.int64)
+    for i in range(counts.size):
+        counts[i] = int(np.ceil((breaks[i] - breaks[i + 1]) / max_step_ft))
+    grid = np.empty(counts.sum() + 1)
+    k = 0
+    for i in range(counts.size):
+        # numpy.linspace(high, low, n + 1)[:-1]: start + j (stop - start) / n.
+        step = (breaks[i + 1] - breaks[i]) / counts[i]
+        for j in range(counts[i]):
+            grid[k] = breaks[i] + j * step
+            k += 1
+    grid[k] = final_energy_ft
+    return grid
 
 
 def energy_grid_ft(initial_energy_ft: float, final_energy_ft: float, node_energies_ft: np.ndarray | None = None,
                    max_step_ft: float = DEFAULT_MAX_STEP_FT) -> np.ndarray:
     """Descending energy grid from e_0 to e_f whose steps are at most ``max_step_ft`` and which
     contains every node energy inside (e_f, e_0), so that no step straddles a kink of the profile."""
-    breaks = [initial_energy_ft, final_energy_ft]
-    if node_energies_ft is not None:
-        breaks += [e for e in node_energies_ft if final_energy_ft < e < initial_energy_ft]
-    breaks = np.unique(np.asarray(breaks, dtype=float))[::-1]
-    pieces = [np.linspace(high, low, int(np.ceil((high - low) / max_step_ft)) + 1)[:-1]
-              for high, low in zip(breaks[:-1], breaks[1:])]
-    return np.concatenate(pieces + [np.array([final_energy_ft])])
+    nodes = np.zeros(0) if node_energies_ft is None else np.ascontiguousarray(node_energies_ft, dtype=float)
+    return _energy_grid(float(initial_energy_ft), float(final_energy_ft), nodes, float(max_step_ft))
 
 
 class BreakdownReason(Enum):
@@ -236,20 +400,21 @@ class Trajectory:
 
 def integrate(law: ControlLaw, initial_energy_ft: float, final_energy_ft: float, initial_states: np.ndarray,
               batch_params: np.ndarray, shared_params: np.ndarray, node_energies_ft: np.ndarray | None = None,
-              max_step_ft: float = DEFAULT_MAX_STEP_FT) -> Trajectory:
-    """Integrate a batch of trajectories flying ``law`` from e_0 down to e_f.
+              max_step_ft: float = DEFAULT_MAX_STEP_FT, model: PredictionModel = NOMINAL_MODEL) -> Trajectory:
+    """Integrate a batch of trajectories flying ``law`` from e_0 down to e_f with the vehicle and air of ``model``.
 
     ``initial_states`` has shape (B, 4): V (ft/s), gamma (rad), range (ft), time (s).
     """
     grid = energy_grid_ft(initial_energy_ft, final_energy_ft, node_energies_ft, max_step_ft)
     history = _integrate(int(law), grid, np.ascontiguousarray(initial_states, dtype=float),
-                         np.ascontiguousarray(batch_params, dtype=float), np.ascontiguousarray(shared_params, dtype=float))
+                         np.ascontiguousarray(batch_params, dtype=float), np.ascontiguousarray(shared_params, dtype=float),
+                         model.as_array())
     return Trajectory(grid, history[:, :, 0], history[:, :, 1], history[:, :, 2], history[:, :, 3])
 
 
 def predict_profile(initial_energy_ft: float, final_energy_ft: float, initial_state: np.ndarray,
                     node_energies_ft: np.ndarray, deviations_deg: np.ndarray,
-                    max_step_ft: float = DEFAULT_MAX_STEP_FT) -> Trajectory:
+                    max_step_ft: float = DEFAULT_MAX_STEP_FT, model: PredictionModel = NOMINAL_MODEL) -> Trajectory:
     """Fly one or many alpha profiles (``deviations_deg`` of shape (N,) or (B, N)) from one state.
 
     ``initial_state`` is (V ft/s, gamma rad, range ft, time s).
@@ -257,4 +422,34 @@ def predict_profile(initial_energy_ft: float, final_energy_ft: float, initial_st
     deviations = np.atleast_2d(np.asarray(deviations_deg, dtype=float))
     states = np.tile(np.asarray(initial_state, dtype=float), (deviations.shape[0], 1))
     return integrate(ControlLaw.PROFILE, initial_energy_ft, final_energy_ft, states, deviations,
-                     np.asarray(node_energies_ft, dtype=float), node_energies_ft, max_step_ft)
+                     np.asarray(node_energies_ft, dtype=float), node_energies_ft, max_step_ft, model)
+
+
+@dataclass(frozen=True)
+class Sensitivities:
+    """Derivatives of a single profile's predicted states with respect to its node deviations,
+    (K, N) arrays per deg, from the forward tangent of the predictor's RK4 (``predict_sensitivities``)."""
+
+    velocity_fps: np.ndarray
+    flight_path_angle_rad: np.ndarray
+    range_ft: np.ndarray
+    time_s: np.ndarray
+
+
+def predict_sensitivities(initial_energy_ft: float, final_energy_ft: float, initial_state: np.ndarray,
+                          node_energies_ft: np.ndarray, deviations_deg: np.ndarray,
+                          max_step_ft: float = DEFAULT_MAX_STEP_FT, model: PredictionModel = NOMINAL_MODEL,
+                          grid_ft: np.ndarray | None = None) -> tuple[Trajectory, Sensitivities]:
+    """``predict_profile`` of one profile (``deviations_deg`` of shape (N,)) and the exact derivatives of
+    every predicted state with respect to the deviations: the same RK4, differentiated step by step
+    (so they are the derivatives of what the predictor computes, not of the continuous flight).
+    ``grid_ft``, if given, is ``energy_grid_ft`` of these arguments (a caller that has it saves its cost).
+    """
+    nodes = np.ascontiguousarray(node_energies_ft, dtype=float)
+    grid = energy_grid_ft(initial_energy_ft, final_energy_ft, nodes, max_step_ft) if grid_ft is None else grid_ft
+    history, sensitivities = _integrate_sensitivities(grid, np.ascontiguousarray(initial_state, dtype=float),
+                                                      np.ascontiguousarray(deviations_deg, dtype=float), nodes,
+                                                      model.as_array())
+    trajectory = Trajectory(grid, history[:, 0:1], history[:, 1:2], history[:, 2:3], history[:, 3:4])
+    return trajectory, Sensitivities(sensitivities[:, 0], sensitivities[:, 1], sensitivities[:, 2],
+                                     sensitivities[:, 3])

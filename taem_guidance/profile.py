@@ -18,17 +18,33 @@ def node_energies_ft(initial_energy_ft: float, final_energy_ft: float, node_coun
     return np.linspace(final_energy_ft, initial_energy_ft, node_count)
 
 
-@njit(cache=True)
-def deviation_at(energy_ft, node_energies_ft, deviations_deg):
-    """Deviation (deg) at a scalar energy for a batch of profiles ``deviations_deg`` of shape (B, N)."""
+@njit(cache=True, inline="always")
+def node_interval(energy_ft, node_energies_ft):
+    """Where the profile is read at a scalar energy: (j, w) with dalpha(e) = (1 - w) dalpha_j + w dalpha_{j+1}
+    (j = 0 and w = 0 for one node; ends held), so d dalpha(e) / d dalpha_j = 1 - w and / d dalpha_{j+1} = w."""
     last = node_energies_ft.size - 1
-    if energy_ft <= node_energies_ft[0]:
-        return deviations_deg[:, 0].copy()
+    if last == 0 or energy_ft <= node_energies_ft[0]:
+        return 0, 0.0
     if energy_ft >= node_energies_ft[last]:
-        return deviations_deg[:, last].copy()
-    j = np.searchsorted(node_energies_ft, energy_ft, side="right") - 1
-    weight = (energy_ft - node_energies_ft[j]) / (node_energies_ft[j + 1] - node_energies_ft[j])
-    return (1.0 - weight) * deviations_deg[:, j] + weight * deviations_deg[:, j + 1]
+        return last - 1, 1.0
+    low, high = 0, last
+    while high - low > 1:  # bisection: node_energies_ft[low] <= energy_ft < node_energies_ft[high]
+        middle = (low + high) // 2
+        if energy_ft >= node_energies_ft[middle]:
+            low = middle
+        else:
+            high = middle
+    return low, (energy_ft - node_energies_ft[low]) / (node_energies_ft[low + 1] - node_energies_ft[low])
+
+
+@njit(cache=True, inline="always")
+def interpolated_deviation(deviations_deg, j, w):
+    """The deviation (deg) of one profile (1-D ``deviations_deg``) read at ``node_interval``'s (j, w)."""
+    if w == 0.0:
+        return deviations_deg[j]
+    if w == 1.0:
+        return deviations_deg[j + 1]
+    return (1.0 - w) * deviations_deg[j] + w * deviations_deg[j + 1]
 
 
 def resample(node_energies_ft: np.ndarray, deviations_deg: np.ndarray, new_node_energies_ft: np.ndarray) -> np.ndarray:

@@ -139,6 +139,50 @@ def polynomial_coefficients(alpha_deg, mach):
             (1.0 - w) * _node_drag(k, alpha_deg) + w * _node_drag(k + 1, alpha_deg))
 
 
+@njit(cache=True, inline="always")
+def _mach_interval_point(mach):
+    """``_mach_interval`` at one Mach number, and whether Mach was inside [MACH_MIN, MACH_MAX]."""
+    inside = MACH_MIN <= mach <= MACH_MAX
+    clamped = min(max(mach, MACH_MIN), MACH_MAX)
+    k = 0
+    for j in range(1, MACH_NODES.size - 1):
+        if clamped >= MACH_NODES[j]:
+            k = j
+    return k, (clamped - MACH_NODES[k]) / (MACH_NODES[k + 1] - MACH_NODES[k]), clamped, inside
+
+
+@njit(cache=True, inline="always")
+def polynomial_point(alpha_deg, mach):
+    """``polynomial_coefficients`` at one (alpha, Mach) (floats), with the partial derivatives:
+    (C_L, C_D, dC_L/dalpha, dC_D/dalpha per deg, dC_L/dMach, dC_D/dMach); the Mach derivatives are
+    zero where Mach is clamped. Lean, for the predictor's inner loop (test_aero.py: equal to round-off).
+    """
+    k, w, _, inside = _mach_interval_point(mach)
+    c = LIFT_POLYNOMIALS
+    d = DRAG_POLYNOMIALS
+    a = alpha_deg
+    lift_low = c[k, 0] + a * (c[k, 1] + a * c[k, 2])
+    lift_high = c[k + 1, 0] + a * (c[k + 1, 1] + a * c[k + 1, 2])
+    drag_low = d[k, 0] + a * (d[k, 1] + a * (d[k, 2] + a * (d[k, 3] + a * d[k, 4])))
+    drag_high = d[k + 1, 0] + a * (d[k + 1, 1] + a * (d[k + 1, 2] + a * (d[k + 1, 3] + a * d[k + 1, 4])))
+    dlift_low = c[k, 1] + 2.0 * a * c[k, 2]
+    dlift_high = c[k + 1, 1] + 2.0 * a * c[k + 1, 2]
+    ddrag_low = d[k, 1] + a * (2.0 * d[k, 2] + a * (3.0 * d[k, 3] + 4.0 * a * d[k, 4]))
+    ddrag_high = d[k + 1, 1] + a * (2.0 * d[k + 1, 2] + a * (3.0 * d[k + 1, 3] + 4.0 * a * d[k + 1, 4]))
+    per_mach = 1.0 / (MACH_NODES[k + 1] - MACH_NODES[k]) if inside else 0.0
+    return ((1.0 - w) * lift_low + w * lift_high, (1.0 - w) * drag_low + w * drag_high,
+            (1.0 - w) * dlift_low + w * dlift_high, (1.0 - w) * ddrag_low + w * ddrag_high,
+            (lift_high - lift_low) * per_mach, (drag_high - drag_low) * per_mach)
+
+
+@njit(cache=True, inline="always")
+def alpha_star_point(mach):
+    """``alpha_star_deg`` at one Mach number (a float) and its slope d alpha*/dMach (deg; zero where clamped)."""
+    k, _, clamped, inside = _mach_interval_point(mach)
+    slope = ALPHA_STAR_SLOPE_DEG[k]
+    return slope * clamped + ALPHA_STAR_INTERCEPT_DEG[k], slope if inside else 0.0
+
+
 @njit(cache=True)
 def drag_polar_coefficients(alpha_deg):
     """Lift and drag coefficients of the constant Mach-0.6 drag polar (Table 4.1)."""

@@ -5,6 +5,8 @@ works too). The functions are compiled with numba so the optimizer's batched pre
 them from compiled loops; they are ordinary numpy code otherwise (``NUMBA_DISABLE_JIT=1``).
 """
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -69,3 +71,43 @@ def exponential(altitude_ft):
     """
     density = EXPONENTIAL_SEA_LEVEL_DENSITY_SLUG_FT3 * np.exp(-altitude_ft / EXPONENTIAL_SCALE_HEIGHT_FT)
     return density, -density / EXPONENTIAL_SCALE_HEIGHT_FT
+
+
+# Per-layer exponent of the lapse-rate density law, rho = rho_b (T / T_b)^exponent (0 where isothermal).
+_LAYER_DENSITY_EXPONENT = np.where(_LAYER_LAPSE_K_PER_M != 0.0,
+                                   -(1.0 + _GRAVITY_MPS2 / (_GAS_CONSTANT_J_KG_K
+                                                            * np.where(_LAYER_LAPSE_K_PER_M != 0.0,
+                                                                       _LAYER_LAPSE_K_PER_M, 1.0))), 0.0)
+
+
+@njit(cache=True, inline="always")
+def piecewise_thermal_point(altitude_ft):
+    """``piecewise_thermal`` at one altitude (a float), lean enough for the predictor's inner loop,
+    and the gradient of the speed of sound: (density, sound speed, d density/dh, d sound speed/dh).
+
+    Same model and units (slug/ft^3, ft/s, slug/ft^4, 1/s); equal to ``piecewise_thermal`` to
+    round-off (test_atmosphere.py). A scalar branch instead of array selects: the array function
+    called on a float costs ~18 us, this ~30 ns.
+    """
+    h_m = altitude_ft * FT_TO_M
+    layer = 0
+    for j in range(1, _LAYER_BASE_M.size):
+        if h_m >= _LAYER_BASE_M[j]:
+            layer = j
+    base_temperature_k = _LAYER_TEMPERATURE_K[layer]
+    base_density = _LAYER_DENSITY_KG_M3[layer]
+    lapse = _LAYER_LAPSE_K_PER_M[layer]
+    dh_m = h_m - _LAYER_BASE_M[layer]
+    temperature_k = base_temperature_k + lapse * dh_m
+    if lapse != 0.0:
+        exponent = _LAYER_DENSITY_EXPONENT[layer]
+        density_si = base_density * (temperature_k / base_temperature_k) ** exponent
+        ddensity_si = density_si * exponent * lapse / temperature_k
+    else:
+        density_si = base_density * math.exp(-_GRAVITY_MPS2 * dh_m / (_GAS_CONSTANT_J_KG_K * base_temperature_k))
+        ddensity_si = -_GRAVITY_MPS2 / (_GAS_CONSTANT_J_KG_K * base_temperature_k) * density_si
+    sound_speed_mps = math.sqrt(_HEAT_CAPACITY_RATIO * _GAS_CONSTANT_J_KG_K * temperature_k)
+    # a = sqrt(k R T): da/dh = k R lapse / (2 a), the same in ft/ft as in m/m.
+    sound_speed_gradient = _HEAT_CAPACITY_RATIO * _GAS_CONSTANT_J_KG_K * lapse / (2.0 * sound_speed_mps)
+    return (density_si * _DENSITY_SI_TO_SLUG_FT3, sound_speed_mps * M_TO_FT,
+            ddensity_si * _DENSITY_SI_TO_SLUG_FT3 * FT_TO_M, sound_speed_gradient)

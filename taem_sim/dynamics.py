@@ -5,19 +5,25 @@ Flat earth, constant gravity, angle of attack as the control. Two forms:
 * in time, ``time_rates``: dV/dt, dgamma/dt, dh/dt, dR/dt, used by the simulator, with the truth
   dispersions (winds, aerodynamic and density scale factors) as explicit arguments;
 * in energy height, ``energy_rates``: dV/de, dgamma/de, dR/de, dt/de, the thesis's formulation,
-  used by prediction and optimization. Energy height e = h + V^2/(2g) strictly decreases
-  (de/dt = -D V / (m g)), so it serves as the independent variable and fixes the end of the
-  trajectory at the A&L-interface energy.
+  used by prediction and optimization, with the same scale factors and a linear wind as explicit
+  inputs (the model's estimates of them). Energy height e = h + V^2/(2g) (air-relative V)
+  strictly decreases (de/dt = -D V / (m g) without wind shear), so it serves as the independent
+  variable and fixes the end of the trajectory at the A&L-interface energy.
+  ``air_data_point`` and ``energy_rates_point`` are the same at one state, with the partial
+  derivatives the predictor's sensitivities need; they are what compiled loops call.
 
-Units: ft, ft/s, rad for gamma, deg for alpha (as in App. B), lbf, slug. All functions accept
-scalars or 1-D float64 arrays (one element per state) and are numba-compiled.
+Units: ft, ft/s, rad for gamma, deg for alpha (as in App. B), lbf, slug. The functions not named
+``*_point`` accept scalars or 1-D float64 arrays (one element per state); all but
+``energy_rates`` are numba-compiled.
 """
+
+import math
 
 import numpy as np
 from numba import njit
 
-from taem_sim.aero import polynomial_coefficients
-from taem_sim.atmosphere import piecewise_thermal
+from taem_sim.aero import polynomial_coefficients, polynomial_point
+from taem_sim.atmosphere import piecewise_thermal, piecewise_thermal_point
 from taem_sim.constants import GRAVITY_FPS2, MASS_SLUG, WING_AREA_FT2
 
 
@@ -27,7 +33,7 @@ def energy_height_ft(velocity_fps, altitude_ft):
     return altitude_ft + velocity_fps * velocity_fps / (2.0 * GRAVITY_FPS2)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def altitude_from_energy_ft(energy_height_ft, velocity_fps):
     """Altitude h = e - V^2 / (2 g), ft."""
     return energy_height_ft - velocity_fps * velocity_fps / (2.0 * GRAVITY_FPS2)
@@ -55,20 +61,6 @@ def aerodynamic_forces(velocity_fps, altitude_ft, alpha_deg, lift_scale=1.0, dra
 
 
 @njit(cache=True)
-def _rates_and_drag(velocity_fps, flight_path_angle_rad, altitude_ft, alpha_deg, tailwind_fps, tailwind_gradient_per_s,
-                    lift_scale, drag_scale, density_scale):
-    lift, drag = aerodynamic_forces(velocity_fps, altitude_ft, alpha_deg, lift_scale, drag_scale, density_scale)
-    sin_gamma = np.sin(flight_path_angle_rad)
-    cos_gamma = np.cos(flight_path_angle_rad)
-    altitude_rate = velocity_fps * sin_gamma
-    wind_rate = tailwind_gradient_per_s * altitude_rate
-    velocity_rate = -drag / MASS_SLUG - GRAVITY_FPS2 * sin_gamma - wind_rate * cos_gamma
-    gamma_rate = (lift / MASS_SLUG - GRAVITY_FPS2 * cos_gamma + wind_rate * sin_gamma) / velocity_fps
-    range_rate = velocity_fps * cos_gamma + tailwind_fps
-    return velocity_rate, gamma_rate, altitude_rate, range_rate, drag
-
-
-@njit(cache=True)
 def time_rates(velocity_fps, flight_path_angle_rad, altitude_ft, alpha_deg, tailwind_fps=0.0,
                tailwind_gradient_per_s=0.0, lift_scale=1.0, drag_scale=1.0, density_scale=1.0):
     """Time derivatives (dV/dt ft/s^2, dgamma/dt rad/s, dh/dt ft/s, dR/dt ft/s) of the air-relative state.
@@ -78,21 +70,122 @@ def time_rates(velocity_fps, flight_path_angle_rad, altitude_ft, alpha_deg, tail
     its shear, the inertial terms -dW/dt cos(gamma) and +dW/dt sin(gamma)/V (Miele's
     formulation); with no wind the equations are exactly those of EOM.m.
     """
-    velocity_rate, gamma_rate, altitude_rate, range_rate, _ = _rates_and_drag(
-        velocity_fps, flight_path_angle_rad, altitude_ft, alpha_deg, tailwind_fps, tailwind_gradient_per_s,
-        lift_scale, drag_scale, density_scale)
+    lift, drag = aerodynamic_forces(velocity_fps, altitude_ft, alpha_deg, lift_scale, drag_scale, density_scale)
+    sin_gamma = np.sin(flight_path_angle_rad)
+    cos_gamma = np.cos(flight_path_angle_rad)
+    altitude_rate = velocity_fps * sin_gamma
+    wind_rate = tailwind_gradient_per_s * altitude_rate
+    velocity_rate = -drag / MASS_SLUG - GRAVITY_FPS2 * sin_gamma - wind_rate * cos_gamma
+    gamma_rate = (lift / MASS_SLUG - GRAVITY_FPS2 * cos_gamma + wind_rate * sin_gamma) / velocity_fps
+    range_rate = velocity_fps * cos_gamma + tailwind_fps
     return velocity_rate, gamma_rate, altitude_rate, range_rate
 
 
-@njit(cache=True)
-def energy_rates(energy_height_ft, velocity_fps, flight_path_angle_rad, alpha_deg):
-    """Derivatives with respect to energy height (dV/de 1/s, dgamma/de rad/ft, dR/de, dt/de s/ft).
+@njit(cache=True, inline="always")
+def air_data_point(energy_height_ft, velocity_fps, density_scale=1.0):
+    """At one (e, V) (floats): altitude (ft), Mach, dynamic pressure (psf), and the derivatives of
+    Mach and dynamic pressure with respect to V at fixed e (through V and through h = e - V^2/2g).
 
-    Each time rate of EOM.m divided by de/dt = -D V / (m g); the altitude is recovered from e.
+    Returns (altitude_ft, mach, dmach_dv, dynamic_pressure_psf, ddynamic_pressure_dv).
     """
     altitude_ft = altitude_from_energy_ft(energy_height_ft, velocity_fps)
-    velocity_rate, gamma_rate, _, range_rate, drag = _rates_and_drag(
-        velocity_fps, flight_path_angle_rad, altitude_ft, alpha_deg, 0.0, 0.0, 1.0, 1.0, 1.0)
-    time_per_energy = -MASS_SLUG * GRAVITY_FPS2 / (drag * velocity_fps)
-    return (velocity_rate * time_per_energy, gamma_rate * time_per_energy, range_rate * time_per_energy,
-            time_per_energy)
+    density, sound_speed_fps, density_gradient, sound_speed_gradient = piecewise_thermal_point(altitude_ft)
+    density *= density_scale
+    density_gradient *= density_scale
+    daltitude_dv = -velocity_fps / GRAVITY_FPS2
+    mach = velocity_fps / sound_speed_fps
+    dmach_dv = (1.0 - mach * sound_speed_gradient * daltitude_dv) / sound_speed_fps
+    dynamic_pressure = 0.5 * density * velocity_fps * velocity_fps
+    ddynamic_pressure_dv = density * velocity_fps + 0.5 * velocity_fps * velocity_fps * density_gradient * daltitude_dv
+    return altitude_ft, mach, dmach_dv, dynamic_pressure, ddynamic_pressure_dv
+
+
+@njit(cache=True, inline="always")
+def energy_rates_point(velocity_fps, flight_path_angle_rad, alpha_deg, altitude_ft, mach, dmach_dv,
+                       dynamic_pressure_psf, ddynamic_pressure_dv, lift_scale=1.0, drag_scale=1.0, tailwind_fps=0.0,
+                       tailwind_shear_per_s=0.0):
+    """Derivatives with respect to energy height at one state, and their partial derivatives.
+
+    ``time_rates`` (lift and drag scale factors, density scale already in the air data of
+    ``air_data_point``, tailwind W(h) = W0 + shear h) each divided by the energy rate of the
+    air-relative energy height e = h + V^2/2g,
+
+        edot = hdot + V Vdot / g = -V (D + m dW/dt cos(gamma)) / (m g),   dW/dt = shear V sin(gamma),
+
+    which the truth vehicle's interface test uses too. Returns the rates (dV/de 1/s, dgamma/de
+    rad/ft, dR/de, dt/de s/ft) followed by, for each rate in that order, its partial derivatives
+    with respect to V (at fixed e and alpha), gamma and alpha (deg): 16 floats.
+    """
+    v = velocity_fps
+    shear = tailwind_shear_per_s
+    lift_c, drag_c, lift_c_alpha, drag_c_alpha, lift_c_mach, drag_c_mach = polynomial_point(alpha_deg, mach)
+    force_scale = dynamic_pressure_psf * WING_AREA_FT2
+    lift = force_scale * lift_c * lift_scale
+    drag = force_scale * drag_c * drag_scale
+    lift_v = WING_AREA_FT2 * lift_scale * (ddynamic_pressure_dv * lift_c + dynamic_pressure_psf * lift_c_mach * dmach_dv)
+    drag_v = WING_AREA_FT2 * drag_scale * (ddynamic_pressure_dv * drag_c + dynamic_pressure_psf * drag_c_mach * dmach_dv)
+    lift_a = force_scale * lift_scale * lift_c_alpha
+    drag_a = force_scale * drag_scale * drag_c_alpha
+    s = math.sin(flight_path_angle_rad)
+    c = math.cos(flight_path_angle_rad)
+    cos_2g = c * c - s * s
+    # Air-relative velocity and flight-path angle rates (time_rates, Miele's wind terms).
+    vdot = -drag / MASS_SLUG - GRAVITY_FPS2 * s - shear * v * s * c
+    vdot_v = -drag_v / MASS_SLUG - shear * s * c
+    vdot_g = -GRAVITY_FPS2 * c - shear * v * cos_2g
+    vdot_a = -drag_a / MASS_SLUG
+    numerator = lift / MASS_SLUG - GRAVITY_FPS2 * c + shear * v * s * s
+    gdot = numerator / v
+    gdot_v = (lift_v / MASS_SLUG + shear * s * s - gdot) / v
+    gdot_g = (GRAVITY_FPS2 * s + 2.0 * shear * v * s * c) / v
+    gdot_a = lift_a / (MASS_SLUG * v)
+    rdot = v * c + tailwind_fps + shear * altitude_ft
+    rdot_v = c - shear * v / GRAVITY_FPS2
+    rdot_g = -v * s
+    mg = MASS_SLUG * GRAVITY_FPS2
+    edot = -v * drag / mg - shear * v * v * s * c / GRAVITY_FPS2
+    edot_v = -(drag + v * drag_v) / mg - 2.0 * shear * v * s * c / GRAVITY_FPS2
+    edot_g = -shear * v * v * cos_2g / GRAVITY_FPS2
+    edot_a = -v * drag_a / mg
+    tau = 1.0 / edot
+    tau2 = tau * tau
+    tau_v = -edot_v * tau2
+    tau_g = -edot_g * tau2
+    tau_a = -edot_a * tau2
+    return (vdot * tau, gdot * tau, rdot * tau, tau,
+            vdot_v * tau + vdot * tau_v, vdot_g * tau + vdot * tau_g, vdot_a * tau + vdot * tau_a,
+            gdot_v * tau + gdot * tau_v, gdot_g * tau + gdot * tau_g, gdot_a * tau + gdot * tau_a,
+            rdot_v * tau + rdot * tau_v, rdot_g * tau + rdot * tau_g, rdot * tau_a,
+            tau_v, tau_g, tau_a)
+
+
+@njit(cache=True)
+def _energy_rates_array(energy_height_ft, velocity_fps, flight_path_angle_rad, alpha_deg, lift_scale, drag_scale,
+                        density_scale, tailwind_fps, tailwind_shear_per_s):
+    rates = np.empty((4, energy_height_ft.size))
+    for i in range(energy_height_ft.size):
+        altitude, mach, dmach_dv, qbar, dqbar_dv = air_data_point(energy_height_ft[i], velocity_fps[i], density_scale)
+        point = energy_rates_point(velocity_fps[i], flight_path_angle_rad[i], alpha_deg[i], altitude, mach, dmach_dv,
+                                   qbar, dqbar_dv, lift_scale, drag_scale, tailwind_fps, tailwind_shear_per_s)
+        for j in range(4):
+            rates[j, i] = point[j]
+    return rates
+
+
+def energy_rates(energy_height_ft, velocity_fps, flight_path_angle_rad, alpha_deg, lift_scale=1.0, drag_scale=1.0,
+                 density_scale=1.0, tailwind_fps=0.0, tailwind_shear_per_s=0.0):
+    """Derivatives with respect to energy height (dV/de 1/s, dgamma/de rad/ft, dR/de, dt/de s/ft).
+
+    Each time rate of ``time_rates`` (with the model's scale factors and a tailwind W(h) = W0 +
+    shear h) divided by the rate of the air-relative energy height, ``energy_rates_point``; with
+    the defaults, EOM.m's rates over de/dt = -D V / (m g). Inputs broadcast (scalars or arrays);
+    the rates have their broadcast shape. (A Python function over a compiled loop; compiled code
+    calls ``energy_rates_point``.)
+    """
+    arrays = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in
+                                   (energy_height_ft, velocity_fps, flight_path_angle_rad, alpha_deg)))
+    shape = arrays[0].shape
+    rates = _energy_rates_array(*(np.array(a).ravel() for a in arrays), float(lift_scale),
+                                float(drag_scale), float(density_scale), float(tailwind_fps),
+                                float(tailwind_shear_per_s))
+    return tuple(rates[j].reshape(shape) for j in range(4))

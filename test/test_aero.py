@@ -6,8 +6,8 @@ import pytest
 
 from taem_sim.aero import (
     MACH_NODES, POLAR_CD0, POLAR_CL0, POLAR_CL1_PER_DEG, POLAR_K, TABLE_ALPHA_DEG, TABLE_DRAG, TABLE_LIFT,
-    alpha_star_deg, drag_polar_coefficients, limit_alpha_deg, max_ld_alpha_deg, polar_alpha_star_deg,
-    polynomial_coefficients, table_coefficients,
+    alpha_star_deg, alpha_star_point, drag_polar_coefficients, limit_alpha_deg, max_ld_alpha_deg,
+    polar_alpha_star_deg, polynomial_coefficients, polynomial_point, table_coefficients,
 )
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG
 
@@ -218,3 +218,28 @@ def test_max_ld_alpha_is_alpha_star_for_any_shape():
 def test_limit_alpha_clips_to_the_data_range():
     assert limit_alpha_deg(-40.0) == ALPHA_MIN_DEG and limit_alpha_deg(40.0) == ALPHA_MAX_DEG
     assert limit_alpha_deg(np.float64(5.5)) == 5.5 and type(limit_alpha_deg(np.float64(5.5))) is float
+
+
+# (alpha deg, Mach) inside every Mach interval, on both clamps, and alpha beyond the data.
+POINT_CASES = [(a, m) for a in (-8.0, -2.0, 4.5, 11.0, 23.0) for m in (0.1, 0.35, 0.7, 0.93, 1.0, 1.2, 1.5, 2.2, 3.0)]
+
+
+@pytest.mark.parametrize("alpha_deg, mach", POINT_CASES)
+def test_point_forms_equal_the_array_model_and_differentiate_it(alpha_deg, mach):
+    """polynomial_point and alpha_star_point (the predictor's inner loop): the array model's values
+    to round-off, and partial derivatives equal to central differences (zero in Mach where clamped)."""
+    lift, drag = polynomial_coefficients(np.array([alpha_deg]), np.array([mach]))
+    point = polynomial_point(alpha_deg, mach)
+    assert point[0] == pytest.approx(lift[0], rel=1e-14, abs=1e-16)
+    assert point[1] == pytest.approx(drag[0], rel=1e-14, abs=1e-16)
+    h_alpha, h_mach = 1e-5, 1e-6
+    plus, minus = polynomial_point(alpha_deg + h_alpha, mach), polynomial_point(alpha_deg - h_alpha, mach)
+    assert point[2] == pytest.approx((plus[0] - minus[0]) / (2 * h_alpha), rel=1e-7)
+    assert point[3] == pytest.approx((plus[1] - minus[1]) / (2 * h_alpha), rel=1e-7, abs=1e-12)
+    plus, minus = polynomial_point(alpha_deg, mach + h_mach), polynomial_point(alpha_deg, mach - h_mach)
+    assert point[4] == pytest.approx((plus[0] - minus[0]) / (2 * h_mach), rel=1e-6, abs=1e-9)
+    assert point[5] == pytest.approx((plus[1] - minus[1]) / (2 * h_mach), rel=1e-6, abs=1e-9)
+    alpha_star, slope = alpha_star_point(mach)
+    assert alpha_star == pytest.approx(float(alpha_star_deg(np.array([mach]))[0]), rel=1e-15)
+    assert slope == pytest.approx((alpha_star_point(mach + h_mach)[0] - alpha_star_point(mach - h_mach)[0])
+                                  / (2 * h_mach), rel=1e-6, abs=1e-9)

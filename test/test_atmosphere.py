@@ -7,6 +7,7 @@ import pytest
 
 from taem_sim.atmosphere import (
     EXPONENTIAL_SCALE_HEIGHT_FT, EXPONENTIAL_SEA_LEVEL_DENSITY_SLUG_FT3, exponential, piecewise_thermal,
+    piecewise_thermal_point,
 )
 from taem_sim.constants import FT_TO_M, SLUG_PER_FT3_TO_KG_PER_M3
 
@@ -115,3 +116,27 @@ def test_exponential_model_has_the_thesis_sea_level_density_and_scale_height():
     np.testing.assert_allclose(density, expected, rtol=1e-15)
     assert density[1] == pytest.approx(0.00237717347417292 / math.e, rel=1e-15)
     np.testing.assert_allclose(gradient, -expected / 30500.0, rtol=1e-15)
+
+
+# Across every layer, both sides of the layer bases and below sea level.
+POINT_ALTITUDES_FT = np.array([-500.0, 0.0, 12345.0, 36089.0, 36090.0, 52000.0, 65616.8, 70000.0, 99000.0, 105000.0,
+                               150000.0, 160000.0])
+
+
+def test_piecewise_thermal_point_equals_the_array_model():
+    """The lean one-altitude form of the predictor's inner loop: the same numbers to round-off."""
+    density, sound_speed, gradient = piecewise_thermal(POINT_ALTITUDES_FT)
+    for i, altitude_ft in enumerate(POINT_ALTITUDES_FT):
+        point = piecewise_thermal_point(float(altitude_ft))
+        assert point[0] == pytest.approx(density[i], rel=1e-13)
+        assert point[1] == pytest.approx(sound_speed[i], rel=1e-15)
+        assert point[2] == pytest.approx(gradient[i], rel=1e-13)
+
+
+@pytest.mark.parametrize("altitude_ft", [5000.0, 45000.0, 80000.0, 140000.0, 160000.0])
+def test_sound_speed_gradient_is_the_derivative_of_the_sound_speed(altitude_ft):
+    """da/dh = k R lapse / (2 a) against a central difference (zero in the isothermal layers)."""
+    step_ft = 1.0
+    slope = (piecewise_thermal_point(altitude_ft + step_ft)[1] - piecewise_thermal_point(altitude_ft - step_ft)[1]) \
+        / (2.0 * step_ft)
+    assert piecewise_thermal_point(altitude_ft)[3] == pytest.approx(slope, rel=1e-7, abs=1e-12)

@@ -7,7 +7,8 @@ import pytest
 from taem_sim.aero import polynomial_coefficients
 from taem_sim.atmosphere import piecewise_thermal
 from taem_sim.dynamics import (
-    aerodynamic_forces, altitude_from_energy_ft, energy_height_ft, energy_rates, flight_condition, time_rates,
+    aerodynamic_forces, air_data_point, altitude_from_energy_ft, energy_height_ft, energy_rates, energy_rates_point,
+    flight_condition, time_rates,
 )
 
 # RangeOpt.m, typed independently of constants.py.
@@ -122,3 +123,42 @@ def test_scale_factors_scale_lift_drag_and_density():
     np.testing.assert_allclose(velocity_rate, -0.8 * drag / MASS_SLUG - G_FPS2 * np.sin(GAMMA_RAD), rtol=RTOL)
     np.testing.assert_allclose(
         gamma_rate, 1.1 * lift / (MASS_SLUG * VELOCITY_FPS) - G_FPS2 / VELOCITY_FPS * np.cos(GAMMA_RAD), rtol=RTOL)
+
+
+# Lift, drag and density factors and a sheared headwind W(h) = W0 + k h, as the guidance may estimate them.
+MODEL = dict(lift_scale=0.95, drag_scale=1.07, density_scale=0.9, tailwind_fps=-40.0, tailwind_shear_per_s=-0.0012)
+
+
+def test_energy_rates_with_wind_and_scale_factors_are_time_rates_over_the_air_relative_energy_rate():
+    """With the model's factors and wind, dX/de = Xdot / edot where edot = hdot + V Vdot / g is the
+    rate of the air-relative energy height (the one the truth vehicle's flight ends at)."""
+    energy = ALTITUDE_FT + VELOCITY_FPS**2 / (2.0 * G_FPS2)
+    wind_fps = MODEL["tailwind_fps"] + MODEL["tailwind_shear_per_s"] * ALTITUDE_FT
+    velocity_rate, gamma_rate, altitude_rate, range_rate = time_rates(
+        VELOCITY_FPS, GAMMA_RAD, ALTITUDE_FT, ALPHA_DEG, wind_fps,
+        MODEL["tailwind_shear_per_s"], MODEL["lift_scale"], MODEL["drag_scale"], MODEL["density_scale"])
+    energy_rate = altitude_rate + VELOCITY_FPS * velocity_rate / G_FPS2
+    rates = energy_rates(energy, VELOCITY_FPS, GAMMA_RAD, ALPHA_DEG, **MODEL)
+    for value, time_rate in zip(rates, (velocity_rate, gamma_rate, range_rate, np.ones_like(energy))):
+        np.testing.assert_allclose(value, time_rate / energy_rate, rtol=1e-10)
+
+
+@pytest.mark.parametrize("index", range(VELOCITY_FPS.size))
+def test_energy_rate_partials_are_central_differences(index):
+    """energy_rates_point's partial derivatives (V at fixed e and alpha, gamma, alpha), which the
+    predictor's exact gradients are built from, against central differences of its rates."""
+    energy = float(ALTITUDE_FT[index] + VELOCITY_FPS[index] ** 2 / (2.0 * G_FPS2))
+    state = [float(VELOCITY_FPS[index]), float(GAMMA_RAD[index]), float(ALPHA_DEG[index])]
+    scales = (MODEL["lift_scale"], MODEL["drag_scale"], MODEL["tailwind_fps"], MODEL["tailwind_shear_per_s"])
+
+    def rates(velocity, gamma, alpha):
+        return np.array(energy_rates_point(velocity, gamma, alpha, *air_data_point(energy, velocity,
+                                                                                   MODEL["density_scale"]), *scales))
+
+    point = rates(*state)
+    for argument, step in enumerate((1e-3, 1e-6, 1e-5)):
+        plus, minus = list(state), list(state)
+        plus[argument] += step
+        minus[argument] -= step
+        central = (rates(*plus)[:4] - rates(*minus)[:4]) / (2.0 * step)
+        np.testing.assert_allclose(point[4 + argument::3], central, rtol=1e-6, atol=1e-14)

@@ -9,12 +9,15 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from taem_guidance.predict import (
-    DEFAULT_MAX_STEP_FT, BreakdownReason, ControlLaw, integrate, predict_profile,
+    DEFAULT_MAX_STEP_FT, BreakdownReason, ControlLaw, PredictionModel, integrate, predict_profile,
+    predict_sensitivities,
 )
 from taem_guidance.profile import node_energies_ft
 from taem_sim.aero import alpha_star_deg
 from taem_sim.case import FlightCase
+from taem_sim.dispersions import Dispersions
 from taem_sim.dynamics import altitude_from_energy_ft, energy_height_ft, energy_rates, flight_condition
+from taem_sim.truth import TruthVehicle, fly
 
 CASE = FlightCase()
 INITIAL_STATE = np.array([CASE.velocity_fps, CASE.flight_path_angle_rad, 0.0, 0.0])
@@ -123,11 +126,12 @@ def test_batched_profiles_equal_profiles_integrated_alone():
     assert np.ptp(batch.range_ft[-1]) > 1e4  # the rows really are different trajectories
 
 
-def _max_ld(states: np.ndarray, final_energy_ft: float = CASE.final_energy_ft):
+def _max_ld(states: np.ndarray, final_energy_ft: float = CASE.final_energy_ft,
+            model: PredictionModel = PredictionModel()):
     """Max L/D (zero deviations) from each row of ``states`` at the nominal initial energy."""
     nodes = np.array([final_energy_ft, CASE.initial_energy_ft])
     return integrate(ControlLaw.PROFILE, CASE.initial_energy_ft, final_energy_ft, np.atleast_2d(states),
-                     np.zeros((np.atleast_2d(states).shape[0], 2)), nodes, nodes)
+                     np.zeros((np.atleast_2d(states).shape[0], 2)), nodes, nodes, model=model)
 
 
 def test_glide_to_the_interface_has_no_breakdown():
@@ -181,3 +185,61 @@ def test_breakdown_of_a_slow_start_names_its_batch_column_and_low_dynamic_pressu
     assert breakdown is not None
     assert (breakdown.reason, breakdown.trajectory_index) == (BreakdownReason.INTEGRATION, 1)
     assert breakdown.last_valid_dynamic_pressure_psf < 1.0
+
+
+# Lift, drag, density and a sheared headwind: the robust guidance's estimates, or the truth's own values.
+DISPERSED = dict(lift_scale=0.95, drag_scale=1.05, density_scale=0.9, tailwind_fps=-50.0, tailwind_shear_per_s=-0.001)
+
+
+@pytest.mark.parametrize("model", [{}, {"tailwind_shear_per_s": 0.0015, "tailwind_fps": 30.0}, DISPERSED],
+                         ids=["nominal", "sheared tailwind", "dispersed"])
+def test_predictor_with_the_true_dispersions_flies_what_the_truth_flies(model):
+    """The energy-height rates with the model's factors and wind are those of the time-domain
+    equations the truth vehicle flies: max L/D predicted with the truth's own dispersions lands
+    where the truth does (RK4 in time, 0.05 s steps). Measured: range +0.9 to +2.4 ft, time
+    0.005 s, velocity 0.006 ft/s, altitude 0.08 ft; the nominal case's 1.7 ft is the two schemes'
+    own difference. Tolerances 3 ft, 0.01 s, 0.02 ft/s, 0.2 ft."""
+    truth = fly(TruthVehicle(CASE, Dispersions(**model)))
+    predicted = _max_ld(INITIAL_STATE, model=PredictionModel(**model)).final()
+    assert truth.range_ft == pytest.approx(predicted["range_ft"], abs=3.0)
+    assert truth.time_s == pytest.approx(predicted["time_s"], abs=0.01)
+    assert truth.velocity_fps == pytest.approx(predicted["velocity_fps"], abs=0.02)
+    assert truth.altitude_ft == pytest.approx(predicted["altitude_ft"], abs=0.2)
+
+
+@pytest.mark.parametrize("node_count, model", [(17, {}), (5, DISPERSED)], ids=["17 nodes", "5 nodes, dispersed"])
+def test_sensitivities_are_the_central_differences_of_the_predictor(node_count, model):
+    """The forward tangent of the RK4 (``predict_sensitivities``) against central differences of
+    the predictor itself (1e-4 deg steps): final range, velocity, flight-path angle and time, and
+    the velocity and flight-path angle at every point. Measured relative error at most 3.3e-9
+    (the differences' own truncation error); pinned at 1e-6."""
+    nodes = node_energies_ft(CASE.initial_energy_ft, CASE.final_energy_ft, node_count)
+    deviations = 1.5 * np.sin(np.linspace(0.0, 3.0 * np.pi, node_count))
+    prediction_model = PredictionModel(**model)
+    trajectory, sensitivities = predict_sensitivities(CASE.initial_energy_ft, CASE.final_energy_ft, INITIAL_STATE,
+                                                      nodes, deviations, model=prediction_model)
+    alone = predict_profile(CASE.initial_energy_ft, CASE.final_energy_ft, INITIAL_STATE, nodes, deviations,
+                            model=prediction_model)
+    np.testing.assert_array_equal(trajectory.range_ft, alone.range_ft)
+    step_deg = 1e-4
+    steps = step_deg * np.eye(node_count)
+    batch = predict_profile(CASE.initial_energy_ft, CASE.final_energy_ft, INITIAL_STATE, nodes,
+                            np.vstack([deviations + steps, deviations - steps]), model=prediction_model)
+    for name in ("range_ft", "velocity_fps", "flight_path_angle_rad", "time_s"):
+        values = getattr(batch, name)
+        central = (values[:, :node_count] - values[:, node_count:]) / (2.0 * step_deg)
+        exact = getattr(sensitivities, name)
+        scale = np.max(np.abs(exact[-1]))
+        assert np.max(np.abs(exact[-1] - central[-1])) <= 1e-6 * scale, name
+        if name in ("velocity_fps", "flight_path_angle_rad"):
+            assert np.max(np.abs(exact - central)) <= 1e-6 * np.max(np.abs(exact)), name
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("lift_scale", 0.0, "lift_scale must be > 0"),
+    ("density_scale", float("nan"), "density_scale must be a finite number"),
+    ("tailwind_fps", float("inf"), "tailwind_fps must be a finite number"),
+])
+def test_prediction_model_refuses_what_is_no_model(field, value, message):
+    with pytest.raises(ValueError, match=message):
+        PredictionModel(**{field: value})
