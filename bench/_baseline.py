@@ -2,20 +2,22 @@
 
 The baseline is the tree of ``BASELINE_COMMIT`` (the batched, vectorized predictor and the
 finite-difference optimizer, before the scalar kernel and exact gradients), taken from git and
-unpacked once under build/; a benchmark runs it in a subprocess with that tree first on
-``sys.path``, so both versions live side by side without a copy of the old code in the tree.
+unpacked once under build/. ``measure_both`` runs bench/_solver_timing.py in two subprocesses,
+one with each tree first on ``sys.path``: the same timing code for both, no copy of the old code
+in the tree.
 """
 
+import io
 import json
 import os
 import subprocess
 import sys
 import tarfile
-import io
 from pathlib import Path
 
 BASELINE_COMMIT = "10ed3d4"
-ROOT = Path(__file__).resolve().parent.parent
+BENCH_DIR = Path(__file__).resolve().parent
+ROOT = BENCH_DIR.parent
 
 
 def baseline_tree() -> Path:
@@ -31,9 +33,18 @@ def baseline_tree() -> Path:
     return target
 
 
-def run_in_baseline(code: str) -> object:
-    """Run ``code`` (Python that prints one JSON document last) with the baseline packages; its result."""
-    env = dict(os.environ, PYTHONPATH=str(baseline_tree()))
-    completed = subprocess.run([sys.executable, "-c", code], env=env, check=True, stdout=subprocess.PIPE, text=True,
-                               cwd=str(baseline_tree()))
+def _measure(tree: Path, what: str, repeats: int) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    completed = subprocess.run([sys.executable, str(BENCH_DIR / "_solver_timing.py"), what, str(repeats)], env=env,
+                               check=True, stdout=subprocess.PIPE, text=True, cwd=str(tree))
     return json.loads(completed.stdout.strip().splitlines()[-1])
+
+
+def measure_both(what: str, repeats: int) -> tuple[dict, dict]:
+    """(baseline, today) results of ``_solver_timing.measure(what, repeats)``, baseline first."""
+    return _measure(baseline_tree(), what, repeats), _measure(ROOT, what, repeats)
+
+
+def load_average() -> str:
+    one, five, _ = os.getloadavg()
+    return f"load average {one:.1f} (1 min), {five:.1f} (5 min) on {os.cpu_count()} CPUs"

@@ -19,18 +19,20 @@ met in two parts:
   meaningful without cutting off any profile Eq. 3.5 allows;
 * a nonlinear inequality constraint on the flown alpha at each node along the predicted
   trajectory, alpha*(M(e_i)) + dalpha_i in [-6, 21] deg, whose Jacobian comes from the same
-  finite-difference batch as the objective's.
+  evaluation as the objective's.
 
 As in the thesis, alpha between nodes is not constrained (it rarely leaves the range, and the
 polynomial model extrapolates smoothly); the optimum of the nominal case uses neither limit.
 
 Gradients. The predictor integrates on a fixed energy grid aligned with the nodes, so the final
-range is smooth to about 1e-9 relative and forward differences with a 1e-6 deg step give
-gradients to ~1e-6 relative. The nominal profile and its N perturbations are integrated as ONE
-batch of N + 1 trajectories; the fixed cost of an integration dominates that of a batch member
-(18 trajectories cost about 1.5 times one), so every new point SLSQP asks about is evaluated with
-its whole batch, and the objective, the constraints and all their Jacobians at that point are
-read from it.
+range is a smooth function of the node values (to about 1e-9 relative) and its derivatives are
+those of the RK4 itself: by default (``OptimizerOptions.gradient = "exact"``) the forward tangent
+of the same RK4 on the same grid (``predict.predict_sensitivities``) gives the derivatives of
+every predicted state with respect to the N deviations in one pass that costs about two
+trajectories, and the objective, the constraints and all their Jacobians at a point are read from
+it. ``"finite-difference"`` keeps the former way for checking: the nominal profile and its N
+forward perturbations (1e-6 deg, gradients to ~1e-6 relative) integrated as one batch of N + 1
+trajectories.
 
 Scaling. The range enters SLSQP in thousands of feet: the first quasi-Newton step (identity
 Hessian) is then the gradient in kft/deg, a few degrees, the size of the optimal deviations, and
@@ -65,12 +67,15 @@ from enum import IntEnum
 import numpy as np
 from scipy.optimize import minimize
 
-from taem_guidance.predict import DEFAULT_MAX_STEP_FT, Breakdown, Trajectory, energy_grid_ft, predict_profile
+from taem_guidance.predict import (
+    DEFAULT_MAX_STEP_FT, NOMINAL_MODEL, Breakdown, PredictionModel, Sensitivities, Trajectory, energy_grid_ft,
+    predict_profile, predict_sensitivities, profile_quantities,
+)
 from taem_guidance.profile import node_energies_ft, resample
 from taem_sim.aero import MACH_NODES, alpha_star_deg
 from taem_sim.case import FlightCase
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, GRAVITY_FPS2, RAD_TO_DEG, WEIGHT_LBF
-from taem_sim.dynamics import aerodynamic_forces, altitude_from_energy_ft, energy_height_ft, flight_condition
+from taem_sim.dynamics import altitude_from_energy_ft, energy_height_ft, flight_condition
 
 # alpha* is piecewise linear in the clamped Mach number, so its extremes sit at the Mach nodes.
 _ALPHA_STAR_AT_NODES_DEG = alpha_star_deg(MACH_NODES)
@@ -174,9 +179,16 @@ class PathLimits:
                              f"got {self.max_load_factor:g}")
 
 
+# How the derivatives of the range and the constraints are computed (OptimizerOptions.gradient).
+EXACT_GRADIENT = "exact"                          # forward tangent of the predictor's RK4
+FINITE_DIFFERENCE_GRADIENT = "finite-difference"  # a batch of N + 1 trajectories (for checking)
+GRADIENTS = (EXACT_GRADIENT, FINITE_DIFFERENCE_GRADIENT)
+
+
 @dataclass(frozen=True)
 class OptimizerOptions:
-    """Settings of one solve: node count, SLSQP iteration and wall-time limits, predictor step, constraints."""
+    """Settings of one solve: node count, SLSQP iteration and wall-time limits, predictor step, constraints,
+    and how the gradients are computed (``GRADIENTS``)."""
 
     node_count: int = 17
     max_iterations: int = 200
@@ -184,6 +196,7 @@ class OptimizerOptions:
     max_step_ft: float = DEFAULT_MAX_STEP_FT
     terminal: TerminalConstraints | None = None
     path: PathLimits | None = None
+    gradient: str = EXACT_GRADIENT
 
     def __post_init__(self) -> None:
         if isinstance(self.node_count, bool) or not isinstance(self.node_count, (int, np.integer)) \
@@ -202,6 +215,8 @@ class OptimizerOptions:
             raise ValueError(f"terminal must be a TerminalConstraints or None, got {type(self.terminal).__name__}")
         if self.path is not None and not isinstance(self.path, PathLimits):
             raise ValueError(f"path must be a PathLimits or None, got {type(self.path).__name__}")
+        if self.gradient not in GRADIENTS:
+            raise ValueError(f"gradient must be one of {', '.join(GRADIENTS)}, got {self.gradient!r}")
 
 
 @dataclass(frozen=True)
@@ -238,17 +253,27 @@ class _Stop(Exception):
         self.status = status
 
 
-# A constraint family maps a batch trajectory and its (B, N) deviations to values of shape (m, B),
-# feasible when zero (equality) or non-negative (inequality).
-_ConstraintFunction = Callable[[Trajectory, np.ndarray], np.ndarray]
+@dataclass(frozen=True)
+class _Flown:
+    """Trajectories flown at a point: a batch (K, B) for the profiles ``deviations`` (B, N), and for a
+    single profile (B = 1) with exact gradients its ``sensitivities`` (else None)."""
+
+    trajectory: Trajectory
+    deviations: np.ndarray
+    sensitivities: Sensitivities | None
+
+
+# A constraint family maps what was flown to values of shape (m, B), feasible when zero (equality)
+# or non-negative (inequality), and, when the sensitivities are there, their Jacobian (m, N).
+_ConstraintFunction = Callable[[_Flown], tuple[np.ndarray, np.ndarray | None]]
 
 
 @dataclass(frozen=True)
 class _Sample:
-    """One batch: the nominal trajectory (column 0) and its forward-difference perturbations.
+    """One evaluation at a point: the nominal trajectory (column 0) and the derivatives of the
+    objective and the constraints (exact, or from the forward-difference columns of the batch).
 
-    An invalid sample (a trajectory of the batch leaves the model's envelope: ``breakdown``) has no
-    derivatives.
+    An invalid sample (a trajectory leaves the model's envelope: ``breakdown``) has no derivatives.
     """
 
     trajectory: Trajectory
@@ -267,15 +292,19 @@ _INVALID_OBJECTIVE = math.inf
 
 
 class _RangeProblem:
-    """The nonlinear program of one solve, every quantity at a point read from one cached batch."""
+    """The nonlinear program of one solve, every quantity at a point read from one evaluation."""
 
     def __init__(self, energy_height_ft: float, state: np.ndarray, final_energy_ft: float, nodes_ft: np.ndarray,
-                 options: OptimizerOptions, cancel: threading.Event | None, deadline_s: float) -> None:
+                 options: OptimizerOptions, model: PredictionModel, cancel: threading.Event | None,
+                 deadline_s: float) -> None:
         self.energy_height_ft = energy_height_ft
         self.state = state
         self.final_energy_ft = final_energy_ft
         self.nodes_ft = nodes_ft
         self.max_step_ft = options.max_step_ft
+        self.exact = options.gradient == EXACT_GRADIENT
+        self.model = model
+        self.model_array = model.as_array()
         self.cancel = cancel
         self.deadline_s = deadline_s
         self.trajectories = 0
@@ -286,6 +315,8 @@ class _RangeProblem:
         self.grid_ft = energy_grid_ft(energy_height_ft, final_energy_ft, nodes_ft, options.max_step_ft)
         # The grid contains every node energy (predict.energy_grid_ft).
         self.node_index = np.array([int(np.argmin(np.abs(self.grid_ft - e))) for e in nodes_ft])
+        # Deviation at every grid point = weights @ node deviations (linear between nodes, ends held).
+        self.weights = np.column_stack([np.interp(self.grid_ft, nodes_ft, unit) for unit in np.eye(nodes_ft.size)])
         self.equalities: list[_ConstraintFunction] = []
         self.inequalities: list[_ConstraintFunction] = [self._node_alpha_margins]
         terminal = options.terminal
@@ -308,62 +339,111 @@ class _RangeProblem:
 
     # -- constraint families -------------------------------------------------------------------
 
-    def _node_alpha_margins(self, trajectory: Trajectory, deviations: np.ndarray) -> np.ndarray:
+    def _quantities(self, flown: _Flown, points: np.ndarray | slice, deviation: np.ndarray) -> np.ndarray:
+        """``predict.profile_quantities`` at grid ``points`` of every column, shape (9, P, B);
+        ``deviation`` (P, B) is dalpha(e) there."""
+        velocity = flown.trajectory.velocity_fps[points]
+        energy = np.broadcast_to(self.grid_ft[points, None], velocity.shape)
+        return profile_quantities(np.ascontiguousarray(energy).ravel(), np.ascontiguousarray(velocity).ravel(),
+                                  np.ascontiguousarray(deviation).ravel(), self.model_array).reshape(
+                                      (9,) + velocity.shape)
+
+    def _node_alpha_margins(self, flown: _Flown) -> tuple[np.ndarray, np.ndarray | None]:
         """Eq. 3.5 at the nodes along the trajectory: alpha - (-6) >= 0 and 21 - alpha >= 0 (deg)."""
-        velocity = trajectory.velocity_fps[self.node_index]
-        altitude = altitude_from_energy_ft(trajectory.energy_height_ft[self.node_index, None], velocity)
-        mach = flight_condition(velocity.ravel(), altitude.ravel())[0].reshape(velocity.shape)
-        alpha = alpha_star_deg(mach.ravel()).reshape(velocity.shape) + deviations.T
-        return np.vstack([alpha - ALPHA_MIN_DEG, ALPHA_MAX_DEG - alpha])
+        quantities = self._quantities(flown, self.node_index, flown.deviations.T)
+        alpha = quantities[4]
+        values = np.vstack([alpha - ALPHA_MIN_DEG, ALPHA_MAX_DEG - alpha])
+        if flown.sensitivities is None:
+            return values, None
+        # alpha_i = alpha*(Mach(e_i, V_i)) + dalpha_i
+        dalpha = quantities[5] * flown.sensitivities.velocity_fps[self.node_index] + np.eye(self.nodes_ft.size)
+        return values, np.vstack([dalpha, -dalpha])
 
     @staticmethod
     def _final_altitude_error(target_ft: float) -> _ConstraintFunction:
-        return lambda trajectory, _: (trajectory.altitude_ft[-1:] - target_ft) / ALTITUDE_SCALE_FT
+        def error(flown: _Flown) -> tuple[np.ndarray, np.ndarray | None]:
+            values = (flown.trajectory.altitude_ft[-1:] - target_ft) / ALTITUDE_SCALE_FT
+            if flown.sensitivities is None:
+                return values, None
+            # h_f = e_f - V_f^2 / 2g
+            velocity = flown.trajectory.velocity_fps[-1, 0]
+            return values, (-velocity / GRAVITY_FPS2 * flown.sensitivities.velocity_fps[-1:]) / ALTITUDE_SCALE_FT
+        return error
 
     @staticmethod
     def _final_velocity_error(target_fps: float) -> _ConstraintFunction:
-        return lambda trajectory, _: (trajectory.velocity_fps[-1:] - target_fps) / VELOCITY_SCALE_FPS
+        def error(flown: _Flown) -> tuple[np.ndarray, np.ndarray | None]:
+            values = (flown.trajectory.velocity_fps[-1:] - target_fps) / VELOCITY_SCALE_FPS
+            if flown.sensitivities is None:
+                return values, None
+            return values, flown.sensitivities.velocity_fps[-1:] / VELOCITY_SCALE_FPS
+        return error
 
     @staticmethod
     def _final_flight_path_angle_error(target_deg: float) -> _ConstraintFunction:
-        return lambda trajectory, _: (trajectory.flight_path_angle_rad[-1:] * RAD_TO_DEG - target_deg) \
-            / FLIGHT_PATH_ANGLE_SCALE_DEG
+        def error(flown: _Flown) -> tuple[np.ndarray, np.ndarray | None]:
+            values = (flown.trajectory.flight_path_angle_rad[-1:] * RAD_TO_DEG - target_deg) \
+                / FLIGHT_PATH_ANGLE_SCALE_DEG
+            if flown.sensitivities is None:
+                return values, None
+            return values, flown.sensitivities.flight_path_angle_rad[-1:] * RAD_TO_DEG / FLIGHT_PATH_ANGLE_SCALE_DEG
+        return error
 
     @staticmethod
     def _final_flight_path_angle_margins(target_deg: float, tolerance_deg: float) -> _ConstraintFunction:
-        def margins(trajectory: Trajectory, _: np.ndarray) -> np.ndarray:
-            gamma_deg = trajectory.flight_path_angle_rad[-1:] * RAD_TO_DEG
-            return np.vstack([gamma_deg - (target_deg - tolerance_deg),
-                              target_deg + tolerance_deg - gamma_deg]) / FLIGHT_PATH_ANGLE_SCALE_DEG
+        def margins(flown: _Flown) -> tuple[np.ndarray, np.ndarray | None]:
+            gamma_deg = flown.trajectory.flight_path_angle_rad[-1:] * RAD_TO_DEG
+            values = np.vstack([gamma_deg - (target_deg - tolerance_deg),
+                                target_deg + tolerance_deg - gamma_deg]) / FLIGHT_PATH_ANGLE_SCALE_DEG
+            if flown.sensitivities is None:
+                return values, None
+            dgamma = flown.sensitivities.flight_path_angle_rad[-1:] * RAD_TO_DEG / FLIGHT_PATH_ANGLE_SCALE_DEG
+            return values, np.vstack([dgamma, -dgamma])
         return margins
 
-    @staticmethod
-    def _dynamic_pressure_margins(limit_psf: float) -> _ConstraintFunction:
-        def margins(trajectory: Trajectory, _: np.ndarray) -> np.ndarray:
+    def _dynamic_pressure_margins(self, limit_psf: float) -> _ConstraintFunction:
+        def margins(flown: _Flown) -> tuple[np.ndarray, np.ndarray | None]:
             # The initial point is given, not decided: it is left out (see optimize_range).
-            velocity = trajectory.velocity_fps[1:]
-            altitude = trajectory.altitude_ft[1:]
-            qbar = flight_condition(velocity.ravel(), altitude.ravel())[1].reshape(velocity.shape)
-            return (limit_psf - qbar) / DYNAMIC_PRESSURE_SCALE_PSF
+            points = slice(1, None)
+            quantities = self._quantities(flown, points, self.weights[points] @ flown.deviations.T)
+            values = (limit_psf - quantities[2]) / DYNAMIC_PRESSURE_SCALE_PSF
+            if flown.sensitivities is None:
+                return values, None
+            return values, -quantities[3] * flown.sensitivities.velocity_fps[points] / DYNAMIC_PRESSURE_SCALE_PSF
         return margins
 
     def _load_factor_margins(self, limit: float) -> _ConstraintFunction:
-        # Deviation at every grid point = weights @ node deviations (linear between nodes, ends held).
-        weights = np.column_stack([np.interp(self.grid_ft, self.nodes_ft, unit) for unit in np.eye(self.nodes_ft.size)])
-
-        def margins(trajectory: Trajectory, deviations: np.ndarray) -> np.ndarray:
-            velocity = trajectory.velocity_fps.ravel()
-            altitude = trajectory.altitude_ft.ravel()
-            mach = flight_condition(velocity, altitude)[0]
-            alpha = alpha_star_deg(mach) + (weights @ deviations.T).ravel()
-            lift = aerodynamic_forces(velocity, altitude, alpha)[0]
-            return (limit - lift.reshape(trajectory.velocity_fps.shape) / WEIGHT_LBF) / LOAD_FACTOR_SCALE
+        def margins(flown: _Flown) -> tuple[np.ndarray, np.ndarray | None]:
+            quantities = self._quantities(flown, slice(None), self.weights @ flown.deviations.T)
+            values = (limit - quantities[6] / WEIGHT_LBF) / LOAD_FACTOR_SCALE
+            if flown.sensitivities is None:
+                return values, None
+            # L(V, alpha(V, dalpha)): through V (and Mach in alpha*) and through the interpolated deviation.
+            lift_v = quantities[7] + quantities[8] * quantities[5]
+            dlift = lift_v * flown.sensitivities.velocity_fps + quantities[8] * self.weights
+            return values, -dlift / (WEIGHT_LBF * LOAD_FACTOR_SCALE)
         return margins
 
     # -- evaluation ----------------------------------------------------------------------------
 
+    def _fly(self, x: np.ndarray) -> _Flown:
+        """The profile at ``x`` with its sensitivities, or with its N forward-difference perturbations."""
+        if self.exact:
+            trajectory, sensitivities = predict_sensitivities(self.energy_height_ft, self.final_energy_ft, self.state,
+                                                              self.nodes_ft, x, self.max_step_ft, self.model,
+                                                              self.grid_ft)
+            self.trajectories += 1
+            return _Flown(trajectory, x[None, :], sensitivities)
+        count = x.size
+        deviations = np.tile(x, (count + 1, 1))
+        deviations[1:] += FINITE_DIFFERENCE_STEP_DEG * np.eye(count)
+        trajectory = predict_profile(self.energy_height_ft, self.final_energy_ft, self.state, self.nodes_ft,
+                                     deviations, self.max_step_ft, self.model)
+        self.trajectories += count + 1
+        return _Flown(trajectory, deviations, None)
+
     def sample(self, x: np.ndarray, interruptible: bool = True) -> _Sample:
-        """The batch at ``x`` (cached for the last point, which SLSQP asks about several times)."""
+        """The evaluation at ``x`` (cached for the last point, which SLSQP asks about several times)."""
         key = x.tobytes()
         if self._last is not None and self._last[0] == key:
             return self._last[1]
@@ -372,23 +452,25 @@ class _RangeProblem:
                 raise _Stop(OptimizationStatus.TIME_LIMIT, "cancelled")
             if time.perf_counter() > self.deadline_s:
                 raise _Stop(OptimizationStatus.TIME_LIMIT, "time limit reached")
-        count = x.size
-        deviations = np.tile(x, (count + 1, 1))
-        deviations[1:] += FINITE_DIFFERENCE_STEP_DEG * np.eye(count)
-        trajectory = predict_profile(self.energy_height_ft, self.final_energy_ft, self.state, self.nodes_ft,
-                                     deviations, self.max_step_ft)
-        self.trajectories += count + 1
+        flown = self._fly(x)
+        trajectory = flown.trajectory
         functions = self.equalities + self.inequalities
         breakdown = trajectory.breakdown()
         if breakdown is not None:
-            zeros = tuple(np.zeros(function(trajectory, deviations).shape[0]) for function in functions)
+            zeros = tuple(np.zeros(function(flown)[0].shape[0]) for function in functions)
             result = _Sample(trajectory, breakdown, _INVALID_OBJECTIVE, None, zeros, None)
+        elif flown.sensitivities is not None:
+            evaluated = [function(flown) for function in functions]
+            result = _Sample(trajectory, None, float(-trajectory.range_ft[-1, 0] / RANGE_SCALE_FT),
+                             -flown.sensitivities.range_ft[-1] / RANGE_SCALE_FT,
+                             tuple(values[:, 0] for values, _ in evaluated),
+                             tuple(jacobian for _, jacobian in evaluated))
         else:
             def split(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
                 return values[:, 0], (values[:, 1:] - values[:, :1]) / FINITE_DIFFERENCE_STEP_DEG
 
             objective, gradient = split(-trajectory.range_ft[-1:] / RANGE_SCALE_FT)
-            constraints = [split(function(trajectory, deviations)) for function in functions]
+            constraints = [split(function(flown)[0]) for function in functions]
             result = _Sample(trajectory, None, float(objective[0]), gradient[0], tuple(c[0] for c in constraints),
                              tuple(c[1] for c in constraints))
         self._last = (key, result)
@@ -459,8 +541,10 @@ _SLSQP_STATUS = {0: OptimizationStatus.CONVERGED, 9: OptimizationStatus.ITERATIO
 def optimize_range(energy_height_ft: float, state: np.ndarray, final_energy_ft: float,
                    options: OptimizerOptions = OptimizerOptions(),
                    warm_start: tuple[np.ndarray, np.ndarray] | None = None,
-                   cancel: threading.Event | None = None) -> OptimizationResult:
-    """Maximize the range at ``final_energy_ft`` from ``state`` = (V ft/s, gamma rad, range ft, time s).
+                   cancel: threading.Event | None = None,
+                   model: PredictionModel = NOMINAL_MODEL) -> OptimizationResult:
+    """Maximize the range at ``final_energy_ft`` from ``state`` = (V ft/s, gamma rad, range ft, time s),
+    predicting with ``model`` (the nominal vehicle and still air by default).
 
     ``warm_start`` is a previous plan (node_energies_ft, deviations_deg), resampled onto the new
     nodes; without it the solve starts from max L/D (zero deviations). A set ``cancel`` or the
@@ -475,11 +559,12 @@ def optimize_range(energy_height_ft: float, state: np.ndarray, final_energy_ft: 
     _check_arguments(energy_height_ft, state, final_energy_ft, options)
     nodes_ft = node_energies_ft(energy_height_ft, final_energy_ft, options.node_count)
     x0 = _initial_deviations(nodes_ft, warm_start)
-    problem = _RangeProblem(energy_height_ft, state, final_energy_ft, nodes_ft, options, cancel,
+    problem = _RangeProblem(energy_height_ft, state, final_energy_ft, nodes_ft, options, model, cancel,
                             started_s + options.time_limit_s)
     try:
         if options.path is not None and options.path.max_dynamic_pressure_psf is not None:
-            initial_qbar = float(flight_condition(state[0], altitude_from_energy_ft(energy_height_ft, state[0]))[1])
+            initial_qbar = float(flight_condition(state[0], altitude_from_energy_ft(energy_height_ft, state[0]),
+                                                  model.density_scale)[1])
             if initial_qbar > options.path.max_dynamic_pressure_psf:
                 raise _Stop(OptimizationStatus.FAILED,
                             f"the initial dynamic pressure {initial_qbar:.1f} psf already exceeds the limit "
@@ -512,8 +597,9 @@ def _failure(status: OptimizationStatus, message: str, nodes_ft: np.ndarray, x0:
 
 
 def optimize_case(case: FlightCase, options: OptimizerOptions = OptimizerOptions(),
-                  warm_start: OptimizationResult | None = None) -> OptimizationResult:
+                  warm_start: OptimizationResult | None = None,
+                  model: PredictionModel = NOMINAL_MODEL) -> OptimizationResult:
     """``optimize_range`` from the initial state of ``case`` (range and time zero), optionally from a previous plan."""
     state = np.array([case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0])
     start = None if warm_start is None else (warm_start.node_energies_ft, warm_start.deviations_deg)
-    return optimize_range(case.initial_energy_ft, state, case.final_energy_ft, options, warm_start=start)
+    return optimize_range(case.initial_energy_ft, state, case.final_energy_ft, options, warm_start=start, model=model)

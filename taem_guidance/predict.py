@@ -135,14 +135,23 @@ def _stage(law, energy_ft, velocity_fps, gamma_rad, params, shared_params, j, w,
 
 
 @njit(cache=True, inline="always")
-def _stage_intervals(law, energy_ft, de, shared_params):
-    """``node_interval`` at a step's start, middle and end (PROFILE only; zeros for the other laws)."""
+def _rk4_sum(x, sixth, k1, k2, k3, k4):
+    """The RK4 update x + de/6 (k1 + 2 k2 + 2 k3 + k4)."""
+    return x + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+@njit(cache=True)
+def _step(law, energy_grid_ft, k, shared_params):
+    """Step k of the grid: (e, de, de/2, de/6) and ``node_interval`` at its start, middle and end
+    (PROFILE only; zeros for the other laws), the same for every trajectory of the batch."""
+    e = energy_grid_ft[k]
+    de = energy_grid_ft[k + 1] - e
     if law != ControlLaw.PROFILE:
-        return 0, 0.0, 0, 0.0, 0, 0.0
-    j1, w1 = node_interval(energy_ft, shared_params)
-    j2, w2 = node_interval(energy_ft + 0.5 * de, shared_params)
-    j4, w4 = node_interval(energy_ft + de, shared_params)
-    return j1, w1, j2, w2, j4, w4
+        return e, de, 0.5 * de, de / 6.0, 0, 0.0, 0, 0.0, 0, 0.0
+    j1, w1 = node_interval(e, shared_params)
+    j2, w2 = node_interval(e + 0.5 * de, shared_params)
+    j4, w4 = node_interval(e + de, shared_params)
+    return e, de, 0.5 * de, de / 6.0, j1, w1, j2, w2, j4, w4
 
 
 @njit(cache=True, nogil=True)  # releases the GIL so a solve in a worker thread never stalls a node's callbacks
@@ -157,11 +166,7 @@ def _integrate(law, energy_grid_ft, initial_states, batch_params, shared_params,
     history = np.empty((steps, batch, 4))
     history[0] = initial_states
     for k in range(steps - 1):
-        e = energy_grid_ft[k]
-        de = energy_grid_ft[k + 1] - e
-        half = 0.5 * de
-        sixth = de / 6.0
-        j1, w1, j2, w2, j4, w4 = _stage_intervals(law, e, de, shared_params)
+        e, de, half, sixth, j1, w1, j2, w2, j4, w4 = _step(law, energy_grid_ft, k, shared_params)
         for b in range(batch):
             params = batch_params[b]
             v, g = history[k, b, 0], history[k, b, 1]
@@ -169,14 +174,12 @@ def _integrate(law, energy_grid_ft, initial_states, batch_params, shared_params,
             k2 = _stage(law, e + half, v + half * k1[0], g + half * k1[1], params, shared_params, j2, w2, model)[0]
             k3 = _stage(law, e + half, v + half * k2[0], g + half * k2[1], params, shared_params, j2, w2, model)[0]
             k4 = _stage(law, e + de, v + de * k3[0], g + de * k3[1], params, shared_params, j4, w4, model)[0]
-            history[k + 1, b, 0] = v + sixth * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
-            history[k + 1, b, 1] = g + sixth * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
-            history[k + 1, b, 2] = history[k, b, 2] + sixth * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
-            history[k + 1, b, 3] = history[k, b, 3] + sixth * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
+            for m in range(4):
+                history[k + 1, b, m] = _rk4_sum(history[k, b, m], sixth, k1[m], k2[m], k3[m], k4[m])
     return history
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _tangent_stage(rates, alpha_v, j, w, dv, dg, c, kv, kg, acc, weight):
     """One stage of the forward tangent, in place: with the stage input s = d + c k (d the step's
     start tangent, k = (kv, kg) the previous stage's), the new k = J s + (d rates/d alpha)(d alpha/d
@@ -220,11 +223,7 @@ def _integrate_sensitivities(energy_grid_ft, initial_state, deviations_deg, node
     kg = np.zeros(n)
     acc = np.empty((4, n))
     for k in range(steps - 1):
-        e = energy_grid_ft[k]
-        de = energy_grid_ft[k + 1] - e
-        half = 0.5 * de
-        sixth = de / 6.0
-        j1, w1, j2, w2, j4, w4 = _stage_intervals(law, e, de, node_energies_ft)
+        e, de, half, sixth, j1, w1, j2, w2, j4, w4 = _step(law, energy_grid_ft, k, node_energies_ft)
         v, g = history[k, 0], history[k, 1]
         dv, dg = sensitivities[k, 0], sensitivities[k, 1]
         acc[:] = 0.0
@@ -238,10 +237,8 @@ def _integrate_sensitivities(energy_grid_ft, initial_state, deviations_deg, node
         _tangent_stage(k3, a3, j2, w2, dv, dg, half, kv, kg, acc, 2.0)
         k4, a4 = _stage(law, e + de, v + de * k3[0], g + de * k3[1], deviations_deg, node_energies_ft, j4, w4, model)
         _tangent_stage(k4, a4, j4, w4, dv, dg, de, kv, kg, acc, 1.0)
-        history[k + 1, 0] = v + sixth * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
-        history[k + 1, 1] = g + sixth * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
-        history[k + 1, 2] = history[k, 2] + sixth * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
-        history[k + 1, 3] = history[k, 3] + sixth * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
+        for m in range(4):
+            history[k + 1, m] = _rk4_sum(history[k, m], sixth, k1[m], k2[m], k3[m], k4[m])
         for m in range(4):
             for i in range(n):
                 sensitivities[k + 1, m, i] = sensitivities[k, m, i] + sixth * acc[m, i]
@@ -297,6 +294,28 @@ def energy_grid_ft(initial_energy_ft: float, final_energy_ft: float, node_energi
     contains every node energy inside (e_f, e_0), so that no step straddles a kink of the profile."""
     nodes = np.zeros(0) if node_energies_ft is None else np.ascontiguousarray(node_energies_ft, dtype=float)
     return _energy_grid(float(initial_energy_ft), float(final_energy_ft), nodes, float(max_step_ft))
+
+
+@njit(cache=True)
+def _first_invalid_point(energy_ft, velocity_fps, gamma_rad, range_ft, time_s):
+    """(step, column, integrated) of the first point that is not a glide (``Trajectory.breakdown``), the
+    lowest column at that step; (-1, -1, True) if there is none. A loop that stops at the first
+    bad point instead of masks over the whole batch."""
+    steps, batch = velocity_fps.shape
+    for k in range(steps):
+        for b in range(batch):
+            v = velocity_fps[k, b]
+            g = gamma_rad[k, b]
+            integrated = (v > 0.0 and abs(g) < 0.5 * math.pi and math.isfinite(v) and math.isfinite(range_ft[k, b])
+                          and math.isfinite(time_s[k, b]))
+            if integrated and k > 0:
+                previous_v = velocity_fps[k - 1, b]
+                integrated = (abs(v - previous_v) <= MAX_STEP_CHANGE_RELATIVE_VELOCITY * previous_v
+                              and abs(g - gamma_rad[k - 1, b]) <= MAX_STEP_CHANGE_FLIGHT_PATH_ANGLE_RAD
+                              and time_s[k, b] - time_s[k - 1, b] > 0.0)
+            if not (integrated and altitude_from_energy_ft(energy_ft[k], v) >= 0.0):
+                return k, b, integrated
+    return -1, -1, True
 
 
 class BreakdownReason(Enum):
@@ -365,22 +384,13 @@ class Trajectory:
         (INTEGRATION); or when it is below the ground (GROUND_CONTACT). At the same point an
         integration breakdown is reported before ground contact, and the lowest batch column first.
         """
-        velocity = self.velocity_fps
-        gamma = self.flight_path_angle_rad
-        altitude = self.altitude_ft
-        with np.errstate(invalid="ignore"):
-            step_ok = ((np.abs(np.diff(velocity, axis=0)) <= MAX_STEP_CHANGE_RELATIVE_VELOCITY * velocity[:-1])
-                       & (np.abs(np.diff(gamma, axis=0)) <= MAX_STEP_CHANGE_FLIGHT_PATH_ANGLE_RAD)
-                       & (np.diff(self.time_s, axis=0) > 0.0))
-            integrated = ((velocity > 0.0) & (np.abs(gamma) < 0.5 * math.pi) & np.isfinite(velocity)
-                          & np.isfinite(self.range_ft) & np.isfinite(self.time_s))
-            integrated[1:] &= step_ok
-            valid = integrated & (altitude >= 0.0)
-        if valid.all():
+        step, column, integrated = _first_invalid_point(self.energy_height_ft, self.velocity_fps,
+                                                        self.flight_path_angle_rad, self.range_ft, self.time_s)
+        if step < 0:
             return None
-        step = int(np.argmin(valid.all(axis=1)))
-        column = int(np.argmin(valid[step]))
-        reason = BreakdownReason.INTEGRATION if not integrated[step, column] else BreakdownReason.GROUND_CONTACT
+        velocity = self.velocity_fps
+        altitude = self.altitude_ft
+        reason = BreakdownReason.INTEGRATION if not integrated else BreakdownReason.GROUND_CONTACT
         last = max(step - 1, 0)
         _, dynamic_pressure_psf, _, _ = flight_condition(velocity[last, column], altitude[last, column])
         return Breakdown(reason, column, step, float(self.energy_height_ft[step]), float(altitude[step, column]),
@@ -407,8 +417,8 @@ def integrate(law: ControlLaw, initial_energy_ft: float, final_energy_ft: float,
     """
     grid = energy_grid_ft(initial_energy_ft, final_energy_ft, node_energies_ft, max_step_ft)
     history = _integrate(int(law), grid, np.ascontiguousarray(initial_states, dtype=float),
-                         np.ascontiguousarray(batch_params, dtype=float), np.ascontiguousarray(shared_params, dtype=float),
-                         model.as_array())
+                         np.ascontiguousarray(batch_params, dtype=float),
+                         np.ascontiguousarray(shared_params, dtype=float), model.as_array())
     return Trajectory(grid, history[:, :, 0], history[:, :, 1], history[:, :, 2], history[:, :, 3])
 
 

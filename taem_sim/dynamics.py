@@ -122,8 +122,11 @@ def energy_rates_point(velocity_fps, flight_path_angle_rad, alpha_deg, altitude_
     force_scale = dynamic_pressure_psf * WING_AREA_FT2
     lift = force_scale * lift_c * lift_scale
     drag = force_scale * drag_c * drag_scale
-    lift_v = WING_AREA_FT2 * lift_scale * (ddynamic_pressure_dv * lift_c + dynamic_pressure_psf * lift_c_mach * dmach_dv)
-    drag_v = WING_AREA_FT2 * drag_scale * (ddynamic_pressure_dv * drag_c + dynamic_pressure_psf * drag_c_mach * dmach_dv)
+    # At fixed alpha, V moves the forces through qbar and, via Mach, the coefficients.
+    lift_v = WING_AREA_FT2 * lift_scale * (ddynamic_pressure_dv * lift_c + dynamic_pressure_psf * lift_c_mach
+                                           * dmach_dv)
+    drag_v = WING_AREA_FT2 * drag_scale * (ddynamic_pressure_dv * drag_c + dynamic_pressure_psf * drag_c_mach
+                                           * dmach_dv)
     lift_a = force_scale * lift_scale * lift_c_alpha
     drag_a = force_scale * drag_scale * drag_c_alpha
     s = math.sin(flight_path_angle_rad)

@@ -13,9 +13,11 @@ import pytest
 
 from taem_guidance.cli.main import main
 from taem_guidance.optimize import (
-    DEVIATION_BOUNDS_DEG, OptimizationStatus, OptimizerOptions, PathLimits, TerminalConstraints, optimize_range,
+    DEVIATION_BOUNDS_DEG, FINITE_DIFFERENCE_GRADIENT, OptimizationStatus, OptimizerOptions, PathLimits,
+    TerminalConstraints, _RangeProblem, optimize_range,
 )
-from taem_guidance.predict import Trajectory, predict_profile
+from taem_guidance.predict import PredictionModel, Trajectory, predict_profile
+from taem_guidance.profile import node_energies_ft
 from taem_sim.aero import alpha_star_deg
 from taem_sim.case import FlightCase
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, RAD_TO_DEG, WEIGHT_LBF
@@ -80,7 +82,8 @@ def test_reported_prediction_is_that_of_the_returned_plan(optimum_17):
     assert optimum_17.final_velocity_fps == pytest.approx(final["velocity_fps"], abs=1e-6)
     assert optimum_17.final_altitude_ft == pytest.approx(final["altitude_ft"], abs=1e-6)
     assert optimum_17.final_flight_path_angle_rad == pytest.approx(final["flight_path_angle_rad"], abs=1e-9)
-    assert optimum_17.evaluations >= 18 * (optimum_17.iterations + 1)
+    # Exact gradients: one trajectory (and its tangent) per point SLSQP asks about.
+    assert optimum_17.iterations + 1 <= optimum_17.evaluations <= 3 * (optimum_17.iterations + 1)
 
 
 @pytest.mark.parametrize("node_index", [15, 8])
@@ -232,6 +235,7 @@ def test_one_node_is_a_constant_offset_that_beats_max_ld():
     (lambda: OptimizerOptions(max_iterations=0), "max_iterations must be an integer >= 1"),
     (lambda: OptimizerOptions(time_limit_s=0.0), "time_limit_s must be > 0"),
     (lambda: OptimizerOptions(max_step_ft=float("nan")), "max_step_ft must be a finite number"),
+    (lambda: OptimizerOptions(gradient="adjoint"), "gradient must be one of exact, finite-difference"),
     (lambda: TerminalConstraints(flight_path_angle_deg=95.0), "strictly between -90 and 90 deg"),
     (lambda: TerminalConstraints(altitude_ft=-1.0), "altitude_ft must be >= 0"),
     (lambda: TerminalConstraints(velocity_fps=0.0), "velocity_fps must be > 0"),
@@ -325,3 +329,42 @@ def test_status_values_are_the_guidance_plan_constants():
     msg = pytest.importorskip("taem_msgs.msg", reason="taem_msgs is built by `make build`")
     for status in OptimizationStatus:
         assert getattr(msg.GuidancePlan, f"STATUS_{status.name}") == status.value
+
+
+@pytest.mark.parametrize("model", [PredictionModel(), PredictionModel(0.95, 1.05, 0.9, -50.0, -0.001)],
+                         ids=["nominal", "dispersed"])
+def test_exact_jacobians_of_every_constraint_are_central_differences(model):
+    """The optimizer's exact derivatives (forward tangent of the RK4) of the range, the node alpha
+    margins, terminal altitude and flight-path angle, and the dynamic-pressure and load-factor
+    margins at every point, against central differences (1e-4 deg) of the same values. Measured
+    relative error at most ~1e-8 (the differences' own error); pinned at 1e-6 of each family's
+    largest derivative."""
+    options = OptimizerOptions(node_count=9, terminal=TerminalConstraints(altitude_ft=10000.0,
+                                                                          flight_path_angle_deg=-7.0),
+                               path=PathLimits(max_dynamic_pressure_psf=300.0, max_load_factor=2.0))
+    nodes = node_energies_ft(E0, EF, 9)
+    x = 1.5 * np.sin(np.linspace(0.0, 3.0 * np.pi, 9))
+
+    def problem() -> _RangeProblem:
+        return _RangeProblem(E0, INITIAL_STATE, EF, nodes, options, model, None, float("inf"))
+
+    exact = problem().sample(x)
+    assert exact.breakdown is None and len(exact.constraint_jacobians) == 5
+    step = 1e-4
+    columns = [[problem().sample(x + sign * step * unit) for sign in (1.0, -1.0)] for unit in np.eye(9)]
+    central = np.array([(plus.objective - minus.objective) / (2 * step) for plus, minus in columns])
+    assert np.max(np.abs(exact.objective_gradient - central)) <= 1e-6 * np.max(np.abs(central))
+    for family, jacobian in enumerate(exact.constraint_jacobians):
+        central = np.column_stack([(plus.constraint_values[family] - minus.constraint_values[family]) / (2 * step)
+                                   for plus, minus in columns])
+        assert jacobian.shape == central.shape
+        assert np.max(np.abs(jacobian - central)) <= 1e-6 * np.max(np.abs(central)), family
+
+
+def test_finite_difference_gradients_reach_the_same_optimum(optimum_17):
+    """``gradient="finite-difference"`` (a batch of N + 1 trajectories per point) is kept for
+    checking: the same 17-node optimum (measured identical to 0.01 ft, same iterations)."""
+    result = optimize_range(E0, INITIAL_STATE, EF, OptimizerOptions(gradient=FINITE_DIFFERENCE_GRADIENT))
+    assert result.converged
+    assert result.range_ft == pytest.approx(optimum_17.range_ft, abs=0.1)
+    assert result.evaluations >= 18 * (result.iterations + 1)
