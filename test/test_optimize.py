@@ -16,7 +16,7 @@ from taem_guidance.optimize import (
     DEVIATION_BOUNDS_DEG, FINITE_DIFFERENCE_GRADIENT, OptimizationStatus, OptimizerOptions, PathLimits,
     TerminalConstraints, _RangeProblem, optimize_range,
 )
-from taem_guidance.predict import PredictionModel, Trajectory, predict_profile
+from taem_guidance.predict import PredictionModel, Trajectory, predict_profile, predict_sensitivities
 from taem_guidance.profile import node_energies_ft
 from taem_sim.aero import alpha_star_deg
 from taem_sim.case import FlightCase
@@ -123,10 +123,10 @@ def test_cancel_during_a_solve_stops_it_at_the_next_evaluation():
         evaluations.append(1)
         if len(evaluations) == 3:
             cancel.set()
-        return predict_profile(*args, **kwargs)
+        return predict_sensitivities(*args, **kwargs)
 
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr("taem_guidance.optimize.predict_profile", cancel_after_three_batches)
+        patch.setattr("taem_guidance.optimize.predict_sensitivities", cancel_after_three_batches)
         result = optimize_range(E0, INITIAL_STATE, EF, cancel=cancel)
     assert result.status == OptimizationStatus.TIME_LIMIT and result.message == "cancelled"
     assert len(evaluations) == 3 and result.evaluations == 3 * 18
