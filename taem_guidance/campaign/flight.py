@@ -175,9 +175,11 @@ def fly_closed_loop(case: FlightCase, dispersions: Dispersions = Dispersions(), 
     """Fly ``case`` on the dispersed truth with the guidance core, to the end of the flight.
 
     The simulator is sim_node's ``SimCore`` in lockstep, driven state by state; both cores' clocks
-    are sim time. The guidance's interface energy is the case's. ``on_state`` sees each state.
+    are sim time. The guidance's interface (energy and, in state mode, altitude) is the case's, as
+    `taem fly` gives both nodes the same interface. ``on_state`` sees each state.
     """
-    guidance = replace(settings.guidance, final_energy_ft=case.final_energy_ft)
+    guidance = replace(settings.guidance, final_energy_ft=case.final_energy_ft,
+                       final_altitude_ft=case.final_altitude_ft)
     worker = DelayedSolveWorker(lambda request, cancel: run_solver(request, cancel, solver), settings.plan_latency_s)
     core = GuidanceCore(guidance, solver, worker=worker)
     sim = SimCore(sim_settings(case, dispersions, settings))
