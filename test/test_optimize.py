@@ -129,7 +129,7 @@ def test_cancel_during_a_solve_stops_it_at_the_next_evaluation():
         patch.setattr("taem_guidance.optimize.predict_sensitivities", cancel_after_three_batches)
         result = optimize_range(E0, INITIAL_STATE, EF, cancel=cancel)
     assert result.status == OptimizationStatus.TIME_LIMIT and result.message == "cancelled"
-    assert len(evaluations) == 3 and result.evaluations == 3 * 18
+    assert len(evaluations) == 3 and result.evaluations == 3  # one forward-tangent pass each
     # The last accepted iterate is reported with its prediction, flagged as not converged.
     assert result.range_ft == pytest.approx(_fly(result).final()["range_ft"], abs=1e-6)
 
