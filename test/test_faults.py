@@ -117,6 +117,8 @@ def test_guidance_killed_and_restarted_mid_flight(ros_env, probe, tmp_path):
     guidance, sim = start_flight(ros_env, probe, tmp_path)
     assert probe.wait_for_sim_time(FAULT_TIME_S)
     plans_before = len(probe.plans)
+    # The solve process may be between a restart's exit and its successor (a loaded machine).
+    assert probe.spin_until(lambda: len(child_pids(guidance.pid)) == 1, 30.0), "no solve process"
     (solve_process,) = child_pids(guidance.pid)
     guidance.send_signal(signal.SIGKILL)
     guidance.wait()
