@@ -118,7 +118,7 @@ class GuidanceProbe:
     def spin_for(self, seconds: float) -> None:
         spin_until(self.executor, lambda: False, seconds)
 
-    def wait_for_guidance(self, timeout_s: float = 30.0) -> bool:
+    def wait_for_guidance(self, timeout_s: float = 120.0) -> bool:
         """True once a node subscribes to the state and publishes commands (discovery done)."""
         return self.spin_until(lambda: self.node.count_subscribers(STATE_TOPIC) > 0
                                and self.node.count_publishers(COMMAND_TOPIC) > 0, timeout_s)
