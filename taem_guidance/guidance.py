@@ -44,21 +44,21 @@ from typing import Protocol
 import numpy as np
 
 from taem_guidance.estimate import ModelEstimate, ModelEstimator, StateMeasurement
-from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, qeg_alpha_command_deg
+from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, qeg_alpha_command_point
 from taem_guidance.optimize import (
     OptimizationResult, OptimizationStatus, OptimizerOptions, TerminalConstraints, optimize_range,
 )
-from taem_guidance.predict import predict_profile, profile_law
+from taem_guidance.predict import predict_profile, profile_alpha_point
 from taem_guidance.tracking import (
     DEFAULT_TRACKING_FREQUENCY_RAD_S, tracking_correction_deg, tracking_gains,
 )
 from taem_guidance.trained_law import TrainedLaw, load_law
-from taem_sim.aero import limit_alpha_deg, max_ld_alpha_deg
+from taem_sim.aero import alpha_star_point, limit_alpha_deg
 from taem_sim.case import ALTITUDE_RANGE_FT, FLIGHT_PATH_ANGLE_RANGE_DEG, VELOCITY_RANGE_FPS
 from taem_sim.constants import (
     DEG_TO_RAD, FT_TO_M, GRAVITY_FPS2, INTERFACE_ALTITUDE_FT, INTERFACE_VELOCITY_FPS, M_TO_FT, RAD_TO_DEG,
 )
-from taem_sim.dynamics import energy_height_ft, flight_condition
+from taem_sim.dynamics import energy_height_ft, flight_condition_point
 from taem_sim.parameters import ParameterSpec, parameter_problems
 from taem_sim.stamps import seconds
 
@@ -84,6 +84,7 @@ RANGE_MARGIN_FT = 1.0
 REPLAN_ENVELOPE_FRACTION = 0.5
 # A plan whose tracking correction stays at its limit this long (sim time) cannot recover: dropped.
 MAX_SATURATED_S = 10.0
+_CDPQEG = int(QegMode.CDPQEG)
 
 
 class CommandSource(IntEnum):
@@ -305,11 +306,12 @@ class VehicleSample:
 
     @property
     def energy_ft(self) -> float:
-        return float(energy_height_ft(self.velocity_fps, self.altitude_ft))
+        # energy_height_ft's arithmetic, in Python: a compiled call costs more than it does.
+        return self.altitude_ft + self.velocity_fps * self.velocity_fps / (2.0 * GRAVITY_FPS2)
 
     @property
     def mach(self) -> float:
-        return float(flight_condition(np.array([self.velocity_fps]), np.array([self.altitude_ft]))[0][0])
+        return flight_condition_point(self.velocity_fps, self.altitude_ft)[0]
 
     @property
     def predictor_state(self) -> np.ndarray:
@@ -341,9 +343,9 @@ def fallback_alpha_deg(law: FallbackLaw, sample: VehicleSample, lambda_cl_per_s:
     if law is FallbackLaw.TRAINED:
         return trained_law.alpha_deg(sample.velocity_fps, sample.flight_path_angle_rad, sample.altitude_ft)
     if law is FallbackLaw.CDPQEG:
-        return float(qeg_alpha_command_deg(QegMode.CDPQEG, sample.velocity_fps, sample.flight_path_angle_rad,
-                                           sample.altitude_ft, lambda_cl_per_s))
-    return float(max_ld_alpha_deg(sample.mach))
+        return qeg_alpha_command_point(_CDPQEG, sample.velocity_fps, sample.flight_path_angle_rad, sample.altitude_ft,
+                                       lambda_cl_per_s, True)
+    return alpha_star_point(sample.mach)[0]
 
 
 # -- plans ------------------------------------------------------------------------------------
@@ -387,10 +389,7 @@ def max_ld_range_ft(sample: VehicleSample, final_energy_ft: float, node_energies
 
 def profile_alpha_deg(sample: VehicleSample, node_energies_ft: np.ndarray, deviations_deg: np.ndarray) -> float:
     """alpha*(Mach) + dalpha(e) (deg) of a profile at ``sample`` (``predict.profile_law``)."""
-    alpha = profile_law(sample.energy_ft, np.array([sample.velocity_fps]), np.array([sample.flight_path_angle_rad]),
-                        np.array([sample.altitude_ft]), np.array([sample.mach]),
-                        np.ascontiguousarray(deviations_deg[None, :]), np.ascontiguousarray(node_energies_ft))
-    return float(alpha[0])
+    return profile_alpha_point(sample.energy_ft, sample.mach, deviations_deg, node_energies_ft)
 
 
 class PlanRejected(ValueError):

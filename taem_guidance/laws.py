@@ -158,6 +158,15 @@ def qeg_alpha_command_kernel(mode, velocity_fps, flight_path_angle_rad, altitude
     return np.where(converged, np.minimum(np.maximum(alpha, ALPHA_MIN_DEG), ALPHA_MAX_DEG), NO_SOLUTION_ALPHA_DEG)
 
 
+@njit(cache=True)
+def qeg_alpha_command_point(mode, velocity_fps, flight_path_angle_rad, altitude_ft, lambda_cl_per_s, feedback):
+    """``qeg_alpha_command_kernel`` at one state (floats), in one compiled call: the guidance's fallback
+    at every command (its one-state arrays live inside the compiled code, so the command is the
+    kernel's to the bit without the broadcasting of ``qeg_alpha_command_deg``)."""
+    return qeg_alpha_command_kernel(mode, np.array([velocity_fps]), np.array([flight_path_angle_rad]),
+                                    np.array([altitude_ft]), lambda_cl_per_s, feedback)[0]
+
+
 @dataclass(frozen=True)
 class QegSolution:
     """Quasi-equilibrium-glide state at each (V, h); NaN where DragValleyNewton.m finds none."""

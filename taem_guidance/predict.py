@@ -96,6 +96,14 @@ def profile_law(energy_ft, velocity_fps, flight_path_angle_rad, altitude_ft, mac
     return alpha
 
 
+@njit(cache=True)
+def profile_alpha_point(energy_ft, mach, deviations_deg, node_energies_ft):
+    """``profile_law`` at one state (floats; one profile's (N,) ``deviations_deg``): the guidance's command
+    of a plan, the same arithmetic without a batch's arrays."""
+    j, w = node_interval(energy_ft, node_energies_ft)
+    return alpha_star_point(mach)[0] + interpolated_deviation(deviations_deg, j, w)
+
+
 def qeg_shared_params(lambda_cl_per_s: float, feedback: bool) -> np.ndarray:
     """``shared_params`` of the QEG laws: [lambda_CL (1/s), 1 for feedback or 0 for K_gamma = 0]."""
     return np.array([float(lambda_cl_per_s), 1.0 if feedback else 0.0])

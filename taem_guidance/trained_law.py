@@ -10,12 +10,12 @@ saturation (two softplus corners ``SATURATION_SOFTNESS_DEG`` wide: within 1e-8 d
 more than 10 deg inside the limits, never outside them), so that the range stays a smooth function
 of theta for the trainer's finite differences (``taem_guidance.law_training``).
 
-The law is evaluated by ``trained_alpha_kernel`` (numba), which the batched predictor calls as
+The law is evaluated by ``trained_alpha_point`` (numba): the batched predictor calls it as
 ``ControlLaw.TRAINED`` with one parameter row per trajectory and the law's layout
-(``TrainedLaw.shared_params``) common to all; the guidance node's fallback calls the same kernel
-on one state. A law is saved as JSON (form, features and normalization, parameters, how it was
-trained and what it achieved); ``load_law`` refuses a missing or malformed file with a one-line
-ValueError.
+(``TrainedLaw.shared_params``) common to all; the guidance node's fallback calls it on one state
+through ``trained_alpha_at_state``, in scalar arithmetic (no arrays per command). A law is saved as
+JSON (form, features and normalization, parameters, how it was trained and what it achieved);
+``load_law`` refuses a missing or malformed file with a one-line ValueError.
 
 Units: ft, ft/s, rad for gamma, psf, deg for alpha.
 """
@@ -31,9 +31,9 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from taem_sim.aero import alpha_star_deg
+from taem_sim.aero import alpha_star_point
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG
-from taem_sim.dynamics import energy_height_ft, flight_condition
+from taem_sim.dynamics import energy_height_ft, flight_condition_point
 
 FILE_FORMAT = "taem-trained-law"
 FILE_VERSION = 1
@@ -129,38 +129,17 @@ def trained_alpha_point(energy_ft, velocity_fps, flight_path_angle_rad, dynamic_
     x[1] = (velocity_fps - shared_params[3]) / shared_params[3 + FEATURE_COUNT]
     x[2] = (flight_path_angle_rad - shared_params[4]) / shared_params[4 + FEATURE_COUNT]
     x[3] = (dynamic_pressure_psf - shared_params[5]) / shared_params[5 + FEATURE_COUNT]
-    return saturate_alpha_deg(alpha_star_deg(np.array([mach]))[0] + trained_deviation_point(x, theta_row,
-                                                                                              shared_params))
+    return saturate_alpha_deg(alpha_star_point(mach)[0] + trained_deviation_point(x, theta_row, shared_params))
 
 
 @njit(cache=True)
-def trained_alpha_kernel(energy_ft, velocity_fps, flight_path_angle_rad, altitude_ft, mach, theta, shared_params):
-    """Angle of attack (deg) of a trained law for a batch of B states (1-D arrays) at one energy height
-    ``energy_ft`` (a number: the predictor's stage energy, shared by its batch).
-
-    ``theta`` is (B, P), one parameter row per state, or (1, P) for the same law at every state;
-    ``shared_params`` is ``TrainedLaw.shared_params``.
-    """
-    batch = velocity_fps.size
-    _, dynamic_pressure_psf, _, _ = flight_condition(velocity_fps, altitude_ft)
-    single = theta.shape[0] == 1
-    alpha = np.empty(batch)
-    for b in range(batch):
-        row = theta[0] if single else theta[b]
-        alpha[b] = trained_alpha_point(energy_ft, velocity_fps[b], flight_path_angle_rad[b],
-                                       dynamic_pressure_psf[b], mach[b], row, shared_params)
-    return alpha
-
-
-@njit(cache=True)
-def trained_alpha_at_state(velocity_fps, flight_path_angle_rad, altitude_ft, theta, shared_params):
-    """``trained_alpha_kernel`` at one state (floats): one compiled call, as the guidance node's fallback
-    commands at every state."""
-    velocity = np.array([velocity_fps])
-    altitude = np.array([altitude_ft])
-    mach, _, _, _ = flight_condition(velocity, altitude)
-    return trained_alpha_kernel(energy_height_ft(velocity_fps, altitude_ft), velocity,
-                                np.array([flight_path_angle_rad]), altitude, mach, theta, shared_params)[0]
+def trained_alpha_at_state(velocity_fps, flight_path_angle_rad, altitude_ft, theta_row, shared_params):
+    """The command (deg) at one state (floats) of the law with (P,) parameters ``theta_row``, its
+    features from the state (``dynamics.flight_condition_point``): scalar arithmetic, no arrays, as the
+    guidance node's fallback commands at every state."""
+    mach, dynamic_pressure_psf = flight_condition_point(velocity_fps, altitude_ft)
+    return trained_alpha_point(energy_height_ft(velocity_fps, altitude_ft), velocity_fps, flight_path_angle_rad,
+                               dynamic_pressure_psf, mach, theta_row, shared_params)
 
 
 @dataclass(frozen=True)
@@ -204,12 +183,8 @@ class TrainedLaw:
         return np.array(self.theta, dtype=float)
 
     @cached_property
-    def _theta_row(self) -> np.ndarray:
-        return self.theta_array[None, :]
-
-    @cached_property
     def shared_params(self) -> np.ndarray:
-        """The law's layout for ``trained_alpha_kernel`` and ``ControlLaw.TRAINED`` (computed once: do not modify)."""
+        """The law's layout for ``trained_alpha_point`` and ``ControlLaw.TRAINED`` (computed once: do not modify)."""
         header = [float(self.form), float(self.parameter_terms), *self.centers, *self.scales]
         table = polynomial_exponents(self.size).ravel() if self.form is LawForm.POLYNOMIAL else np.zeros(0)
         return np.concatenate([np.array(header, dtype=float), table])
@@ -225,8 +200,8 @@ class TrainedLaw:
 
     def alpha_deg(self, velocity_fps: float, flight_path_angle_rad: float, altitude_ft: float) -> float:
         """The command (deg) at one state, as the guidance node's fallback flies it."""
-        return float(trained_alpha_at_state(float(velocity_fps), float(flight_path_angle_rad), float(altitude_ft),
-                                            self._theta_row, self.shared_params))
+        return trained_alpha_at_state(float(velocity_fps), float(flight_path_angle_rad), float(altitude_ft),
+                                      self.theta_array, self.shared_params)
 
     def to_json(self) -> dict:
         return {

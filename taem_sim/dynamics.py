@@ -52,6 +52,17 @@ def flight_condition(velocity_fps, altitude_ft, density_scale=1.0):
 
 
 @njit(cache=True)
+def flight_condition_point(velocity_fps, altitude_ft):
+    """``flight_condition`` at one state (floats) of the nominal atmosphere: (Mach, dynamic pressure psf).
+
+    The same arithmetic as the array form (test_dynamics.py: equal to the bit), without its per-call
+    arrays: what the guidance's per-command path calls.
+    """
+    density, sound_speed_fps, _, _ = piecewise_thermal_point(altitude_ft)
+    return velocity_fps / sound_speed_fps, 0.5 * density * velocity_fps * velocity_fps
+
+
+@njit(cache=True)
 def aerodynamic_forces(velocity_fps, altitude_ft, alpha_deg, lift_scale=1.0, drag_scale=1.0, density_scale=1.0):
     """Lift and drag (lbf) of the polynomial model, with optional truth scale factors."""
     mach, dynamic_pressure_psf, _, _ = flight_condition(velocity_fps, altitude_ft, density_scale)

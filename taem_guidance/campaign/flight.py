@@ -17,6 +17,11 @@ what a real-time flight sees, the solve's wall time: 0.2 s for a 17-node solve o
 machine, with margin for a slower flight computer. ``plan_latency_s=None`` uses each solve's
 measured wall time instead (real-time factor 1: one wall second is one sim second).
 
+Controllers (``LoopSettings.controller``, one of CONTROLLERS): ``guidance``, the guidance node's
+receding horizon with its fallback law, or one of the fallback laws alone (``max_ld``, ``cdpqeg``,
+``trained``: the guidance core's fallback command at every state, never a solve), to measure a
+law by itself on the same flights.
+
 Units: ft, ft/s, rad for gamma, deg for alpha, s (the flight model's).
 """
 
@@ -29,8 +34,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from taem_guidance.guidance import (
-    WATCHDOG_GRACE_S, CommandSource, GuidanceCore, GuidanceSettings, OutcomeKind, SolveOutcome, SolveRequest, Solver,
-    VehicleSample, default_settings, run_solver,
+    WATCHDOG_GRACE_S, CommandSource, FallbackLaw, GuidanceCore, GuidanceSettings, OutcomeKind, SolveOutcome,
+    SolveRequest, Solver, Update, VehicleSample, default_settings, run_solver, state_problem,
 )
 from taem_guidance.optimize import OptimizationResult, optimize_range
 from taem_sim.case import FlightCase
@@ -44,6 +49,9 @@ from taem_sim.stamps import stamp_ns
 from taem_sim.truth import DEFAULT_MAX_FLIGHT_TIME_S, DEFAULT_STEP_S, EndReason, TruthState, TruthVehicle, fly
 
 DEFAULT_PLAN_LATENCY_S = 0.5
+# What flies the flights: the guidance (receding horizon and its fallback law), or a fallback law alone.
+GUIDANCE_CONTROLLER = "guidance"
+CONTROLLERS = (GUIDANCE_CONTROLLER, *(law.value for law in FallbackLaw))
 SolveJob = Callable[[SolveRequest, threading.Event], OptimizationResult]
 
 
@@ -116,6 +124,30 @@ class DelayedSolveWorker:
         self._queue.clear()
 
 
+class LawAlone:
+    """A fallback law of ``core`` flying alone: at each state the core's command without a plan, from
+    the last valid state, and never a solve (the law-alone controllers of CONTROLLERS)."""
+
+    plan = None
+
+    def __init__(self, core: GuidanceCore) -> None:
+        self._core = core
+        self._last_valid: VehicleSample | None = None
+
+    def on_state(self, sample: VehicleSample, wall_now_s: float) -> Update:
+        if state_problem(sample) is None:
+            self._last_valid = sample
+        if self._last_valid is None:
+            return Update()
+        return Update(self._core.command_for(self._last_valid, sample.stamp_ns, use_plan=False))
+
+    def status(self):
+        return self._core.status()
+
+    def shutdown(self) -> None:
+        self._core.shutdown()
+
+
 @dataclass(frozen=True)
 class LoopSettings:
     """How the in-process loop flies: the simulator's step, state rate and time limit, the plan
@@ -126,8 +158,13 @@ class LoopSettings:
     max_flight_time_s: float = DEFAULT_MAX_FLIGHT_TIME_S
     plan_latency_s: PlanLatency = DEFAULT_PLAN_LATENCY_S
     guidance: GuidanceSettings = field(default_factory=default_settings)
+    controller: str = GUIDANCE_CONTROLLER
 
     def __post_init__(self) -> None:
+        if self.controller not in CONTROLLERS:
+            raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)}, got {self.controller!r}")
+        if self.controller == FallbackLaw.TRAINED.value and self.guidance.trained_law is None:
+            raise ValueError("controller trained needs a trained law (guidance parameter trained_law_file)")
         # sim_node's checks of step, state rate and time limit, and the worker's of the latency.
         sim_settings(FlightCase(), Dispersions(), self)
         DelayedSolveWorker(lambda request, cancel: None, self.plan_latency_s)
@@ -176,12 +213,17 @@ def fly_closed_loop(case: FlightCase, dispersions: Dispersions = Dispersions(), 
 
     The simulator is sim_node's ``SimCore`` in lockstep, driven state by state; both cores' clocks
     are sim time. The guidance's interface (energy and, in state mode, altitude) is the case's, as
-    `taem fly` gives both nodes the same interface. ``on_state`` sees each state.
+    `taem fly` gives both nodes the same interface; ``settings.controller`` says whether the guidance
+    or a fallback law alone flies. ``on_state`` sees each state.
     """
     guidance = replace(settings.guidance, final_energy_ft=case.final_energy_ft,
                        final_altitude_ft=case.final_altitude_ft)
     worker = DelayedSolveWorker(lambda request, cancel: run_solver(request, cancel, solver), settings.plan_latency_s)
-    core = GuidanceCore(guidance, solver, worker=worker)
+    if settings.controller == GUIDANCE_CONTROLLER:
+        core = GuidanceCore(guidance, solver, worker=worker)
+    else:
+        guidance = replace(guidance, fallback_law=FallbackLaw(settings.controller))
+        core = LawAlone(GuidanceCore(guidance, solver, worker=worker))
     sim = SimCore(sim_settings(case, dispersions, settings))
     time_on = {source.name: 0.0 for source in CommandSource}
     plans_dropped = 0

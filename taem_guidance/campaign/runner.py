@@ -91,6 +91,7 @@ class CampaignSettings:
     plan_latency_s: PlanLatency = LoopSettings.plan_latency_s
     guidance_parameters: Mapping[str, object] = field(default_factory=dict)
     fault_flights: tuple[int, ...] = ()
+    controller: str = LoopSettings.controller
 
     def __post_init__(self) -> None:
         if isinstance(self.flights, bool) or not isinstance(self.flights, int) or self.flights < 1:
@@ -108,7 +109,7 @@ class CampaignSettings:
                   "interface_velocity_mps": spec.case.final_velocity_fps * FT_TO_M,
                   "interface_altitude_m": spec.case.final_altitude_ft * FT_TO_M}
         return LoopSettings(self.step_s, self.state_rate_hz, self.max_flight_time_s, self.plan_latency_s,
-                            GuidanceSettings.from_parameters(values))
+                            GuidanceSettings.from_parameters(values), self.controller)
 
     def to_mapping(self) -> dict:
         return {**asdict(self), "guidance_parameters": dict(self.guidance_parameters),

@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 from taem_guidance.cli import UsageError
+from taem_guidance.campaign.flight import CONTROLLERS, GUIDANCE_CONTROLLER
 from taem_guidance.guidance import FallbackLaw
 
 _SCHEDULER_ADDRESS = re.compile(r"^tcp://[^\s:/]+:\d{1,5}$")
@@ -43,6 +44,9 @@ def add_parser(subparsers) -> None:
                                  "solve's wall time, as at real-time factor 1); default: fixed "
                                  "DEFAULT_PLAN_LATENCY_S (0.5 s), reproducible on any machine")
     run_parser.add_argument("--max-flight-time-s", type=float, default=None, help="sim time limit of a flight, s")
+    run_parser.add_argument("--controller", choices=CONTROLLERS, default=GUIDANCE_CONTROLLER,
+                            help="what flies: the guidance (receding horizon and its --fallback law) or a fallback "
+                                 "law alone, never solving (trained: the law of --trained-law); default guidance")
     guidance = run_parser.add_argument_group("guidance (guidance_node parameters)")
     guidance.add_argument("--replan-period-s", type=float, help="sim time between solves, s (default 60)")
     guidance.add_argument("--nodes", type=int, help="alpha-deviation nodes per plan (default 17)")
@@ -103,10 +107,12 @@ def _settings(args: argparse.Namespace):
         options["max_flight_time_s"] = args.max_flight_time_s
     try:
         return CampaignSettings(flights=args.flights, seed=args.seed, guidance_parameters=_guidance_parameters(args),
-                                fault_flights=_fault_flights(args.inject_fault_flights), **options)
+                                fault_flights=_fault_flights(args.inject_fault_flights), controller=args.controller,
+                                **options)
     except ValueError as error:
         message = str(error)
-        for name, flag in (("flights", "--flights"), ("seed", "--seed"), ("max_flight_time_s", "--max-flight-time-s")):
+        for name, flag in (("flights", "--flights"), ("seed", "--seed"), ("max_flight_time_s", "--max-flight-time-s"),
+                           ("controller", "--controller")):
             if message.startswith(name):
                 message = flag + message[len(name):]
         raise UsageError(message) from None
