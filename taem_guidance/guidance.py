@@ -48,7 +48,7 @@ from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, qeg_alpha_comma
 from taem_guidance.optimize import (
     OptimizationResult, OptimizationStatus, OptimizerOptions, TerminalConstraints, optimize_range,
 )
-from taem_guidance.predict import predict_profile, profile_alpha_point
+from taem_guidance.predict import interpolated_state, predict_profile, profile_alpha_point
 from taem_guidance.tracking import (
     DEFAULT_TRACKING_FREQUENCY_RAD_S, tracking_correction_deg, tracking_gains,
 )
@@ -421,8 +421,7 @@ class Plan:
     def predicted_at(self, energy_ft: float) -> tuple[float, float]:
         """The plan's predicted (V ft/s, gamma rad) at ``energy_ft``."""
         p = self.prediction
-        return (float(np.interp(energy_ft, p.energy_ft, p.velocity_fps)),
-                float(np.interp(energy_ft, p.energy_ft, p.flight_path_angle_rad)))
+        return interpolated_state(energy_ft, p.energy_ft, p.velocity_fps, p.flight_path_angle_rad)
 
     def tracked(self, sample: VehicleSample, frequency_rad_s: float) -> "TrackedCommand":
         """The plan flown closed loop at ``sample`` (``tracking``): the profile's alpha at the predicted
@@ -432,8 +431,9 @@ class Plan:
         velocity_error, gamma_error = sample.velocity_fps - velocity_fps, sample.flight_path_angle_rad - gamma_rad
         if frequency_rad_s <= 0.0:
             return TrackedCommand(self.alpha_deg(sample), False, velocity_error, gamma_error)
-        reference = replace(sample, velocity_fps=velocity_fps, flight_path_angle_rad=gamma_rad,
-                            altitude_ft=energy - velocity_fps ** 2 / (2.0 * GRAVITY_FPS2))
+        # (Built directly: dataclasses.replace costs several times more, at every command.)
+        reference = VehicleSample(sample.stamp_ns, velocity_fps, gamma_rad,
+                                  energy - velocity_fps ** 2 / (2.0 * GRAVITY_FPS2), sample.range_ft, sample.time_s)
         alpha = self.alpha_deg(reference)
         gains = tracking_gains(energy, velocity_fps, gamma_rad, alpha, frequency_rad_s)
         correction, saturated = tracking_correction_deg(gains, velocity_error, gamma_error)

@@ -104,6 +104,14 @@ def profile_alpha_point(energy_ft, mach, deviations_deg, node_energies_ft):
     return alpha_star_point(mach)[0] + interpolated_deviation(deviations_deg, j, w)
 
 
+@njit(cache=True)
+def interpolated_state(energy_ft, energies_ft, velocity_fps, flight_path_angle_rad):
+    """(V, gamma) of a predicted trajectory (ascending ``energies_ft``) at one energy: ``np.interp`` of
+    both (the same values to the bit, test_command_path.py) in one compiled call."""
+    return (np.interp(energy_ft, energies_ft, velocity_fps),
+            np.interp(energy_ft, energies_ft, flight_path_angle_rad))
+
+
 def qeg_shared_params(lambda_cl_per_s: float, feedback: bool) -> np.ndarray:
     """``shared_params`` of the QEG laws: [lambda_CL (1/s), 1 for feedback or 0 for K_gamma = 0]."""
     return np.array([float(lambda_cl_per_s), 1.0 if feedback else 0.0])

@@ -19,9 +19,9 @@ reference point, scaled to time by de/dt (< 0) of the reference:
 The gains place both closed-loop poles of A - b k at s = omega (-zeta +- i sqrt(1 - zeta^2))
 (Ackermann's formula, k = [0 1] [b, A b]^-1 (A^2 + 2 zeta omega A + omega^2 I)), recomputed at
 every command, since A and b change by an order of magnitude between Mach 1.5 at 70,000 ft and
-the interface. The open-loop phugoid has omega_n ~ sqrt(2) g / V (0.03-0.09 rad/s here) and
-almost no damping; TRACKING_DAMPING = 0.7 and omega = ``frequency_rad_s`` (parameter
-``tracking_frequency_rad_s``, default DEFAULT_TRACKING_FREQUENCY_RAD_S = 0.2 rad/s) make the
+the interface (one compiled call of scalar arithmetic per command). The open-loop phugoid has
+omega_n ~ sqrt(2) g / V (0.03-0.09 rad/s here) and almost no damping; TRACKING_DAMPING = 0.7 and
+omega = ``frequency_rad_s`` (parameter ``tracking_frequency_rad_s``, default DEFAULT_TRACKING_FREQUENCY_RAD_S = 0.2 rad/s) make the
 errors settle in about 4 / (zeta omega) ~ 30 s, well inside a 60 s replan period, while staying
 a decade below the alpha response the guidance must live with (a 0.3-0.5 s lag, a few deg/s of
 rate limit: a bandwidth of ~2-3 rad/s). The correction is limited to +-MAX_CORRECTION_DEG, so a
@@ -35,8 +35,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from taem_sim.dynamics import energy_rates
+from taem_sim.dynamics import air_data_point, energy_rates_point
 
 TRACKING_DAMPING = 0.7
 DEFAULT_TRACKING_FREQUENCY_RAD_S = 0.2
@@ -58,21 +59,67 @@ class TrackingGains:
 ZERO_GAINS = TrackingGains(0.0, 0.0)
 
 
+@njit(cache=True)
+def _error_dynamics_point(energy_ft, velocity_fps, flight_path_angle_rad, alpha_deg):
+    """(A11, A12, A21, A22, b1, b2) of ``error_dynamics``, in scalar arithmetic: each of the 7 points
+    of the central differences through ``dynamics.energy_rates``'s own point functions."""
+    steps = (_VELOCITY_STEP_FPS, _GAMMA_STEP_RAD, _ALPHA_STEP_DEG)
+    dv_de = np.empty(7)
+    dgamma_de = np.empty(7)
+    dt_de = 0.0
+    for p in range(7):   # the base point, then +- each step in turn
+        velocity, gamma, alpha = velocity_fps, flight_path_angle_rad, alpha_deg
+        sign = 1.0 if p % 2 == 1 else -1.0
+        if p in (1, 2):
+            velocity = velocity_fps + sign * steps[0]
+        elif p in (3, 4):
+            gamma = flight_path_angle_rad + sign * steps[1]
+        elif p in (5, 6):
+            alpha = alpha_deg + sign * steps[2]
+        altitude, mach, dmach_dv, qbar, dqbar_dv = air_data_point(energy_ft, velocity, 1.0)
+        rates = energy_rates_point(velocity, gamma, alpha, altitude, mach, dmach_dv, qbar, dqbar_dv)
+        dv_de[p] = rates[0]
+        dgamma_de[p] = rates[1]
+        if p == 0:
+            dt_de = rates[3]
+    energy_rate = 1.0 / dt_de   # de/dt < 0
+    columns = np.empty((2, 3))   # d/dV, d/dgamma, d/dalpha of (dV/de, dgamma/de)
+    for j in range(3):
+        columns[0, j] = (dv_de[1 + 2 * j] - dv_de[2 + 2 * j]) / (2.0 * steps[j])
+        columns[1, j] = (dgamma_de[1 + 2 * j] - dgamma_de[2 + 2 * j]) / (2.0 * steps[j])
+    return (energy_rate * columns[0, 0], energy_rate * columns[0, 1], energy_rate * columns[1, 0],
+            energy_rate * columns[1, 1], energy_rate * columns[0, 2], energy_rate * columns[1, 2])
+
+
 def error_dynamics(energy_ft: float, velocity_fps: float, flight_path_angle_rad: float,
                    alpha_deg: float) -> tuple[np.ndarray, np.ndarray]:
     """(A, b) of the (dV, dgamma) error dynamics in time at a reference point (module docstring)."""
-    steps = np.array([_VELOCITY_STEP_FPS, _GAMMA_STEP_RAD, _ALPHA_STEP_DEG])
-    base = np.array([velocity_fps, flight_path_angle_rad, alpha_deg])
-    points = np.tile(base, (7, 1))
-    for j in range(3):
-        points[1 + 2 * j, j] += steps[j]
-        points[2 + 2 * j, j] -= steps[j]
-    dv_de, dgamma_de, _, dt_de = energy_rates(energy_ft, points[:, 0].copy(), points[:, 1].copy(),
-                                              points[:, 2].copy())
-    energy_rate = 1.0 / float(dt_de[0])   # de/dt < 0
-    rates = np.vstack([dv_de, dgamma_de])
-    jacobian = (rates[:, 1::2] - rates[:, 2::2]) / (2.0 * steps)   # columns d/dV, d/dgamma, d/dalpha
-    return energy_rate * jacobian[:, :2], energy_rate * jacobian[:, 2]
+    a11, a12, a21, a22, b1, b2 = _error_dynamics_point(float(energy_ft), float(velocity_fps),
+                                                       float(flight_path_angle_rad), float(alpha_deg))
+    return np.array([[a11, a12], [a21, a22]]), np.array([b1, b2])
+
+
+@njit(cache=True)
+def _gains_point(energy_ft, velocity_fps, flight_path_angle_rad, alpha_deg, frequency_rad_s, damping):
+    """(k_V, k_gamma, placeable): Ackermann's formula on the 2 x 2 error dynamics, written out."""
+    a11, a12, a21, a22, b1, b2 = _error_dynamics_point(energy_ft, velocity_fps, flight_path_angle_rad, alpha_deg)
+    ab1 = a11 * b1 + a12 * b2
+    ab2 = a21 * b1 + a22 * b2
+    determinant = b1 * ab2 - ab1 * b2   # of the controllability matrix [b, A b]
+    if not (math.isfinite(determinant) and abs(determinant) >= 1e-18):
+        return 0.0, 0.0, False
+    # k = [0 1] [b, A b]^-1 P(A), P(A) = A^2 + 2 zeta omega A + omega^2 I; [0 1] [b, A b]^-1 = [-b2, b1] / det.
+    c = 2.0 * damping * frequency_rad_s
+    w2 = frequency_rad_s * frequency_rad_s
+    p11 = a11 * a11 + a12 * a21 + c * a11 + w2
+    p12 = a11 * a12 + a12 * a22 + c * a12
+    p21 = a21 * a11 + a22 * a21 + c * a21
+    p22 = a21 * a12 + a22 * a22 + c * a22 + w2
+    y1 = -b2 / determinant
+    y2 = b1 / determinant
+    k_v = y1 * p11 + y2 * p21
+    k_gamma = y1 * p12 + y2 * p22
+    return k_v, k_gamma, math.isfinite(k_v) and math.isfinite(k_gamma)
 
 
 def tracking_gains(energy_ft: float, velocity_fps: float, flight_path_angle_rad: float, alpha_deg: float,
@@ -80,15 +127,9 @@ def tracking_gains(energy_ft: float, velocity_fps: float, flight_path_angle_rad:
     """Gains placing the error poles at ``frequency_rad_s`` and ``damping``; zero when off or not placeable."""
     if frequency_rad_s <= 0.0:
         return ZERO_GAINS
-    a, b = error_dynamics(energy_ft, velocity_fps, flight_path_angle_rad, alpha_deg)
-    controllability = np.column_stack([b, a @ b])
-    if not np.all(np.isfinite(controllability)) or abs(np.linalg.det(controllability)) < 1e-18:
-        return ZERO_GAINS
-    characteristic = a @ a + 2.0 * damping * frequency_rad_s * a + frequency_rad_s ** 2 * np.eye(2)
-    gains = np.linalg.solve(controllability.T, np.array([0.0, 1.0])) @ characteristic
-    if not np.all(np.isfinite(gains)):
-        return ZERO_GAINS
-    return TrackingGains(float(gains[0]), float(gains[1]))
+    k_v, k_gamma, placeable = _gains_point(float(energy_ft), float(velocity_fps), float(flight_path_angle_rad),
+                                           float(alpha_deg), float(frequency_rad_s), float(damping))
+    return TrackingGains(k_v, k_gamma) if placeable else ZERO_GAINS
 
 
 def tracking_correction_deg(gains: TrackingGains, velocity_error_fps: float,

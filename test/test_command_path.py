@@ -8,7 +8,8 @@ import pytest
 
 from taem_guidance.guidance import FallbackLaw, VehicleSample, fallback_alpha_deg, profile_alpha_deg
 from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, qeg_alpha_command_deg
-from taem_guidance.predict import profile_law
+from taem_guidance.predict import interpolated_state, profile_law
+from taem_guidance.tracking import TRACKING_DAMPING, error_dynamics, tracking_gains
 from taem_guidance.trained_law import LawForm, TrainedLaw, parameter_count, trained_alpha_point
 from taem_sim.aero import max_ld_alpha_deg
 from taem_sim.dynamics import energy_height_ft, flight_condition, flight_condition_point
@@ -66,3 +67,25 @@ def test_plan_profile_command_is_the_predictors_profile_to_the_bit(states):
         expected = profile_law(s.energy_ft, np.array([s.velocity_fps]), np.array([s.flight_path_angle_rad]),
                                np.array([s.altitude_ft]), mach, deviations[None, :], nodes)[0]
         assert profile_alpha_deg(s, nodes, deviations) == expected
+
+
+def test_a_plans_predicted_state_is_np_interp_to_the_bit():
+    rng = np.random.default_rng(RNG_SEED)
+    energies = np.sort(rng.uniform(15000.0, 105000.0, 200))
+    velocity, gamma = rng.uniform(500.0, 1500.0, 200), rng.uniform(-0.3, 0.1, 200)
+    for energy in [*rng.uniform(10000.0, 110000.0, 300), *energies[:20]]:
+        assert interpolated_state(energy, energies, velocity, gamma) == (np.interp(energy, energies, velocity),
+                                                                        np.interp(energy, energies, gamma))
+
+
+def test_tracking_gains_in_scalar_arithmetic_place_the_same_poles_as_numpy_ackermann(states):
+    """The written-out 2 x 2 Ackermann formula against numpy's (LAPACK's) on the same error dynamics:
+    1e-12 relative (round-off of a different elimination order; A and b are the same to the bit)."""
+    for s in states[:100]:
+        alpha = 5.0
+        a, b = error_dynamics(s.energy_ft, s.velocity_fps, s.flight_path_angle_rad, alpha)
+        controllability = np.column_stack([b, a @ b])
+        characteristic = a @ a + 2.0 * TRACKING_DAMPING * 0.2 * a + 0.04 * np.eye(2)
+        expected = np.linalg.solve(controllability.T, np.array([0.0, 1.0])) @ characteristic
+        gains = tracking_gains(s.energy_ft, s.velocity_fps, s.flight_path_angle_rad, alpha, 0.2)
+        assert [gains.velocity_deg_per_fps, gains.flight_path_angle_deg_per_rad] == pytest.approx(expected, rel=1e-12)
