@@ -10,7 +10,7 @@ guidance_node:
     solve_time_limit_s: 10.0         # s of wall time per solve (watchdog 1 s later)
     max_iterations: 200              # SLSQP iterations per solve
     fallback_law: max_ld             # max_ld | cdpqeg | trained (the law of trained_law_file)
-    trained_law_file: ""             # JSON of a trained law, e.g. config/trained_law.json (make trained-laws)
+    trained_law_file: ""             # JSON of a trained law (taem law train); "": the shipped config/trained_law.json
     lambda_cl_per_s: -0.05           # 1/s, CDPQEG fallback's closed-loop pole
     state_timeout_s: 1.0             # s of wall time without a valid state -> stale
     interface_velocity_mps: 164.2872 # m/s (539 ft/s), A&L interface

@@ -44,7 +44,7 @@ from typing import Protocol
 import numpy as np
 
 from taem_guidance.estimate import ModelEstimate, ModelEstimator, StateMeasurement
-from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, qeg_alpha_command_point
+from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, max_ld_alpha_point_deg, qeg_alpha_command_point
 from taem_guidance.optimize import (
     OptimizationResult, OptimizationStatus, OptimizerOptions, TerminalConstraints, optimize_range,
 )
@@ -52,8 +52,8 @@ from taem_guidance.predict import interpolated_state, predict_profile, profile_a
 from taem_guidance.tracking import (
     DEFAULT_TRACKING_FREQUENCY_RAD_S, tracking_correction_deg, tracking_gains,
 )
-from taem_guidance.trained_law import TrainedLaw, load_law
-from taem_sim.aero import alpha_star_point, limit_alpha_deg
+from taem_guidance.trained_law import TrainedLaw, load_law, shipped_law_path
+from taem_sim.aero import limit_alpha_deg
 from taem_sim.case import ALTITUDE_RANGE_FT, FLIGHT_PATH_ANGLE_RANGE_DEG, VELOCITY_RANGE_FPS
 from taem_sim.constants import (
     DEG_TO_RAD, FT_TO_M, GRAVITY_FPS2, INTERFACE_ALTITUDE_FT, INTERFACE_VELOCITY_FPS, M_TO_FT, RAD_TO_DEG,
@@ -153,8 +153,9 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("fallback_law", FallbackLaw.MAX_LD.value, "", "law flown without a usable plan: max_ld (alpha of "
                   "maximum L/D), cdpqeg (constant-dynamic-pressure QEG feedback law) or trained (the feedback law "
                   "of trained_law_file)", choices=tuple(law.value for law in FallbackLaw)),
-    ParameterSpec("trained_law_file", "", "", "JSON file of the trained fallback law (taem law train; "
-                  "config/trained_law.json ships one); needed by fallback_law trained; empty: none", any_text=True),
+    ParameterSpec("trained_law_file", "", "", "JSON file of the trained fallback law (taem law train); empty: the "
+                  "shipped law, config/trained_law.json as installed in share/taem_guidance/config/",
+                  any_text=True),
     ParameterSpec("lambda_cl_per_s", DEFAULT_LAMBDA_CL_PER_S, "1/s", "closed-loop pole of the CDPQEG fallback's "
                   "flight-path-angle feedback (must be negative: stable)", -10.0, -1e-4),
     ParameterSpec("state_timeout_s", 1.0, "s", "wall time without a valid state after which the state is stale "
@@ -231,14 +232,11 @@ class GuidanceSettings:
         altitude_ft = float(values["interface_altitude_m"]) * M_TO_FT
         fallback_law = FallbackLaw(values["fallback_law"])
         trained_law = None
-        if values["trained_law_file"]:
+        if values["trained_law_file"] or fallback_law is FallbackLaw.TRAINED:
             try:
-                trained_law = load_law(str(values["trained_law_file"]))
+                trained_law = load_law(str(values["trained_law_file"]) or shipped_law_path())
             except ValueError as error:
                 raise SettingsError(f"trained_law_file: {error}") from None
-        elif fallback_law is FallbackLaw.TRAINED:
-            raise SettingsError("fallback_law trained needs trained_law_file, the JSON file of a trained law "
-                                "(e.g. config/trained_law.json)")
         return cls(
             replan_period_s=float(values["replan_period_s"]),
             control_rate_hz=float(values["control_rate_hz"]),
@@ -345,7 +343,7 @@ def fallback_alpha_deg(law: FallbackLaw, sample: VehicleSample, lambda_cl_per_s:
     if law is FallbackLaw.CDPQEG:
         return qeg_alpha_command_point(_CDPQEG, sample.velocity_fps, sample.flight_path_angle_rad, sample.altitude_ft,
                                        lambda_cl_per_s, True)
-    return alpha_star_point(sample.mach)[0]
+    return max_ld_alpha_point_deg(sample.velocity_fps, sample.altitude_ft)
 
 
 # -- plans ------------------------------------------------------------------------------------

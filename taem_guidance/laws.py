@@ -26,12 +26,12 @@ from enum import IntEnum
 import numpy as np
 from numba import njit
 
-from taem_sim.aero import POLAR_CL1_PER_DEG, alpha_star_deg, polynomial_coefficients
+from taem_sim.aero import POLAR_CL1_PER_DEG, alpha_star_deg, alpha_star_point, polynomial_coefficients
 from taem_sim.case import FlightCase
 from taem_sim.constants import (
     ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, GRAVITY_FPS2, MASS_SLUG, RAD_TO_DEG, WING_AREA_FT2,
 )
-from taem_sim.dynamics import flight_condition
+from taem_sim.dynamics import flight_condition, flight_condition_point
 
 
 class QegMode(IntEnum):
@@ -156,6 +156,13 @@ def qeg_alpha_command_kernel(mode, velocity_fps, flight_path_angle_rad, altitude
         # the error (rad) is converted from rad to deg once more (see qeg_alpha_command_deg).
         alpha = alpha_ref - gain * (flight_path_angle_rad - gamma_ref) * RAD_TO_DEG
     return np.where(converged, np.minimum(np.maximum(alpha, ALPHA_MIN_DEG), ALPHA_MAX_DEG), NO_SOLUTION_ALPHA_DEG)
+
+
+@njit(cache=True)
+def max_ld_alpha_point_deg(velocity_fps, altitude_ft):
+    """alpha*(Mach) (deg) at one state (floats) of the nominal atmosphere: the max-L/D fallback in one
+    compiled call (``taem_sim.aero.max_ld_alpha_deg`` of the same Mach, to the bit)."""
+    return alpha_star_point(flight_condition_point(velocity_fps, altitude_ft)[0])[0]
 
 
 @njit(cache=True)

@@ -15,7 +15,8 @@ The law is evaluated by ``trained_alpha_point`` (numba): the batched predictor c
 (``TrainedLaw.shared_params``) common to all; the guidance node's fallback calls it on one state
 through ``trained_alpha_at_state``, in scalar arithmetic (no arrays per command). A law is saved as
 JSON (form, features and normalization, parameters, how it was trained and what it achieved);
-``load_law`` refuses a missing or malformed file with a one-line ValueError.
+``load_law`` refuses a missing or malformed file with a one-line ValueError; ``shipped_law_path``
+finds the law shipped with the package.
 
 Units: ft, ft/s, rad for gamma, psf, deg for alpha.
 """
@@ -23,6 +24,8 @@ Units: ft, ft/s, rad for gamma, psf, deg for alpha.
 import itertools
 import json
 import math
+import os
+import sys
 from dataclasses import dataclass, field
 from functools import cached_property
 from enum import IntEnum
@@ -35,6 +38,9 @@ from taem_sim.aero import alpha_star_point
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG
 from taem_sim.dynamics import energy_height_ft, flight_condition_point
 
+# The shipped law (made by `make trained-laws`), installed as package data in share/taem_guidance/config/.
+SHIPPED_LAW_NAME = "trained_law.json"
+PACKAGE = "taem_guidance"
 FILE_FORMAT = "taem-trained-law"
 FILE_VERSION = 1
 # The features, in the order of the kernel's inputs.
@@ -253,6 +259,24 @@ def _law_from_json(data: object) -> TrainedLaw:
     training = data.get("training", {})
     return TrainedLaw(forms[data["form"]], data.get("size"), centers, scales, theta,
                       training if isinstance(training, dict) else {})
+
+
+def shipped_law_path() -> Path:
+    """The shipped law's file: share/taem_guidance/config/trained_law.json of an install found like
+    ament_index does ($AMENT_PREFIX_PATH, then the prefix of this module's site-packages, then this
+    interpreter's), else the source tree's config/ (an editable install). ValueError if there is none."""
+    relative = Path("share") / PACKAGE / "config" / SHIPPED_LAW_NAME
+    module_dir = Path(__file__).resolve().parent
+    candidates = [Path(prefix) / relative for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)
+                  if prefix]
+    if len(module_dir.parents) > 3:  # <prefix>/lib/pythonX.Y/site-packages/taem_guidance
+        candidates.append(module_dir.parents[3] / relative)
+    candidates += [Path(sys.prefix) / relative, module_dir.parent / "config" / SHIPPED_LAW_NAME]
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate
+    raise ValueError(f"the shipped trained law {SHIPPED_LAW_NAME} is not installed (looked in "
+                     f"{', '.join(str(c.parent) for c in candidates)}); is the package installed (make build)?")
 
 
 def load_law(path: str | Path) -> TrainedLaw:

@@ -29,7 +29,6 @@ from conftest import REPO
     (["--seed", "-3"], "--seed -3 is not allowed: it must be in [0, 2147483647] (sim_node parameter random_seed)"),
     (["--v0-fps", "5000"], "--v0-fps 5000 is not allowed: it must be in [100, 3000] ft/s"),
     (["--hf-ft", "110000"], "initial_* / interface_* parameters: the A&L-interface energy height"),
-    (["--fallback", "trained"], "fallback_law trained needs trained_law_file"),
     (["--fallback", "trained", "--trained-law", "no_such_law.json"], "no_such_law.json': cannot read it"),
 ])
 def test_a_bad_option_is_one_line_and_exit_2_before_anything_starts(options, says, tmp_path, capsys):

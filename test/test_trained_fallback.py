@@ -2,7 +2,6 @@
 a lockstep flight whose every solve fails still gains over max L/D on the shipped law alone."""
 
 import subprocess
-from pathlib import Path
 
 import pytest
 from taem_msgs.msg import AlphaCommand, FlightSummary
@@ -11,8 +10,6 @@ from guidance_probe import start_guidance, start_sim, stop, unsafe_commands
 from taem_sim.case import FlightCase
 from taem_sim.constants import FT_TO_M
 from taem_sim.truth import TruthVehicle, fly
-
-SHIPPED_LAW = Path(__file__).resolve().parent.parent / "config" / "trained_law.json"
 
 pytestmark = pytest.mark.ros
 
@@ -38,8 +35,8 @@ def test_bad_law_file_exits_2_with_one_line_at_start_up(ros_env, tmp_path, file_
 @pytest.mark.slow
 @pytest.mark.timeout(400)
 def test_with_every_solve_failing_the_trained_fallback_still_gains_over_max_ld(ros_env, probe, tmp_path):
-    guidance = start_guidance(ros_env, tmp_path, "solver_fault:=raise", "fallback_law:=trained",
-                              f"trained_law_file:={SHIPPED_LAW}")
+    # No trained_law_file: the node finds the shipped law where the package installed it.
+    guidance = start_guidance(ros_env, tmp_path, "solver_fault:=raise", "fallback_law:=trained")
     assert probe.wait_for_guidance(timeout_s=120.0), "guidance_node did not come up"  # room for a cold numba compile
     sim = start_sim(ros_env, tmp_path)
     summary = probe.wait_for_summary()

@@ -2,11 +2,12 @@
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from taem_guidance import guidance
+from taem_guidance import guidance, trained_law
 from taem_guidance.cli.main import main
 from taem_guidance.guidance import CommandSource, GuidanceCore, GuidanceSettings, SettingsError, VehicleSample
 from taem_guidance.law_training import feature_normalization, initial_theta, train_law
@@ -184,9 +185,20 @@ def test_the_trained_fallback_flies_the_law_of_its_file(tmp_path):
     assert command.alpha_deg == law.alpha_deg(1300.0, -0.1, 60000.0)
 
 
-def test_the_trained_fallback_needs_a_good_file(tmp_path):
-    with pytest.raises(SettingsError, match="fallback_law trained needs trained_law_file"):
+def test_without_a_file_the_trained_fallback_flies_the_shipped_law(monkeypatch, tmp_path):
+    shipped = load_law(Path(__file__).resolve().parent.parent / "config" / "trained_law.json")
+    assert guidance_settings(fallback_law="trained").trained_law == shipped
+    assert guidance_settings(fallback_law="max_ld").trained_law is None
+    # An install without it: one line naming where it was looked for.
+    monkeypatch.setattr(trained_law, "__file__", str(tmp_path / "lib" / "python3" / "site-packages" / "m" / "x.py"))
+    monkeypatch.setattr(trained_law.sys, "prefix", str(tmp_path))
+    monkeypatch.setenv("AMENT_PREFIX_PATH", str(tmp_path / "ament"))
+    with pytest.raises(SettingsError, match=r"trained_law_file: the shipped trained law trained_law.json is not "
+                                            r"installed \(looked in .*ament/share/taem_guidance/config"):
         guidance_settings(fallback_law="trained")
+
+
+def test_the_trained_fallback_needs_a_good_file(tmp_path):
     with pytest.raises(SettingsError, match="trained_law_file: trained-law file .* cannot read it"):
         guidance_settings(fallback_law="trained", trained_law_file=str(tmp_path / "none.json"))
     (tmp_path / "bad.json").write_text("[1, 2]")
