@@ -5,6 +5,7 @@ about a second of wall time each) so that a 20-flight campaign takes well under 
 """
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -16,8 +17,12 @@ import pytest
 import yaml
 
 from conftest import VENV_BIN
-from taem_guidance.campaign.report import FIGURE_NAMES, clopper_pearson
-from taem_guidance.campaign.runner import CAMPAIGN_FILE, PARTS_DIR, RESULTS_FILE, ROW_SCHEMA
+from taem_guidance.campaign.report import FIGURE_NAMES, clopper_pearson, summarize
+from taem_guidance.campaign.runner import (
+    CAMPAIGN_FILE, PARTS_DIR, RESULTS_FILE, ROW_SCHEMA, CampaignSettings, ResultWriter, read_results,
+    write_campaign_files,
+)
+from taem_guidance.campaign.spec import DispersionSpec
 from taem_guidance.cli.main import main
 
 SHORT_SPEC = {
@@ -100,6 +105,17 @@ def test_campaign_on_a_local_cluster_writes_rows_summary_and_figures(campaign):
         assert on_laws == pytest.approx(row["flight_time_s"], abs=1e-6)
         assert row["final_velocity_error_fps"] == pytest.approx(row["final_velocity_fps"] - 539.0)
         assert row["final_altitude_error_ft"] == pytest.approx(row["final_altitude_ft"] - 60000.0)
+        # Every flight has its PERFECT KNOWLEDGE reference (the default), on the same truth: in state
+        # mode on this short glide both pay for the interface altitude (max L/D does not meet it).
+        assert row["perfect_knowledge_status"] == "CONVERGED"
+        assert row["perfect_knowledge_gain_pct"] == pytest.approx(
+            100 * (row["perfect_knowledge_range_ft"] / row["max_ld_range_ft"] - 1))
+        if abs(row["final_altitude_error_ft"]) < 500.0:  # the same problem solved: the same range, about
+            assert abs(row["perfect_knowledge_gain_pct"] - row["gain_pct"]) < 3.0
+        if row["perfect_knowledge_gain_pct"] > 0:
+            assert row["gain_share_of_perfect"] == pytest.approx(row["gain_pct"] / row["perfect_knowledge_gain_pct"])
+        else:  # no gain to share
+            assert math.isnan(row["gain_share_of_perfect"])
     # The dispersions drawn vary from flight to flight and are recorded.
     assert len({row["lift_scale"] for row in rows}) == FLIGHTS
     assert all(row["alpha_time_constant_s"] == 0.2 for row in rows)
@@ -113,10 +129,15 @@ def test_campaign_on_a_local_cluster_writes_rows_summary_and_figures(campaign):
     assert gains[0] <= summary["gain_pct"]["p1"] <= summary["gain_pct"]["p50"] <= summary["gain_pct"]["p99"] <= gains[-1]
     assert set(summary["range_ft"]) == {"p1", "p5", "p50", "p95", "p99"}
     assert 0.5 < summary["time_on_plan_fraction"]["p5"] <= summary["time_on_plan_fraction"]["p50"] <= 1.0
+    assert summary["perfect_knowledge_flights"] == FLIGHTS - 1  # not the flight that raised
+    perfect = sorted(row["perfect_knowledge_gain_pct"] for row in others)
+    assert perfect[0] <= summary["perfect_knowledge_gain_pct"]["p50"] <= perfect[-1]
+    assert set(summary["gain_share_of_perfect"]) == {"p5", "p50"}
     assert summary["wall_time_s"] > 0 and summary["results"] == str(out / RESULTS_FILE)
     assert json.loads((out / "summary.json").read_text()) == summary
     markdown = (out / "summary.md").read_text()
     assert f"success: {FLIGHTS - 1} (95.00 %)" in markdown and "Clopper-Pearson" in markdown
+    assert "share of the perfect-knowledge gain" in markdown and "PERFECT KNOWLEDGE gain" in markdown
     assert [os.path.basename(path) for path in summary["figures"]] == list(FIGURE_NAMES)
     for path in summary["figures"]:
         data = open(path, "rb").read()
@@ -211,6 +232,7 @@ def test_bad_dispersion_file_is_refused_with_one_line_before_anything_runs(capsy
     (["--flights", "2", "--nodes", "1"], "node_count = 1"),
     (["--flights", "2", "--scheduler", "localhost"], "--scheduler must be a Dask scheduler address"),
     (["--flights", "2", "--workers", "0"], "--workers must be at least 1"),
+    (["--flights", "2", "--reference-sample", "-1"], "--reference-sample must be an integer >= 0"),
 ])
 def test_bad_options_are_refused_with_one_line(capsys, tmp_path, spec_file, options, named):
     out = tmp_path / "out"
@@ -255,3 +277,39 @@ def test_ctrl_c_stops_the_campaign_and_keeps_every_finished_flight(spec_file, tm
     while processes_marked(mark) and time.monotonic() < deadline:
         time.sleep(0.5)
     assert processes_marked(mark) == []
+
+
+def test_a_campaign_stopped_before_its_first_flight_ended_leaves_an_empty_readable_table(tmp_path):
+    """ResultWriter.finish with no row (Ctrl-C before the first flight ended), then once more."""
+    writer = ResultWriter(tmp_path)
+    path = writer.finish()
+    assert path == tmp_path / RESULTS_FILE and not (tmp_path / PARTS_DIR).exists()
+    table = read_results(tmp_path)
+    assert table.num_rows == 0 and table.schema.equals(ROW_SCHEMA)
+    summary = summarize(table, None, 4, True)
+    assert summary["flights"] == 0 and summary["success_rate"] is None and summary["flights_per_minute"] is None
+    # Joining again (e.g. `taem campaign report` after a kill) keeps what is there and adds the new parts.
+    writer = ResultWriter(tmp_path)
+    writer.add({"flight": 2, "success": False, "end_reason": "EXCEPTION", "error": "x"})
+    writer.finish()
+    assert ResultWriter(tmp_path).finish() == path
+    assert read_results(tmp_path)["flight"].to_pylist() == [2]
+
+
+@pytest.mark.timeout(120)
+def test_report_writes_the_summary_and_figures_of_an_interrupted_campaign_again(spec_file, tmp_path, capsys):
+    """A campaign killed before any row was joined: `taem campaign report` joins the parts and reports."""
+    out = tmp_path / "killed"
+    spec = DispersionSpec.load(spec_file)
+    settings = CampaignSettings(flights=5, seed=11)
+    out.mkdir()
+    write_campaign_files(out, spec, settings)
+    ResultWriter(out).flush()  # the part folder of a campaign killed (-9) before its first flight ended
+    assert main(["campaign", "report", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["flights"] == 0 and summary["flights_requested"] == 5 and summary["interrupted"]
+    assert summary["wall_time_s"] is None and not (out / PARTS_DIR).exists()
+    assert [os.path.basename(path) for path in summary["figures"]] == list(FIGURE_NAMES)
+    assert all(os.path.getsize(path) > 1000 for path in summary["figures"])
+    assert json.loads((out / "summary.json").read_text()) == summary
+    assert "0 of 5 requested (interrupted)" in (out / "summary.md").read_text()

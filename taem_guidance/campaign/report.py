@@ -4,6 +4,9 @@ Success is ``runner.SUCCESS_CRITERIA``; its rate gets a Clopper-Pearson 95 % int
 binomial: with no failure in N flights its upper end for the failure rate is about 3/N).
 Range and gain percentiles are over the flights that succeeded (a ground contact's range is not
 a range to the interface); the gain is over max L/D flown on the same dispersed truth.
+The share of the perfect-knowledge gain (``campaign.reference``: the optimum on the truth itself,
+flown open loop, PERFECT KNOWLEDGE the guidance never has) is over the flights that succeeded and
+have the reference.
 """
 
 import json
@@ -25,7 +28,9 @@ PERCENTILES = (1, 5, 50, 95, 99)
 CONFIDENCE = 0.95
 FIGURE_DPI = 100
 FIGURE_NAMES = ("range_histogram.png", "gain_histogram.png", "gain_vs_dispersions.png", "interface_states.png",
-                "time_on_laws.png")
+                "time_on_laws.png", "gain_vs_perfect.png")
+# Shares of the perfect-knowledge gain drawn as lines on its figure (issue 12's targets).
+SHARE_LINES = (1.0, 0.75, 0.5)
 
 
 def clopper_pearson(successes: int, trials: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
@@ -50,8 +55,8 @@ def _column(table: pa.Table, name: str, mask: np.ndarray | None = None) -> np.nd
     return values if mask is None else values[mask]
 
 
-def summarize(table: pa.Table, wall_time_s: float, requested: int, interrupted: bool) -> dict:
-    """The campaign's statistics (the ``--json`` object, less the paths)."""
+def summarize(table: pa.Table, wall_time_s: float | None, requested: int, interrupted: bool) -> dict:
+    """The campaign's statistics (the ``--json`` object, less the paths); ``wall_time_s`` None: unknown."""
     success = np.array([bool(v) for v in table["success"].to_pylist()], dtype=bool)
     flights, succeeded = int(table.num_rows), int(success.sum())
     reasons: dict[str, int] = {}
@@ -59,6 +64,8 @@ def summarize(table: pa.Table, wall_time_s: float, requested: int, interrupted: 
         reasons[reason] = reasons.get(reason, 0) + 1
     low, high = clopper_pearson(succeeded, flights)
     flight_time = _column(table, "flight_time_s", success)
+    referenced = np.array([status is not None for status in table["perfect_knowledge_status"].to_pylist()],
+                          dtype=bool)
     return {
         "flights": flights,
         "flights_requested": requested,
@@ -72,13 +79,16 @@ def summarize(table: pa.Table, wall_time_s: float, requested: int, interrupted: 
         "range_ft": _percentiles(_column(table, "range_ft", success)),
         "max_ld_range_ft": _percentiles(_column(table, "max_ld_range_ft", success)),
         "time_on_plan_fraction": _percentiles(_column(table, "time_on_plan_fraction", success), (5, 50)),
+        "perfect_knowledge_flights": int(referenced.sum()),
+        "perfect_knowledge_gain_pct": _percentiles(_column(table, "perfect_knowledge_gain_pct", success & referenced)),
+        "gain_share_of_perfect": _percentiles(_column(table, "gain_share_of_perfect", success & referenced), (5, 50)),
         "final_velocity_error_fps": _percentiles(_column(table, "final_velocity_error_fps", success)),
         "final_altitude_error_ft": _percentiles(_column(table, "final_altitude_error_ft", success)),
         "flight_time_s": _percentiles(flight_time),
         "solve_time_median_s": _percentiles(_column(table, "solve_time_median_s"), (50, 95)),
         "flight_wall_time_s": _percentiles(_column(table, "wall_time_s"), (50, 95)),
         "wall_time_s": wall_time_s,
-        "flights_per_minute": 60.0 * flights / wall_time_s if wall_time_s > 0 else None,
+        "flights_per_minute": 60.0 * flights / wall_time_s if wall_time_s else None,
         "failed_flights": [int(f) for f, ok in zip(table["flight"].to_pylist(), success) if not ok][:100],
     }
 
@@ -96,12 +106,15 @@ def summary_markdown(summary: dict, title: str) -> str:
         "| range (ft) | " + " | ".join(_fmt(summary["range_ft"][f"p{p}"], ",.0f") for p in PERCENTILES) + " |",
         "| max-L/D range, same truth (ft) | " + " | ".join(_fmt(summary["max_ld_range_ft"][f"p{p}"], ",.0f")
                                                         for p in PERCENTILES) + " |",
+        "| PERFECT KNOWLEDGE gain over max-L/D, same truth (%) | " + " | ".join(
+            _fmt(summary["perfect_knowledge_gain_pct"][f"p{p}"], "+.2f") for p in PERCENTILES) + " |",
         "| final velocity - interface (ft/s) | " + " | ".join(
             _fmt(summary["final_velocity_error_fps"][f"p{p}"], "+.1f") for p in PERCENTILES) + " |",
         "| final altitude - interface (ft) | " + " | ".join(
             _fmt(summary["final_altitude_error_ft"][f"p{p}"], "+,.0f") for p in PERCENTILES) + " |",
     ]
     rate = summary["success_rate"]
+    share = summary["gain_share_of_perfect"]
     lines = [
         f"# Campaign {title}", "",
         f"- flights: {summary['flights']} of {summary['flights_requested']} requested"
@@ -112,7 +125,10 @@ def summary_markdown(summary: dict, title: str) -> str:
         f"- end reasons: " + ", ".join(f"{k} {v}" for k, v in sorted(summary["end_reasons"].items())),
         f"- time on the optimal plan (fraction of flight time): p5 "
         f"{_fmt(summary['time_on_plan_fraction']['p5'], '.3f')}, p50 {_fmt(summary['time_on_plan_fraction']['p50'], '.3f')}",
-        f"- wall time: {summary['wall_time_s']:.0f} s ({_fmt(summary['flights_per_minute'], '.1f')} flights/min)",
+        f"- share of the perfect-knowledge gain (closed-loop gain / gain of the optimum on the truth itself, flown "
+        f"open loop; {summary['perfect_knowledge_flights']} flights with the reference): p5 "
+        f"{_fmt(share['p5'], '.1%')}, p50 {_fmt(share['p50'], '.1%')}",
+        f"- wall time: {_fmt(summary['wall_time_s'], '.0f')} s ({_fmt(summary['flights_per_minute'], '.1f')} flights/min)",
         "", "Percentiles over the flights that succeeded:", "", *rows, "",
     ]
     return "\n".join(lines)
@@ -181,13 +197,27 @@ def write_figures(table: pa.Table, spec: DispersionSpec, out: Path, title: str) 
             ax.hist(fraction[np.isfinite(fraction)], bins=20, range=(0, 1), alpha=0.6,
                     label=column.removeprefix("time_on_").removesuffix("_s"))
     ax.set(xlabel="fraction of flight time on the law", ylabel="flights", title=f"{title}: time on each law")
-    ax.legend()
+    if ax.get_legend_handles_labels()[0]:  # no flight, no law
+        ax.legend()
     ax.grid(alpha=0.3)
     _save(fig, paths[4])
+
+    fig, ax = plt.subplots(figsize=(7, 6))
+    perfect = _column(table, "perfect_knowledge_gain_pct")
+    shown = success & np.isfinite(perfect)
+    ax.scatter(perfect[shown], gain[shown], s=8, color="tab:blue", label=f"{int(shown.sum())} flights")
+    top = float(np.nanmax(perfect[shown])) if shown.any() else 1.0
+    for share in SHARE_LINES:
+        ax.plot([0.0, top], [0.0, share * top], "--", linewidth=1, label=f"{share:.0%} of perfect knowledge")
+    ax.set(xlabel="PERFECT KNOWLEDGE gain over max L/D (optimum on the truth, open loop) (%)",
+           ylabel="closed-loop gain over max L/D (%)", title=f"{title}: closed loop against perfect knowledge")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    _save(fig, paths[5])
     return paths
 
 
-def write_report(table: pa.Table, spec: DispersionSpec, out: Path, wall_time_s: float, requested: int,
+def write_report(table: pa.Table, spec: DispersionSpec, out: Path, wall_time_s: float | None, requested: int,
                  interrupted: bool) -> tuple[dict, list[Path]]:
     """``summary.json``, ``summary.md`` and the figures (``out/figures``) of a campaign."""
     summary = summarize(table, wall_time_s, requested, interrupted)

@@ -15,6 +15,7 @@ import json
 import math
 import os
 import time
+import warnings
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import asdict, dataclass, field
 from functools import cache
@@ -27,6 +28,7 @@ import yaml
 from taem_guidance.campaign.flight import (
     LoopSettings, PlanLatency, final_errors, fly_closed_loop, max_ld_range_ft, solve_time_stats,
 )
+from taem_guidance.campaign.reference import perfect_knowledge
 from taem_guidance.campaign.spec import QUANTITY_KEYS, DispersionSpec, FlightDraw, parsed_file
 from taem_guidance.guidance import PARAMETER_DEFAULTS, CommandSource, GuidanceCore, GuidanceSettings
 from taem_sim.constants import FT_TO_M, RAD_TO_DEG
@@ -63,7 +65,10 @@ ROW_SCHEMA = pa.schema(
        ("final_velocity_fps", pa.float64()), ("final_altitude_ft", pa.float64()),
        ("final_flight_path_angle_deg", pa.float64()),
        ("final_velocity_error_fps", pa.float64()), ("final_altitude_error_ft", pa.float64()),
-       ("final_flight_path_angle_error_deg", pa.float64())]
+       ("final_flight_path_angle_error_deg", pa.float64()),
+       # PERFECT KNOWLEDGE reference (campaign.reference), not the guidance's: null outside the sample.
+       ("perfect_knowledge_range_ft", pa.float64()), ("perfect_knowledge_gain_pct", pa.float64()),
+       ("gain_share_of_perfect", pa.float64()), ("perfect_knowledge_status", pa.string())]
     + [(column, pa.float64()) for column in _TIME_ON_COLUMNS.values()]
     + [("time_on_plan_fraction", pa.float64()),
        ("plans_accepted", pa.int64()), ("plans_rejected", pa.int64()), ("plans_dropped", pa.int64()),
@@ -80,6 +85,9 @@ class CampaignSettings:
 
     ``guidance_parameters`` are guidance_node parameter values (SI, ``guidance.PARAMETERS``
     names) over the node's defaults; the interface comes from the spec's case.
+    ``reference_sample``: the perfect-knowledge reference (``campaign.reference``) is computed for
+    flights 0 .. K-1 only (flight i's draw depends on i alone, so they are a random sample of the
+    campaign); None: for every flight.
     ``fault_flights``: FAULT INJECTION FOR TESTS ONLY, these flights raise ``InjectedFlightFault``.
     """
 
@@ -90,6 +98,7 @@ class CampaignSettings:
     max_flight_time_s: float = LoopSettings.max_flight_time_s
     plan_latency_s: PlanLatency = LoopSettings.plan_latency_s
     guidance_parameters: Mapping[str, object] = field(default_factory=dict)
+    reference_sample: int | None = None
     fault_flights: tuple[int, ...] = ()
     controller: str = LoopSettings.controller
 
@@ -98,6 +107,10 @@ class CampaignSettings:
             raise ValueError(f"flights must be an integer >= 1, got {self.flights!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
+        sample = self.reference_sample
+        if sample is not None and (isinstance(sample, bool) or not isinstance(sample, int) or sample < 0):
+            raise ValueError(f"reference_sample must be an integer >= 0 (flights 0 .. K-1) or None (every flight), "
+                             f"got {sample!r}")
         unknown = sorted(set(self.guidance_parameters) - set(PARAMETER_DEFAULTS))
         if unknown:
             raise ValueError(f"unknown guidance parameter(s) {', '.join(unknown)}")
@@ -110,6 +123,10 @@ class CampaignSettings:
                   "interface_altitude_m": spec.case.final_altitude_ft * FT_TO_M}
         return LoopSettings(self.step_s, self.state_rate_hz, self.max_flight_time_s, self.plan_latency_s,
                             GuidanceSettings.from_parameters(values), self.controller)
+
+    def has_reference(self, flight: int) -> bool:
+        """Whether flight ``flight`` gets the perfect-knowledge reference."""
+        return self.reference_sample is None or flight < self.reference_sample
 
     def to_mapping(self) -> dict:
         return {**asdict(self), "guidance_parameters": dict(self.guidance_parameters),
@@ -171,10 +188,24 @@ def fly_flight(spec: DispersionSpec, settings: CampaignSettings, flight: int) ->
             plans_dropped=result.plans_dropped, solve_failures=result.solve_failures,
             solve_timeouts=result.solve_timeouts, solve_exceptions=result.solve_exceptions,
             command_timeouts=result.command_timeouts, **solve_time_stats(result.solve_times_s))
+        if settings.has_reference(flight):
+            try:
+                row.update(_reference_columns(perfect_knowledge(draw.case, draw.dispersions, loop.guidance,
+                                                                loop.step_s, max_ld_ft), row))
+            except Exception as error:  # noqa: BLE001 -- the reference failing is no failure of the flight
+                row["perfect_knowledge_status"] = f"EXCEPTION: {type(error).__name__}: {error}"
     except Exception as error:  # noqa: BLE001 -- a failed flight is a row with its reason, never the end
         row.update(success=False, end_reason=EXCEPTION_END, error=f"{type(error).__name__}: {error}")
     row["wall_time_s"] = time.perf_counter() - started
     return row
+
+
+def _reference_columns(reference, row: dict) -> dict:
+    """The row's PERFECT KNOWLEDGE columns; the share only for a flight that succeeded against a gain > 0."""
+    gain_pct = reference.gain_pct
+    share = row["gain_pct"] / gain_pct if row["success"] and math.isfinite(gain_pct) and gain_pct > 0.0 else math.nan
+    return {"perfect_knowledge_range_ft": reference.range_ft, "perfect_knowledge_gain_pct": gain_pct,
+            "gain_share_of_perfect": share, "perfect_knowledge_status": reference.status}
 
 
 def rows_table(rows: Iterable[dict]) -> pa.Table:
@@ -207,17 +238,24 @@ class ResultWriter:
         self._flushed_at = time.monotonic()
 
     def finish(self) -> Path:
-        """Flush, join the parts into ``flights.parquet`` (sorted by flight), remove the parts."""
+        """Flush, join the parts into ``flights.parquet`` (sorted by flight), remove the parts.
+
+        With no row at all (an interrupt before the first flight ended) the table is empty but
+        readable. Calling it again, or on a folder whose parts are already joined, keeps every row.
+        """
         self.flush()
         parts = sorted(self._parts.glob("part-*.parquet"))
         tables = [pq.read_table(path, schema=ROW_SCHEMA) for path in parts]
+        if self._results.exists():
+            tables.insert(0, pq.read_table(self._results, schema=ROW_SCHEMA))
         table = pa.concat_tables(tables) if tables else rows_table([])
         table = table.sort_by("flight")
         pq.write_table(table, self._results.with_suffix(".tmp"))
         self._results.with_suffix(".tmp").rename(self._results)
         for path in parts:
             path.unlink()
-        self._parts.rmdir()
+        if self._parts.exists():
+            self._parts.rmdir()
         return self._results
 
 
@@ -293,6 +331,9 @@ def run_campaign(spec: DispersionSpec, settings: CampaignSettings, out: Path, sc
     # LocalCluster's worker processes inherit this before they import numpy: one OpenBLAS thread
     # each (SLSQP's small algebra gains nothing from more); workers of another cluster need it set.
     os.environ["OPENBLAS_NUM_THREADS"] = "1"
+    # The scheduler's HTTP server (127.0.0.1, no dashboard) takes a free port when 8787 is busy
+    # (another campaign): that is no news for the user.
+    warnings.filterwarnings("ignore", message="Port 8787 is already in use", category=UserWarning)
     try:
         if scheduler is None:
             cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
@@ -323,7 +364,10 @@ def run_campaign(spec: DispersionSpec, settings: CampaignSettings, out: Path, sc
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        if cluster is not None:
-            cluster.close()
+        try:
+            if cluster is not None:
+                cluster.close()
+        except KeyboardInterrupt:  # a second Ctrl-C while the workers stop: the rows are joined all the same
+            interrupted = True
         results = writer.finish()
     return CampaignOutcome(results, done, interrupted, time.monotonic() - started)

@@ -6,6 +6,8 @@
 LocalCluster of one worker process per core on 127.0.0.1 by default, or ``--scheduler`` for an
 existing one. Results, summary and figures go to ``--out``. Ctrl-C stops it and keeps every
 finished flight. ``rerun`` reflies one flight of a campaign in process to the same range.
+``report`` writes a campaign's summary and figures again from its results, also after an
+interrupt or a hard kill (it then joins the part files first).
 """
 
 import argparse
@@ -27,7 +29,7 @@ _SCHEDULER_ADDRESS = re.compile(r"^tcp://[^\s:/]+:\d{1,5}$")
 def add_parser(subparsers) -> None:
     parser = subparsers.add_parser("campaign", help="Monte Carlo dispersion campaigns of closed-loop glides on Dask",
                                    description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    commands = parser.add_subparsers(dest="campaign_command", required=True, metavar="{run,rerun}")
+    commands = parser.add_subparsers(dest="campaign_command", required=True, metavar="{run,rerun,report}")
 
     run_parser = commands.add_parser("run", help="fly N dispersed closed-loop glides and report their statistics")
     run_parser.add_argument("--flights", type=int, required=True, help="number of flights N (flights 0 .. N-1)")
@@ -43,6 +45,9 @@ def add_parser(subparsers) -> None:
                             help="sim time between a solve's request and its plan flying, s, or 'measured' (each "
                                  "solve's wall time, as at real-time factor 1); default: fixed "
                                  "DEFAULT_PLAN_LATENCY_S (0.5 s), reproducible on any machine")
+    run_parser.add_argument("--reference-sample", type=int, default=None, metavar="K",
+                            help="compute the PERFECT KNOWLEDGE reference (optimum on the truth, flown open loop) for "
+                                 "flights 0 .. K-1 only (default: every flight)")
     run_parser.add_argument("--max-flight-time-s", type=float, default=None, help="sim time limit of a flight, s")
     run_parser.add_argument("--controller", choices=CONTROLLERS, default=GUIDANCE_CONTROLLER,
                             help="what flies: the guidance (receding horizon and its --fallback law) or a fallback "
@@ -64,6 +69,12 @@ def add_parser(subparsers) -> None:
     rerun_parser.add_argument("--flight", type=int, required=True, help="the flight's index")
     rerun_parser.add_argument("--json", action="store_true", help="print the flight's row as one JSON object")
     rerun_parser.set_defaults(func=rerun)
+
+    report_parser = commands.add_parser("report", help="write a campaign's summary and figures again from its "
+                                                      "results (also of an interrupted campaign)")
+    report_parser.add_argument("dir", type=Path, help="the campaign's folder (--out of campaign run)")
+    report_parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    report_parser.set_defaults(func=report)
 
 
 def _plan_latency(text: str | None) -> float | None | str:
@@ -108,11 +119,11 @@ def _settings(args: argparse.Namespace):
     try:
         return CampaignSettings(flights=args.flights, seed=args.seed, guidance_parameters=_guidance_parameters(args),
                                 fault_flights=_fault_flights(args.inject_fault_flights), controller=args.controller,
-                                **options)
+                                reference_sample=args.reference_sample, **options)
     except ValueError as error:
         message = str(error)
         for name, flag in (("flights", "--flights"), ("seed", "--seed"), ("max_flight_time_s", "--max-flight-time-s"),
-                           ("controller", "--controller")):
+                           ("controller", "--controller"), ("reference_sample", "--reference-sample")):
             if message.startswith(name):
                 message = flag + message[len(name):]
         raise UsageError(message) from None
@@ -146,8 +157,7 @@ def run(args: argparse.Namespace) -> int:
     # Imported once the arguments are good: Dask, pyarrow and matplotlib take a while.
     from tqdm import tqdm
 
-    from taem_guidance.campaign.report import write_report
-    from taem_guidance.campaign.runner import read_results, run_campaign
+    from taem_guidance.campaign.runner import run_campaign
 
     out = args.out.resolve()
     stream = sys.stderr if args.json else sys.stdout
@@ -172,22 +182,52 @@ def run(args: argparse.Namespace) -> int:
     finally:
         bar.close()
         signal.signal(signal.SIGTERM, previous)
-    table = read_results(out)
-    summary, figures = write_report(table, spec, out, time.monotonic() - started, settings.flights,
-                                    outcome.interrupted)
-    summary = {**summary, "results": str(outcome.results), "summary_json": str(out / "summary.json"),
-               "summary_md": str(out / "summary.md"), "figures": [str(path) for path in figures]}
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    if args.json:
-        print(json.dumps(summary))
-    else:
-        print((out / "summary.md").read_text())
-        print(f"results  {outcome.results}")
-        print("figures  " + "\n         ".join(summary["figures"]))
+    summary = _write_report(out, spec, settings, time.monotonic() - started, outcome.interrupted)
+    _print_summary(out, summary, args.json)
     if outcome.interrupted:
         print(f"interrupted: {outcome.flights_done} of {settings.flights} flights finished and kept in "
               f"{outcome.results}", file=sys.stderr)
         return 130
+    return 0
+
+
+def _write_report(out: Path, spec, settings, wall_time_s: float | None, interrupted: bool) -> dict:
+    """summary.json (with the paths of the results and figures), summary.md and the figures of ``out``."""
+    from taem_guidance.campaign.report import write_report
+    from taem_guidance.campaign.runner import RESULTS_FILE, read_results
+
+    summary, figures = write_report(read_results(out), spec, out, wall_time_s, settings.flights, interrupted)
+    summary = {**summary, "results": str(out / RESULTS_FILE), "summary_json": str(out / "summary.json"),
+               "summary_md": str(out / "summary.md"), "figures": [str(path) for path in figures]}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary
+
+
+def _print_summary(out: Path, summary: dict, as_json: bool) -> None:
+    if as_json:
+        print(json.dumps(summary))
+    else:
+        print((out / "summary.md").read_text())
+        print(f"results  {summary['results']}")
+        print("figures  " + "\n         ".join(summary["figures"]))
+
+
+def report(args: argparse.Namespace) -> int:
+    from taem_guidance.campaign.runner import PARTS_DIR, ResultWriter, load_campaign, read_results
+
+    out = args.dir.resolve()
+    try:
+        spec, settings = load_campaign(out)
+    except ValueError as error:
+        raise UsageError(str(error)) from None
+    if (out / PARTS_DIR).exists():  # a campaign killed before it could join its rows: join them now
+        ResultWriter(out).finish()
+    try:
+        before = json.loads((out / "summary.json").read_text())
+    except (OSError, ValueError):
+        before = {}  # killed before its first summary: the wall time is unknown
+    interrupted = before.get("interrupted", read_results(out).num_rows < settings.flights)
+    _print_summary(out, _write_report(out, spec, settings, before.get("wall_time_s"), interrupted), args.json)
     return 0
 
 

@@ -1,0 +1,110 @@
+"""PERFECT KNOWLEDGE: the upper reference of a dispersed flight, never reachable by the guidance.
+
+What the range would be if the guidance knew the truth: the node deviations optimized on the
+dispersed vehicle itself and flown open loop on the truth simulator. It measures how much of the
+attainable gain the closed loop keeps (the campaign's ``gain_share_of_perfect``); it is a
+separate computation from the truth's ``Dispersions``, which the guidance never sees (its only
+knowledge of the vehicle is the state stream). Only the campaign's runner and offline studies
+import this module; ``test/test_reference.py`` checks that no guidance module does.
+
+How the truth enters the prediction (``truth_model``): ``predict.PredictionModel`` takes the
+lift, drag and density factors exactly, and a linear along-track wind W(h) = W0 + shear h, the
+least-squares line of the drawn wind profile (surface value, shear and the wind-profile error)
+over the altitudes of the glide. What it cannot represent, so the reference does not know it
+either:
+
+* the alpha lag and rate limit (the prediction flies alpha at once; the open-loop flight on the
+  truth does lag, so the reference pays for them as a real open-loop flight would);
+* the wind-profile error's departure from its line (the drawn profile is piecewise linear with
+  a correlation length of a few thousand feet; only its mean and trend are modelled).
+
+The reference solves once, from the dispersed initial state, with the terminal conditions of
+the guidance's interface mode (``GuidanceSettings.optimizer_options``: the interface energy, and
+in ``state`` mode its altitude; a flight-path angle when one is set) and the guidance's node
+count and limits. Units: ft, ft/s, deg for alpha, s.
+"""
+
+import math
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from taem_guidance.campaign.flight import _sample as truth_sample  # the state as guidance receives it
+from taem_guidance.campaign.flight import max_ld_range_ft
+from taem_guidance.guidance import GuidanceSettings, default_settings, profile_alpha_deg
+from taem_guidance.optimize import OptimizationResult, optimize_case
+from taem_guidance.predict import PredictionModel
+from taem_sim.case import FlightCase
+from taem_sim.dispersions import Dispersions
+from taem_sim.truth import DEFAULT_STEP_S, EndReason, TruthState, TruthVehicle, fly
+
+# The wind line is fitted at this spacing between the interface altitude and the initial one
+# (the wind-profile error's own node spacing is 100 ft; its correlation length thousands).
+WIND_FIT_SPACING_FT = 100.0
+# The glide may climb above its initial altitude at first: the fit reaches this much higher.
+WIND_FIT_MARGIN_FT = 5000.0
+
+
+@dataclass(frozen=True)
+class PerfectKnowledge:
+    """The perfect-knowledge reference of one flight."""
+
+    model: PredictionModel          # the truth as the prediction can represent it
+    plan: OptimizationResult        # the 17-node (node_count) optimum on that model
+    final: TruthState | None        # the open-loop flight's end on the truth; None without a plan
+    end_reason: EndReason | None
+    range_ft: float                 # NaN unless the open-loop flight reached the interface energy
+    max_ld_range_ft: float          # max L/D flown on the same truth
+    solve_time_s: float
+    flight_time_s: float            # wall time of the open-loop flight on the truth
+
+    @property
+    def gain_pct(self) -> float:
+        """Gain of the perfect-knowledge range over max L/D on the same truth, %."""
+        return 100.0 * (self.range_ft / self.max_ld_range_ft - 1.0)
+
+    @property
+    def status(self) -> str:
+        """The solve's status, and the open-loop flight's end when it did not reach the interface."""
+        if self.end_reason is None or self.end_reason is EndReason.INTERFACE_ENERGY:
+            return self.plan.status.name
+        return f"{self.plan.status.name}, {self.end_reason.name}"
+
+
+def truth_model(case: FlightCase, dispersions: Dispersions) -> PredictionModel:
+    """The dispersed truth as a ``PredictionModel`` (see the module docstring for what it leaves out)."""
+    top_ft = max(case.altitude_ft, case.final_altitude_ft) + WIND_FIT_MARGIN_FT
+    altitudes_ft = np.arange(case.final_altitude_ft, top_ft + WIND_FIT_SPACING_FT, WIND_FIT_SPACING_FT)
+    wind = dispersions.wind_profile()
+    tailwind_fps = np.array([wind.at(float(h))[0] for h in altitudes_ft])
+    shear_per_s, surface_fps = np.polyfit(altitudes_ft, tailwind_fps, 1)
+    return PredictionModel(lift_scale=float(dispersions.lift_scale), drag_scale=float(dispersions.drag_scale),
+                           density_scale=float(dispersions.density_scale), tailwind_fps=float(surface_fps),
+                           tailwind_shear_per_s=float(shear_per_s))
+
+
+def perfect_knowledge(case: FlightCase, dispersions: Dispersions, guidance: GuidanceSettings | None = None,
+                      step_s: float = DEFAULT_STEP_S, max_ld_ft: float | None = None) -> PerfectKnowledge:
+    """PERFECT KNOWLEDGE reference of ``case`` flown on ``dispersions``: optimize on the truth, fly open loop.
+
+    ``guidance`` gives the node count, iteration and time limits and the interface mode (the node
+    defaults when None); the interface itself is the case's, as in ``flight.fly_closed_loop``.
+    ``max_ld_ft`` is max L/D's range on the same truth when already known (flown here otherwise).
+    """
+    guidance = default_settings() if guidance is None else guidance
+    guidance = replace(guidance, final_energy_ft=case.final_energy_ft, final_altitude_ft=case.final_altitude_ft)
+    model = truth_model(case, dispersions)
+    plan = optimize_case(case, guidance.optimizer_options, model=model)
+    if max_ld_ft is None:
+        max_ld_ft = max_ld_range_ft(case, dispersions, step_s)
+    if not plan.converged:
+        return PerfectKnowledge(model, plan, None, None, math.nan, max_ld_ft, plan.solve_time_s, 0.0)
+    nodes, deviations = plan.node_energies_ft, plan.deviations_deg
+    started = time.perf_counter()
+    vehicle = TruthVehicle(case, dispersions, step_s)
+    final = fly(vehicle, lambda state: profile_alpha_deg(truth_sample(state), nodes, deviations))
+    # Only a flight to the interface has a range to compare (as the campaign's success).
+    range_ft = final.range_ft if vehicle.end_reason is EndReason.INTERFACE_ENERGY else math.nan
+    return PerfectKnowledge(model, plan, final, vehicle.end_reason, range_ft, max_ld_ft, plan.solve_time_s,
+                            time.perf_counter() - started)
