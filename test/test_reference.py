@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 
 from conftest import VENV_PYTHON
-from taem_guidance.campaign.flight import _sample as truth_sample
 from taem_guidance.campaign.reference import perfect_knowledge, truth_model
 from taem_guidance.campaign.runner import CampaignSettings, fly_flight
 from taem_guidance.campaign.spec import DispersionSpec
-from taem_guidance.guidance import GuidanceSettings, InterfaceMode, default_settings, profile_alpha_deg
+from taem_guidance.guidance import GuidanceSettings, InterfaceMode, default_settings
 from taem_guidance.optimize import optimize_case
+from taem_guidance.predict import profile_alpha_point
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
 from taem_sim.truth import EndReason, TruthVehicle, fly
@@ -66,8 +66,8 @@ def test_knowing_the_truth_beats_the_nominal_models_optimum_on_the_same_truth():
     assert abs(reference.final.altitude_ft - FlightCase().final_altitude_ft) < 500.0
     nominal_plan = optimize_case(FlightCase(), settings.optimizer_options)
     vehicle = TruthVehicle(FlightCase(), STRONG)
-    nominal = fly(vehicle, lambda state: profile_alpha_deg(truth_sample(state), nominal_plan.node_energies_ft,
-                                                           nominal_plan.deviations_deg))
+    nominal = fly(vehicle, lambda state: profile_alpha_point(state.energy_height_ft, state.mach,
+                                                             nominal_plan.deviations_deg, nominal_plan.node_energies_ft))
     assert reference.gain_pct > 1.5
     assert reference.range_ft > nominal.range_ft + 1000.0
     assert np.isfinite(reference.solve_time_s) and reference.flight_time_s > 0

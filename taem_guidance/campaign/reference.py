@@ -30,11 +30,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from taem_guidance.campaign.flight import _sample as truth_sample  # the state as guidance receives it
 from taem_guidance.campaign.flight import max_ld_range_ft
-from taem_guidance.guidance import GuidanceSettings, default_settings, profile_alpha_deg
+from taem_guidance.guidance import GuidanceSettings, default_settings
 from taem_guidance.optimize import OptimizationResult, optimize_case
-from taem_guidance.predict import PredictionModel
+from taem_guidance.predict import PredictionModel, profile_alpha_point
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
 from taem_sim.truth import DEFAULT_STEP_S, EndReason, TruthState, TruthVehicle, fly
@@ -103,7 +102,8 @@ def perfect_knowledge(case: FlightCase, dispersions: Dispersions, guidance: Guid
     nodes, deviations = plan.node_energies_ft, plan.deviations_deg
     started = time.perf_counter()
     vehicle = TruthVehicle(case, dispersions, step_s)
-    final = fly(vehicle, lambda state: profile_alpha_deg(truth_sample(state), nodes, deviations))
+    # The profile at the truth's own energy and Mach (the guidance's profile_alpha_deg without a sample).
+    final = fly(vehicle, lambda state: profile_alpha_point(state.energy_height_ft, state.mach, deviations, nodes))
     # Only a flight to the interface has a range to compare (as the campaign's success).
     range_ft = final.range_ft if vehicle.end_reason is EndReason.INTERFACE_ENERGY else math.nan
     return PerfectKnowledge(model, plan, final, vehicle.end_reason, range_ft, max_ld_ft, plan.solve_time_s,
