@@ -1,16 +1,16 @@
-"""Trained fallback laws: command time against max-L/D, and range on cases not in the training set.
+"""Trained fallback laws: range on cases not in the training set, against max L/D and the optimum.
 
-1. One command of the shipped law (config/trained_law.json) at one state, as the guidance node's
-   fallback computes it (``guidance.fallback_alpha_deg``), against one max-L/D command measured in
-   the same run (median of repeated calls).
-2. Held-out initial states (flights of config/dispersions.yaml after the training flights, the
+(bench/command_time.py times one command of each law.)
+
+1. Held-out initial states (flights of config/dispersions.yaml after the training flights, the
    seed of the law's training record), flown by the onboard predictor: range gain over max L/D
    of each law file given (default: the polynomial law and the shipped neural law) and of the CDPQEG law,
    and the share of the 17-node optimum's gain over max L/D of the same case that each keeps.
-3. The same flights in the dispersed truth (``taem_sim.truth``: winds, aerodynamic and density
-   errors, the alpha lag and rate limit of the file), max L/D against each law: the law never sees
-   the dispersions, only the states. (The 17-node optimum of a dispersed case would need the truth
-   model in the optimizer: not a reference here.)
+2. The nominal case and the same flights in the dispersed truth (``taem_sim.truth``: winds,
+   aerodynamic and density errors, the alpha lag and rate limit of the file), max L/D against each
+   law (the law never sees the dispersions, only the states), and each law's share of the
+   PERFECT-KNOWLEDGE gain of the same flight (``campaign.reference.perfect_knowledge``: the 17-node
+   optimum of the interface-energy problem optimized on the dispersed truth, flown open loop on it).
 
 ``--figure PNG`` also plots the shipped law's alpha against the 17-node optimal profile on the
 nominal case.
@@ -19,7 +19,6 @@ nominal case.
 import argparse
 import os
 import sys
-import time
 from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -27,13 +26,14 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from _common import publish  # noqa: E402
+from taem_guidance.campaign.reference import perfect_knowledge  # noqa: E402
 from taem_guidance.campaign.spec import DispersionSpec  # noqa: E402
-from taem_guidance.guidance import FallbackLaw, VehicleSample, fallback_alpha_deg  # noqa: E402
-from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S  # noqa: E402
+from taem_guidance.guidance import PARAMETER_DEFAULTS, GuidanceSettings  # noqa: E402
 from taem_guidance.offline import fly, fly_law  # noqa: E402
 from taem_guidance.optimize import optimize_case  # noqa: E402
 from taem_guidance.trained_law import TrainedLaw, load_law  # noqa: E402
 from taem_sim.case import FlightCase  # noqa: E402
+from taem_sim.dispersions import Dispersions  # noqa: E402
 from taem_sim.dynamics import altitude_from_energy_ft, flight_condition  # noqa: E402
 from taem_sim.aero import max_ld_alpha_deg  # noqa: E402
 from taem_sim.truth import TruthVehicle, fly as fly_truth, max_ld_law  # noqa: E402
@@ -42,19 +42,6 @@ ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = ROOT / "config" / "trained_law.json"
 LAWS = (ROOT / "config" / "trained_law_polynomial.json", SHIPPED)
 DISPERSIONS = ROOT / "config" / "dispersions.yaml"
-CALLS = 20000
-
-
-def command_time_s(law: FallbackLaw, sample: VehicleSample, trained: TrainedLaw | None) -> float:
-    """Median over 5 runs of the mean time of one fallback command."""
-    fallback_alpha_deg(law, sample, DEFAULT_LAMBDA_CL_PER_S, trained)
-    runs = []
-    for _ in range(5):
-        started = time.perf_counter()
-        for _ in range(CALLS):
-            fallback_alpha_deg(law, sample, DEFAULT_LAMBDA_CL_PER_S, trained)
-        runs.append((time.perf_counter() - started) / CALLS)
-    return float(np.median(runs))
 
 
 def truth_range_ft(case: FlightCase, dispersions, law: TrainedLaw | None) -> float:
@@ -119,14 +106,6 @@ def main() -> int:
             ((path, load_law(path)) for path in args.laws)]
     lines = []
 
-    sample = VehicleSample(0, 1200.0, -0.12, 50000.0, 0.0, 0.0)
-    max_ld_s = command_time_s(FallbackLaw.MAX_LD, sample, None)
-    trained_s = command_time_s(FallbackLaw.TRAINED, sample, shipped)
-    lines += ["| one fallback command (guidance.fallback_alpha_deg) | time | vs max-L/D |", "|---|---|---|",
-              f"| max L/D | {max_ld_s * 1e6:.2f} us | 1.00x |",
-              f"| shipped trained law ({shipped.form.label}, size {shipped.size}) | {trained_s * 1e6:.2f} us | "
-              f"{trained_s / max_ld_s:.2f}x |", ""]
-
     record = shipped.training
     seed = int(record.get("seed", 0))
     first = int(record.get("training_cases", 0))
@@ -159,14 +138,31 @@ def main() -> int:
         lines.append(row)
     lines.append("")
 
+    # PERFECT KNOWLEDGE reference (campaign.reference): the 17-node optimum of the thesis's problem
+    # (interface energy only) optimized on each dispersed truth and flown open loop on it.
+    energy_mode = GuidanceSettings.from_parameters({**PARAMETER_DEFAULTS, "interface_mode": "energy"})
     truth = {name: [] for name, _ in laws}
-    for draw in draws:
-        max_ld = truth_range_ft(draw.case, draw.dispersions, None)
+    perfect = []
+    for case, dispersions in [(FlightCase(), Dispersions())] + [(d.case, d.dispersions) for d in draws]:
+        max_ld = truth_range_ft(case, dispersions, None)
+        perfect.append(perfect_knowledge(case, dispersions, energy_mode, max_ld_ft=max_ld).gain_pct)
         for name, law in laws:
-            truth[name].append(100.0 * (truth_range_ft(draw.case, draw.dispersions, law) / max_ld - 1.0))
-    lines += [f"Dispersed truth (all dispersions of {DISPERSIONS.name}), the same {args.held_out} held-out flights, "
-              "gain over max L/D in the same truth, %:", "", "| law | mean | p5 | p50 | p95 |", "|---|---|---|---|---|"]
-    lines += [f"| {name} | {percentiles(values)} |" for name, values in truth.items()]
+            truth[name].append(100.0 * (truth_range_ft(case, dispersions, law) / max_ld - 1.0))
+    perfect = np.array(perfect)
+    known = np.isfinite(perfect[1:])
+    lines += [f"Truth simulator, nominal and with all dispersions of {DISPERSIONS.name} (the same {args.held_out} "
+              "held-out flights), gain over max L/D in the same truth, %, and its share of the PERFECT-KNOWLEDGE "
+              "gain of the same flight (17 nodes optimized on the dispersed truth, interface energy only, flown "
+              f"open loop on it; {int(known.sum())} of {known.size} flights reach the interface so):", "",
+              "| law | nominal gain | nominal share | dispersed mean | p5 | p50 | p95 | share of the mean gain "
+              "| per-flight share p50 | per-flight share min |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for name, values in list(truth.items()) + [("perfect knowledge", list(perfect))]:
+        values = np.array(values)
+        held_out = values[1:][known]
+        per_flight = 100.0 * held_out / perfect[1:][known]
+        lines.append(f"| {name} | {values[0]:+.2f} | {100.0 * values[0] / perfect[0]:.0f} % | {percentiles(held_out)} "
+                     f"| {100.0 * held_out.mean() / perfect[1:][known].mean():.0f} % | {np.median(per_flight):.0f} % "
+                     f"| {per_flight.min():.0f} % |")
     publish("\n".join(lines) + "\n", args.out)
     if args.figure is not None:
         figure(shipped, f"trained {shipped.form.label}", args.figure)
