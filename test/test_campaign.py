@@ -133,6 +133,10 @@ def test_campaign_on_a_local_cluster_writes_rows_summary_and_figures(campaign):
     perfect = sorted(row["perfect_knowledge_gain_pct"] for row in others)
     assert perfect[0] <= summary["perfect_knowledge_gain_pct"]["p50"] <= perfect[-1]
     assert set(summary["gain_share_of_perfect"]) == {"p5", "p50"}
+    within = sum(abs(row["final_altitude_error_ft"]) <= 500 and abs(row["final_velocity_error_fps"]) <= 30
+                 for row in others)
+    assert summary["within_interface_window"]["flights"] == within
+    assert summary["within_interface_window"]["share"] == pytest.approx(within / (FLIGHTS - 1))
     assert summary["wall_time_s"] > 0 and summary["results"] == str(out / RESULTS_FILE)
     assert json.loads((out / "summary.json").read_text()) == summary
     markdown = (out / "summary.md").read_text()
@@ -288,6 +292,7 @@ def test_a_campaign_stopped_before_its_first_flight_ended_leaves_an_empty_readab
     assert table.num_rows == 0 and table.schema.equals(ROW_SCHEMA)
     summary = summarize(table, None, 4, True)
     assert summary["flights"] == 0 and summary["success_rate"] is None and summary["flights_per_minute"] is None
+    assert summary["within_interface_window"]["share"] is None
     # Joining again (e.g. `taem campaign report` after a kill) keeps what is there and adds the new parts.
     writer = ResultWriter(tmp_path)
     writer.add({"flight": 2, "success": False, "end_reason": "EXCEPTION", "error": "x"})

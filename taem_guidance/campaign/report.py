@@ -29,6 +29,9 @@ CONFIDENCE = 0.95
 FIGURE_DPI = 100
 FIGURE_NAMES = ("range_histogram.png", "gain_histogram.png", "gain_vs_dispersions.png", "interface_states.png",
                 "time_on_laws.png", "gain_vs_perfect.png")
+# The hand-over window at the A&L interface energy (issue 12's target: 99 % of flights within it).
+INTERFACE_ALTITUDE_WINDOW_FT = 500.0
+INTERFACE_VELOCITY_WINDOW_FPS = 30.0
 # Shares of the perfect-knowledge gain drawn as lines on its figure (issue 12's targets).
 SHARE_LINES = (1.0, 0.75, 0.5)
 
@@ -82,6 +85,7 @@ def summarize(table: pa.Table, wall_time_s: float | None, requested: int, interr
         "perfect_knowledge_flights": int(referenced.sum()),
         "perfect_knowledge_gain_pct": _percentiles(_column(table, "perfect_knowledge_gain_pct", success & referenced)),
         "gain_share_of_perfect": _percentiles(_column(table, "gain_share_of_perfect", success & referenced), (5, 50)),
+        "within_interface_window": _window_share(table, success),
         "final_velocity_error_fps": _percentiles(_column(table, "final_velocity_error_fps", success)),
         "final_altitude_error_ft": _percentiles(_column(table, "final_altitude_error_ft", success)),
         "flight_time_s": _percentiles(flight_time),
@@ -91,6 +95,17 @@ def summarize(table: pa.Table, wall_time_s: float | None, requested: int, interr
         "flights_per_minute": 60.0 * flights / wall_time_s if wall_time_s else None,
         "failed_flights": [int(f) for f, ok in zip(table["flight"].to_pylist(), success) if not ok][:100],
     }
+
+
+def _window_share(table: pa.Table, success: np.ndarray) -> dict:
+    """How many of the flights that succeeded end within the interface window (altitude and velocity)."""
+    altitude = np.abs(_column(table, "final_altitude_error_ft", success))
+    velocity = np.abs(_column(table, "final_velocity_error_fps", success))
+    within = int(np.sum((altitude <= INTERFACE_ALTITUDE_WINDOW_FT) & (velocity <= INTERFACE_VELOCITY_WINDOW_FPS)))
+    return {"flights": within, "share": within / altitude.size if altitude.size else None,
+            "criteria": f"|h - h_interface| <= {INTERFACE_ALTITUDE_WINDOW_FT:g} ft and |V - V_interface| <= "
+                        f"{INTERFACE_VELOCITY_WINDOW_FPS:g} ft/s at the interface energy, of the flights that "
+                        "succeeded"}
 
 
 def _fmt(value: float | None, spec: str) -> str:
@@ -115,6 +130,7 @@ def summary_markdown(summary: dict, title: str) -> str:
     ]
     rate = summary["success_rate"]
     share = summary["gain_share_of_perfect"]
+    window = summary["within_interface_window"]
     lines = [
         f"# Campaign {title}", "",
         f"- flights: {summary['flights']} of {summary['flights_requested']} requested"
@@ -125,6 +141,8 @@ def summary_markdown(summary: dict, title: str) -> str:
         f"- end reasons: " + ", ".join(f"{k} {v}" for k, v in sorted(summary["end_reasons"].items())),
         f"- time on the optimal plan (fraction of flight time): p5 "
         f"{_fmt(summary['time_on_plan_fraction']['p5'], '.3f')}, p50 {_fmt(summary['time_on_plan_fraction']['p50'], '.3f')}",
+        f"- within the interface window ({window['criteria']}): {window['flights']} "
+        f"({_fmt(None if window['share'] is None else 100 * window['share'], '.1f')} %)",
         f"- share of the perfect-knowledge gain (closed-loop gain / gain of the optimum on the truth itself, flown "
         f"open loop; {summary['perfect_knowledge_flights']} flights with the reference): p5 "
         f"{_fmt(share['p5'], '.1%')}, p50 {_fmt(share['p50'], '.1%')}",
