@@ -1,0 +1,69 @@
+"""Where one campaign flight's time goes: the closed loop (its solves apart), max L/D on the same truth,
+and the PERFECT KNOWLEDGE reference (its solve and its open-loop flight on the truth).
+
+In process, after a warm-up and one discarded flight, the parts of ``runner.fly_flight`` timed
+one by one on flights 1 .. K of the documented dispersion set (config/dispersions.yaml), seed
+2026 as in bench/campaign.py. Printed as a markdown table of the mean wall time per flight and
+each part's share.
+"""
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy/scipy load OpenBLAS
+
+import argparse  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from _common import publish  # noqa: E402
+from taem_guidance.campaign.flight import fly_closed_loop, max_ld_range_ft  # noqa: E402
+from taem_guidance.campaign.reference import perfect_knowledge  # noqa: E402
+from taem_guidance.campaign.runner import CampaignSettings, warm_up  # noqa: E402
+from taem_guidance.campaign.spec import DispersionSpec  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+SPEC = REPO / "config" / "dispersions.yaml"
+SEED = 2026
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--flights", type=int, default=6, help="flights timed (after one discarded)")
+    parser.add_argument("--out", type=Path, help="also write the table here")
+    args = parser.parse_args()
+    if args.flights < 1:
+        parser.error(f"--flights must be >= 1, got {args.flights}")
+    spec = DispersionSpec.load(SPEC)
+    loop = CampaignSettings(flights=args.flights + 1, seed=SEED).loop_settings(spec)
+    warm_up()
+    parts: dict[str, float] = {}
+    for flight in range(args.flights + 1):
+        draw = spec.draw(SEED, flight)
+        started = time.perf_counter()
+        result = fly_closed_loop(draw.case, draw.dispersions, loop)
+        closed_s = time.perf_counter() - started
+        started = time.perf_counter()
+        max_ld_ft = max_ld_range_ft(draw.case, draw.dispersions, loop.step_s)
+        max_ld_s = time.perf_counter() - started
+        reference = perfect_knowledge(draw.case, draw.dispersions, loop.guidance, loop.step_s, max_ld_ft)
+        if flight == 0:
+            continue  # the first flight of a process loads the rest of numba's cache
+        solves_s = sum(result.solve_times_s)
+        for name, seconds in (("closed loop: guidance (less its solves) and truth simulator", closed_s - solves_s),
+                              ("closed loop: solves", solves_s),
+                              ("max L/D on the same truth (truth simulator)", max_ld_s),
+                              ("PERFECT KNOWLEDGE reference: solve", reference.solve_time_s),
+                              ("PERFECT KNOWLEDGE reference: open-loop flight on the truth", reference.flight_time_s)):
+            parts[name] = parts.get(name, 0.0) + seconds / args.flights
+    total_s = sum(parts.values())
+    lines = [f"One campaign flight in process, mean of flights 1 .. {args.flights} of {SPEC.relative_to(REPO)}, seed "
+             f"{SEED} (`bench/campaign_flight.py`)", "", "| part | wall time per flight | share |", "|---|---|---|"]
+    lines += [f"| {name} | {seconds:.3f} s | {100 * seconds / total_s:.0f} % |" for name, seconds in parts.items()]
+    lines += [f"| total | {total_s:.3f} s | 100 % |", ""]
+    publish("\n".join(lines), args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
