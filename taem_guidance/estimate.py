@@ -29,7 +29,9 @@ Uncertainty (1 sigma) of a factor: the weighted least-squares standard error, th
 variance times sum(w^2 x^2) / (sum(w x^2))^2, with the prior's sigma until MIN_SAMPLES
 measurements have been taken; of the wind: the fit's covariance propagated to the current
 altitude. Estimates that are not finite or leave the physically meaningful range are not used
-(``ModelEstimate.model`` falls back to the prior).
+(``ModelEstimate.model`` falls back to the prior). ``ModelEstimate.model`` is what prediction and
+optimization fly with (``predict.PredictionModel``): each estimate weighed against its prior by
+the two uncertainties, so that a young, uncertain estimate stays near nominal.
 
 Units: ft, ft/s, s, rad; scale factors are dimensionless (1 = the model).
 """
@@ -39,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from taem_guidance.predict import PredictionModel
 from taem_sim.aero import polynomial_coefficients
 from taem_sim.atmosphere import piecewise_thermal
 from taem_sim.constants import GRAVITY_FPS2, MASS_SLUG, WING_AREA_FT2
@@ -79,24 +82,6 @@ class StateMeasurement:
 
 
 @dataclass(frozen=True)
-class ModelCorrection:
-    """The model corrections prediction and optimization fly with (1, 1, 1, 0, 0: the model itself);
-    the wind is W(h) = tailwind_fps + tailwind_shear_per_s h."""
-
-    lift_scale: float = 1.0
-    drag_scale: float = 1.0
-    density_scale: float = 1.0
-    tailwind_fps: float = 0.0
-    tailwind_shear_per_s: float = 0.0
-
-    def wind_at_fps(self, altitude_ft: float) -> float:
-        return self.tailwind_fps + self.tailwind_shear_per_s * altitude_ft
-
-
-NOMINAL_MODEL = ModelCorrection()
-
-
-@dataclass(frozen=True)
 class ModelEstimate:
     """The estimates, each with its 1-sigma uncertainty, and the wind at ``altitude_ft``."""
 
@@ -114,15 +99,35 @@ class ModelEstimate:
     samples: int                 # force measurements taken
 
     @property
-    def model(self) -> ModelCorrection:
-        """The corrections to predict with; a factor outside FACTOR_RANGE or not finite stays at 1."""
-        def factor(value: float) -> float:
-            return value if math.isfinite(value) and FACTOR_RANGE[0] <= value <= FACTOR_RANGE[1] else 1.0
+    def model(self) -> PredictionModel:
+        """The model to predict with: each estimate combined with its prior by their uncertainties.
 
+        An estimate is a measurement of its quantity with its 1-sigma standard error, the prior
+        (1, or still air) another, with the prior's sigma: the combination weighs the estimate by
+        prior_sigma^2 / (prior_sigma^2 + sigma^2), so an estimate the estimator is still unsure
+        of stays near nominal and a converged one is used as it is. A factor outside FACTOR_RANGE
+        or not finite, or a wind that is not finite, is not used (the prior).
+        """
+        def combined(value: float, sigma: float, prior: float, prior_sigma: float) -> float:
+            if not (math.isfinite(value) and math.isfinite(sigma)):
+                return prior
+            weight = prior_sigma ** 2 / (prior_sigma ** 2 + sigma ** 2)
+            return prior + weight * (value - prior)
+
+        def factor(value: float, sigma: float) -> float:
+            if not (math.isfinite(value) and FACTOR_RANGE[0] <= value <= FACTOR_RANGE[1]):
+                return 1.0
+            return combined(value, sigma, 1.0, FACTOR_PRIOR_SIGMA)
+
+        # The wind line is scaled as a whole by the weight of the wind at the vehicle (the value its
+        # sigma is of), so that the shear never outgrows the wind it was fitted with.
+        wind_weight = combined(1.0, self.tailwind_sigma_fps, 0.0, WIND_PRIOR_SIGMA_FPS)
         wind_ok = math.isfinite(self.surface_tailwind_fps) and math.isfinite(self.tailwind_shear_per_s)
-        return ModelCorrection(factor(self.lift_scale), factor(self.drag_scale), factor(self.density_scale),
-                               self.surface_tailwind_fps if wind_ok else 0.0,
-                               self.tailwind_shear_per_s if wind_ok else 0.0)
+        return PredictionModel(factor(self.lift_scale, self.lift_scale_sigma),
+                               factor(self.drag_scale, self.drag_scale_sigma),
+                               factor(self.density_scale, self.density_scale_sigma),
+                               wind_weight * self.surface_tailwind_fps if wind_ok else 0.0,
+                               wind_weight * self.tailwind_shear_per_s if wind_ok else 0.0)
 
 
 PRIOR_ESTIMATE = ModelEstimate(1.0, FACTOR_PRIOR_SIGMA, 1.0, FACTOR_PRIOR_SIGMA, 1.0, FACTOR_PRIOR_SIGMA, 0.0, 0.0,

@@ -23,7 +23,9 @@ The node (``guidance_node.py``) only translates messages; this module decides:
   once while the plan keeps flying, tracked; it is dropped only outside the envelope itself or when
   its tracking correction has stayed saturated for MAX_SATURATED_S (it cannot recover);
 * what the vehicle is: ``estimate.ModelEstimator`` learns lift, drag and density factors and the
-  wind from every valid state (published with the status);
+  wind from every valid state (published with the status); each solve, and the plan made of it
+  (acceptance, max-L/D comparison, tracking reference), predicts with the estimate's model as it
+  was when the solve was requested (``SolveRequest.model``);
 * what the interface is (``interface_mode``): its energy only (the thesis's problem) or its state,
   altitude and velocity met at its energy (a terminal altitude constraint of every plan).
 
@@ -48,7 +50,9 @@ from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, max_ld_alpha_po
 from taem_guidance.optimize import (
     OptimizationResult, OptimizationStatus, OptimizerOptions, TerminalConstraints, optimize_range,
 )
-from taem_guidance.predict import interpolated_state, predict_profile, profile_alpha_point
+from taem_guidance.predict import (
+    NOMINAL_MODEL, PredictionModel, interpolated_state, predict_profile, profile_alpha_point,
+)
 from taem_guidance.tracking import (
     DEFAULT_TRACKING_FREQUENCY_RAD_S, tracking_correction_deg, tracking_gains,
 )
@@ -369,20 +373,22 @@ class Prediction:
 
 
 def predict_from(sample: VehicleSample, final_energy_ft: float, node_energies_ft: np.ndarray,
-                 deviations_deg: np.ndarray) -> Prediction:
-    """Fly the profile (``predict.predict_profile``) from ``sample`` to ``final_energy_ft``."""
+                 deviations_deg: np.ndarray, model: PredictionModel = NOMINAL_MODEL) -> Prediction:
+    """Fly the profile (``predict.predict_profile``) from ``sample`` to ``final_energy_ft`` with ``model``."""
     flown = predict_profile(sample.energy_ft, final_energy_ft, sample.predictor_state, node_energies_ft,
-                            deviations_deg)
+                            deviations_deg, model=model)
     final = flown.final()
     return Prediction(flown.energy_height_ft[::-1].copy(), flown.velocity_fps[::-1, 0].copy(),
                       flown.flight_path_angle_rad[::-1, 0].copy(), final["range_ft"], final["velocity_fps"],
                       final["altitude_ft"], final["flight_path_angle_rad"], final["time_s"])
 
 
-def max_ld_range_ft(sample: VehicleSample, final_energy_ft: float, node_energies_ft: np.ndarray) -> float:
-    """Range (ft) of max L/D (zero deviations) flown from ``sample``, on the energy grid of the
-    profile with ``node_energies_ft`` (so that the two differ by the profile, not by the grid)."""
-    return predict_from(sample, final_energy_ft, node_energies_ft, np.zeros(node_energies_ft.size)).range_ft
+def max_ld_range_ft(sample: VehicleSample, final_energy_ft: float, node_energies_ft: np.ndarray,
+                    model: PredictionModel = NOMINAL_MODEL) -> float:
+    """Range (ft) of max L/D (zero deviations) flown from ``sample`` with ``model``, on the energy grid
+    of the profile with ``node_energies_ft`` (so that the two differ by the profile, not by the grid)."""
+    return predict_from(sample, final_energy_ft, node_energies_ft, np.zeros(node_energies_ft.size),
+                        model).range_ft
 
 
 def profile_alpha_deg(sample: VehicleSample, node_energies_ft: np.ndarray, deviations_deg: np.ndarray) -> float:
@@ -402,7 +408,8 @@ class Plan:
     Sim time passes while a solve runs (a lot of it in a faster-than-real-time lockstep), so the
     vehicle is no longer where the solve started; the plan is a profile in energy height and is
     flown from wherever the vehicle is, so its expected trajectory, the reference of the envelope
-    check, and its comparison with max L/D are those from the anchor.
+    check and of the tracking, and its comparison with max L/D are those from the anchor, all
+    predicted with ``model``, the one the solve optimized with.
     """
 
     plan_id: int
@@ -411,6 +418,7 @@ class Plan:
     anchor: VehicleSample
     prediction: Prediction
     max_ld_range_ft: float
+    model: PredictionModel = NOMINAL_MODEL
 
     def alpha_deg(self, sample: VehicleSample) -> float:
         """alpha*(Mach) + dalpha(e) of the plan's profile at ``sample`` (open loop)."""
@@ -450,8 +458,9 @@ class TrackedCommand:
 
 
 def make_plan(plan_id: int, state: VehicleSample, result: OptimizationResult, anchor: VehicleSample,
-              final_energy_ft: float, beat_max_ld: bool = True) -> Plan:
-    """The plan of a solve from ``state``, anchored at ``anchor``; PlanRejected says why there is none.
+              final_energy_ft: float, beat_max_ld: bool = True, model: PredictionModel = NOMINAL_MODEL) -> Plan:
+    """The plan of a solve from ``state``, anchored at ``anchor`` and predicted with ``model`` (the
+    solve's); PlanRejected says why there is none.
 
     A plan must have converged, be finite, still span the anchor's energy, and (``beat_max_ld``,
     the energy mode's test) predict from the anchor at least the range that max L/D would reach
@@ -465,14 +474,14 @@ def make_plan(plan_id: int, state: VehicleSample, result: OptimizationResult, an
     if not final_energy_ft < anchor.energy_ft <= nodes[-1]:
         raise PlanRejected(f"the vehicle's energy height {anchor.energy_ft * FT_TO_M:.1f} m is outside the plan's "
                            f"span ({final_energy_ft * FT_TO_M:.1f}, {nodes[-1] * FT_TO_M:.1f}] m")
-    prediction = predict_from(anchor, final_energy_ft, nodes, result.deviations_deg)
+    prediction = predict_from(anchor, final_energy_ft, nodes, result.deviations_deg, model)
     if not prediction.finite:
         raise PlanRejected("the plan's prediction from the current state is not finite")
-    max_ld_ft = max_ld_range_ft(anchor, final_energy_ft, nodes)
+    max_ld_ft = max_ld_range_ft(anchor, final_energy_ft, nodes, model)
     if beat_max_ld and prediction.range_ft < max_ld_ft - RANGE_MARGIN_FT:
         raise PlanRejected(f"from t = {anchor.stamp_s:.2f} s the plan predicts {prediction.range_ft * FT_TO_M:.0f} m, "
                            f"less than max L/D ({max_ld_ft * FT_TO_M:.0f} m)")
-    return Plan(plan_id, state, result, anchor, prediction, max_ld_ft)
+    return Plan(plan_id, state, result, anchor, prediction, max_ld_ft, model)
 
 
 def plan_problem(plan: Plan, sample: VehicleSample, settings: GuidanceSettings) -> str | None:
@@ -528,6 +537,11 @@ class SolveRequest:
     fault: SolverFault
     estimate: ModelEstimate | None = None   # what the guidance had learnt when the solve started
 
+    @property
+    def model(self) -> PredictionModel:
+        """What the solve and its plan predict with: the estimate's model (nominal without one)."""
+        return NOMINAL_MODEL if self.estimate is None else self.estimate.model
+
 
 def run_solver(request: SolveRequest, cancel: threading.Event, solver: Solver = optimize_range) -> OptimizationResult:
     """A worker's job: ``solver`` on ``request``, with the injected fault if any."""
@@ -537,7 +551,7 @@ def run_solver(request: SolveRequest, cancel: threading.Event, solver: Solver = 
         time.sleep(HANG_FAULT_LIMITS * request.options.time_limit_s)  # deliberately deaf to ``cancel``
     state = request.state
     return solver(state.energy_ft, state.predictor_state, request.final_energy_ft, request.options,
-                  request.warm_start, cancel)
+                  request.warm_start, cancel, model=request.model)
 
 
 class OutcomeKind(Enum):
@@ -983,7 +997,8 @@ class GuidanceCore:
         try:
             plan = make_plan(self._next_plan_id, outcome.request.state, result, self._last_valid,
                              outcome.request.final_energy_ft,
-                             beat_max_ld=self._settings.interface_mode is InterfaceMode.ENERGY)
+                             beat_max_ld=self._settings.interface_mode is InterfaceMode.ENERGY,
+                             model=outcome.request.model)
         except PlanRejected as rejection:
             self._counters.plans_rejected += 1
             self._emit(pending, f"plan from t = {t0:.2f} s rejected: {rejection}", warning=True)

@@ -233,7 +233,9 @@ def test_bad_dispersion_file_is_refused_with_one_line_before_anything_runs(capsy
     (["--flights", "0"], "--flights must be an integer >= 1"),
     (["--flights", "2", "--seed", "-3"], "--seed must be an integer >= 0"),
     (["--flights", "2", "--plan-latency-s", "-1"], "--plan-latency-s must be a finite number >= 0"),
-    (["--flights", "2", "--nodes", "1"], "node_count = 1"),
+    (["--flights", "2", "--nodes", "1"], "--nodes 1 is not allowed: it must be in [2, 65] (guidance_node parameter node_count)"),
+    (["--flights", "2", "--interface-mode", "altitude"], "argument --interface-mode: invalid choice"),
+    (["--flights", "2", "--tracking-frequency-rad-s", "-1"], "--tracking-frequency-rad-s -1 is not allowed: it must be in [0, 2] rad/s"),
     (["--flights", "2", "--scheduler", "localhost"], "--scheduler must be a Dask scheduler address"),
     (["--flights", "2", "--workers", "0"], "--workers must be at least 1"),
     (["--flights", "2", "--reference-sample", "-1"], "--reference-sample must be an integer >= 0"),
@@ -318,3 +320,19 @@ def test_report_writes_the_summary_and_figures_of_an_interrupted_campaign_again(
     assert all(os.path.getsize(path) > 1000 for path in summary["figures"])
     assert json.loads((out / "summary.json").read_text()) == summary
     assert "0 of 5 requested (interrupted)" in (out / "summary.md").read_text()
+
+
+def test_guidance_options_become_the_campaign_s_guidance_parameters(spec_file, tmp_path):
+    """The options are guidance_node's own (``guidance.PARAMETERS``), in the same units as `taem fly`'s."""
+    from taem_guidance.cli.campaign import _settings
+    from taem_guidance.cli.main import build_parser
+
+    args = build_parser().parse_args(["campaign", "run", "--flights", "2", "--dispersions", str(spec_file), "--out",
+                                      str(tmp_path / "out"), "--interface-mode", "energy",
+                                      "--tracking-frequency-rad-s", "0", "--interface-gamma-deg", "-20",
+                                      "--interface-gamma-window-deg", "5", "--nodes", "9"])
+    parameters = _settings(args).guidance_parameters
+    assert parameters.pop("interface_mode") == "energy" and parameters.pop("node_count") == 9
+    assert parameters == pytest.approx({"tracking_frequency_rad_s": 0.0,
+                                        "interface_flight_path_angle_rad": math.radians(-20.0),
+                                        "interface_flight_path_angle_tolerance_rad": math.radians(5.0)})

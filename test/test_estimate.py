@@ -4,9 +4,12 @@ import math
 
 import pytest
 
+from dataclasses import replace
+
 from taem_guidance.estimate import (
-    FACTOR_PRIOR_SIGMA, PRIOR_ESTIMATE, ModelEstimator, StateMeasurement,
+    FACTOR_PRIOR_SIGMA, PRIOR_ESTIMATE, WIND_PRIOR_SIGMA_FPS, ModelEstimator, StateMeasurement,
 )
+from taem_guidance.predict import NOMINAL_MODEL, PredictionModel
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
 from taem_sim.aero import max_ld_alpha_deg
@@ -42,6 +45,23 @@ def test_before_any_state_the_estimate_is_the_prior():
     assert PRIOR_ESTIMATE.model.lift_scale == 1.0 and PRIOR_ESTIMATE.lift_scale_sigma == FACTOR_PRIOR_SIGMA
 
 
+def test_the_model_to_predict_with_weighs_each_estimate_against_its_prior():
+    assert PRIOR_ESTIMATE.model == NOMINAL_MODEL
+    sure = replace(PRIOR_ESTIMATE, lift_scale=0.9, lift_scale_sigma=1e-6, density_scale=1.05, density_scale_sigma=0.0,
+                   surface_tailwind_fps=-50.0, tailwind_shear_per_s=1e-3, tailwind_sigma_fps=1e-6)
+    assert isinstance(sure.model, PredictionModel)
+    assert sure.model.lift_scale == pytest.approx(0.9) and sure.model.density_scale == pytest.approx(1.05)
+    assert (sure.model.tailwind_fps, sure.model.tailwind_shear_per_s) == pytest.approx((-50.0, 1e-3))
+    # As unsure as the prior: halfway; far less sure: hardly moved from nominal.
+    halfway = replace(sure, lift_scale_sigma=FACTOR_PRIOR_SIGMA, tailwind_sigma_fps=WIND_PRIOR_SIGMA_FPS)
+    assert halfway.model.lift_scale == pytest.approx(0.95)
+    assert (halfway.model.tailwind_fps, halfway.model.tailwind_shear_per_s) == pytest.approx((-25.0, 5e-4))
+    unsure = replace(sure, lift_scale_sigma=10 * FACTOR_PRIOR_SIGMA)
+    assert unsure.model.lift_scale == pytest.approx(1.0, abs=0.001)
+    assert replace(sure, lift_scale=5.0).model.lift_scale == 1.0   # no vehicle this model describes
+    assert replace(sure, lift_scale=math.nan).model.lift_scale == 1.0
+
+
 def test_nominal_truth_is_estimated_as_the_model():
     estimate = learn(Dispersions(), 120.0).estimate()
     assert estimate.lift_scale == pytest.approx(1.0, abs=0.005)
@@ -65,8 +85,10 @@ def test_lift_drag_density_and_wind_errors_are_learnt_with_honest_sigmas():
     wind_truth_fps = truth.tailwind_fps + truth.tailwind_shear_per_s * estimate.altitude_ft
     assert estimate.tailwind_fps == pytest.approx(wind_truth_fps, abs=1.0)
     assert estimate.tailwind_shear_per_s == pytest.approx(1e-3, abs=3e-4)
-    model = estimate.model
-    assert model.wind_at_fps(estimate.altitude_ft) == pytest.approx(wind_truth_fps, abs=2.0)
+    model = estimate.model   # converged: the estimates themselves, hardly pulled toward the prior
+    assert model.tailwind_fps + model.tailwind_shear_per_s * estimate.altitude_ft == pytest.approx(wind_truth_fps,
+                                                                                                  abs=2.0)
+    assert model.lift_scale == pytest.approx(0.9, abs=0.01) and model.drag_scale == pytest.approx(1.1, abs=0.01)
 
 
 def test_a_noisy_wind_profile_shows_in_the_wind_sigma():

@@ -19,7 +19,7 @@ from taem_guidance.guidance import (
 )
 from taem_guidance.laws import QegMode, qeg_alpha_command_deg
 from taem_guidance.optimize import OptimizationResult, OptimizationStatus, OptimizerOptions, optimize_range
-from taem_guidance.predict import predict_profile
+from taem_guidance.predict import NOMINAL_MODEL, predict_profile
 from taem_guidance.profile import node_energies_ft
 from taem_sim.aero import alpha_star_deg
 from taem_sim.case import ALTITUDE_RANGE_FT, FLIGHT_PATH_ANGLE_RANGE_DEG, VELOCITY_RANGE_FPS, FlightCase
@@ -46,11 +46,11 @@ def settings(**changes) -> GuidanceSettings:
 
 
 def profile_result(energy_ft, state, final_energy_ft, options, deviation_deg=0.0,
-                   status=OptimizationStatus.CONVERGED) -> OptimizationResult:
-    """What an optimizer returning a constant-deviation profile would report (finals predicted)."""
+                   status=OptimizationStatus.CONVERGED, model=NOMINAL_MODEL) -> OptimizationResult:
+    """What an optimizer returning a constant-deviation profile would report (finals predicted with ``model``)."""
     nodes = node_energies_ft(energy_ft, final_energy_ft, options.node_count)
     deviations = np.full(nodes.size, deviation_deg)
-    final = predict_profile(energy_ft, final_energy_ft, state, nodes, deviations).final()
+    final = predict_profile(energy_ft, final_energy_ft, state, nodes, deviations, model=model).final()
     return OptimizationResult(status, "fake", nodes, deviations, final["range_ft"], final["velocity_fps"],
                               final["altitude_ft"], final["flight_path_angle_rad"], final["time_s"], 3, 10, 0.0)
 
@@ -63,10 +63,10 @@ class FakeSolver:
         self.status = status
         self.calls = []
 
-    def __call__(self, energy_ft, state, final_energy_ft, options, warm_start, cancel):
+    def __call__(self, energy_ft, state, final_energy_ft, options, warm_start, cancel, model=NOMINAL_MODEL):
         self.calls.append({"energy_ft": energy_ft, "state": state.copy(), "warm_start": warm_start,
-                           "cancel": cancel})
-        return profile_result(energy_ft, state, final_energy_ft, options, self.deviation_deg, self.status)
+                           "cancel": cancel, "model": model})
+        return profile_result(energy_ft, state, final_energy_ft, options, self.deviation_deg, self.status, model)
 
 
 def run_until(core, predicate, wall_s, timeout_s=120.0):
@@ -267,9 +267,9 @@ class ReleasedSolver(FakeSolver):
         super().__init__(**kwargs)
         self.release = threading.Event()
 
-    def __call__(self, *args):
+    def __call__(self, *args, **kwargs):
         self.release.wait(10.0)
-        return super().__call__(*args)
+        return super().__call__(*args, **kwargs)
 
 
 def test_a_plan_arriving_late_is_anchored_where_the_vehicle_is_then():
@@ -480,7 +480,7 @@ def test_invalid_states_alone_make_the_input_stale():
 # -- the worker: exceptions, overruns, cancellation -----------------------------------------------
 
 def test_solver_exception_is_counted_and_the_fallback_keeps_flying():
-    def raising(*_):
+    def raising(*_, **__):
         raise ZeroDivisionError("boom")
 
     core = GuidanceCore(default_settings(), raising)
@@ -496,7 +496,7 @@ def test_solver_past_its_limit_is_cancelled_and_its_late_result_discarded():
     release = threading.Event()
     seen_cancel = []
 
-    def deaf(energy_ft, state, final_energy_ft, options, warm_start, cancel):
+    def deaf(energy_ft, state, final_energy_ft, options, warm_start, cancel, model=NOMINAL_MODEL):
         release.wait(10.0)
         seen_cancel.append(cancel.is_set())
         return profile_result(energy_ft, state, final_energy_ft, options)
@@ -588,3 +588,38 @@ def test_warm_up_runs_the_solver_once_on_a_state_above_the_interface():
     assert state_problem(VehicleSample(0, velocity_fps, gamma_rad, altitude_ft, 0.0, 0.0)) is None
     assert call["energy_ft"] == pytest.approx(core.settings.final_energy_ft + guidance.WARM_UP_SPAN_FT)
     assert core.status().counters == guidance.GuidanceCounters()
+
+
+def test_solves_and_their_plans_predict_with_what_the_state_stream_taught():
+    """Only states reach the core; the second solve and its plan fly the learnt lift and drag factors."""
+    from taem_sim.dispersions import Dispersions
+    from taem_sim.stamps import stamp_ns
+    from taem_sim.truth import TruthVehicle
+
+    solver = FakeSolver()
+    # Wide envelope, open loop: no drift or saturation replans, so the solves are at 0 and 20 s.
+    core = GuidanceCore(settings(replan_period_s=20.0, state_timeout_s=60.0, tracking_frequency_rad_s=0.0,
+                                 plan_envelope_velocity_mps=300.0, plan_envelope_flight_path_angle_rad=1.0), solver)
+    vehicle = TruthVehicle(CASE, Dispersions(lift_scale=0.9, drag_scale=1.1))
+    plans = []
+    while vehicle.state.time_s < 20.05:
+        s = vehicle.state
+        sample = VehicleSample(stamp_ns(s.time_s), s.velocity_fps, s.flight_path_angle_rad, s.altitude_ft, s.range_ft,
+                               s.time_s, s.dynamic_pressure_psf, s.alpha_deg)
+        update = core.on_state(sample, s.time_s)
+        plans += [update.new_plan] if update.new_plan else []
+        vehicle.command(update.command.alpha_deg)
+        for _ in range(2):   # the simulator's 10 Hz states at its 0.05 s step
+            vehicle.step()
+    plans.append(run_until(core, new_plan, wall_s=30.0).new_plan)
+    first, second = (call["model"] for call in solver.calls)
+    assert first == NOMINAL_MODEL   # at the first state nothing is learnt yet
+    assert second.lift_scale == pytest.approx(0.9, abs=0.01) and second.drag_scale == pytest.approx(1.1, abs=0.01)
+    plan = plans[-1]
+    assert plan.model == second
+    nodes, deviations = plan.result.node_energies_ft, plan.result.deviations_deg
+    anchor = plan.anchor
+    flown = predict_profile(anchor.energy_ft, CASE.final_energy_ft, anchor.predictor_state, nodes, deviations,
+                            model=second).final()
+    assert plan.prediction.range_ft == pytest.approx(flown["range_ft"], rel=1e-9)
+    assert plan.max_ld_range_ft == pytest.approx(flown["range_ft"], rel=1e-9)  # the fake plan is max L/D

@@ -7,11 +7,13 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 
 import pytest
 
 from conftest import alive
 from taem_guidance import solve_process
+from taem_guidance.estimate import PRIOR_ESTIMATE
 from taem_guidance.guidance import (
     HANG_FAULT_LIMITS, WATCHDOG_GRACE_S, GuidanceCore, OptimizerOptions, OutcomeKind, SolveRequest, SolverFault,
     VehicleSample, default_settings,
@@ -74,6 +76,24 @@ def test_a_solve_in_the_process_is_the_optimizer_s_own(worker):
     here = optimize_range(first.state.energy_ft, first.state.predictor_state, first.final_energy_ft, first.options)
     assert outcome.result.range_ft == pytest.approx(here.range_ft, abs=1e-6)
     assert not worker.busy
+
+
+def test_the_solve_in_the_process_predicts_with_the_request_s_estimate(worker):
+    """The estimate crosses the pipe with its request: the child optimizes with its model, not the nominal one."""
+    from taem_guidance.optimize import optimize_range
+
+    learnt = replace(PRIOR_ESTIMATE, lift_scale=0.9, lift_scale_sigma=1e-4, drag_scale=1.1, drag_scale_sigma=1e-4,
+                     surface_tailwind_fps=-60.0, tailwind_sigma_fps=0.5)
+    solve = replace(request(20), estimate=learnt)
+    assert solve.model.lift_scale == pytest.approx(0.9, abs=1e-3)
+    assert worker.start(solve, time.monotonic())
+    (outcome,) = outcomes_until(worker, 1)
+    assert outcome.kind is OutcomeKind.FINISHED
+    here = optimize_range(solve.state.energy_ft, solve.state.predictor_state, solve.final_energy_ft, solve.options,
+                          model=solve.model)
+    nominal = optimize_range(solve.state.energy_ft, solve.state.predictor_state, solve.final_energy_ft, solve.options)
+    assert outcome.result.range_ft == pytest.approx(here.range_ft, abs=1e-6)
+    assert abs(outcome.result.range_ft - nominal.range_ft) > 10000.0
 
 
 def test_injected_raise_fault_is_an_exception_outcome(worker):

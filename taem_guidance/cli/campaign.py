@@ -19,9 +19,9 @@ import sys
 import time
 from pathlib import Path
 
-from taem_guidance.cli import UsageError
 from taem_guidance.campaign.flight import CONTROLLERS, GUIDANCE_CONTROLLER
-from taem_guidance.guidance import FallbackLaw
+from taem_guidance.cli import UsageError, guidance_args
+from taem_guidance.cli.launcher import node_parameters
 
 _SCHEDULER_ADDRESS = re.compile(r"^tcp://[^\s:/]+:\d{1,5}$")
 
@@ -52,12 +52,7 @@ def add_parser(subparsers) -> None:
     run_parser.add_argument("--controller", choices=CONTROLLERS, default=GUIDANCE_CONTROLLER,
                             help="what flies: the guidance (receding horizon and its --fallback law) or a fallback "
                                  "law alone, never solving (trained: the law of --trained-law); default guidance")
-    guidance = run_parser.add_argument_group("guidance (guidance_node parameters)")
-    guidance.add_argument("--replan-period-s", type=float, help="sim time between solves, s (default 60)")
-    guidance.add_argument("--nodes", type=int, help="alpha-deviation nodes per plan (default 17)")
-    guidance.add_argument("--fallback", choices=[law.value for law in FallbackLaw], help="law flown without a plan")
-    guidance.add_argument("--interface-gamma-deg", type=float,
-                          help="flight-path angle every plan must reach at the interface energy, deg (default free)")
+    guidance_args.add_guidance_options(run_parser.add_argument_group("guidance (guidance_node parameters)"))
     run_parser.add_argument("--inject-fault-flights", default="",
                             help="FAULT INJECTION FOR TESTS ONLY: comma-separated flights that raise mid-flight")
     run_parser.add_argument("--json", action="store_true", help="print the summary as one JSON object "
@@ -93,13 +88,11 @@ def _plan_latency(text: str | None) -> float | None | str:
 
 
 def _guidance_parameters(args: argparse.Namespace) -> dict:
-    from taem_sim.constants import DEG_TO_RAD
+    """The guidance_node parameters of the options given, each checked against the node's table."""
+    from taem_guidance.guidance import PARAMETERS
 
-    values = {"replan_period_s": args.replan_period_s, "node_count": args.nodes,
-              "fallback_law": args.fallback,
-              "interface_flight_path_angle_rad": None if args.interface_gamma_deg is None
-              else args.interface_gamma_deg * DEG_TO_RAD}
-    return {name: value for name, value in values.items() if value is not None}
+    return node_parameters(args, "guidance_node", PARAMETERS,
+                           (option for option, _ in guidance_args.GUIDANCE_OPTIONS))
 
 
 def _fault_flights(text: str) -> tuple[int, ...]:

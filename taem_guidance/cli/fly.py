@@ -16,14 +16,15 @@ from datetime import datetime
 from pathlib import Path
 
 from taem_guidance import guidance
-from taem_guidance.cli import UsageError
+from taem_guidance.cli import UsageError, guidance_args
 from taem_guidance.cli.case_args import add_case_arguments
-from taem_guidance.cli.launcher import NodeOption, NodeProcess, node_parameters, ros_environment, stop_all
+from taem_guidance.cli.launcher import (
+    NodeOption, NodeProcess, add_node_options, node_parameters, ros_environment, stop_all,
+)
 from taem_guidance.recording import settings as recorder_settings
 from taem_sim import sim_settings
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
-from taem_sim.parameters import DEGREES
 from taem_sim.ros import qos
 from taem_sim.sim_settings import CORE_UNITS
 
@@ -62,44 +63,16 @@ _TRUTH_OPTIONS = (
 )
 _REAL_TIME = _sim("--real-time-factor", "real_time_factor")
 SIM_OPTIONS = (*_CASE_OPTIONS, *(option for option, _ in _TRUTH_OPTIONS), _REAL_TIME)
-_GUIDANCE_OWN_OPTIONS = (
-    (NodeOption("--replan-period-s", "replan_period_s"), "sim time between solves"),
-    (NodeOption("--nodes", "node_count"), "alpha-deviation nodes per plan"),
-    (NodeOption("--fallback", "fallback_law"), "law flown without a valid plan"),
-    (NodeOption("--trained-law", "trained_law_file"), "JSON file of the --fallback trained law, e.g. "
-     "config/trained_law.json"),
-    (NodeOption("--interface-gamma-deg", "interface_flight_path_angle_rad", DEGREES),
-     "flight-path angle every plan must reach at the interface energy; NaN: free, as in the thesis (range-optimal "
-     "plans then dive into the interface)"),
-    (NodeOption("--interface-gamma-window-deg", "interface_flight_path_angle_tolerance_rad", DEGREES),
-     "half-width of a window about --interface-gamma-deg instead of an equality"),
-    (NodeOption("--interface-mode", "interface_mode"),
-     "what every plan meets at the A&L interface: its altitude and velocity (state) or its energy only (energy, "
-     "the thesis's problem)"),
-)
-GUIDANCE_OPTIONS = (*_INTERFACE_OPTIONS, *(option for option, _ in _GUIDANCE_OWN_OPTIONS))
-_SPECS = {"sim_node": {spec.name: spec for spec in sim_settings.PARAMETERS},
-          "guidance_node": {spec.name: spec for spec in guidance.PARAMETERS}}
-
-
-def _add_options(group, node: str, options) -> None:
-    for option, text in options:
-        spec = _SPECS[node][option.parameter]
-        if spec.choices:
-            kind = {"choices": spec.choices}
-        elif spec.any_text:  # a file: absolute, since the nodes need not share our working directory
-            kind = {"type": lambda text: str(Path(text).resolve())}
-        else:
-            kind = {"type": int if spec.is_integer else float}
-        group.add_argument(option.flag, **kind, help=option.help(spec, text))
+GUIDANCE_OPTIONS = (*_INTERFACE_OPTIONS, *(option for option, _ in guidance_args.GUIDANCE_OPTIONS))
 
 
 def add_parser(subparsers) -> None:
     parser = subparsers.add_parser("fly", help="fly a closed-loop glide with the ROS 2 nodes, record and report it",
                                    description=__doc__)
     add_case_arguments(parser)
-    _add_options(parser.add_argument_group("truth dispersions (default: none)"), "sim_node", _TRUTH_OPTIONS)
-    _add_options(parser.add_argument_group("guidance"), "guidance_node", _GUIDANCE_OWN_OPTIONS)
+    add_node_options(parser.add_argument_group("truth dispersions (default: none)"), sim_settings.PARAMETERS,
+                     _TRUTH_OPTIONS)
+    guidance_args.add_guidance_options(parser.add_argument_group("guidance"))
     parser.add_argument("--real-time-factor", type=float,
                         help="pace sim time at this many sim seconds per wall second; default: lockstep, each state "
                              "answered by guidance before the next (reproducible, as fast as guidance answers: the "

@@ -85,6 +85,21 @@ def node_parameters(args: argparse.Namespace, node: str, specs: Iterable[Paramet
     return parameters
 
 
+def add_node_options(group, specs: Iterable[ParameterSpec], options: Iterable[tuple[NodeOption, str]]) -> None:
+    """Add each (option, help) to the argparse ``group``, typed by its parameter's spec in ``specs``
+    (choices, a file or a number), its help ending with the node's default in the option's unit."""
+    by_name = {spec.name: spec for spec in specs}
+    for option, text in options:
+        spec = by_name[option.parameter]
+        if spec.choices:
+            kind = {"choices": spec.choices}
+        elif spec.any_text:  # a file: absolute, since the nodes need not share our working directory
+            kind = {"type": lambda text: str(Path(text).resolve())}
+        else:
+            kind = {"type": int if spec.is_integer else float}
+        group.add_argument(option.flag, **kind, help=option.help(spec, text))
+
+
 def parameter_argument(name: str, value: ParameterValue) -> str:
     """``name:=value`` with the value written so that ROS's YAML parsing gives back its type."""
     if isinstance(value, tuple):

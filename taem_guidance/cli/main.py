@@ -22,8 +22,17 @@ _MODULE_NAMES = ("simulate", "optimize", "valley", "bounds", "fly", "play", "top
 COMMAND_MODULES = [importlib.import_module(f"taem_guidance.cli.{name}") for name in _MODULE_NAMES]
 
 
+class _OneLineErrorParser(argparse.ArgumentParser):
+    """argparse's own errors (an unknown option, a value outside its choices, a missing one) as one
+    line, exit status 2, like every UsageError; ``--help`` still shows the usage. Subcommands'
+    parsers are of the same class (``add_subparsers`` uses the parent's)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="taem", description="X-34 TAEM maximum-range guidance tools.")
+    parser = _OneLineErrorParser(prog="taem", description="X-34 TAEM maximum-range guidance tools.")
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for module in COMMAND_MODULES:
         module.add_parser(subparsers)
@@ -32,7 +41,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as done:  # --help (0) or an argparse error (2), already printed
+        return done.code
     try:
         with stop_signals_raise():
             return args.func(args)

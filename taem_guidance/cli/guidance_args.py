@@ -1,0 +1,34 @@
+"""Command-line options that become guidance_node parameters, shared by `taem fly` and `taem campaign run`.
+
+Each one is a ``launcher.NodeOption`` of a parameter of guidance_node's own table
+(``guidance.PARAMETERS``): its help shows the node's default, and ``launcher.node_parameters``
+checks a given value against the same spec (one line naming the option and what it allows).
+"""
+
+from taem_guidance import guidance
+from taem_guidance.cli.launcher import NodeOption, add_node_options
+from taem_sim.parameters import DEGREES
+
+# (option, help); the defaults are the node's.
+GUIDANCE_OPTIONS = (
+    (NodeOption("--replan-period-s", "replan_period_s"), "sim time between solves"),
+    (NodeOption("--nodes", "node_count"), "alpha-deviation nodes per plan"),
+    (NodeOption("--fallback", "fallback_law"), "law flown without a valid plan"),
+    (NodeOption("--trained-law", "trained_law_file"), "JSON file of the --fallback trained law, e.g. "
+     "config/trained_law.json"),
+    (NodeOption("--interface-gamma-deg", "interface_flight_path_angle_rad", DEGREES),
+     "flight-path angle every plan must reach at the interface energy; NaN: free, as in the thesis (range-optimal "
+     "plans then dive into the interface)"),
+    (NodeOption("--interface-gamma-window-deg", "interface_flight_path_angle_tolerance_rad", DEGREES),
+     "half-width of a window about --interface-gamma-deg instead of an equality"),
+    (NodeOption("--interface-mode", "interface_mode"),
+     "what every plan meets at the A&L interface: its altitude and velocity (state) or its energy only (energy, "
+     "the thesis's problem)"),
+    (NodeOption("--tracking-frequency-rad-s", "tracking_frequency_rad_s"),
+     "natural frequency of the plan's tracking feedback; 0: plans fly open loop, as in the thesis"),
+)
+
+
+def add_guidance_options(group) -> None:
+    """Add every option of GUIDANCE_OPTIONS to the argparse ``group``."""
+    add_node_options(group, guidance.PARAMETERS, GUIDANCE_OPTIONS)
