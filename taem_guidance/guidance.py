@@ -3,8 +3,9 @@
 The node (``guidance_node.py``) only translates messages; this module decides:
 
 * which states to trust (``state_problem``): finite, inside the model's flight envelope;
-* when to plan: from the first valid state, then every ``replan_period_s`` of sim time, and at
-  once when the active plan is dropped; a solve runs in a worker (``SolveWorker``'s thread, or the
+* when to plan: from the first valid state, then every ``replan_period_s`` of sim time, once
+  the energy to go has halved since the last solve (ENERGY_TO_GO_REPLAN_FRACTION: fresh plans
+  toward the interface), and at once when the active plan is dropped; a solve runs in a worker (``SolveWorker``'s thread, or the
   process of ``solve_process.SolveProcess`` in the node: one at a time, a cancel, a wall-clock
   watchdog, late results discarded), warm-started from the last good plan, so the command path
   never waits for the optimizer;
@@ -21,7 +22,8 @@ The node (``guidance_node.py``) only translates messages; this module decides:
   invalid or the state input has gone stale (no valid state for ``state_timeout_s`` of wall time);
 * how a plan survives drift: beyond REPLAN_ENVELOPE_FRACTION of its envelope a new solve starts at
   once while the plan keeps flying, tracked; it is dropped only outside the envelope itself or when
-  its tracking correction has stayed saturated for MAX_SATURATED_S (it cannot recover);
+  its tracking correction has stayed saturated for MAX_SATURATED_S (it cannot recover), and never
+  within MIN_PLANNING_SPAN_FT of the interface (``in_terminal_span``: no plan could replace it);
 * what the vehicle is: ``estimate.ModelEstimator`` learns lift, drag and density factors and the
   wind from every valid state (published with the status); each solve, and the plan made of it
   (acceptance, max-L/D comparison, tracking reference), predicts with the estimate's model as it
@@ -88,6 +90,14 @@ RANGE_MARGIN_FT = 1.0
 REPLAN_ENVELOPE_FRACTION = 0.5
 # A plan whose tracking correction stays at its limit this long (sim time) cannot recover: dropped.
 MAX_SATURATED_S = 10.0
+# A plan flies from energies up to this far above its top node (the profile holds its first node's
+# value there): in a wind shear the energy height can rise while a solve runs (18 ft in a 0.5 s
+# latency in a campaign flight), and the plan of a state just below would be thrown away.
+PLAN_TOP_MARGIN_FT = 200.0
+# Toward the interface a solve is also due once the energy to go has fallen to this fraction of
+# what it was at the last solve: a plan's errors (the alpha lag, unlearnt wind) grow over the
+# terminal push-over, and a fresh plan from nearer the interface meets its state more closely.
+ENERGY_TO_GO_REPLAN_FRACTION = 0.5
 _CDPQEG = int(QegMode.CDPQEG)
 
 
@@ -471,9 +481,10 @@ def make_plan(plan_id: int, state: VehicleSample, result: OptimizationResult, an
     if not (np.all(np.isfinite(result.deviations_deg)) and np.all(np.isfinite(result.node_energies_ft))):
         raise PlanRejected("converged plan has non-finite node values")
     nodes = result.node_energies_ft
-    if not final_energy_ft < anchor.energy_ft <= nodes[-1]:
+    if not final_energy_ft < anchor.energy_ft <= nodes[-1] + PLAN_TOP_MARGIN_FT:
         raise PlanRejected(f"the vehicle's energy height {anchor.energy_ft * FT_TO_M:.1f} m is outside the plan's "
-                           f"span ({final_energy_ft * FT_TO_M:.1f}, {nodes[-1] * FT_TO_M:.1f}] m")
+                           f"span ({final_energy_ft * FT_TO_M:.1f}, {nodes[-1] * FT_TO_M:.1f}] m (+ "
+                           f"{PLAN_TOP_MARGIN_FT * FT_TO_M:.0f} m)")
     prediction = predict_from(anchor, final_energy_ft, nodes, result.deviations_deg, model)
     if not prediction.finite:
         raise PlanRejected("the plan's prediction from the current state is not finite")
@@ -484,18 +495,27 @@ def make_plan(plan_id: int, state: VehicleSample, result: OptimizationResult, an
     return Plan(plan_id, state, result, anchor, prediction, max_ld_ft, model)
 
 
+def in_terminal_span(sample: VehicleSample, settings: GuidanceSettings) -> bool:
+    """Within MIN_PLANNING_SPAN_FT of the interface energy: no new solve starts, so no plan can
+    replace the active one, and the fallback laws do not aim at the interface state; the plan
+    flies on, tracked, to the interface, however far it has drifted (a command that is not finite
+    still falls back)."""
+    return sample.energy_ft - settings.final_energy_ft < MIN_PLANNING_SPAN_FT
+
+
 def plan_problem(plan: Plan, sample: VehicleSample, settings: GuidanceSettings) -> str | None:
-    """Why ``plan`` must not command at ``sample``: too old, or the state is outside its envelope."""
+    """Why ``plan`` must not command at ``sample``: too old, or the state is outside its envelope
+    (neither in the terminal span: ``in_terminal_span``)."""
+    top_ft = plan.result.node_energies_ft[-1]
+    energy = sample.energy_ft
+    if energy > top_ft + PLAN_TOP_MARGIN_FT:
+        return (f"energy height {energy * FT_TO_M:.1f} m above plan {plan.plan_id}'s span "
+                f"(top node {top_ft * FT_TO_M:.1f} m)")
+    if in_terminal_span(sample, settings):
+        return None
     age_s = sample.stamp_s - plan.state.stamp_s
     if age_s > settings.plan_max_age_s:
         return f"plan {plan.plan_id} is {age_s:.1f} s old (limit {settings.plan_max_age_s:g} s)"
-    # Above its top node a plan knows nothing; below the interface (the flight's last state) its
-    # profile holds the last node's value, as ``profile.deviation_at`` does.
-    top_ft = plan.result.node_energies_ft[-1]
-    energy = sample.energy_ft
-    if energy > top_ft:
-        return (f"energy height {energy * FT_TO_M:.1f} m above plan {plan.plan_id}'s span "
-                f"(top node {top_ft * FT_TO_M:.1f} m)")
     velocity_fps, gamma_rad = plan.predicted_at(energy)
     velocity_error = abs(sample.velocity_fps - velocity_fps)
     if velocity_error > settings.plan_envelope_velocity_fps:
@@ -779,6 +799,7 @@ class GuidanceCore:
         self._next_plan_id = 1
         self._next_request_id = 1
         self._last_request_stamp_s: float | None = None
+        self._last_request_energy_to_go_ft = math.inf
         self._replan_now = True
         self._busy_reported = False
         self._last_solve_time_s = 0.0
@@ -931,9 +952,10 @@ class GuidanceCore:
             self._emit(pending, f"plan {plan.plan_id} drifting ({drift}): replanning, the plan keeps flying tracked")
 
     def _saturation_problem(self, plan: Plan, sample: VehicleSample) -> str | None:
-        """Why the plan cannot recover: its tracking correction has been at its limit MAX_SATURATED_S."""
+        """Why the plan cannot recover: its tracking correction has been at its limit MAX_SATURATED_S
+        (not in the terminal span, where no plan could replace it)."""
         tracking = self._tracking
-        if tracking is None or not tracking.saturated:
+        if tracking is None or not tracking.saturated or in_terminal_span(sample, self._settings):
             self._saturated_since_s = None
             return None
         if self._saturated_since_s is None:
@@ -945,10 +967,12 @@ class GuidanceCore:
 
     def _maybe_request(self, pending: _Pending, sample: VehicleSample, wall_now_s: float) -> None:
         last = self._last_request_stamp_s
+        energy_to_go_ft = sample.energy_ft - self._settings.final_energy_ft
         # A clock that went backwards (a restarted simulator) also makes a solve due.
         due = (self._replan_now or last is None or sample.stamp_s < last
-               or sample.stamp_s - last >= self._settings.replan_period_s)
-        if not due or sample.energy_ft - self._settings.final_energy_ft < MIN_PLANNING_SPAN_FT:
+               or sample.stamp_s - last >= self._settings.replan_period_s
+               or energy_to_go_ft <= ENERGY_TO_GO_REPLAN_FRACTION * self._last_request_energy_to_go_ft)
+        if not due or energy_to_go_ft < MIN_PLANNING_SPAN_FT:
             return
         settings = self._settings
         good = self._last_good_plan
@@ -963,6 +987,7 @@ class GuidanceCore:
         self._busy_reported = False
         self._next_request_id += 1
         self._last_request_stamp_s = sample.stamp_s
+        self._last_request_energy_to_go_ft = energy_to_go_ft
         self._replan_now = False
 
     def _collect(self, pending: _Pending, wall_now_s: float) -> None:

@@ -293,7 +293,7 @@ def test_a_plan_that_arrives_when_the_vehicle_is_above_its_span_is_rejected():
     solver = ReleasedSolver()
     core = GuidanceCore(default_settings(), solver)
     core.on_state(nominal_sample(0.0), 0.0)
-    core.on_state(nominal_sample(5.0, altitude_ft=CASE.altitude_ft + 200.0), 0.5)
+    core.on_state(nominal_sample(5.0, altitude_ft=CASE.altitude_ft + guidance.PLAN_TOP_MARGIN_FT + 50.0), 0.5)
     solver.release.set()
     update = run_until(core, event_containing("rejected"), wall_s=0.6)
     assert "outside the plan's span" in update.events[-1].text
@@ -364,8 +364,47 @@ def test_velocity_error_beyond_the_envelope_drops_the_plan():
 
 def test_energy_above_the_plan_span_drops_it():
     core = accepted_core()
-    update = core.on_state(nominal_sample(1.0, altitude_ft=CASE.altitude_ft + 100.0), 0.1)
+    update = core.on_state(nominal_sample(1.0, altitude_ft=CASE.altitude_ft + guidance.PLAN_TOP_MARGIN_FT + 50.0), 0.1)
     assert "above plan 1's span" in update.events[0].text
+
+
+def test_energy_a_little_above_the_top_node_still_flies_the_plan():
+    """In a wind shear the energy height can rise while a solve runs: the plan holds its first node there."""
+    core = accepted_core()
+    update = core.on_state(nominal_sample(1.0, altitude_ft=CASE.altitude_ft + guidance.PLAN_TOP_MARGIN_FT - 50.0), 0.1)
+    assert update.events == () and update.command.source is CommandSource.OPTIMAL_PLAN
+
+
+def terminal_sample(t_s: float, energy_to_go_ft: float, velocity_fps: float = 539.0, **changes) -> VehicleSample:
+    final = default_settings().final_energy_ft
+    return nominal_sample(t_s, velocity_fps=velocity_fps, flight_path_angle_rad=-0.3,
+                          altitude_ft=final + energy_to_go_ft - velocity_fps**2 / (2 * 32.174), **changes)
+
+
+def test_in_the_terminal_span_a_plan_far_off_its_envelope_flies_on_to_the_interface():
+    """No solve starts within MIN_PLANNING_SPAN_FT of the interface, and max L/D does not aim at its state."""
+    span = guidance.MIN_PLANNING_SPAN_FT
+    core = accepted_core(plan_max_age_s=3600.0, replan_period_s=3600.0)
+    update = core.on_state(terminal_sample(700.0, 0.8 * span), 0.1)   # far from the plan's V and gamma there
+    assert update.command.source is CommandSource.OPTIMAL_PLAN and core.plan is not None
+    assert not any("dropped" in event.text for event in update.events)
+    core = accepted_core(plan_max_age_s=3600.0, replan_period_s=3600.0)
+    update = core.on_state(terminal_sample(700.0, 1.2 * span), 0.1)   # the same miss above the span: dropped
+    assert update.command.source is CommandSource.MAX_LD and "dropped" in update.events[0].text
+
+
+def test_a_solve_is_due_when_the_energy_to_go_has_halved_since_the_last():
+    solver = FakeSolver()
+    core = GuidanceCore(settings(replan_period_s=3600.0, plan_envelope_velocity_mps=300.0,
+                                 plan_envelope_flight_path_angle_rad=1.0, plan_max_age_s=3600.0), solver)
+    core.on_state(terminal_sample(0.0, 8000.0), 0.0)
+    run_until(core, new_plan, wall_s=0.0)
+    fraction = guidance.ENERGY_TO_GO_REPLAN_FRACTION
+    core.on_state(terminal_sample(10.0, 8000.0 * fraction + 100.0), 0.1)
+    assert len(solver.calls) == 1
+    core.on_state(terminal_sample(11.0, 8000.0 * fraction - 100.0), 0.2)
+    run_until(core, new_plan, wall_s=0.3)
+    assert len(solver.calls) == 2
 
 
 def test_the_last_state_below_the_interface_energy_is_still_flown_on_the_plan():
