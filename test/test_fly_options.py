@@ -6,7 +6,7 @@ import math
 import pytest
 
 from taem_guidance import guidance
-from taem_guidance.cli.fly import GUIDANCE_OPTIONS, SIM_OPTIONS, node_processes
+from taem_guidance.cli.fly import GUIDANCE_OPTIONS, SIM_OPTIONS, interface_mode, node_processes
 from taem_guidance.cli.launcher import NodeOption
 from taem_guidance.cli.main import build_parser, main
 from taem_sim import sim_settings
@@ -77,3 +77,10 @@ def test_a_trained_law_file_is_passed_to_the_guidance_as_an_absolute_path(tmp_pa
     args = build_parser().parse_args(["fly", "--fallback", "trained", "--trained-law", "config/trained_law.json"])
     (_, guidance_node, _), _ = node_processes(args, tmp_path)
     assert guidance_node.parameters["trained_law_file"] == str(REPO / "config" / "trained_law.json")
+
+
+@pytest.mark.parametrize("options, mode", [([], "state"), (["--interface-mode", "energy"], "energy")])
+def test_the_summary_names_the_interface_mode_flown_also_when_it_is_the_default(options, mode, tmp_path):
+    nodes, _ = node_processes(build_parser().parse_args(["fly", *options]), tmp_path)
+    assert interface_mode(nodes) == mode
+    assert guidance.PARAMETER_DEFAULTS["interface_mode"] == "state"

@@ -244,6 +244,12 @@ def _fly(nodes: list[NodeProcess], monitor, executor, progress_stream) -> None:
     stop_all(nodes)
 
 
+def interface_mode(nodes: list[NodeProcess]) -> str:
+    """The interface mode the guidance flies: its parameter as given (option or campaign), else the node's default."""
+    guidance_node = next(node for node in nodes if node.executable == "guidance_node")
+    return guidance_node.parameters.get("interface_mode", guidance.PARAMETER_DEFAULTS["interface_mode"])
+
+
 def run(args: argparse.Namespace) -> int:
     out = _out_dir(args.out)
     nodes, settings = node_processes(args, out)
@@ -277,7 +283,8 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if context.ok():
             rclpy.shutdown(context=context)
-    summary = flight_report(out, settings.case, settings.dispersions, time.monotonic() - started, args.interface_mode)
+    summary = flight_report(out, settings.case, settings.dispersions, time.monotonic() - started,
+                            interface_mode(nodes))
     if args.json:
         print(json.dumps(summary))
     else:
