@@ -9,7 +9,7 @@ guidance_node:
     node_count: 17                   # alpha-deviation nodes per plan
     solve_time_limit_s: 10.0         # s of wall time per solve (watchdog 1 s later)
     max_iterations: 200              # SLSQP iterations per solve
-    fallback_law: max_ld             # max_ld | cdpqeg | trained (the law of trained_law_file)
+    fallback_law: trained            # trained (the law of trained_law_file) | max_ld | cdpqeg
     trained_law_file: ""             # JSON of a trained law (taem law train); "": the shipped config/trained_law.json
     lambda_cl_per_s: -0.05           # 1/s, CDPQEG fallback's closed-loop pole
     state_timeout_s: 1.0             # s of wall time without a valid state -> stale

@@ -164,7 +164,7 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("solve_time_limit_s", 10.0, "s", "wall-clock limit of one solve; the watchdog cancels it "
                   f"{WATCHDOG_GRACE_S:g} s later and discards a late result", 0.1, 600.0),
     ParameterSpec("max_iterations", 200, "", "SLSQP iteration limit of one solve", 1, 10000),
-    ParameterSpec("fallback_law", FallbackLaw.MAX_LD.value, "", "law flown without a usable plan: max_ld (alpha of "
+    ParameterSpec("fallback_law", FallbackLaw.TRAINED.value, "", "law flown without a usable plan: max_ld (alpha of "
                   "maximum L/D), cdpqeg (constant-dynamic-pressure QEG feedback law) or trained (the feedback law "
                   "of trained_law_file)", choices=tuple(law.value for law in FallbackLaw)),
     ParameterSpec("trained_law_file", "", "", "JSON file of the trained fallback law (taem law train); empty: the "

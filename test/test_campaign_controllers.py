@@ -42,7 +42,8 @@ def test_a_law_alone_never_solves_and_flies_every_state(controller, source):
 
 def test_a_law_controller_needs_its_law_and_a_known_name():
     with pytest.raises(ValueError, match="controller trained needs a trained law"):
-        LoopSettings(controller="trained")
+        LoopSettings(controller="trained", guidance=GuidanceSettings.from_parameters(
+            {**PARAMETER_DEFAULTS, "fallback_law": "max_ld"}))
     with pytest.raises(ValueError, match="controller must be one of guidance, max_ld, cdpqeg, trained"):
         replace(law_settings("max_ld"), controller="cvqeg")
 

@@ -54,7 +54,7 @@ def test_invalid_states_are_counted_and_answered_with_the_fallback(ros_env, prob
     assert [r.successful for r in probe.set_parameters("sim_node", paused=False)] == [True]
     for stamp in bad:
         (answer,) = probe.commands_answering(stamp)[:1]
-        assert answer.source == AlphaCommand.SOURCE_MAX_LD and answer.plan_id == 0
+        assert answer.source == AlphaCommand.SOURCE_TRAINED and answer.plan_id == 0
     status = probe.status_where(lambda s: s.invalid_states == 3)
     assert status is not None
     assert any("invalid state at t = 0.00 s ignored (not finite: velocity)" in s.last_event for s in probe.statuses)
@@ -74,7 +74,7 @@ def test_stale_state_keeps_the_fallback_flowing_until_the_simulator_resumes(ros_
     during = [c for c, t in zip(probe.commands, probe.command_wall_s) if t > paused_at + 1.0]
     assert len(during) >= 10  # the 10 Hz steady timer, with sim time stopped
     assert len({stamp_ns(c.state_stamp) for c in during}) == 1
-    assert {c.source for c in during} == {AlphaCommand.SOURCE_MAX_LD}
+    assert {c.source for c in during} == {AlphaCommand.SOURCE_TRAINED}
     assert [r.successful for r in probe.set_parameters("sim_node", paused=False)] == [True]
     fresh = probe.status_where(lambda s: not s.state_stale and s.stale_states == 1)
     assert fresh is not None
@@ -82,13 +82,13 @@ def test_stale_state_keeps_the_fallback_flowing_until_the_simulator_resumes(ros_
     assert any(s.last_event.startswith("state fresh again") for s in probe.statuses)
 
 
-def test_solver_exceptions_leave_max_ld_flying_until_the_solver_works_again(ros_env, probe, tmp_path):
+def test_solver_exceptions_leave_the_fallback_flying_until_the_solver_works_again(ros_env, probe, tmp_path):
     _, sim = start_flight(ros_env, probe, tmp_path, "solver_fault:=raise")
     assert probe.wait_for_sim_time(FAULT_TIME_S)
     status = probe.status_where(lambda s: s.solve_exceptions >= 3)
     assert status is not None and "raised InjectedSolverFault" in status.last_event
     assert status.plans_accepted == 0 and not probe.plans
-    assert {c.source for c in probe.commands} == {AlphaCommand.SOURCE_MAX_LD}
+    assert {c.source for c in probe.commands} == {AlphaCommand.SOURCE_TRAINED}
     assert [r.successful for r in probe.set_parameters("guidance_node", solver_fault="none")] == [True]
     finish_flight(probe, sim)
     assert probe.plans, "no plan once the solver worked again"

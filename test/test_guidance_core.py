@@ -40,7 +40,9 @@ def nominal_sample(t_s: float = 0.0, **changes) -> VehicleSample:
 
 
 def settings(**changes) -> GuidanceSettings:
-    values = dict(guidance.PARAMETER_DEFAULTS)
+    """The defaults, but with the max-L/D fallback, whose commands (alpha*(Mach)) these tests check by hand;
+    the trained default fallback commands through the same ``fallback_alpha_deg`` (test_command_path)."""
+    values = {**guidance.PARAMETER_DEFAULTS, "fallback_law": FallbackLaw.MAX_LD.value}
     values.update(changes)
     return GuidanceSettings.from_parameters(values)
 
@@ -96,7 +98,7 @@ def event_containing(text):
 def test_default_settings_target_the_thesis_interface_energy():
     assert default_settings().final_energy_ft == pytest.approx(CASE.final_energy_ft, abs=1e-6)
     assert default_settings().node_count == 17
-    assert default_settings().fallback_law is FallbackLaw.MAX_LD
+    assert default_settings().fallback_law is FallbackLaw.TRAINED
 
 
 def test_every_default_is_inside_its_own_range():
@@ -172,7 +174,7 @@ def test_invalid_states_are_named(changes, says):
 
 
 def test_without_plan_the_command_is_max_ld_at_the_state_mach():
-    core = GuidanceCore(default_settings(), FakeSolver())
+    core = GuidanceCore(settings(), FakeSolver())
     sample = nominal_sample()
     command = core.command_for(sample, 123, use_plan=True)
     mach = flight_condition(np.array([CASE.velocity_fps]), np.array([CASE.altitude_ft]))[0]
@@ -206,7 +208,7 @@ def test_fallback_commands_are_finite_and_limited_over_the_whole_state_envelope(
 
 def test_first_valid_state_starts_a_solve_and_its_plan_then_commands():
     solver = FakeSolver(deviation_deg=0.0)
-    core = GuidanceCore(default_settings(), solver)
+    core = GuidanceCore(settings(), solver)
     first = core.on_state(nominal_sample(0.0), wall_now_s=0.0)
     assert first.command.source is CommandSource.MAX_LD
     update = run_until(core, new_plan, wall_s=0.1)
@@ -274,7 +276,7 @@ class ReleasedSolver(FakeSolver):
 
 def test_a_plan_arriving_late_is_anchored_where_the_vehicle_is_then():
     solver = ReleasedSolver()
-    core = GuidanceCore(default_settings(), solver)
+    core = GuidanceCore(settings(), solver)
     core.on_state(nominal_sample(0.0), 0.0)
     moved = nominal_sample(5.0, velocity_fps=1490.0, altitude_ft=69500.0, flight_path_angle_rad=-0.15,
                            range_ft=7400.0)
@@ -291,7 +293,7 @@ def test_a_plan_arriving_late_is_anchored_where_the_vehicle_is_then():
 
 def test_a_plan_that_arrives_when_the_vehicle_is_above_its_span_is_rejected():
     solver = ReleasedSolver()
-    core = GuidanceCore(default_settings(), solver)
+    core = GuidanceCore(settings(), solver)
     core.on_state(nominal_sample(0.0), 0.0)
     core.on_state(nominal_sample(5.0, altitude_ft=CASE.altitude_ft + guidance.PLAN_TOP_MARGIN_FT + 50.0), 0.5)
     solver.release.set()
@@ -322,7 +324,7 @@ def test_in_state_mode_a_plan_need_not_beat_max_ld_which_misses_the_interface_st
     (OptimizationStatus.ITERATION_LIMIT, None),
 ])
 def test_unconverged_solves_are_rejected_and_counted(status, counter):
-    core = GuidanceCore(default_settings(), FakeSolver(status=status))
+    core = GuidanceCore(settings(), FakeSolver(status=status))
     core.on_state(nominal_sample(), 0.0)
     update = run_until(core, event_containing("rejected"), wall_s=0.1)
     assert f"solve ended {status.name}" in update.events[-1].text
@@ -484,7 +486,7 @@ def test_a_result_collected_after_the_next_solve_started_leaves_its_watchdog_arm
 
 
 def test_before_any_valid_state_there_is_no_command():
-    core = GuidanceCore(default_settings(), FakeSolver())
+    core = GuidanceCore(settings(), FakeSolver())
     assert core.on_timer(0.0).command is None
     assert core.on_state(nominal_sample(velocity_fps=math.inf), 0.0).command is None
     assert core.status().counters.invalid_states == 1
@@ -522,7 +524,7 @@ def test_solver_exception_is_counted_and_the_fallback_keeps_flying():
     def raising(*_, **__):
         raise ZeroDivisionError("boom")
 
-    core = GuidanceCore(default_settings(), raising)
+    core = GuidanceCore(settings(), raising)
     core.on_state(nominal_sample(), 0.0)
     run_until(core, event_containing("raised"), wall_s=0.1)
     status = core.status()
@@ -606,7 +608,7 @@ def test_core_with_raise_fault_counts_exceptions():
 
 def test_no_solve_is_started_with_too_little_energy_left():
     solver = FakeSolver()
-    core = GuidanceCore(default_settings(), solver)
+    core = GuidanceCore(settings(), solver)
     final = default_settings().final_energy_ft
     # 500 ft of energy above the interface, at 539 ft/s.
     sample = nominal_sample(velocity_fps=539.0, altitude_ft=final + 500.0 - 539.0**2 / (2 * 32.174),

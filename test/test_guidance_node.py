@@ -75,7 +75,7 @@ def test_answers_each_state_publishes_a_latched_plan_then_flies_it(ros_env, prob
     assert probe.wait_for_guidance()
     first = probe.publish_state(1.0, V0_MPS, GAMMA0_RAD, H0_M)
     (answer,) = probe.spin_until(lambda: probe.commands_answering(first)[:1])
-    assert answer.source == AlphaCommand.SOURCE_MAX_LD and answer.plan_id == 0  # no plan yet
+    assert answer.source == AlphaCommand.SOURCE_TRAINED and answer.plan_id == 0  # no plan yet
     assert answer.alpha == pytest.approx(alpha_star_rad(V0_MPS, H0_M))
 
     assert probe.spin_until(lambda: probe.plans, 60.0), "no plan"
@@ -109,7 +109,7 @@ def test_answers_each_state_publishes_a_latched_plan_then_flies_it(ros_env, prob
     assert status is not None and status.active_plan_id == 1 and not status.state_stale
     assert status.last_event.startswith("plan 1 accepted")
 
-    # No more states: the steady timer keeps commanding, max L/D from the last state.
+    # No more states: the steady timer keeps commanding, the fallback (the trained law) from the last state.
     assert [r.successful for r in probe.set_parameters("guidance_node", state_timeout_s=0.5)] == [True]
     stale = probe.status_where(lambda s: s.state_stale, timeout_s=5.0)
     assert stale is not None and stale.stale_states == 1 and stale.last_event.startswith("state stale")
@@ -118,7 +118,7 @@ def test_answers_each_state_publishes_a_latched_plan_then_flies_it(ros_env, prob
     timer_commands = probe.commands[count:]
     assert len(timer_commands) >= 5  # 10 Hz nominal; generous for a loaded machine
     assert {stamp_ns(c.state_stamp) for c in timer_commands} == {second}
-    assert {c.source for c in timer_commands} == {AlphaCommand.SOURCE_MAX_LD}
+    assert {c.source for c in timer_commands} == {AlphaCommand.SOURCE_TRAINED}
     assert unsafe_commands(probe.commands) == []
 
 
@@ -170,7 +170,7 @@ def test_a_killed_solve_process_is_restarted_and_none_outlives_the_node(ros_env,
     first_state = probe.publish_state(1.0, V0_MPS, GAMMA0_RAD, H0_M)
     os.kill(first, signal.SIGKILL)  # mid-solve or just before it
     (answer,) = probe.spin_until(lambda: probe.commands_answering(first_state)[:1])
-    assert answer.source == AlphaCommand.SOURCE_MAX_LD
+    assert answer.source == AlphaCommand.SOURCE_TRAINED
     # A new solve process; a state a replan period later gets its solve, and the plan is flown.
     (second,) = probe.spin_until(lambda: [pid for pid in child_pids(guidance.pid) if pid != first], 30.0)
     deadline = time.monotonic() + 240.0
