@@ -101,7 +101,7 @@ def test_campaign_on_a_local_cluster_writes_rows_summary_and_figures(campaign):
         assert 100_000 < row["range_ft"] < 250_000
         assert row["plans_accepted"] >= 1 and row["solves"] >= row["plans_accepted"]
         on_laws = sum(row[name] for name in ("time_on_optimal_plan_s", "time_on_max_ld_s", "time_on_cdpqeg_s",
-                                             "time_on_cvqeg_s"))
+                                             "time_on_cvqeg_s", "time_on_trained_s"))
         assert on_laws == pytest.approx(row["flight_time_s"], abs=1e-6)
         assert row["final_velocity_error_fps"] == pytest.approx(row["final_velocity_fps"] - 539.0)
         assert row["final_altitude_error_ft"] == pytest.approx(row["final_altitude_ft"] - 60000.0)
