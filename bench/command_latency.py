@@ -8,17 +8,23 @@ receives both streams and measures for each state the answer time: from the stat
 answers it (the DDS reception timestamp of this reader; both on this machine's clock), so the
 path is sim -> middleware -> guidance callback -> middleware -> here.
 
-A state is "during a solve" when it was published while a solve ran: each solve's outcome is on
-/taem/guidance_status (a counter changes) with its duration, so a solve spans [status receipt -
-duration, status receipt]. The outcome is collected at the guidance's next callback after the
-solve ends (within one state or timer period), so a solve's true start can be up to
-``START_UNCERTAINTY_S`` before that span: states published there count in neither set.
+A state is "during a solve" when it was published between the state the solve started from and
+the receipt here of the plan it made: the solve, its result's collection at the guidance's next
+callback, the plan's check (its prediction from where the vehicle is then) and the plan's
+publication. Each accepted plan on /taem/plan names the state it was solved from. A solve that
+made no plan (rejected, failed, timed out) shows only as a changed counter on
+/taem/guidance_status with its duration: the states published from ``UNPLANNED_MARGIN_S`` before
+[status receipt - duration] to that receipt count in neither set. Every other answered state is
+"outside".
 
 Both solve workers of guidance_node (parameter ``solve_worker``) fly in the same run, in
 alternating rounds of ``--duration-s`` each, so a load change of the machine hits both: the
 process (the node's default) and the thread (a solve holding the node's GIL; the baseline).
-Printed: p50/p99/max of each set, and the ratio p99(during)/p99(outside), target <= 1.5.
-Uses $ROS_DOMAIN_ID, or domain 91 when it is not set.
+Printed: the counts, p50/p95/p99/max of each set, the ratios p99(during)/p99(outside) (target
+<= 1.5) and p95(during)/p95(outside), with a bootstrap 90 % interval of the p99 ratio, and the
+machine's load average before and after. The defaults (a solve every second of flight, three
+minutes per worker) put a few hundred states in the "during" set, so that its p99 is not its
+maximum. Uses $ROS_DOMAIN_ID, or domain 91 when it is not set.
 """
 
 import os
@@ -40,7 +46,8 @@ import numpy as np  # noqa: E402
 from _common import publish  # noqa: E402
 
 BENCH_DOMAIN_ID = "91"
-START_UNCERTAINTY_S = 0.1
+UNPLANNED_MARGIN_S = 0.2        # a solve without a plan began up to a callback and a check before its span
+BOOTSTRAP_RESAMPLES = 2000
 STARTUP_TIMEOUT_S = 300.0     # a cold numba cache compiles the flight model first
 DISCOVERY_SETTLE_S = 3.5      # one participant-announcement period (as taem fly)
 STOP_TIMEOUT_S = 15.0
@@ -57,11 +64,31 @@ class Samples:
     unanswered: int = 0
     ambiguous: int = 0
     solves: int = 0
+    plans: int = 0
 
 
-def percentiles(values_ms: list[float]) -> tuple[float, float, float]:
+PERCENTILES = (50, 95, 99)
+
+
+def percentiles(values_ms: list[float]) -> tuple[float, ...]:
+    """p50, p95, p99 and the maximum (ms)."""
     array = np.asarray(values_ms)
-    return float(np.percentile(array, 50)), float(np.percentile(array, 99)), float(array.max())
+    return (*(float(value) for value in np.percentile(array, PERCENTILES)), float(array.max()))
+
+
+def p99_ratio_interval(during_ms: list[float], outside_ms: list[float]) -> tuple[float, float]:
+    """A bootstrap 90 % interval of p99(during)/p99(outside) (both sets resampled)."""
+    generator = np.random.default_rng(0)
+    during, outside = np.asarray(during_ms), np.asarray(outside_ms)
+    ratios = [np.percentile(generator.choice(during, during.size), 99)
+              / np.percentile(generator.choice(outside, outside.size), 99) for _ in range(BOOTSTRAP_RESAMPLES)]
+    low, high = np.percentile(ratios, [5, 95])
+    return float(low), float(high)
+
+
+def load_average() -> str:
+    one, five, _ = os.getloadavg()
+    return f"{one:.2f} (1 min), {five:.2f} (5 min) on {os.cpu_count()} CPUs"
 
 
 def stamp_ns(stamp) -> int:
@@ -72,16 +99,17 @@ def fly_round(worker: str, args: argparse.Namespace, environment: dict, log_dir:
     """One round: guidance_node with ``solve_worker:=worker`` and sim_node paced at real time."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-    from taem_msgs.msg import AlphaCommand, GuidanceStatus, VehicleState
+    from taem_msgs.msg import AlphaCommand, GuidancePlan, GuidanceStatus, VehicleState
 
     from taem_guidance.ros.graph import with_depth
     from taem_sim.ros.qos import (
-        COMMAND_QOS, COMMAND_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC,
+        COMMAND_QOS, COMMAND_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC,
     )
 
     state_sent_ns: dict[int, int] = {}           # state stamp -> source timestamp
     answered_ns: dict[int, int] = {}             # state stamp -> first answer's reception timestamp
     statuses: list[tuple[int, GuidanceStatus]] = []
+    plans: list[tuple[int, int]] = []            # (reception timestamp, stamp of the state solved from)
 
     def on_state(msg, info) -> None:
         state_sent_ns[stamp_ns(msg.header.stamp)] = info["source_timestamp"]
@@ -92,6 +120,9 @@ def fly_round(worker: str, args: argparse.Namespace, environment: dict, log_dir:
     def on_status(msg, info) -> None:
         statuses.append((info["received_timestamp"], msg))
 
+    def on_plan(msg, info) -> None:
+        plans.append((info["received_timestamp"], stamp_ns(msg.state_stamp)))
+
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=int(environment["ROS_DOMAIN_ID"]))
     node = rclpy.create_node("latency_probe", context=context)
@@ -99,6 +130,7 @@ def fly_round(worker: str, args: argparse.Namespace, environment: dict, log_dir:
     node.create_subscription(VehicleState, STATE_TOPIC, on_state, with_depth(STATE_QOS, deep))
     node.create_subscription(AlphaCommand, COMMAND_TOPIC, on_command, with_depth(COMMAND_QOS, deep))
     node.create_subscription(GuidanceStatus, STATUS_TOPIC, on_status, with_depth(STATUS_QOS, deep))
+    node.create_subscription(GuidancePlan, PLAN_TOPIC, on_plan, with_depth(PLAN_QOS, deep))
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
 
@@ -144,16 +176,20 @@ def fly_round(worker: str, args: argparse.Namespace, environment: dict, log_dir:
         node.destroy_node()
         context.try_shutdown()
 
-    # Solve spans from the outcomes' statuses: a counter of solve outcomes changed.
-    spans_ns = []
+    # A plan's span: from its solve's state to the plan's receipt here. The outcomes without a plan:
+    # the status receipts where a counter of outcomes grew by more than the plans accepted.
+    spans_ns = [(state_sent_ns[state], received_ns) for received_ns, state in plans if state in state_sent_ns]
+    unplanned_ns = []
     previous = None
+    margin_ns = round(UNPLANNED_MARGIN_S * NS_PER_S)
     for received_ns, status in statuses:
-        count = status.plans_accepted + status.plans_rejected + status.solve_exceptions + status.solve_timeouts
-        if previous is not None and count != previous:
-            spans_ns.append((received_ns - round(status.last_solve_time * NS_PER_S), received_ns))
-        previous = count
-    into.solves += len(spans_ns)
-    uncertainty_ns = round(START_UNCERTAINTY_S * NS_PER_S)
+        unplanned = status.plans_rejected + status.solve_exceptions + status.solve_timeouts
+        if previous is not None and unplanned != previous:
+            unplanned_ns.append((received_ns - round(status.last_solve_time * NS_PER_S) - margin_ns, received_ns))
+        previous = unplanned
+    into.solves += len(plans) + len(unplanned_ns)
+    into.plans += len(plans)
+    into.ambiguous += len(plans) - len(spans_ns)  # a plan from a state sent before this probe listened
     for stamp, sent_ns in state_sent_ns.items():
         received_ns = answered_ns.get(stamp)
         if received_ns is None:
@@ -162,33 +198,37 @@ def fly_round(worker: str, args: argparse.Namespace, environment: dict, log_dir:
         latency_ms = (received_ns - sent_ns) / 1e6
         if any(start_ns <= sent_ns <= end_ns for start_ns, end_ns in spans_ns):
             into.during_ms.append(latency_ms)
-        elif any(start_ns - uncertainty_ns <= sent_ns < start_ns for start_ns, _ in spans_ns):
+        elif any(start_ns <= sent_ns <= end_ns for start_ns, end_ns in unplanned_ns):
             into.ambiguous += 1
         else:
             into.outside_ms.append(latency_ms)
 
 
-def table(samples: dict[str, Samples], args: argparse.Namespace) -> str:
+def table(samples: dict[str, Samples], args: argparse.Namespace, load_before: str, load_after: str) -> str:
     lines = [f"Command latency of guidance_node from a third process (state published -> command received), "
              f"sim paced at real time, {args.state_rate_hz:g} Hz states, a solve every {args.replan_period_s:g} s, "
-             f"{args.rounds} x {args.duration_s:g} s per worker",
+             f"{args.rounds} x {args.duration_s:g} s per worker, alternating",
              "",
-             "| solve worker | solves | states during / outside | during p50 / p99 / max | "
-             "outside p50 / p99 / max | p99 during / outside |",
-             "|---|---|---|---|---|---|"]
+             f"load average before {load_before}; after {load_after}",
+             "",
+             "| solve worker | solves (plans) | states during / outside | during p50 / p95 / p99 / max | "
+             "outside p50 / p95 / p99 / max | p95 during / outside | p99 during / outside (90 % interval) |",
+             "|---|---|---|---|---|---|---|"]
     ratios = {}
     for worker, s in samples.items():
+        counts = f"| {worker} | {s.solves} ({s.plans}) | {len(s.during_ms)} / {len(s.outside_ms)} |"
         if not s.during_ms or not s.outside_ms:
-            lines.append(f"| {worker} | {s.solves} | {len(s.during_ms)} / {len(s.outside_ms)} | n/a | n/a | n/a |")
+            lines.append(counts + " n/a | n/a | n/a | n/a |")
             continue
         during, outside = percentiles(s.during_ms), percentiles(s.outside_ms)
-        ratios[worker] = during[1] / outside[1]
-        lines.append(f"| {worker} | {s.solves} | {len(s.during_ms)} / {len(s.outside_ms)} | "
-                     + " / ".join(f"{v:.1f}" for v in during) + " ms | "
-                     + " / ".join(f"{v:.1f}" for v in outside) + f" ms | {ratios[worker]:.2f} |")
+        ratios[worker] = during[2] / outside[2]
+        low, high = p99_ratio_interval(s.during_ms, s.outside_ms)
+        lines.append(counts + " " + " / ".join(f"{v:.1f}" for v in during) + " ms | "
+                     + " / ".join(f"{v:.1f}" for v in outside) + f" ms | {during[1] / outside[1]:.2f} | "
+                     f"{ratios[worker]:.2f} ({low:.2f}-{high:.2f}) |")
     lines.append("")
     lines.append("unanswered states: " + ", ".join(f"{w} {s.unanswered}" for w, s in samples.items())
-                 + f"; states in the {START_UNCERTAINTY_S:g} s before a solve's span (in neither set): "
+                 + "; states about a solve without a plan, or of a plan from before this probe (in neither set): "
                  + ", ".join(f"{w} {s.ambiguous}" for w, s in samples.items()))
     if "process" in ratios:
         verdict = "met" if ratios["process"] <= 1.5 else "NOT met"
@@ -201,9 +241,10 @@ def table(samples: dict[str, Samples], args: argparse.Namespace) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--duration-s", type=float, default=30.0, help="wall time of each round (default 30)")
+    parser.add_argument("--duration-s", type=float, default=60.0, help="wall time of each round (default 60)")
     parser.add_argument("--rounds", type=int, default=3, help="rounds per worker, alternating (default 3)")
-    parser.add_argument("--replan-period-s", type=float, default=5.0, help="guidance_node's replan_period_s (default 5)")
+    parser.add_argument("--replan-period-s", type=float, default=1.0, help="guidance_node's replan_period_s "
+                        "(default 1, its lower bound: the most solves per round)")
     parser.add_argument("--state-rate-hz", type=float, default=20.0, help="sim_node's state_rate_hz (default 20)")
     parser.add_argument("--workers", nargs="+", choices=WORKERS, default=list(WORKERS))
     parser.add_argument("--out", type=Path, default=None, help="also write the table to this markdown file")
@@ -212,11 +253,12 @@ def main() -> None:
     environment.setdefault("ROS_DOMAIN_ID", BENCH_DOMAIN_ID)
     samples = {worker: Samples() for worker in args.workers}
     logs = Path(tempfile.mkdtemp(prefix="taem-latency-"))  # kept when a round fails
+    load_before = load_average()
     for _ in range(args.rounds):
         for worker in args.workers:
             fly_round(worker, args, environment, logs, samples[worker])
     shutil.rmtree(logs)
-    publish(table(samples, args), args.out)
+    publish(table(samples, args, load_before, load_average()), args.out)
 
 
 if __name__ == "__main__":

@@ -580,6 +580,7 @@ class OutcomeKind(Enum):
     TIMED_OUT = "timed out"   # the watchdog gave up on it and cancelled it
     LATE = "late"             # a job the watchdog had given up on returned after all: discarded
     LOST = "lost"             # a job the watchdog had given up on never returned: its process ended
+    CHECKED = "checked"       # a finished solve's plan check (``check_plan``): its plan, or why there is none
 
 
 @dataclass(frozen=True)
@@ -589,6 +590,33 @@ class SolveOutcome:
     elapsed_s: float
     result: OptimizationResult | None = None
     error: str = ""
+    plan: Plan | None = None  # CHECKED: the accepted plan (None: rejected, ``error`` says why)
+
+
+@dataclass(frozen=True)
+class PlanCheck:
+    """A FINISHED solve to check (``make_plan``) against ``anchor``, the last valid state when it arrived.
+
+    The check predicts the plan and max L/D from the anchor (a few ms): a worker with a process of
+    its own runs it there, off the command path, and reports it CHECKED from a later ``poll``.
+    """
+
+    plan_id: int
+    solved: SolveOutcome
+    anchor: VehicleSample
+    beat_max_ld: bool
+
+
+def check_plan(check: PlanCheck) -> SolveOutcome:
+    """The CHECKED outcome of ``check``: ``make_plan``'s plan, or its rejection in ``error``."""
+    solved = check.solved
+    try:
+        plan, rejection = make_plan(check.plan_id, solved.request.state, solved.result, check.anchor,
+                                    solved.request.final_energy_ft, beat_max_ld=check.beat_max_ld,
+                                    model=solved.request.model), ""
+    except PlanRejected as error:
+        plan, rejection = None, str(error)
+    return replace(solved, kind=OutcomeKind.CHECKED, plan=plan, error=rejection)
 
 
 # What a worker reports when a job ends: the request, its result (None if it raised), the error
@@ -681,6 +709,10 @@ class SolveWorker:
         else:
             self._done.put((request, result, "", time.monotonic() - started))
 
+    def check(self, check: PlanCheck) -> SolveOutcome | None:
+        """Check at once, in the caller's thread: a thread would share the GIL with it anyway."""
+        return check_plan(check)
+
     def poll(self, wall_now_s: float) -> list[SolveOutcome]:
         """Outcomes since the last poll, and a TIMED_OUT one when the running solve is past its limit."""
         finished = []
@@ -711,6 +743,9 @@ class Worker(Protocol):
     def warm_up(self, request: SolveRequest) -> OptimizationResult: ...
 
     def start(self, request: SolveRequest, wall_now_s: float) -> bool: ...
+
+    def check(self, check: PlanCheck) -> SolveOutcome | None:
+        """The CHECKED outcome at once, or None: a later ``poll`` reports it (the worker is busy until then)."""
 
     def poll(self, wall_now_s: float) -> list[SolveOutcome]: ...
 
@@ -809,6 +844,7 @@ class GuidanceCore:
         self._tracking: TrackedCommand | None = None
         self._saturated_since_s: float | None = None
         self._drift_replanned = False
+        self._checking = False  # a finished solve's plan check is in the worker
 
     @property
     def settings(self) -> GuidanceSettings:
@@ -972,7 +1008,7 @@ class GuidanceCore:
         due = (self._replan_now or last is None or sample.stamp_s < last
                or sample.stamp_s - last >= self._settings.replan_period_s
                or energy_to_go_ft <= ENERGY_TO_GO_REPLAN_FRACTION * self._last_request_energy_to_go_ft)
-        if not due or energy_to_go_ft < MIN_PLANNING_SPAN_FT:
+        if not due or self._checking or energy_to_go_ft < MIN_PLANNING_SPAN_FT:
             return
         settings = self._settings
         good = self._last_good_plan
@@ -1015,18 +1051,23 @@ class GuidanceCore:
             self._emit(pending, f"solve from t = {t0:.2f} s raised {outcome.error}", warning=True)
             return
         result = outcome.result
-        if result.status == OptimizationStatus.FAILED:
-            self._counters.solve_failures += 1
-        elif result.status == OptimizationStatus.TIME_LIMIT:
-            self._counters.solve_timeouts += 1
-        try:
-            plan = make_plan(self._next_plan_id, outcome.request.state, result, self._last_valid,
-                             outcome.request.final_energy_ft,
-                             beat_max_ld=self._settings.interface_mode is InterfaceMode.ENERGY,
-                             model=outcome.request.model)
-        except PlanRejected as rejection:
+        if outcome.kind is OutcomeKind.FINISHED:
+            if result.status == OptimizationStatus.FAILED:
+                self._counters.solve_failures += 1
+            elif result.status == OptimizationStatus.TIME_LIMIT:
+                self._counters.solve_timeouts += 1
+            # Checked against the vehicle's state now, in the worker if it can (off the command path).
+            checked = self._worker.check(PlanCheck(self._next_plan_id, outcome, self._last_valid,
+                                                   self._settings.interface_mode is InterfaceMode.ENERGY))
+            self._checking = checked is None
+            if checked is not None:
+                self._handle(pending, checked)
+            return
+        self._checking = False
+        plan = outcome.plan
+        if plan is None:
             self._counters.plans_rejected += 1
-            self._emit(pending, f"plan from t = {t0:.2f} s rejected: {rejection}", warning=True)
+            self._emit(pending, f"plan from t = {t0:.2f} s rejected: {outcome.error}", warning=True)
             return
         self._next_plan_id += 1
         self._counters.plans_accepted += 1

@@ -15,6 +15,10 @@ discarded), the injected faults of ``guidance.run_solver`` -- and runs the real 
 * requests and cancels go down one pipe, results come back up another, pickled by
   ``multiprocessing.connection``; the child reads its pipe in a thread, so a cancel reaches the
   optimizer between two trajectory batches;
+* the plan check of a finished solve (``guidance.check_plan``: its prediction and max L/D's from
+  the vehicle's state when the result arrived, a few ms) runs in the child too, so a plan costs
+  the command path only a message; the node flies the plan from the call that collects the
+  check. A check lost with its process rejects the plan;
 * a child that exits (a crash, a kill) is restarted, the solve it was running reported RAISED;
   one that has not answered ``KILL_AFTER_LIMITS`` time limits (plus the watchdog's grace) after
   its solve started, long after the watchdog gave up on it, is stuck beyond any cancel: it is
@@ -34,12 +38,13 @@ import subprocess
 import sys
 import threading
 import time
+from dataclasses import replace
 from multiprocessing import Pipe
 from multiprocessing.connection import Connection
 
 from taem_guidance.guidance import (
-    WARM_UP_TIME_LIMIT_S, WATCHDOG_GRACE_S, Finished, OutcomeKind, SolveLedger, SolveOutcome, SolveRequest,
-    run_solver,
+    WARM_UP_TIME_LIMIT_S, WATCHDOG_GRACE_S, Finished, OutcomeKind, PlanCheck, SolveLedger, SolveOutcome, SolveRequest,
+    check_plan, predict_from, run_solver,
 )
 from taem_guidance.optimize import OptimizationResult
 
@@ -63,15 +68,19 @@ class SolveProcess:
     def __init__(self) -> None:
         self._ledger = SolveLedger()
         self._process: subprocess.Popen | None = None
-        self._requests: Connection | None = None   # to the child: ("solve", request) or ("cancel", id)
-        self._results: Connection | None = None    # from the child: (request id, result, error, elapsed s)
+        # To the child: ("warm_up" | "solve", request), ("check", PlanCheck) or ("cancel", request id);
+        # from it: (job kind, request id, result or CHECKED outcome, error, elapsed s).
+        self._requests: Connection | None = None
+        self._results: Connection | None = None
         self._warm_up_request: SolveRequest | None = None
         self._warming_since_s: float | None = None  # a (re)started child runs the warm-up first
         self._warm_up_answer: tuple[OptimizationResult | None, str] = (None, "")
         self._running: SolveRequest | None = None   # sent to the child and not answered yet
         self._running_since_s = 0.0                 # the caller's wall time at its start
         self._running_started_s = 0.0               # time.monotonic() at its start
+        self._checking: PlanCheck | None = None     # sent to the child and not answered yet
         self._finished: list[Finished] = []
+        self._checked: list[SolveOutcome] = []
         self._lost: list[SolveOutcome] = []
         self._closed = False
 
@@ -83,7 +92,8 @@ class SolveProcess:
     @property
     def busy(self) -> bool:
         self._receive()
-        return self._process is None or self._warming_since_s is not None or self._running is not None
+        return (self._process is None or self._warming_since_s is not None or self._running is not None
+                or self._checking is not None)
 
     def warm_up(self, request: SolveRequest) -> OptimizationResult:
         """Start the child and run ``request`` there, waiting for it (up to ``WARM_UP_TIME_LIMIT_S``);
@@ -116,6 +126,14 @@ class SolveProcess:
         self._ledger.begin(request, wall_now_s)
         return True
 
+    def check(self, check: PlanCheck) -> SolveOutcome | None:
+        """Send ``check`` to the child (a later ``poll`` reports it); checked here at once if the child
+        cannot take it (restarting or gone)."""
+        if self._closed or self.busy or not self._send(("check", check)):
+            return check_plan(check)
+        self._checking = check
+        return None
+
     def poll(self, wall_now_s: float) -> list[SolveOutcome]:
         """Outcomes since the last poll (TIMED_OUT when the running solve is past its limit); a dead
         child is restarted, a stuck one killed and restarted."""
@@ -138,7 +156,8 @@ class SolveProcess:
         if overdue and self._running is not None:
             self._send(("cancel", self._running.request_id))
         lost, self._lost = self._lost, []
-        return lost + outcomes
+        checked, self._checked = self._checked, []
+        return lost + checked + outcomes
 
     def shutdown(self, timeout_s: float = EXIT_GRACE_S) -> None:
         """Stop the child (closing its pipe ends it, mid-solve too); no restart after this."""
@@ -161,7 +180,7 @@ class SolveProcess:
             results_write.close()
         if self._warm_up_request is not None:
             self._warming_since_s = time.monotonic()
-            self._send(("solve", self._warm_up_request))
+            self._send(("warm_up", self._warm_up_request))
 
     def _send(self, message: tuple) -> bool:
         """False when the child is gone (it is then restarted by the next ``poll``)."""
@@ -178,12 +197,15 @@ class SolveProcess:
             return
         try:
             while self._results.poll(0):
-                request_id, result, error, elapsed_s = self._results.recv()
-                if self._warming_since_s is not None:
+                kind, request_id, answer, error, elapsed_s = self._results.recv()
+                if kind == "warm_up":
                     self._warming_since_s = None
-                    self._warm_up_answer = (result, error)
-                elif self._running is not None and self._running.request_id == request_id:
-                    self._finished.append((self._running, result, error, elapsed_s))
+                    self._warm_up_answer = (answer, error)
+                elif kind == "check" and self._checking is not None:
+                    self._checked.append(answer or _rejected(self._checking, f"its check raised {error}"))
+                    self._checking = None
+                elif kind == "solve" and self._running is not None and self._running.request_id == request_id:
+                    self._finished.append((self._running, answer, error, elapsed_s))
                     self._running = None
         except (EOFError, OSError):
             self._child_ended()
@@ -206,6 +228,9 @@ class SolveProcess:
             process.kill()
             process.wait()
         request, self._running = self._running, None
+        check, self._checking = self._checking, None
+        if check is not None and not self._closed:
+            self._checked.append(_rejected(check, f"its check was lost: {reason}"))
         if request is None or self._closed:
             return
         elapsed_s = time.monotonic() - self._running_started_s
@@ -216,10 +241,26 @@ class SolveProcess:
             self._finished.append((request, None, f"SolveProcessError: {reason}", elapsed_s))
 
 
+def _rejected(check: PlanCheck, reason: str) -> SolveOutcome:
+    """The CHECKED outcome of a check the child did not answer: no plan."""
+    return replace(check.solved, kind=OutcomeKind.CHECKED, error=reason)
+
+
 # -- the child --------------------------------------------------------------------------------
 
+def _warm_up(request: SolveRequest, cancel: threading.Event) -> OptimizationResult:
+    """The solve, then the plan check's predictor, so that neither compiles on a real job."""
+    result = run_solver(request, cancel)
+    predict_from(request.state, request.final_energy_ft, result.node_energies_ft, result.deviations_deg)
+    return result
+
+
+_JOBS = {"warm_up": _warm_up, "solve": run_solver, "check": lambda check, cancel: check_plan(check)}
+
+
 def serve(requests_fd: int, results_fd: int) -> None:
-    """The child's main loop: solve each request received, one at a time, and send back its answer."""
+    """The child's main loop: run each job received (a solve or a plan check), one at a time, and send
+    back its answer."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the node decides when its worker ends
     requests = Connection(requests_fd, writable=False)
     results = Connection(results_fd, readable=False)
@@ -232,22 +273,27 @@ def serve(requests_fd: int, results_fd: int) -> None:
                 kind, payload = requests.recv()
             except (EOFError, OSError):
                 os._exit(0)  # the node closed the pipe, or is gone: stop at once, mid-solve too
-            if kind == "solve":
-                cancels[payload.request_id] = cancel = threading.Event()
-                jobs.put((payload, cancel))
-            elif payload in cancels:
-                cancels[payload].set()
+            if kind == "cancel":
+                if payload in cancels:
+                    cancels[payload].set()
+                continue
+            cancel = threading.Event()
+            if kind != "check":
+                cancels[payload.request_id] = cancel
+            jobs.put((kind, payload, cancel))
 
     threading.Thread(target=read, name="requests", daemon=True).start()
     while True:
-        request, cancel = jobs.get()
+        kind, payload, cancel = jobs.get()
+        request_id = payload.solved.request.request_id if kind == "check" else payload.request_id
         started_s = time.monotonic()
         try:
-            result, error = run_solver(request, cancel), ""
+            answer, error = _JOBS[kind](payload, cancel), ""
         except Exception as exception:  # noqa: BLE001 -- any solver failure is an answer, never a crash
-            result, error = None, f"{type(exception).__name__}: {exception}"
-        cancels.pop(request.request_id, None)
-        results.send((request.request_id, result, error, time.monotonic() - started_s))
+            answer, error = None, f"{type(exception).__name__}: {exception}"
+        if kind != "check":
+            cancels.pop(request_id, None)
+        results.send((kind, request_id, answer, error, time.monotonic() - started_s))
 
 
 if __name__ == "__main__":

@@ -15,8 +15,8 @@ from conftest import alive
 from taem_guidance import solve_process
 from taem_guidance.estimate import PRIOR_ESTIMATE
 from taem_guidance.guidance import (
-    HANG_FAULT_LIMITS, WATCHDOG_GRACE_S, GuidanceCore, OptimizerOptions, OutcomeKind, SolveRequest, SolverFault,
-    VehicleSample, default_settings,
+    HANG_FAULT_LIMITS, WATCHDOG_GRACE_S, CommandSource, GuidanceCore, OptimizerOptions, OutcomeKind, PlanCheck,
+    SolveRequest, SolverFault, VehicleSample, check_plan, default_settings,
 )
 from taem_guidance.optimize import OptimizationStatus
 from taem_guidance.solve_process import KILL_AFTER_LIMITS, SolveProcess
@@ -94,6 +94,69 @@ def test_the_solve_in_the_process_predicts_with_the_request_s_estimate(worker):
     nominal = optimize_range(solve.state.energy_ft, solve.state.predictor_state, solve.final_energy_ft, solve.options)
     assert outcome.result.range_ft == pytest.approx(here.range_ft, abs=1e-6)
     assert abs(outcome.result.range_ft - nominal.range_ft) > 10000.0
+
+
+def solved(worker: SolveProcess, request_id: int):
+    assert worker.start(request(request_id), time.monotonic())
+    (outcome,) = outcomes_until(worker, 1)
+    assert outcome.kind is OutcomeKind.FINISHED
+    return outcome
+
+
+# Where the vehicle is when the result arrives: lower on the same glide, and above the plan's span.
+MOVED = VehicleSample(5 * 10**9, 1490.0, -0.15, 69500.0, 7400.0, 5.0)
+ABOVE = VehicleSample(5 * 10**9, CASE.velocity_fps, CASE.flight_path_angle_rad, CASE.altitude_ft + 200.0, 0.0, 5.0)
+
+
+@pytest.mark.parametrize("anchor", [MOVED, ABOVE], ids=["accepted", "rejected"])
+def test_a_plan_is_checked_in_the_process_with_the_decision_of_make_plan_here(worker, anchor):
+    check = PlanCheck(7, solved(worker, 10), anchor, beat_max_ld=True)
+    assert worker.check(check) is None and worker.busy  # sent: the command path does not wait for it
+    assert not worker.start(request(11), time.monotonic())
+    (outcome,) = outcomes_until(worker, 1)
+    here = check_plan(check)
+    assert outcome.kind is OutcomeKind.CHECKED and not worker.busy
+    assert (outcome.request.request_id, outcome.error) == (10, here.error)
+    if here.plan is None:
+        assert outcome.plan is None and "outside the plan's span" in outcome.error
+    else:
+        assert (outcome.plan.plan_id, outcome.plan.anchor.stamp_ns, outcome.plan.state.stamp_ns) == (7, 5 * 10**9, 0)
+        assert outcome.plan.max_ld_range_ft == here.plan.max_ld_range_ft
+        assert outcome.plan.prediction.range_ft == here.plan.prediction.range_ft
+        assert (outcome.plan.prediction.velocity_fps == here.plan.prediction.velocity_fps).all()
+
+
+def test_a_check_lost_with_its_process_rejects_the_plan(worker):
+    check = PlanCheck(1, solved(worker, 12), MOVED, beat_max_ld=True)
+    pid = worker.pid
+    os.kill(pid, signal.SIGSTOP)  # the check waits in the pipe
+    assert worker.check(check) is None
+    os.kill(pid, signal.SIGKILL)
+    (outcome,) = outcomes_until(worker, 1)
+    assert outcome.kind is OutcomeKind.CHECKED and outcome.plan is None
+    assert outcome.error == "its check was lost: its process exited with status -9; restarted"
+    wait_until_idle(worker)
+
+
+def test_the_core_flies_a_plan_checked_in_the_process_from_a_later_call(worker):
+    """The call that collects the solve only sends the check; the plan, anchored at that call's state,
+    commands from the call that collects the check."""
+    core = GuidanceCore(SETTINGS, worker=worker)
+    start = VehicleSample(0, CASE.velocity_fps, CASE.flight_path_angle_rad, CASE.altitude_ft, 0.0, 0.0)
+    assert core.on_state(start, time.monotonic()).command.source is CommandSource.MAX_LD
+    deadline = time.monotonic() + 60.0
+    while worker.busy:  # the solve runs; then its result waits for the core's next call
+        assert time.monotonic() < deadline
+        time.sleep(0.005)
+    collecting = core.on_state(MOVED, time.monotonic())
+    assert collecting.new_plan is None and core.plan is None  # the check went to the process
+    assert collecting.command.source is CommandSource.MAX_LD
+    while (update := core.on_timer(time.monotonic())).new_plan is None:
+        assert time.monotonic() < deadline
+        time.sleep(0.005)
+    assert (update.new_plan.anchor.stamp_ns, update.new_plan.state.stamp_ns) == (MOVED.stamp_ns, 0)
+    assert update.command.source is CommandSource.OPTIMAL_PLAN and update.command.plan_id == 1
+    assert core.status().counters.plans_accepted == 1
 
 
 def test_injected_raise_fault_is_an_exception_outcome(worker):

@@ -34,8 +34,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from taem_guidance.guidance import (
-    WATCHDOG_GRACE_S, CommandSource, FallbackLaw, GuidanceCore, GuidanceSettings, OutcomeKind, SolveOutcome,
-    SolveRequest, Solver, Update, VehicleSample, default_settings, run_solver, state_problem,
+    WATCHDOG_GRACE_S, CommandSource, FallbackLaw, GuidanceCore, GuidanceSettings, OutcomeKind, PlanCheck,
+    SolveOutcome, SolveRequest, Solver, Update, VehicleSample, check_plan, default_settings, run_solver, state_problem,
 )
 from taem_guidance.optimize import OptimizationResult, optimize_range
 from taem_sim.case import FlightCase
@@ -113,6 +113,10 @@ class DelayedSolveWorker:
             kind = OutcomeKind.RAISED if result is None else OutcomeKind.FINISHED
             self._queue.append((wall_now_s + latency_s, SolveOutcome(kind, request, elapsed_s, result, error)))
         return True
+
+    def check(self, check: PlanCheck) -> SolveOutcome:
+        """At once, as the node's thread worker (the plan latency has delayed the outcome already)."""
+        return check_plan(check)
 
     def poll(self, wall_now_s: float) -> list[SolveOutcome]:
         self._now_s = wall_now_s
