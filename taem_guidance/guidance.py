@@ -13,7 +13,8 @@ The node (``guidance_node.py``) only translates messages; this module decides:
   state where the vehicle is when the result arrives at least the max-L/D range from there, not
   older than ``plan_max_age_s``, and only while the vehicle stays inside the plan's envelope
   (energy within its node span, velocity and flight-path angle within limits of that prediction
-  at the current energy);
+  at the current energy); the check (``check_plan``, a few ms of prediction) runs in the solve
+  process when there is one, and its plan flies from the call that collects it;
 * which law commands (``GuidanceCore.command_for``): the plan, its profile alpha*(Mach) + dalpha(e)
   (``predict.profile_law``) with the tracking feedback of ``tracking`` on the velocity and
   flight-path-angle errors from the plan's prediction at the same energy, or else the fallback law
