@@ -142,14 +142,14 @@ def test_the_core_flies_a_plan_checked_in_the_process_from_a_later_call(worker):
     commands from the call that collects the check."""
     core = GuidanceCore(SETTINGS, worker=worker)
     start = VehicleSample(0, CASE.velocity_fps, CASE.flight_path_angle_rad, CASE.altitude_ft, 0.0, 0.0)
-    assert core.on_state(start, time.monotonic()).command.source is CommandSource.MAX_LD
+    assert core.on_state(start, time.monotonic()).command.source is SETTINGS.fallback_law.source
     deadline = time.monotonic() + 60.0
     while worker.busy:  # the solve runs; then its result waits for the core's next call
         assert time.monotonic() < deadline
         time.sleep(0.005)
     collecting = core.on_state(MOVED, time.monotonic())
     assert collecting.new_plan is None and core.plan is None  # the check went to the process
-    assert collecting.command.source is CommandSource.MAX_LD
+    assert collecting.command.source is SETTINGS.fallback_law.source
     while (update := core.on_timer(time.monotonic())).new_plan is None:
         assert time.monotonic() < deadline
         time.sleep(0.005)
