@@ -17,9 +17,10 @@ made no plan (rejected, failed, timed out) shows only as a changed counter on
 [status receipt - duration] to that receipt count in neither set. Every other answered state is
 "outside".
 
-Both solve workers of guidance_node (parameter ``solve_worker``) fly in the same run, in
-alternating rounds of ``--duration-s`` each, so a load change of the machine hits both: the
-process (the node's default) and the thread (a solve holding the node's GIL; the baseline).
+Three solve workers of guidance_node fly in the same run, in alternating rounds of
+``--duration-s`` each, so a load change of the machine hits all: the process (the node's
+default: ``solve_worker`` process at ``solve_niceness`` 10), the process at the node's own
+priority (``process-nice0``) and the thread (a solve holding the node's GIL; the baseline).
 Printed: the counts, p50/p95/p99/max of each set, the ratios p99(during)/p99(outside) (target
 <= 1.5) and p95(during)/p95(outside), with a bootstrap 90 % interval of the p99 ratio, and the
 machine's load average before and after. The defaults (a solve every second of flight, three
@@ -51,7 +52,10 @@ BOOTSTRAP_RESAMPLES = 2000
 STARTUP_TIMEOUT_S = 300.0     # a cold numba cache compiles the flight model first
 DISCOVERY_SETTLE_S = 3.5      # one participant-announcement period (as taem fly)
 STOP_TIMEOUT_S = 15.0
-WORKERS = ("process", "thread")
+# Each worker's guidance_node parameters.
+WORKERS = {"process": ("solve_worker:=process",),
+           "process-nice0": ("solve_worker:=process", "solve_niceness:=0"),
+           "thread": ("solve_worker:=thread",)}
 NS_PER_S = 1_000_000_000
 
 
@@ -96,7 +100,7 @@ def stamp_ns(stamp) -> int:
 
 
 def fly_round(worker: str, args: argparse.Namespace, environment: dict, log_dir: Path, into: Samples) -> None:
-    """One round: guidance_node with ``solve_worker:=worker`` and sim_node paced at real time."""
+    """One round: guidance_node with ``WORKERS[worker]`` and sim_node paced at real time."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from taem_msgs.msg import AlphaCommand, GuidancePlan, GuidanceStatus, VehicleState
@@ -154,7 +158,7 @@ def fly_round(worker: str, args: argparse.Namespace, environment: dict, log_dir:
         return process
 
     try:
-        start("guidance_node", f"solve_worker:={worker}", f"replan_period_s:={args.replan_period_s}")
+        start("guidance_node", *WORKERS[worker], f"replan_period_s:={args.replan_period_s}")
         if not spin_for(STARTUP_TIMEOUT_S, lambda: statuses and node.count_subscribers(STATE_TOPIC) > 0):
             raise SystemExit(f"guidance_node ({worker}) did not come up; see {log_dir}")
         spin_for(DISCOVERY_SETTLE_S)
@@ -234,7 +238,7 @@ def table(samples: dict[str, Samples], args: argparse.Namespace, load_before: st
         verdict = "met" if ratios["process"] <= 1.5 else "NOT met"
         line = f"target p99(during)/p99(outside) <= 1.5 with the process worker: {verdict} ({ratios['process']:.2f})"
         if "thread" in ratios:
-            line += f"; thread worker (baseline, same run): {ratios['thread']:.2f}"
+            line += "".join(f"; {worker} (same run): {ratios[worker]:.2f}" for worker in ratios if worker != "process")
         lines.append(line)
     return "\n".join(lines) + "\n"
 
