@@ -14,8 +14,8 @@ GUIDANCE_OPTIONS = (
     (NodeOption("--replan-period-s", "replan_period_s"), "sim time between solves"),
     (NodeOption("--nodes", "node_count"), "alpha-deviation nodes per plan"),
     (NodeOption("--fallback", "fallback_law"), "law flown without a valid plan"),
-    (NodeOption("--trained-law", "trained_law_file"), "JSON file of the --fallback trained law, e.g. "
-     "config/trained_law.json"),
+    (NodeOption("--trained-law", "trained_law_file"), "JSON file of the --fallback trained law (taem law "
+     "train); none: the shipped law, config/trained_law.json"),
     (NodeOption("--interface-gamma-deg", "interface_flight_path_angle_rad", DEGREES),
      "flight-path angle every plan must reach at the interface energy; NaN: free, as in the thesis (range-optimal "
      "plans then dive into the interface)"),
