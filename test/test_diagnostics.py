@@ -7,10 +7,10 @@ import pytest
 
 from conftest import spin_until
 from guidance_probe import start_guidance, start_node
-from taem_guidance.diagnostics import guidance_diagnosis
+from taem_guidance.diagnostics import SOURCE_NAMES, guidance_diagnosis
 from taem_guidance.recording.diagnostics import RecorderHealth, recorder_diagnosis
 from taem_guidance.estimate import ModelEstimate
-from taem_guidance.guidance import CommandSource, GuidanceCounters, StatusSnapshot
+from taem_guidance.guidance import CommandSource, GuidanceCounters, StatusSnapshot, default_settings
 from taem_sim.diagnostics import Level, SimHealth, SimPhase, diagnose, sim_diagnosis
 
 
@@ -108,8 +108,8 @@ def test_recorder_says_what_it_wrote():
 
 @pytest.mark.ros
 def test_guidance_and_recorder_publish_diagnostics(ros_env, probe, tmp_path):
-    """The real nodes: guidance OK before its first plan, ERROR once its state is stale; the
-    recorder with its counts; both at about 1 Hz."""
+    """The real nodes: guidance OK on its default fallback before its first plan, ERROR once its
+    state is stale; the recorder with its counts; both at about 1 Hz."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
     from taem_sim.ros import qos
 
@@ -125,7 +125,8 @@ def test_guidance_and_recorder_publish_diagnostics(ros_env, probe, tmp_path):
     assert spin_until(probe.executor, lambda: by("guidance_node: guidance") and len(by("recorder_node: recorder")) >= 2,
                       timeout=90)
     first = by("guidance_node: guidance")[0]
-    assert first.level == DiagnosticStatus.OK and first.message == "flying max-L/D until the first plan"
+    fallback = SOURCE_NAMES[default_settings().fallback_law.source]
+    assert first.level == DiagnosticStatus.OK and first.message == f"flying {fallback} until the first plan"
     assert first.hardware_id == "taem" and {v.key for v in first.values} >= {"active law", "plan age [s]",
                                                                              "last solve time [s]", "state stale"}
     recorder = by("recorder_node: recorder")[-1]
