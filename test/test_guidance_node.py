@@ -14,12 +14,12 @@ from taem_msgs.msg import AlphaCommand, GuidancePlan
 
 from conftest import REPO, alive, child_pids
 from guidance_probe import stamp_ns, start_node, stop, unsafe_commands
-from taem_guidance.guidance import PARAMETER_DEFAULTS, CommandSource, default_settings
+from taem_guidance.guidance import (
+    PARAMETER_DEFAULTS, CommandSource, VehicleSample, default_settings, fallback_alpha_deg,
+)
 from taem_guidance.optimize import OptimizationStatus, OptimizerOptions, optimize_range
-from taem_sim.aero import alpha_star_deg
 from taem_sim.case import FlightCase
 from taem_sim.constants import DEG_TO_RAD, FT_TO_M
-from taem_sim.dynamics import flight_condition
 from taem_sim.ros.qos import PLAN_QOS, PLAN_TOPIC
 
 CASE = FlightCase()
@@ -63,9 +63,11 @@ def test_bad_start_up_parameter_exits_2_with_one_line(ros_env, parameter, says):
     assert len(error_lines) == 1 and says in error_lines[0], done.stderr
 
 
-def alpha_star_rad(velocity_mps, altitude_m):
-    mach = flight_condition(np.array([velocity_mps / FT_TO_M]), np.array([altitude_m / FT_TO_M]))[0]
-    return float(alpha_star_deg(mach)[0]) * DEG_TO_RAD
+def default_fallback_alpha_rad(velocity_mps, flight_path_angle_rad, altitude_m):
+    """The alpha of the node's default fallback law (the shipped trained law) at this state."""
+    settings = default_settings()
+    sample = VehicleSample(0, velocity_mps / FT_TO_M, flight_path_angle_rad, altitude_m / FT_TO_M, 0.0, 0.0)
+    return fallback_alpha_deg(settings.fallback_law, sample, settings.lambda_cl_per_s, settings.trained_law) * DEG_TO_RAD
 
 
 @pytest.mark.ros
@@ -76,7 +78,7 @@ def test_answers_each_state_publishes_a_latched_plan_then_flies_it(ros_env, prob
     first = probe.publish_state(1.0, V0_MPS, GAMMA0_RAD, H0_M)
     (answer,) = probe.spin_until(lambda: probe.commands_answering(first)[:1])
     assert answer.source == AlphaCommand.SOURCE_TRAINED and answer.plan_id == 0  # no plan yet
-    assert answer.alpha == pytest.approx(alpha_star_rad(V0_MPS, H0_M))
+    assert answer.alpha == pytest.approx(default_fallback_alpha_rad(V0_MPS, GAMMA0_RAD, H0_M))
 
     assert probe.spin_until(lambda: probe.plans, 60.0), "no plan"
     (plan,) = probe.plans

@@ -106,4 +106,5 @@ def test_simulate_rejects_a_malformed_number_without_traceback():
     result = _taem("simulate", "--v0-fps", "fast")
     assert result.returncode == 2
     assert "Traceback" not in result.stderr
-    assert result.stderr.strip().splitlines()[-1] == "taem simulate: error: argument --v0-fps: invalid float value: 'fast'"
+    assert result.stderr.strip().splitlines()[-1] == ("taem simulate: error: argument --v0-fps: invalid float value: 'fast' "
+                                                      "(see taem simulate --help)")

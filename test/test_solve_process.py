@@ -84,7 +84,6 @@ def test_a_solve_in_the_process_is_the_optimizer_s_own(worker):
 
     first = request(1)
     assert worker.start(first, time.monotonic())
-    assert not worker.start(request(2), time.monotonic())  # one at a time
     (outcome,) = outcomes_until(worker, 1)
     assert outcome.kind is OutcomeKind.FINISHED and outcome.request == first
     assert outcome.result.status == OptimizationStatus.CONVERGED
@@ -187,6 +186,7 @@ def test_a_solve_past_its_limit_times_out_and_its_late_result_is_discarded(worke
     hung = request(4, SolverFault.HANG, time_limit_s=1.0)
     started = time.monotonic()
     assert worker.start(hung, started)
+    assert not worker.start(request(2), time.monotonic())  # one at a time (this one sleeps for seconds first)
     timed_out, late = outcomes_until(worker, 2, timeout_s=30.0)
     assert timed_out.kind is OutcomeKind.TIMED_OUT and timed_out.elapsed_s > 1.0 + WATCHDOG_GRACE_S
     assert late.kind is OutcomeKind.LATE and late.request == hung and late.elapsed_s >= HANG_FAULT_LIMITS * 1.0
