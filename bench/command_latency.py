@@ -17,10 +17,14 @@ made no plan (rejected, failed, timed out) shows only as a changed counter on
 [status receipt - duration] to that receipt count in neither set. Every other answered state is
 "outside".
 
-Three solve workers of guidance_node fly in the same run, in alternating rounds of
+Four solve workers of guidance_node fly in the same run, in alternating rounds of
 ``--duration-s`` each, so a load change of the machine hits all: the process (the node's
 default: ``solve_worker`` process at ``solve_niceness`` 10), the process at the node's own
 priority (``process-nice0``) and the thread (a solve holding the node's GIL; the baseline).
+``process-pinned`` partitions the cores: the solve process alone on the last CPU (guidance_node's
+``solve_cpu``), this probe and the nodes it starts (which inherit its affinity, as under
+``taskset``) on the others: whether what remains during solves is the node's work or a core
+taken by the solve.
 Printed: the counts, p50/p95/p99/max of each set, the ratios p99(during)/p99(outside) (target
 <= 1.5) and p95(during)/p95(outside), with a bootstrap 90 % interval of the p99 ratio, and the
 machine's load average before and after. The defaults (a solve every second of flight, three
@@ -55,7 +59,14 @@ STOP_TIMEOUT_S = 15.0
 # Each worker's guidance_node parameters.
 WORKERS = {"process": ("solve_worker:=process",),
            "process-nice0": ("solve_worker:=process", "solve_niceness:=0"),
-           "thread": ("solve_worker:=thread",)}
+           "thread": ("solve_worker:=thread",),
+           "process-pinned": ("solve_worker:=process", f"solve_cpu:={max(os.sched_getaffinity(0))}")}
+
+
+def pin(cpus: set[int]) -> None:
+    """Every thread of this process on ``cpus`` (the processes it starts inherit them)."""
+    for task in Path("/proc/self/task").iterdir():
+        os.sched_setaffinity(int(task.name), cpus)
 NS_PER_S = 1_000_000_000
 
 
@@ -148,6 +159,7 @@ def fly_round(worker: str, args: argparse.Namespace, environment: dict, log_dir:
 
     bin_dir = Path(sys.executable).parent
     processes = []
+    all_cpus = os.sched_getaffinity(0)
 
     def start(executable: str, *parameters: str) -> subprocess.Popen:
         log = open(log_dir / f"{executable}-{worker}.log", "ab")
@@ -158,6 +170,8 @@ def fly_round(worker: str, args: argparse.Namespace, environment: dict, log_dir:
         return process
 
     try:
+        if worker == "process-pinned":
+            pin(all_cpus - {max(all_cpus)})
         start("guidance_node", *WORKERS[worker], f"replan_period_s:={args.replan_period_s}")
         if not spin_for(STARTUP_TIMEOUT_S, lambda: statuses and node.count_subscribers(STATE_TOPIC) > 0):
             raise SystemExit(f"guidance_node ({worker}) did not come up; see {log_dir}")
@@ -168,6 +182,7 @@ def fly_round(worker: str, args: argparse.Namespace, environment: dict, log_dir:
             raise SystemExit(f"sim_node ({worker}) sent no state; see {log_dir}")
         spin_for(args.duration_s)
     finally:
+        pin(all_cpus)
         for process in reversed(processes):
             process.send_signal(signal.SIGINT)
         for process in reversed(processes):

@@ -38,6 +38,7 @@ model); the ROS parameters are SI and are converted in ``GuidanceSettings.from_p
 """
 
 import math
+import os
 import queue
 import threading
 import time
@@ -216,6 +217,9 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("solve_niceness", DEFAULT_SOLVE_NICENESS, "", "nice increment of the solve process (solve_worker "
                   "process): below the node's scheduling priority, a solve yields the CPU to the command callbacks "
                   "on a busy machine; 0: the node's priority", 0, 19, read_only=True),
+    ParameterSpec("solve_cpu", -1, "", "CPU the solve process runs on (solve_worker process), a core of its own "
+                  "when the other processes are kept off it (e.g. taskset): then a solve takes no CPU from the "
+                  "commands; -1: any CPU", -1, 1023, read_only=True),
 )
 PARAMETER_DEFAULTS: dict[str, object] = {spec.name: spec.default for spec in PARAMETERS}
 
@@ -245,6 +249,7 @@ class GuidanceSettings:
     solver_fault: SolverFault
     solve_worker: SolveWorkerKind = SolveWorkerKind.PROCESS
     solve_niceness: int = DEFAULT_SOLVE_NICENESS
+    solve_cpu: int = -1  # -1: any
 
     @classmethod
     def from_parameters(cls, values: Mapping[str, object]) -> "GuidanceSettings":
@@ -255,6 +260,10 @@ class GuidanceSettings:
         velocity_fps = float(values["interface_velocity_mps"]) * M_TO_FT
         altitude_ft = float(values["interface_altitude_m"]) * M_TO_FT
         fallback_law = FallbackLaw(values["fallback_law"])
+        cpus = os.sched_getaffinity(0)
+        if int(values["solve_cpu"]) >= 0 and int(values["solve_cpu"]) not in cpus:
+            raise SettingsError(f"solve_cpu = {values['solve_cpu']} is not a CPU this process may use; choose -1 "
+                                f"(any) or one of {', '.join(map(str, sorted(cpus)))}")
         trained_law = None
         if values["trained_law_file"] or fallback_law is FallbackLaw.TRAINED:
             try:
@@ -283,6 +292,7 @@ class GuidanceSettings:
             solver_fault=SolverFault(values["solver_fault"]),
             solve_worker=SolveWorkerKind(values["solve_worker"]),
             solve_niceness=int(values["solve_niceness"]),
+            solve_cpu=int(values["solve_cpu"]),
         )
 
     @property

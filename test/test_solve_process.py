@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import pytest
 
@@ -77,6 +78,17 @@ def worker():
 def test_the_process_runs_below_the_node_s_priority(worker):
     assert SETTINGS.solve_niceness > 0
     assert niceness_of(worker.pid) == expected_niceness()
+
+
+def test_the_process_runs_on_the_cpu_it_is_given():
+    cpu = max(os.sched_getaffinity(0))
+    pinned = SolveProcess(cpu=cpu)
+    try:
+        GuidanceCore(SETTINGS, worker=pinned).warm_up()
+        assert os.sched_getaffinity(pinned.pid) == {cpu} and niceness_of(pinned.pid) == 0
+        assert all(os.sched_getaffinity(int(task.name)) == {cpu} for task in Path(f"/proc/{pinned.pid}/task").iterdir())
+    finally:
+        pinned.shutdown()
 
 
 def test_a_solve_in_the_process_is_the_optimizer_s_own(worker):
