@@ -260,10 +260,10 @@ class GuidanceSettings:
         velocity_fps = float(values["interface_velocity_mps"]) * M_TO_FT
         altitude_ft = float(values["interface_altitude_m"]) * M_TO_FT
         fallback_law = FallbackLaw(values["fallback_law"])
-        cpus = os.sched_getaffinity(0)
-        if int(values["solve_cpu"]) >= 0 and int(values["solve_cpu"]) not in cpus:
-            raise SettingsError(f"solve_cpu = {values['solve_cpu']} is not a CPU this process may use; choose -1 "
-                                f"(any) or one of {', '.join(map(str, sorted(cpus)))}")
+        # Any CPU of the machine: the node itself may be kept off the solve's CPU (taskset).
+        if int(values["solve_cpu"]) >= os.cpu_count():
+            raise SettingsError(f"solve_cpu = {values['solve_cpu']} is not a CPU of this machine; choose -1 (any) "
+                                f"or 0 .. {os.cpu_count() - 1}")
         trained_law = None
         if values["trained_law_file"] or fallback_law is FallbackLaw.TRAINED:
             try:
