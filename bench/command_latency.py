@@ -17,11 +17,10 @@ made no plan (rejected, failed, timed out) shows only as a changed counter on
 [status receipt - duration] to that receipt count in neither set. Every other answered state is
 "outside".
 
-Four solve workers of guidance_node fly in the same run, in alternating rounds of
+Three solve workers of guidance_node fly in the same run, in alternating rounds of
 ``--duration-s`` each, so a load change of the machine hits all: the process (the node's
-default: ``solve_worker`` process at ``solve_niceness`` 10), the process at the node's own
-priority (``process-nice0``) and the thread (a solve holding the node's GIL; the baseline).
-``process-pinned`` partitions the cores: the solve process alone on the last CPU (guidance_node's
+default), the thread (a solve holding the node's GIL; the baseline), and ``process-pinned``, which
+partitions the cores: the solve process alone on the last CPU (guidance_node's
 ``solve_cpu``), this probe and the nodes it starts (which inherit its affinity, as under
 ``taskset``) on the others: whether what remains during solves is the node's work or a core
 taken by the solve.
@@ -58,7 +57,6 @@ DISCOVERY_SETTLE_S = 3.5      # one participant-announcement period (as taem fly
 STOP_TIMEOUT_S = 15.0
 # Each worker's guidance_node parameters.
 WORKERS = {"process": ("solve_worker:=process",),
-           "process-nice0": ("solve_worker:=process", "solve_niceness:=0"),
            "thread": ("solve_worker:=thread",),
            "process-pinned": ("solve_worker:=process", f"solve_cpu:={max(os.sched_getaffinity(0))}")}
 

@@ -24,5 +24,4 @@ guidance_node:
     plan_envelope_flight_path_angle_rad: 0.1   # rad, largest |gamma - gamma_plan(e)|
     solver_fault: none               # TESTS ONLY: none | raise | hang
     solve_worker: process            # process | thread (shares the GIL with the commands)
-    solve_niceness: 10               # nice increment of the solve process (0: the node's priority)
     solve_cpu: -1                    # CPU of the solve process (a core of its own); -1: any

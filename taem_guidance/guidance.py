@@ -140,11 +140,6 @@ class SolverFault(Enum):
     HANG = "hang"     # the solver ignores cancel and runs HANG_FAULT_LIMITS time limits before solving
 
 
-# The solve process's nice increment: on 2 busy cores a solve at the node's priority takes the CPU
-# from the command callbacks (bench/command_latency.py measures 0 against this).
-DEFAULT_SOLVE_NICENESS = 10
-
-
 class SolveWorkerKind(Enum):
     """Where guidance_node runs its solves (parameter ``solve_worker``)."""
 
@@ -214,9 +209,6 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   "its own, restarted if it dies or hangs, so that a solve never delays a command) or thread (in the "
                   "node's process, sharing the GIL with the command callbacks; the baseline of "
                   "bench/command_latency.py)", choices=tuple(kind.value for kind in SolveWorkerKind), read_only=True),
-    ParameterSpec("solve_niceness", DEFAULT_SOLVE_NICENESS, "", "nice increment of the solve process (solve_worker "
-                  "process): below the node's scheduling priority, a solve yields the CPU to the command callbacks "
-                  "on a busy machine; 0: the node's priority", 0, 19, read_only=True),
     ParameterSpec("solve_cpu", -1, "", "CPU the solve process runs on (solve_worker process), a core of its own "
                   "when the other processes are kept off it (e.g. taskset): then a solve takes no CPU from the "
                   "commands; -1: any CPU", -1, 1023, read_only=True),
@@ -248,7 +240,6 @@ class GuidanceSettings:
     plan_envelope_flight_path_angle_rad: float
     solver_fault: SolverFault
     solve_worker: SolveWorkerKind = SolveWorkerKind.PROCESS
-    solve_niceness: int = DEFAULT_SOLVE_NICENESS
     solve_cpu: int = -1  # -1: any
 
     @classmethod
@@ -291,7 +282,6 @@ class GuidanceSettings:
             plan_envelope_flight_path_angle_rad=float(values["plan_envelope_flight_path_angle_rad"]),
             solver_fault=SolverFault(values["solver_fault"]),
             solve_worker=SolveWorkerKind(values["solve_worker"]),
-            solve_niceness=int(values["solve_niceness"]),
             solve_cpu=int(values["solve_cpu"]),
         )
 

@@ -24,10 +24,9 @@ discarded), the injected faults of ``guidance.run_solver`` -- and runs the real 
   its solve started, long after the watchdog gave up on it, is stuck beyond any cancel: it is
   killed and restarted, its solve reported LOST. Meanwhile the fallback law flies, as for any
   solve without a plan;
-* the child runs ``niceness`` below the node's scheduling priority (guidance_node's
-  ``solve_niceness``), so that on a busy machine the command callbacks take the CPU first, and
-  on one CPU of its own if ``solve_cpu`` says so (bench/command_latency.py: on 2 cores only a core
-  of its own keeps a solve from delaying commands);
+* the child runs on one CPU of its own if guidance_node's ``solve_cpu`` says so
+  (bench/command_latency.py: on 2 cores a solve delays commands only by taking one of the two
+  cores; with the others kept off its core it no longer does);
 * the child ends as soon as its request pipe closes: at ``shutdown``, and when the node dies,
   however it dies. It ignores SIGINT: Ctrl-C in a terminal reaches the whole process group, and
   the node decides when its worker stops.
@@ -69,10 +68,8 @@ class SolveProcess:
     """One solve at a time in a child process; ``poll`` collects outcomes, enforces the limit and
     restarts a child that died or hung. Call it from one thread (the node's executor)."""
 
-    def __init__(self, niceness: int = 0, cpu: int = -1) -> None:
-        """``niceness``: the child's nice increment (``os.nice``), 0 for this process's priority;
-        ``cpu``: the one CPU the child runs on, -1 for this process's CPUs."""
-        self._niceness = niceness
+    def __init__(self, cpu: int = -1) -> None:
+        """``cpu``: the one CPU the child runs on, -1 for this process's CPUs."""
         self._cpu = cpu
         self._ledger = SolveLedger()
         self._process: subprocess.Popen | None = None
@@ -181,8 +178,7 @@ class SolveProcess:
         child_fds = (requests_read.fileno(), results_write.fileno())
         try:
             self._process = subprocess.Popen(
-                [sys.executable, "-m", "taem_guidance.solve_process", *map(str, child_fds), str(self._niceness),
-                 str(self._cpu)],
+                [sys.executable, "-m", "taem_guidance.solve_process", *map(str, child_fds), str(self._cpu)],
                 pass_fds=child_fds, stdin=subprocess.DEVNULL)
         finally:
             requests_read.close()  # the child's ends: this process keeps only its own
@@ -267,11 +263,10 @@ def _warm_up(request: SolveRequest, cancel: threading.Event) -> OptimizationResu
 _JOBS = {"warm_up": _warm_up, "solve": run_solver, "check": lambda check, cancel: check_plan(check)}
 
 
-def serve(requests_fd: int, results_fd: int, niceness: int = 0, cpu: int = -1) -> None:
+def serve(requests_fd: int, results_fd: int, cpu: int = -1) -> None:
     """The child's main loop: run each job received (a solve or a plan check), one at a time, and send
-    back its answer; ``niceness`` lowers its scheduling priority first, ``cpu`` (unless -1) pins it."""
+    back its answer; ``cpu`` (unless -1) pins it first."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the node decides when its worker ends
-    os.nice(niceness)
     if cpu >= 0:
         os.sched_setaffinity(0, {cpu})  # before its threads start: they inherit it
     requests = Connection(requests_fd, writable=False)
@@ -309,4 +304,4 @@ def serve(requests_fd: int, results_fd: int, niceness: int = 0, cpu: int = -1) -
 
 
 if __name__ == "__main__":
-    serve(*map(int, sys.argv[1:5]))
+    serve(*map(int, sys.argv[1:4]))

@@ -117,7 +117,6 @@ def test_every_default_is_inside_its_own_range():
     ("state_timeout_s", "1", "state_timeout_s must be a number"),
     ("max_iterations", True, "max_iterations must be an integer"),
     ("interface_flight_path_angle_rad", 1.0, "outside the allowed range [-1.5, 0.5] rad"),
-    ("solve_niceness", 20, "solve_niceness = 20 is outside the allowed range [0, 19]"),
     ("solve_cpu", 1023, "solve_cpu = 1023 is not a CPU of this machine; choose -1 (any) or 0 .. "),
 ])
 def test_invalid_parameter_is_rejected_naming_what_is_allowed(name, value, says):

@@ -57,27 +57,12 @@ def wait_until_idle(worker: SolveProcess) -> None:
         time.sleep(0.05)
 
 
-def niceness_of(pid: int) -> int:
-    """How far below this process's scheduling priority ``pid`` runs."""
-    return os.getpriority(os.PRIO_PROCESS, pid) - os.getpriority(os.PRIO_PROCESS, 0)
-
-
-def expected_niceness() -> int:
-    """The solve process's nice increment, capped where this process's priority leaves less room."""
-    return min(SETTINGS.solve_niceness, 19 - os.getpriority(os.PRIO_PROCESS, 0))
-
-
 @pytest.fixture(scope="module")
 def worker():
-    worker = SolveProcess(SETTINGS.solve_niceness)
+    worker = SolveProcess()
     GuidanceCore(SETTINGS, worker=worker).warm_up()
     yield worker
     worker.shutdown()
-
-
-def test_the_process_runs_below_the_node_s_priority(worker):
-    assert SETTINGS.solve_niceness > 0
-    assert niceness_of(worker.pid) == expected_niceness()
 
 
 def test_the_process_runs_on_the_cpu_it_is_given():
@@ -85,7 +70,7 @@ def test_the_process_runs_on_the_cpu_it_is_given():
     pinned = SolveProcess(cpu=cpu)
     try:
         GuidanceCore(SETTINGS, worker=pinned).warm_up()
-        assert os.sched_getaffinity(pinned.pid) == {cpu} and niceness_of(pinned.pid) == 0
+        assert os.sched_getaffinity(pinned.pid) == {cpu}
         assert all(os.sched_getaffinity(int(task.name)) == {cpu} for task in Path(f"/proc/{pinned.pid}/task").iterdir())
     finally:
         pinned.shutdown()
@@ -214,7 +199,6 @@ def test_a_killed_process_is_restarted_and_its_solve_reported_raised(worker):
     assert outcome.error == "SolveProcessError: its process exited with status -9; restarted"
     assert worker.pid not in (None, pid) and not alive(pid)
     wait_until_idle(worker)
-    assert niceness_of(worker.pid) == expected_niceness()  # restarted as low as the first
     assert worker.start(request(6), time.monotonic())
     (outcome,) = outcomes_until(worker, 1)
     assert outcome.kind is OutcomeKind.FINISHED and outcome.result.status == OptimizationStatus.CONVERGED

@@ -56,7 +56,7 @@ class GuidanceNode(ManagedNode):
     def configure(self) -> None:
         settings = GuidanceSettings.from_parameters(parameter_values(self, PARAMETERS))
         # In a process of its own a solve cannot hold this process's GIL while a command waits.
-        worker = SolveProcess(settings.solve_niceness, settings.solve_cpu) if settings.solve_worker is SolveWorkerKind.PROCESS else None
+        worker = SolveProcess(settings.solve_cpu) if settings.solve_worker is SolveWorkerKind.PROCESS else None
         self._core = GuidanceCore(settings, worker=worker)
         started = time.monotonic()
         self._core.warm_up()  # before subscribing: no state waits for numba (nor a solve, in its process)
