@@ -13,6 +13,7 @@ import uuid
 import time
 
 import pyarrow.parquet as pq
+import numpy as np
 import pytest
 import yaml
 
@@ -116,6 +117,13 @@ def test_campaign_on_a_local_cluster_writes_rows_summary_and_figures(campaign):
             assert row["gain_share_of_perfect"] == pytest.approx(row["gain_pct"] / row["perfect_knowledge_gain_pct"])
         else:  # no gain to share
             assert math.isnan(row["gain_share_of_perfect"])
+    # What the guidance learnt, against the truth: closer to it than the nominal model is.
+    for name in ("lift_scale", "drag_scale", "density_scale"):
+        for row in others:
+            assert row[f"{name}_estimate_error"] == pytest.approx(row[f"{name}_estimate"] - row[name])
+        learnt = np.median([abs(row[f"{name}_estimate_error"]) for row in others])
+        assert learnt < np.median([abs(row[name] - 1.0) for row in others]), name
+    assert all(math.isfinite(row["tailwind_estimate_error_fps"]) for row in others)
     # The dispersions drawn vary from flight to flight and are recorded.
     assert len({row["lift_scale"] for row in rows}) == FLIGHTS
     assert all(row["alpha_time_constant_s"] == 0.2 for row in rows)

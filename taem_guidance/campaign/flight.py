@@ -37,6 +37,7 @@ from taem_guidance.guidance import (
     WATCHDOG_GRACE_S, CommandSource, FallbackLaw, GuidanceCore, GuidanceSettings, OutcomeKind, PlanCheck,
     SolveOutcome, SolveRequest, Solver, Update, VehicleSample, check_plan, default_settings, run_solver, state_problem,
 )
+from taem_guidance.estimate import ModelEstimate
 from taem_guidance.optimize import OptimizationResult, optimize_range
 from taem_sim.case import FlightCase
 from taem_sim.constants import RAD_TO_DEG
@@ -190,6 +191,7 @@ class FlightResult:
     solve_times_s: tuple[float, ...]     # measured wall time of each solve
     final_flight_path_angle_target_rad: float  # NaN: free
     command_timeouts: int                # steps the simulator flew its own backup (no timely command)
+    final_estimate: ModelEstimate        # what the guidance had learnt of the vehicle at the end
 
     @property
     def range_ft(self) -> float:
@@ -256,10 +258,12 @@ def fly_closed_loop(case: FlightCase, dispersions: Dispersions = Dispersions(), 
             step = sim.step_to_next_state(now_wall_s=state.time_s)
     finally:
         core.shutdown()
-    counters, end = core.status().counters, step.flight_end
+    status, end = core.status(), step.flight_end
+    counters = status.counters
     return FlightResult(end.final, end.reason, time_on, counters.plans_accepted, counters.plans_rejected,
                         plans_dropped, counters.solve_failures, counters.solve_timeouts, counters.solve_exceptions,
-                        tuple(worker.solve_times_s), guidance.final_flight_path_angle_rad, end.command_timeouts)
+                        tuple(worker.solve_times_s), guidance.final_flight_path_angle_rad, end.command_timeouts,
+                        status.estimate)
 
 
 def max_ld_range_ft(case: FlightCase, dispersions: Dispersions, step_s: float = DEFAULT_STEP_S) -> float:
@@ -275,6 +279,21 @@ def final_errors(result: FlightResult, case: FlightCase) -> dict[str, float]:
             "final_altitude_error_ft": final.altitude_ft - case.final_altitude_ft,
             "final_flight_path_angle_error_deg": (final.flight_path_angle_rad - target) * RAD_TO_DEG
             if math.isfinite(target) else math.nan}
+
+
+def estimate_errors(result: FlightResult, dispersions: Dispersions) -> dict[str, float]:
+    """The guidance's final estimates and their errors from the truth: lift, drag and density factors,
+    and the tailwind (ft/s) at the final altitude (the truth's wind there includes its profile noise)."""
+    estimate = result.final_estimate
+    truth_wind_fps, _ = dispersions.wind_profile().at(estimate.altitude_ft)
+    return {"lift_scale_estimate": estimate.lift_scale,
+            "lift_scale_estimate_error": estimate.lift_scale - dispersions.lift_scale,
+            "drag_scale_estimate": estimate.drag_scale,
+            "drag_scale_estimate_error": estimate.drag_scale - dispersions.drag_scale,
+            "density_scale_estimate": estimate.density_scale,
+            "density_scale_estimate_error": estimate.density_scale - dispersions.density_scale,
+            "tailwind_estimate_fps": estimate.tailwind_fps,
+            "tailwind_estimate_error_fps": estimate.tailwind_fps - float(truth_wind_fps)}
 
 
 def solve_time_stats(times_s: tuple[float, ...]) -> dict[str, float]:

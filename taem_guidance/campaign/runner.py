@@ -26,7 +26,7 @@ import pyarrow.parquet as pq
 import yaml
 
 from taem_guidance.campaign.flight import (
-    LoopSettings, PlanLatency, final_errors, fly_closed_loop, max_ld_range_ft, solve_time_stats,
+    LoopSettings, PlanLatency, estimate_errors, final_errors, fly_closed_loop, max_ld_range_ft, solve_time_stats,
 )
 from taem_guidance.campaign.reference import perfect_knowledge
 from taem_guidance.campaign.spec import QUANTITY_KEYS, DispersionSpec, FlightDraw, parsed_file
@@ -66,6 +66,11 @@ ROW_SCHEMA = pa.schema(
        ("final_flight_path_angle_deg", pa.float64()),
        ("final_velocity_error_fps", pa.float64()), ("final_altitude_error_ft", pa.float64()),
        ("final_flight_path_angle_error_deg", pa.float64()),
+       # What the guidance had learnt at the end, and how far from the truth.
+       ("lift_scale_estimate", pa.float64()), ("lift_scale_estimate_error", pa.float64()),
+       ("drag_scale_estimate", pa.float64()), ("drag_scale_estimate_error", pa.float64()),
+       ("density_scale_estimate", pa.float64()), ("density_scale_estimate_error", pa.float64()),
+       ("tailwind_estimate_fps", pa.float64()), ("tailwind_estimate_error_fps", pa.float64()),
        # PERFECT KNOWLEDGE reference (campaign.reference), not the guidance's: null outside the sample.
        ("perfect_knowledge_range_ft", pa.float64()), ("perfect_knowledge_gain_pct", pa.float64()),
        ("gain_share_of_perfect", pa.float64()), ("perfect_knowledge_status", pa.string())]
@@ -181,7 +186,7 @@ def fly_flight(spec: DispersionSpec, settings: CampaignSettings, flight: int) ->
             range_ft=result.range_ft, max_ld_range_ft=max_ld_ft, gain_pct=100.0 * (result.range_ft / max_ld_ft - 1.0),
             flight_time_s=final.time_s, final_velocity_fps=final.velocity_fps, final_altitude_ft=final.altitude_ft,
             final_flight_path_angle_deg=final.flight_path_angle_rad * RAD_TO_DEG,
-            **final_errors(result, draw.case), **time_on,
+            **final_errors(result, draw.case), **estimate_errors(result, draw.dispersions), **time_on,
             time_on_plan_fraction=result.time_on_source_s[CommandSource.OPTIMAL_PLAN.name] / final.time_s
             if final.time_s > 0 else math.nan,
             plans_accepted=result.plans_accepted, plans_rejected=result.plans_rejected,
