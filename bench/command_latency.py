@@ -55,17 +55,19 @@ BOOTSTRAP_RESAMPLES = 2000
 STARTUP_TIMEOUT_S = 300.0     # a cold numba cache compiles the flight model first
 DISCOVERY_SETTLE_S = 3.5      # one participant-announcement period (as taem fly)
 STOP_TIMEOUT_S = 15.0
+NS_PER_S = 1_000_000_000
+ALL_CPUS = frozenset(os.sched_getaffinity(0))
+SOLVE_CPU = max(ALL_CPUS)  # process-pinned: the solve process's core, kept free of the others
 # Each worker's guidance_node parameters.
 WORKERS = {"process": ("solve_worker:=process",),
            "thread": ("solve_worker:=thread",),
-           "process-pinned": ("solve_worker:=process", f"solve_cpu:={max(os.sched_getaffinity(0))}")}
+           "process-pinned": ("solve_worker:=process", f"solve_cpu:={SOLVE_CPU}")}
 
 
 def pin(cpus: set[int]) -> None:
     """Every thread of this process on ``cpus`` (the processes it starts inherit them)."""
     for task in Path("/proc/self/task").iterdir():
         os.sched_setaffinity(int(task.name), cpus)
-NS_PER_S = 1_000_000_000
 
 
 @dataclass
@@ -157,7 +159,6 @@ def fly_round(worker: str, args: argparse.Namespace, environment: dict, log_dir:
 
     bin_dir = Path(sys.executable).parent
     processes = []
-    all_cpus = os.sched_getaffinity(0)
 
     def start(executable: str, *parameters: str) -> subprocess.Popen:
         log = open(log_dir / f"{executable}-{worker}.log", "ab")
@@ -169,7 +170,7 @@ def fly_round(worker: str, args: argparse.Namespace, environment: dict, log_dir:
 
     try:
         if worker == "process-pinned":
-            pin(all_cpus - {max(all_cpus)})
+            pin(ALL_CPUS - {SOLVE_CPU})
         start("guidance_node", *WORKERS[worker], f"replan_period_s:={args.replan_period_s}")
         if not spin_for(STARTUP_TIMEOUT_S, lambda: statuses and node.count_subscribers(STATE_TOPIC) > 0):
             raise SystemExit(f"guidance_node ({worker}) did not come up; see {log_dir}")
@@ -180,7 +181,7 @@ def fly_round(worker: str, args: argparse.Namespace, environment: dict, log_dir:
             raise SystemExit(f"sim_node ({worker}) sent no state; see {log_dir}")
         spin_for(args.duration_s)
     finally:
-        pin(all_cpus)
+        pin(ALL_CPUS)
         for process in reversed(processes):
             process.send_signal(signal.SIGINT)
         for process in reversed(processes):
@@ -250,8 +251,7 @@ def table(samples: dict[str, Samples], args: argparse.Namespace, load_before: st
     if "process" in ratios:
         verdict = "met" if ratios["process"] <= 1.5 else "NOT met"
         line = f"target p99(during)/p99(outside) <= 1.5 with the process worker: {verdict} ({ratios['process']:.2f})"
-        if "thread" in ratios:
-            line += "".join(f"; {worker} (same run): {ratios[worker]:.2f}" for worker in ratios if worker != "process")
+        line += "".join(f"; {worker} (same run): {ratios[worker]:.2f}" for worker in ratios if worker != "process")
         lines.append(line)
     return "\n".join(lines) + "\n"
 

@@ -12,8 +12,8 @@ import subprocess
 import uuid
 import time
 
-import pyarrow.parquet as pq
 import numpy as np
+import pyarrow.parquet as pq
 import pytest
 import yaml
 
