@@ -6,6 +6,15 @@ time, varying with the machine's load), so the in-process flight is given the la
 recording shows (each plan's publication stamp minus its state's stamp); the ranges then agree
 within 0.2 %. The energy span is shortened (A&L interface at 60,000 ft: ~150 s of sim time) to
 keep each flight to seconds.
+
+The latencies fix when each plan flies, not the state it is checked against: over the middleware
+the check runs in the solve process, against the state at which the solve's result came in, and
+its plan flies some states later; in process both happen at the state where the plan flies. A
+dispersed flight in the interface-state mode that re-plans close to the interface (the campaign
+flight below) is sensitive to that: `taem fly` itself ranges over 0.35 % from run to run
+(125,656-126,186 ft over seven runs of flight 4), so that flight is held to CAMPAIGN_AGREEMENT,
+and what makes it *that* flight is pinned exactly: its truth (the max-L/D range under its
+dispersions) and its guidance settings (the node count of every recorded plan).
 """
 
 import json
@@ -25,6 +34,7 @@ from taem_sim.dispersions import Dispersions
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 AGREEMENT = 0.002
+CAMPAIGN_AGREEMENT = 0.01
 FLY_TIMEOUT_S = 300
 SHORT_CASE = FlightCase(final_altitude_ft=60000.0)
 DISPERSED = Dispersions(tailwind_fps=-50.0, lift_scale=0.95, drag_scale=1.05, density_scale=0.95,
@@ -40,16 +50,19 @@ def _taem_fly(ros_env, out, options: list[str]) -> dict:
     return json.loads(result.stdout)
 
 
-def _recorded_plan_latencies_s(summary: dict) -> tuple[float, ...]:
-    """Sim time from each recorded plan's state to its publication, read by mcap_ros2 (in plan order)."""
-    latencies = []
+def _recorded_plans(summary: dict) -> list:
+    """The recorded GuidancePlan messages, read by mcap_ros2 (in plan order)."""
     with open(summary["mcap"], "rb") as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
-        for _, channel, _, plan in reader.iter_decoded_messages(topics=["/taem/plan"]):
-            published, state = plan.header.stamp, plan.state_stamp
-            latencies.append((published.sec - state.sec) + (published.nanosec - state.nanosec) * 1e-9)
-    assert latencies
-    return tuple(latencies)
+        plans = [plan for _, _, _, plan in reader.iter_decoded_messages(topics=["/taem/plan"])]
+    assert plans
+    return plans
+
+
+def _plan_latencies_s(plans: list) -> tuple[float, ...]:
+    """Sim time from each plan's state to its publication."""
+    return tuple((plan.header.stamp.sec - plan.state_stamp.sec)
+                 + (plan.header.stamp.nanosec - plan.state_stamp.nanosec) * 1e-9 for plan in plans)
 
 
 @pytest.mark.timeout(400)
@@ -57,7 +70,7 @@ def _recorded_plan_latencies_s(summary: dict) -> tuple[float, ...]:
                          ids=["nominal", "dispersed"])
 def test_in_process_flight_agrees_with_taem_fly(ros_env, tmp_path, dispersions, flags):
     flown = _taem_fly(ros_env, tmp_path / "fly", ["--hf-ft", "60000", *flags])
-    latencies = _recorded_plan_latencies_s(flown)
+    latencies = _plan_latencies_s(_recorded_plans(flown))
     in_process = fly_closed_loop(SHORT_CASE, dispersions, LoopSettings(plan_latency_s=latencies))
     assert flown["end_reason"] == in_process.end_reason.name == "INTERFACE_ENERGY"
     assert in_process.range_ft == pytest.approx(flown["range_ft"], rel=AGREEMENT)
@@ -82,12 +95,13 @@ def test_a_campaign_flight_flown_by_taem_fly_from_campaign_agrees(ros_env, tmp_p
     campaign.mkdir()
     write_campaign_files(campaign, spec, settings)
     flown = _taem_fly(ros_env, tmp_path / "fly", ["--from-campaign", str(campaign), "--flight", "4"])
-    settings = replace(settings, plan_latency_s=_recorded_plan_latencies_s(flown))
-    row = fly_flight(spec, settings, 4)
+    plans = _recorded_plans(flown)
+    assert {len(plan.energy_nodes) for plan in plans} == {9}  # the campaign's guidance settings
+    row = fly_flight(spec, replace(settings, plan_latency_s=_plan_latencies_s(plans)), 4)
     assert row["success"], row["error"]
     assert row["tailwind_shear_per_s"] != 0.0 and row["wind_noise_correlation_ft"] == 3000.0
     assert flown["max_ld_range_ft"] == pytest.approx(row["max_ld_range_ft"], abs=1.0)  # the same truth
-    assert row["range_ft"] == pytest.approx(flown["range_ft"], rel=AGREEMENT)
+    assert row["range_ft"] == pytest.approx(flown["range_ft"], rel=CAMPAIGN_AGREEMENT)
 
 
 def test_from_campaign_refuses_a_missing_flight_with_one_line(ros_env, tmp_path):
