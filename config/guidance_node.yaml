@@ -15,8 +15,8 @@ guidance_node:
     state_timeout_s: 1.0             # s of wall time without a valid state -> stale
     interface_velocity_mps: 164.2872 # m/s (539 ft/s), A&L interface
     interface_altitude_m: 3048.0     # m (10,000 ft), A&L interface
-    interface_flight_path_angle_rad: .nan  # rad at the interface energy; .nan: free (thesis)
-    interface_flight_path_angle_tolerance_rad: 0.0  # rad, half-width of a gamma window about it; 0: equality
+    interface_flight_path_angle_rad: .nan  # rad at the interface energy; .nan: the mode's (energy: free, the thesis; state: -15 deg)
+    interface_flight_path_angle_tolerance_rad: .nan  # rad, half-width of a gamma window about it; 0: equality; .nan: the mode's (state: 5 deg)
     interface_mode: state            # state (altitude and velocity at the interface energy) | energy (thesis)
     tracking_frequency_rad_s: 0.2    # rad/s, plan tracking feedback (damping 0.7); 0: open loop (thesis)
     plan_max_age_s: 180.0            # s of sim time after the plan's state

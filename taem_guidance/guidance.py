@@ -100,6 +100,13 @@ PLAN_TOP_MARGIN_FT = 200.0
 # what it was at the last solve: a plan's errors (the alpha lag, unlearnt wind) grow over the
 # terminal push-over, and a fresh plan from nearer the interface meets its state more closely.
 ENERGY_TO_GO_REPLAN_FRACTION = 0.5
+# The state mode hands over in a flight-path-angle window unless told otherwise: with gamma free,
+# range-optimal plans dive into the interface (-24 deg nominal) and trade altitude for speed in
+# the last seconds, where the local wind's departure from the estimate upsets the trade; in this
+# window 183 of 200 dispersed flights meet the interface state instead of 159, for 0.1 % of range
+# (bench/interface_misses.py; README "Robust guidance").
+STATE_FLIGHT_PATH_ANGLE_DEG = -15.0
+STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG = 5.0
 _CDPQEG = int(QegMode.CDPQEG)
 
 
@@ -182,12 +189,14 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("interface_altitude_m", INTERFACE_ALTITUDE_FT * FT_TO_M, "m", "altitude of the A&L interface",
                   ALTITUDE_RANGE_FT[0] * FT_TO_M, ALTITUDE_RANGE_FT[1] * FT_TO_M, read_only=True),
     ParameterSpec("interface_flight_path_angle_rad", math.nan, "rad", "flight-path angle every plan must reach at "
-                  "the interface energy (a terminal constraint of the optimizer); NaN: free, the thesis's "
-                  "problem, whose range-optimal plans push alpha down in their last node interval and so dive "
-                  "into the interface", -1.5, 0.5, read_only=True, nan_means="free"),
-    ParameterSpec("interface_flight_path_angle_tolerance_rad", 0.0, "rad", "with a terminal flight-path angle set: "
-                  "0 makes it an equality, more a window of this half-width about it (inequality constraints)",
-                  0.0, 0.5, read_only=True),
+                  "the interface energy (a terminal constraint of the optimizer); NaN: the mode's, free in energy "
+                  "mode (the thesis's problem, whose range-optimal plans push alpha down in their last node interval "
+                  f"and so dive into the interface), {STATE_FLIGHT_PATH_ANGLE_DEG:g} deg in state mode", -1.5, 0.5,
+                  read_only=True, nan_means="the mode's"),
+    ParameterSpec("interface_flight_path_angle_tolerance_rad", math.nan, "rad", "half-width of a window about the "
+                  "terminal flight-path angle (inequality constraints); 0: an equality; NaN: the mode's, "
+                  f"{STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG:g} deg about state mode's own angle, else 0", 0.0, 0.5,
+                  read_only=True, nan_means="the mode's"),
     ParameterSpec("interface_mode", InterfaceMode.STATE.value, "", "what every plan meets at the A&L interface: "
                   "energy (its energy height only, the thesis's problem) or state (its altitude and velocity, met "
                   "at its energy)", choices=tuple(mode.value for mode in InterfaceMode), read_only=True),
@@ -214,6 +223,18 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   "commands; -1: any CPU", -1, 1023, read_only=True),
 )
 PARAMETER_DEFAULTS: dict[str, object] = {spec.name: spec.default for spec in PARAMETERS}
+
+
+def _flight_path_angle_target(mode: InterfaceMode, angle_rad: float, tolerance_rad: float) -> dict[str, float]:
+    """The terminal flight-path angle and window half-width (rad) of the parameters, NaN resolved to the mode's."""
+    if math.isnan(angle_rad) and mode is InterfaceMode.STATE:
+        angle_rad = STATE_FLIGHT_PATH_ANGLE_DEG * DEG_TO_RAD
+        default_tolerance_rad = STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG * DEG_TO_RAD
+    else:
+        default_tolerance_rad = 0.0
+    return {"final_flight_path_angle_rad": angle_rad,
+            "final_flight_path_angle_tolerance_rad": default_tolerance_rad if math.isnan(tolerance_rad)
+            else tolerance_rad}
 
 
 @dataclass(frozen=True)
@@ -273,8 +294,9 @@ class GuidanceSettings:
             state_timeout_s=float(values["state_timeout_s"]),
             final_energy_ft=float(energy_height_ft(velocity_fps, altitude_ft)),
             final_altitude_ft=altitude_ft,
-            final_flight_path_angle_rad=float(values["interface_flight_path_angle_rad"]),
-            final_flight_path_angle_tolerance_rad=float(values["interface_flight_path_angle_tolerance_rad"]),
+            **_flight_path_angle_target(InterfaceMode(values["interface_mode"]),
+                                        float(values["interface_flight_path_angle_rad"]),
+                                        float(values["interface_flight_path_angle_tolerance_rad"])),
             interface_mode=InterfaceMode(values["interface_mode"]),
             tracking_frequency_rad_s=float(values["tracking_frequency_rad_s"]),
             plan_max_age_s=float(values["plan_max_age_s"]),

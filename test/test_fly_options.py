@@ -24,7 +24,7 @@ from conftest import REPO
                                 "(sim_node parameter tailwind_mps)"),
     (["--lift-scale", "-1"], "--lift-scale -1 is not allowed: it must be > 0 and <= 10 (sim_node parameter lift_scale)"),
     (["--real-time-factor", "inf"], "--real-time-factor inf is not allowed: it must be > 0 and <= 1000000"),
-    (["--interface-gamma-deg", "45"], "--interface-gamma-deg 45 is not allowed: it must be NaN (free) or in "
+    (["--interface-gamma-deg", "45"], "--interface-gamma-deg 45 is not allowed: it must be NaN (the mode's) or in "
                                       "[-85.94366927, 28.64788976] deg"),
     (["--seed", "-3"], "--seed -3 is not allowed: it must be in [0, 2147483647] (sim_node parameter random_seed)"),
     (["--v0-fps", "5000"], "--v0-fps 5000 is not allowed: it must be in [100, 3000] ft/s"),

@@ -13,7 +13,7 @@ import pytest
 from taem_guidance import guidance
 from taem_guidance.guidance import (
     PARAMETERS, CommandSource, FallbackLaw, GuidanceCore, GuidanceSettings, InjectedSolverFault, InterfaceMode,
-    OutcomeKind,
+    OutcomeKind, STATE_FLIGHT_PATH_ANGLE_DEG, STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG,
     SettingsError, SolveRequest, SolverFault, SolveWorker, VehicleSample, default_settings, run_solver,
     state_problem,
 )
@@ -148,12 +148,20 @@ def test_interface_flight_path_angle_is_free_by_default_and_a_terminal_constrain
     assert terminal.altitude_ft is None and terminal.velocity_fps is None
 
 
-def test_state_mode_is_the_default_and_fixes_the_interface_altitude():
+def test_state_mode_is_the_default_and_fixes_the_interface_altitude_in_its_flight_path_angle_window():
     assert default_settings().interface_mode is InterfaceMode.STATE
     terminal = settings(interface_altitude_m=12000 * FT_TO_M).optimizer_options.terminal
-    assert terminal.altitude_ft == pytest.approx(12000.0) and terminal.flight_path_angle_deg is None
+    assert terminal.altitude_ft == pytest.approx(12000.0)
+    assert terminal.flight_path_angle_deg == pytest.approx(STATE_FLIGHT_PATH_ANGLE_DEG) == pytest.approx(-15.0)
+    assert terminal.flight_path_angle_tolerance_deg == pytest.approx(STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG) == 5.0
     both = settings(interface_flight_path_angle_rad=-7.0 * DEG_TO_RAD).optimizer_options.terminal
     assert both.altitude_ft == pytest.approx(10000.0) and both.flight_path_angle_deg == pytest.approx(-7.0)
+    assert both.flight_path_angle_tolerance_deg == 0.0  # a given angle alone is an equality
+    window = settings(interface_flight_path_angle_tolerance_rad=2.0 * DEG_TO_RAD).optimizer_options.terminal
+    assert window.flight_path_angle_deg == pytest.approx(-15.0)
+    assert window.flight_path_angle_tolerance_deg == pytest.approx(2.0)
+    energy = settings(interface_mode="energy", interface_flight_path_angle_tolerance_rad=2.0 * DEG_TO_RAD)
+    assert energy.optimizer_options.terminal is None  # energy mode's own angle is free: no window to widen
 
 
 # -- states and laws ---------------------------------------------------------------------------

@@ -26,6 +26,16 @@ def test_state_mode_optimum_meets_the_interface_for_a_stated_range_cost():
     assert 1.0 - state.range_ft / free.range_ft == pytest.approx(0.0064, abs=0.0002)
 
 
+def test_state_modes_default_window_costs_the_nominal_optimum_nothing():
+    """The open-loop state-mode optimum ends at -16.25 deg, inside -15 +- 5 deg: the window only
+    binds where a receding-horizon plan would dive harder into the interface."""
+    state = optimize_case(CASE, OptimizerOptions(terminal=STATE))
+    windowed = optimize_case(CASE, default_settings().optimizer_options)
+    assert windowed.converged
+    assert windowed.range_ft == pytest.approx(state.range_ft, abs=1.0)
+    assert -20.0 < np.degrees(windowed.final_flight_path_angle_rad) < -10.0
+
+
 def test_a_flight_path_angle_window_is_met_as_inequalities():
     window = TerminalConstraints(altitude_ft=CASE.final_altitude_ft, flight_path_angle_deg=-7.0,
                                  flight_path_angle_tolerance_deg=2.0)
@@ -41,8 +51,10 @@ def test_default_guidance_targets_the_interface_state():
     settings = default_settings()
     assert settings.interface_mode is InterfaceMode.STATE
     terminal = settings.optimizer_options.terminal
-    assert terminal.altitude_ft == pytest.approx(10000.0)
-    assert terminal.velocity_fps is None and terminal.flight_path_angle_deg is None
+    assert terminal.altitude_ft == pytest.approx(10000.0) and terminal.velocity_fps is None
+    # In state mode's own window unless told otherwise.
+    assert terminal.flight_path_angle_deg == pytest.approx(-15.0)
+    assert terminal.flight_path_angle_tolerance_deg == pytest.approx(5.0)
 
 
 @pytest.mark.parametrize("dispersions", [
