@@ -38,6 +38,11 @@ QEG_MAX_STEP_FT = 25.0
 # A larger change of velocity (relative) or flight-path angle (rad) in one energy step is no flight.
 MAX_STEP_CHANGE_RELATIVE_VELOCITY = 0.5
 MAX_STEP_CHANGE_FLIGHT_PATH_ANGLE_RAD = 1.0
+# LLVM fast-math flags of the integration kernels: contraction into fused multiply-adds, division
+# by reciprocals and signless zeros (8 % off a batch of 18, bench/predictor_kernel.py; the same
+# trajectories to 1e-13 relative). Not "nnan"/"ninf": a trajectory leaving the envelope must still
+# show as NaN or inf (Trajectory.breakdown).
+KERNEL_FASTMATH = {"contract", "arcp", "nsz"}
 
 
 class ControlLaw(IntEnum):
@@ -170,7 +175,7 @@ def _step(law, energy_grid_ft, k, shared_params):
     return e, de, 0.5 * de, de / 6.0, j1, w1, j2, w2, j4, w4
 
 
-@njit(cache=True, nogil=True)  # releases the GIL so a solve in a worker thread never stalls a node's callbacks
+@njit(cache=True, nogil=True, fastmath=KERNEL_FASTMATH)  # releases the GIL: a solve in a thread never stalls a node
 def _integrate(law, energy_grid_ft, initial_states, batch_params, shared_params, model):
     """RK4 over the descending ``energy_grid_ft``; states are rows (V, gamma, R, t), history (K, B, 4).
 
@@ -225,7 +230,7 @@ def _tangent_stage(rates, alpha_v, j, w, dv, dg, c, kv, kg, acc, weight):
             acc[3, index] += weight * fta * share
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, fastmath=KERNEL_FASTMATH)
 def _integrate_sensitivities(energy_grid_ft, initial_state, deviations_deg, node_energies_ft, model):
     """``_integrate`` of one profile and, alongside, the forward tangent of the same RK4 on the same
     grid: history (K, 4) and its derivatives with respect to the node deviations, (K, 4, N) (per deg)."""

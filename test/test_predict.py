@@ -220,7 +220,8 @@ def test_sensitivities_are_the_central_differences_of_the_predictor(node_count, 
                                                       nodes, deviations, model=prediction_model)
     alone = predict_profile(CASE.initial_energy_ft, CASE.final_energy_ft, INITIAL_STATE, nodes, deviations,
                             model=prediction_model)
-    np.testing.assert_array_equal(trajectory.range_ft, alone.range_ft)
+    # The same RK4; the two kernels' fused multiply-adds (predict.KERNEL_FASTMATH) fall differently: round-off.
+    np.testing.assert_allclose(trajectory.range_ft, alone.range_ft, rtol=1e-13)
     step_deg = 1e-4
     steps = step_deg * np.eye(node_count)
     batch = predict_profile(CASE.initial_energy_ft, CASE.final_energy_ft, INITIAL_STATE, nodes,
