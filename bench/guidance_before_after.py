@@ -3,7 +3,8 @@
     .venv/bin/python bench/guidance_before_after.py [--flights 16] [--seed 0] [--out DIR]
 
 "before": interface_mode energy, plans flown open loop (tracking_frequency_rad_s 0), the 0.05 rad
-flight-path-angle envelope; "after": the guidance node's defaults (state mode, tracking, 0.1 rad).
+flight-path-angle envelope; "after": the guidance node's defaults (state mode, gamma in -15 +- 5 deg at the
+interface, tracking, 0.1 rad).
 Both fly config/dispersions.yaml, flight i drawn from (seed, i), on a 2-worker LocalCluster.
 Prints one markdown row per variant: success with its Clopper-Pearson interval, gain percentiles
 over max-L/D on the same truth, time on a plan, and the interface errors.
@@ -26,7 +27,7 @@ REPO = Path(__file__).resolve().parents[1]
 VARIANTS = {
     "thesis decisions: energy mode, plans open loop, 0.05 rad envelope":
         {"interface_mode": "energy", "tracking_frequency_rad_s": 0.0, "plan_envelope_flight_path_angle_rad": 0.05},
-    "today's defaults: state mode, tracking, 0.1 rad envelope": {},
+    "today's defaults: state mode, gamma -15 +- 5 deg, tracking, 0.1 rad envelope": {},
 }
 
 
