@@ -30,7 +30,9 @@ The node (``guidance_node.py``) only translates messages; this module decides:
   (acceptance, max-L/D comparison, tracking reference), predicts with the estimate's model as it
   was when the solve was requested (``SolveRequest.model``);
 * what the interface is (``interface_mode``): its energy only (the thesis's problem) or its state,
-  altitude and velocity met at its energy (a terminal altitude constraint of every plan).
+  altitude and velocity met at its energy (a terminal altitude constraint of every plan), in a
+  flight-path-angle window (STATE_FLIGHT_PATH_ANGLE_DEG +- STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG
+  unless the parameters give another).
 
 Wall time (staleness, solve limits) is passed in by the caller as ``time.monotonic()`` seconds;
 sim time comes from the states' stamps. Units: ft, ft/s, rad, deg for alpha (as the flight
@@ -101,10 +103,10 @@ PLAN_TOP_MARGIN_FT = 200.0
 # terminal push-over, and a fresh plan from nearer the interface meets its state more closely.
 ENERGY_TO_GO_REPLAN_FRACTION = 0.5
 # The state mode hands over in a flight-path-angle window unless told otherwise: with gamma free,
-# range-optimal plans dive into the interface (-24 deg nominal) and trade altitude for speed in
-# the last seconds, where the local wind's departure from the estimate upsets the trade; in this
-# window 183 of 200 dispersed flights meet the interface state instead of 159, for 0.1 % of range
-# (bench/interface_misses.py; README "Robust guidance").
+# its range-optimal plans dive into the interface (-31 deg, the median of 500 dispersed flights)
+# and trade altitude for speed in the last seconds, where the local wind's departure from the
+# estimate upsets the trade; in this window 456 of those 500 flights meet the interface state
+# instead of 399, for 0.1 % of median range gain (README "Robust guidance").
 STATE_FLIGHT_PATH_ANGLE_DEG = -15.0
 STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG = 5.0
 _CDPQEG = int(QegMode.CDPQEG)

@@ -40,7 +40,7 @@ MAX_STEP_CHANGE_RELATIVE_VELOCITY = 0.5
 MAX_STEP_CHANGE_FLIGHT_PATH_ANGLE_RAD = 1.0
 # LLVM fast-math flags of the integration kernels: contraction into fused multiply-adds, division
 # by reciprocals and signless zeros (8 % off a batch of 18, bench/predictor_kernel.py; the same
-# trajectories to 1e-13 relative). Not "nnan"/"ninf": a trajectory leaving the envelope must still
+# trajectories to 3e-12 relative). Not "nnan"/"ninf": a trajectory leaving the envelope must still
 # show as NaN or inf (Trajectory.breakdown).
 KERNEL_FASTMATH = {"contract", "arcp", "nsz"}
 
