@@ -227,18 +227,6 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
 PARAMETER_DEFAULTS: dict[str, object] = {spec.name: spec.default for spec in PARAMETERS}
 
 
-def _flight_path_angle_target(mode: InterfaceMode, angle_rad: float, tolerance_rad: float) -> dict[str, float]:
-    """The terminal flight-path angle and window half-width (rad) of the parameters, NaN resolved to the mode's."""
-    if math.isnan(angle_rad) and mode is InterfaceMode.STATE:
-        angle_rad = STATE_FLIGHT_PATH_ANGLE_DEG * DEG_TO_RAD
-        default_tolerance_rad = STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG * DEG_TO_RAD
-    else:
-        default_tolerance_rad = 0.0
-    return {"final_flight_path_angle_rad": angle_rad,
-            "final_flight_path_angle_tolerance_rad": default_tolerance_rad if math.isnan(tolerance_rad)
-            else tolerance_rad}
-
-
 @dataclass(frozen=True)
 class GuidanceSettings:
     """Validated settings of the guidance core, in the flight model's units."""
@@ -254,8 +242,10 @@ class GuidanceSettings:
     state_timeout_s: float
     final_energy_ft: float
     final_altitude_ft: float
-    final_flight_path_angle_rad: float  # NaN: free
-    final_flight_path_angle_tolerance_rad: float  # 0: an equality
+    # The parameters' values: NaN is the interface mode's own (``flight_path_angle_target``), so that
+    # settings with another mode (``dataclasses.replace``) get that mode's.
+    final_flight_path_angle_rad: float
+    final_flight_path_angle_tolerance_rad: float
     interface_mode: InterfaceMode
     tracking_frequency_rad_s: float
     plan_max_age_s: float
@@ -296,9 +286,8 @@ class GuidanceSettings:
             state_timeout_s=float(values["state_timeout_s"]),
             final_energy_ft=float(energy_height_ft(velocity_fps, altitude_ft)),
             final_altitude_ft=altitude_ft,
-            **_flight_path_angle_target(InterfaceMode(values["interface_mode"]),
-                                        float(values["interface_flight_path_angle_rad"]),
-                                        float(values["interface_flight_path_angle_tolerance_rad"])),
+            final_flight_path_angle_rad=float(values["interface_flight_path_angle_rad"]),
+            final_flight_path_angle_tolerance_rad=float(values["interface_flight_path_angle_tolerance_rad"]),
             interface_mode=InterfaceMode(values["interface_mode"]),
             tracking_frequency_rad_s=float(values["tracking_frequency_rad_s"]),
             plan_max_age_s=float(values["plan_max_age_s"]),
@@ -310,14 +299,26 @@ class GuidanceSettings:
         )
 
     @property
+    def flight_path_angle_target(self) -> tuple[float, float]:
+        """(terminal flight-path angle, window half-width), rad, NaN resolved to the interface mode's:
+        STATE_FLIGHT_PATH_ANGLE_DEG +- STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG in state mode, a free angle
+        in energy mode; a given angle alone is an equality."""
+        angle_rad, tolerance_rad = self.final_flight_path_angle_rad, self.final_flight_path_angle_tolerance_rad
+        default_tolerance_rad = 0.0
+        if math.isnan(angle_rad) and self.interface_mode is InterfaceMode.STATE:
+            angle_rad = STATE_FLIGHT_PATH_ANGLE_DEG * DEG_TO_RAD
+            default_tolerance_rad = STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG * DEG_TO_RAD
+        return angle_rad, default_tolerance_rad if math.isnan(tolerance_rad) else tolerance_rad
+
+    @property
     def optimizer_options(self) -> OptimizerOptions:
         terminal = None
-        gamma_deg = None if math.isnan(self.final_flight_path_angle_rad) else self.final_flight_path_angle_rad * RAD_TO_DEG
+        angle_rad, tolerance_rad = self.flight_path_angle_target
+        gamma_deg = None if math.isnan(angle_rad) else angle_rad * RAD_TO_DEG
         altitude_ft = self.final_altitude_ft if self.interface_mode is InterfaceMode.STATE else None
         if gamma_deg is not None or altitude_ft is not None:
             terminal = TerminalConstraints(altitude_ft=altitude_ft, flight_path_angle_deg=gamma_deg,
-                                           flight_path_angle_tolerance_deg=self.final_flight_path_angle_tolerance_rad
-                                           * RAD_TO_DEG)
+                                           flight_path_angle_tolerance_deg=tolerance_rad * RAD_TO_DEG)
         return OptimizerOptions(node_count=self.node_count, max_iterations=self.max_iterations,
                                 time_limit_s=self.solve_time_limit_s, terminal=terminal)
 

@@ -162,6 +162,8 @@ def test_state_mode_is_the_default_and_fixes_the_interface_altitude_in_its_fligh
     assert window.flight_path_angle_tolerance_deg == pytest.approx(2.0)
     energy = settings(interface_mode="energy", interface_flight_path_angle_tolerance_rad=2.0 * DEG_TO_RAD)
     assert energy.optimizer_options.terminal is None  # energy mode's own angle is free: no window to widen
+    # The mode's window is resolved where it is used: the settings with another mode get that mode's.
+    assert replace(default_settings(), interface_mode=InterfaceMode.ENERGY).optimizer_options.terminal is None
 
 
 # -- states and laws ---------------------------------------------------------------------------

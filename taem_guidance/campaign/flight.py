@@ -262,7 +262,7 @@ def fly_closed_loop(case: FlightCase, dispersions: Dispersions = Dispersions(), 
     counters = status.counters
     return FlightResult(end.final, end.reason, time_on, counters.plans_accepted, counters.plans_rejected,
                         plans_dropped, counters.solve_failures, counters.solve_timeouts, counters.solve_exceptions,
-                        tuple(worker.solve_times_s), guidance.final_flight_path_angle_rad, end.command_timeouts,
+                        tuple(worker.solve_times_s), guidance.flight_path_angle_target[0], end.command_timeouts,
                         status.estimate)
 
 
