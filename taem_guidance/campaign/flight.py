@@ -13,8 +13,9 @@ the caller, and ``DelayedSolveWorker`` hands its outcome to the core ``plan_late
 time after the request (the core's clock is sim time, as a real-time flight's wall clock would
 be). ``DEFAULT_PLAN_LATENCY_S`` is fixed, not measured, so that a flight is reproducible to the
 bit on any machine under any load (``taem campaign rerun`` must give the same range); it bounds
-what a real-time flight sees, the solve's wall time: 0.2 s for a 17-node solve on this project's
-machine, with margin for a slower flight computer. ``plan_latency_s=None`` uses each solve's
+what a real-time flight sees, the solve's wall time: a 17-node solve takes 13 ms on this
+project's quiet machine and tens of ms under load (bench/optimizer_speed.py), so the margin is
+for a slower flight computer. ``plan_latency_s=None`` uses each solve's
 measured wall time instead (real-time factor 1: one wall second is one sim second).
 
 Controllers (``LoopSettings.controller``, one of CONTROLLERS): ``guidance``, the guidance node's
