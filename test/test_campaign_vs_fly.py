@@ -11,8 +11,8 @@ The latencies fix when each plan flies, not the state it is checked against: ove
 the check runs in the solve process, against the state at which the solve's result came in, and
 its plan flies some states later; in process both happen at the state where the plan flies. A
 dispersed flight in the interface-state mode that re-plans close to the interface (the campaign
-flight below) is sensitive to that: `taem fly` itself ranges over 0.35 % from run to run
-(125,656-126,186 ft over seven runs of flight 4), so that flight is held to CAMPAIGN_AGREEMENT,
+flight below) is sensitive to that: `taem fly` itself ranges over 0.33 % from run to run
+(125,772-126,186 ft over seven runs of flight 4), so that flight is held to CAMPAIGN_AGREEMENT,
 and what makes it *that* flight is pinned exactly: its truth (the max-L/D range under its
 dispersions) and its guidance settings (the node count of every recorded plan).
 """
