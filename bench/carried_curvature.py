@@ -76,11 +76,9 @@ def carried_solve(energy_ft: float, state: np.ndarray, final_energy_ft: float, x
             iterates.append((x, sample.objective_gradient, sample.constraint_jacobians))
         return t.T @ sample.objective_gradient
 
-    offset = len(problem.equalities)
-    kinds = ["eq"] * offset + ["ineq"] * len(problem.inequalities)
-    constraints = [{"type": kind, "fun": lambda z, i=i: problem.sample(x_of(z)).constraint_values[i],
-                    "jac": lambda z, i=i: problem.accept(x_of(z)).constraint_jacobians[i] @ t}
-                   for i, kind in enumerate(kinds)]
+    # The optimizer's own constraints, read at x(z), their Jacobians by the chain rule.
+    constraints = [{"type": c["type"], "fun": lambda z, c=c: c["fun"](x_of(z)),
+                    "jac": lambda z, c=c: c["jac"](x_of(z)) @ t} for c in problem.scipy_constraints()]
     solution = minimize(lambda z: problem.sample(x_of(z)).objective, np.zeros(NODES), jac=gradient, method="SLSQP",
                         constraints=constraints, options={"maxiter": options.max_iterations, "ftol": SLSQP_TOLERANCE})
     x = x_of(solution.x)
