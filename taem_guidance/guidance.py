@@ -24,7 +24,10 @@ The node (``guidance_node.py``) only translates messages; this module decides:
 * how a plan survives drift: beyond REPLAN_ENVELOPE_FRACTION of its envelope a new solve starts at
   once while the plan keeps flying, tracked; it is dropped only outside the envelope itself or when
   its tracking correction has stayed saturated for MAX_SATURATED_S (it cannot recover), and never
-  within MIN_PLANNING_SPAN_FT of the interface (``in_terminal_span``: no plan could replace it);
+  within MIN_PLANNING_SPAN_FT of the interface or the terminal correction's span (``in_terminal_span``);
+* how the interface state is met in its last seconds (state mode, within ``terminal_span_m``): the
+  plan's profile with the offset of ``terminal``, moved at every command toward the interface
+  velocity predicted from the state with the current estimate, instead of the tracking feedback;
 * what the vehicle is: ``estimate.ModelEstimator`` learns lift, drag and density factors and the
   wind from every valid state (published with the status); each solve, and the plan made of it
   (acceptance, max-L/D comparison, tracking reference), predicts with the estimate's model as it
@@ -59,6 +62,7 @@ from taem_guidance.optimize import (
 from taem_guidance.predict import (
     NOMINAL_MODEL, PredictionModel, interpolated_state, predict_profile, profile_alpha_point,
 )
+from taem_guidance.terminal import DEFAULT_TERMINAL_SPAN_FT, TerminalCorrection, terminal_correction
 from taem_guidance.tracking import (
     DEFAULT_TRACKING_FREQUENCY_RAD_S, tracking_correction_deg, tracking_gains,
 )
@@ -206,6 +210,11 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   "plan's tracking feedback on the velocity and flight-path-angle errors at the same energy "
                   "(damping 0.7, gains placed at every command); 0: the plan flies open loop, as in the thesis",
                   0.0, 2.0),
+    ParameterSpec("terminal_span_m", DEFAULT_TERMINAL_SPAN_FT * FT_TO_M, "m", "energy-height span above the "
+                  "interface within which, in state mode, the plan's profile flies with the terminal correction "
+                  "(taem_guidance.terminal: a constant alpha offset moved at every command toward the interface "
+                  "velocity predicted at its energy) instead of its tracking feedback, and is no longer dropped; "
+                  "0: tracked to the interface", 0.0, 10000.0),
     ParameterSpec("plan_max_age_s", 180.0, "s", "sim time after the plan's state beyond which a plan is dropped",
                   1.0, 3600.0),
     ParameterSpec("plan_envelope_velocity_mps", 30.0, "m/s", "largest |V - V_plan(e)| (the plan's predicted "
@@ -248,6 +257,7 @@ class GuidanceSettings:
     final_flight_path_angle_tolerance_rad: float
     interface_mode: InterfaceMode
     tracking_frequency_rad_s: float
+    terminal_span_ft: float
     plan_max_age_s: float
     plan_envelope_velocity_fps: float
     plan_envelope_flight_path_angle_rad: float
@@ -290,6 +300,7 @@ class GuidanceSettings:
             final_flight_path_angle_tolerance_rad=float(values["interface_flight_path_angle_tolerance_rad"]),
             interface_mode=InterfaceMode(values["interface_mode"]),
             tracking_frequency_rad_s=float(values["tracking_frequency_rad_s"]),
+            terminal_span_ft=float(values["terminal_span_m"]) * M_TO_FT,
             plan_max_age_s=float(values["plan_max_age_s"]),
             plan_envelope_velocity_fps=float(values["plan_envelope_velocity_mps"]) * M_TO_FT,
             plan_envelope_flight_path_angle_rad=float(values["plan_envelope_flight_path_angle_rad"]),
@@ -297,6 +308,17 @@ class GuidanceSettings:
             solve_worker=SolveWorkerKind(values["solve_worker"]),
             solve_cpu=int(values["solve_cpu"]),
         )
+
+    @property
+    def final_velocity_fps(self) -> float:
+        """The interface velocity (ft/s), from its energy height and altitude."""
+        return math.sqrt(2.0 * GRAVITY_FPS2 * (self.final_energy_ft - self.final_altitude_ft))
+
+    @property
+    def terminal_correction_span_ft(self) -> float:
+        """Span above the interface energy flown with the terminal correction: ``terminal_span_ft`` in
+        state mode, none in energy mode (the thesis's problem has no interface state to correct toward)."""
+        return self.terminal_span_ft if self.interface_mode is InterfaceMode.STATE else 0.0
 
     @property
     def flight_path_angle_target(self) -> tuple[float, float]:
@@ -531,12 +553,19 @@ def make_plan(plan_id: int, state: VehicleSample, result: OptimizationResult, an
     return Plan(plan_id, state, result, anchor, prediction, max_ld_ft, model)
 
 
+def in_terminal_correction(sample: VehicleSample, settings: GuidanceSettings) -> bool:
+    """Within the terminal correction's span of the interface energy (``terminal``; state mode only)."""
+    return sample.energy_ft - settings.final_energy_ft < settings.terminal_correction_span_ft
+
+
 def in_terminal_span(sample: VehicleSample, settings: GuidanceSettings) -> bool:
-    """Within MIN_PLANNING_SPAN_FT of the interface energy: no new solve starts, so no plan can
-    replace the active one, and the fallback laws do not aim at the interface state; the plan
-    flies on, tracked, to the interface, however far it has drifted (a command that is not finite
-    still falls back)."""
-    return sample.energy_ft - settings.final_energy_ft < MIN_PLANNING_SPAN_FT
+    """Within MIN_PLANNING_SPAN_FT of the interface energy, where no new solve starts, or within the
+    terminal correction's span, where the plan's profile is flown toward the interface state from
+    wherever the vehicle is: the plan flies on to the interface however far it has drifted (the
+    fallback laws do not aim at the interface state; a command that is not finite still falls
+    back). A plan accepted here still replaces it."""
+    return (sample.energy_ft - settings.final_energy_ft < MIN_PLANNING_SPAN_FT
+            or in_terminal_correction(sample, settings))
 
 
 def plan_problem(plan: Plan, sample: VehicleSample, settings: GuidanceSettings) -> str | None:
@@ -827,6 +856,10 @@ class StatusSnapshot:
     # the same energy; NaN without a plan.
     plan_velocity_error_fps: float = math.nan
     plan_flight_path_angle_error_rad: float = math.nan
+    # The terminal correction at the last command (``terminal``): its alpha offset (deg) and the
+    # interface velocity it predicted (ft/s); NaN outside its span or without a plan.
+    terminal_offset_deg: float = math.nan
+    terminal_predicted_velocity_fps: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -881,6 +914,9 @@ class GuidanceCore:
         self._saturated_since_s: float | None = None
         self._drift_replanned = False
         self._checking = False  # a finished solve's plan check is in the worker
+        self._terminal: TerminalCorrection | None = None
+        self._terminal_plan_id = 0
+        self._terminal_offset_deg = 0.0
 
     @property
     def settings(self) -> GuidanceSettings:
@@ -940,8 +976,12 @@ class GuidanceCore:
         """The command at ``sample``: the active plan if allowed and usable there, else the fallback law."""
         plan = self._plan
         self._tracking = None
+        self._terminal = None
         if use_plan and plan is not None and plan_problem(plan, sample, self._settings) is None:
-            tracked = plan.tracked(sample, self._settings.tracking_frequency_rad_s)
+            if in_terminal_correction(sample, self._settings):
+                tracked = self._terminal_command(plan, sample)
+            else:
+                tracked = plan.tracked(sample, self._settings.tracking_frequency_rad_s)
             if math.isfinite(tracked.alpha_deg):
                 self._tracking = tracked
                 return Command(limit_alpha_deg(tracked.alpha_deg), CommandSource.OPTIMAL_PLAN, plan.plan_id,
@@ -953,16 +993,34 @@ class GuidanceCore:
             alpha = fallback_alpha_deg(law, sample, self._settings.lambda_cl_per_s)
         return Command(limit_alpha_deg(alpha), law.source, 0, state_stamp_ns)
 
+    def _terminal_command(self, plan: Plan, sample: VehicleSample) -> TrackedCommand:
+        """The plan's profile at ``sample`` with the terminal correction (``terminal``), its offset carried
+        from the last command of the same plan (a new plan aims at the interface itself: from zero),
+        predicted with what the guidance has learnt by now."""
+        settings = self._settings
+        offset_deg = self._terminal_offset_deg if self._terminal_plan_id == plan.plan_id else 0.0
+        correction = terminal_correction(sample.energy_ft, sample.predictor_state, settings.final_energy_ft,
+                                         settings.final_velocity_fps, plan.result.node_energies_ft,
+                                         plan.result.deviations_deg, offset_deg, self._estimator.estimate().model)
+        self._terminal = correction
+        self._terminal_plan_id, self._terminal_offset_deg = plan.plan_id, correction.offset_deg
+        velocity_fps, gamma_rad = plan.predicted_at(sample.energy_ft)
+        return TrackedCommand(plan.alpha_deg(sample) + correction.offset_deg, correction.saturated,
+                              sample.velocity_fps - velocity_fps, sample.flight_path_angle_rad - gamma_rad)
+
     def status(self) -> StatusSnapshot:
         plan = self._plan
         age = -1.0
         if plan is not None and self._last_valid is not None:
             age = self._last_valid.stamp_s - plan.state.stamp_s
         tracking = self._tracking if plan is not None else None
+        terminal = self._terminal if tracking is not None else None
         return StatusSnapshot(self._active_source, plan.plan_id if plan else 0, age, self._last_solve_time_s,
                               replace(self._counters), self._stale, self._last_event, self._estimator.estimate(),
                               tracking.velocity_error_fps if tracking else math.nan,
-                              tracking.flight_path_angle_error_rad if tracking else math.nan)
+                              tracking.flight_path_angle_error_rad if tracking else math.nan,
+                              terminal.offset_deg if terminal else math.nan,
+                              terminal.predicted_final_velocity_fps if terminal else math.nan)
 
     def estimate(self) -> ModelEstimate:
         """What the guidance has learnt about the vehicle and its air so far."""
@@ -989,6 +1047,8 @@ class GuidanceCore:
         profile_alpha_deg(sample, result.node_energies_ft, result.deviations_deg)
         tracking_gains(sample.energy_ft, velocity_fps, sample.flight_path_angle_rad, 0.0,
                        DEFAULT_TRACKING_FREQUENCY_RAD_S)
+        terminal_correction(sample.energy_ft, sample.predictor_state, settings.final_energy_ft,
+                            settings.final_velocity_fps, result.node_energies_ft, result.deviations_deg, 0.0)
         ModelEstimator().update(replace(sample, dynamic_pressure_psf=1.0, alpha_deg=0.0).measurement)
 
     def shutdown(self) -> None:

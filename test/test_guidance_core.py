@@ -21,9 +21,10 @@ from taem_guidance.laws import QegMode, qeg_alpha_command_deg
 from taem_guidance.optimize import OptimizationResult, OptimizationStatus, OptimizerOptions, optimize_range
 from taem_guidance.predict import NOMINAL_MODEL, predict_profile
 from taem_guidance.profile import node_energies_ft
-from taem_sim.aero import alpha_star_deg
+from taem_guidance.terminal import DEFAULT_TERMINAL_SPAN_FT, terminal_correction
+from taem_sim.aero import alpha_star_deg, limit_alpha_deg
 from taem_sim.case import ALTITUDE_RANGE_FT, FLIGHT_PATH_ANGLE_RANGE_DEG, VELOCITY_RANGE_FPS, FlightCase
-from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, FT_TO_M
+from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, FT_TO_M, INTERFACE_VELOCITY_FPS
 from taem_sim.dynamics import flight_condition
 
 CASE = FlightCase()
@@ -394,16 +395,55 @@ def terminal_sample(t_s: float, energy_to_go_ft: float, velocity_fps: float = 53
                           altitude_ft=final + energy_to_go_ft - velocity_fps**2 / (2 * 32.174), **changes)
 
 
-def test_in_the_terminal_span_a_plan_far_off_its_envelope_flies_on_to_the_interface():
-    """No solve starts within MIN_PLANNING_SPAN_FT of the interface, and max L/D does not aim at its state."""
-    span = guidance.MIN_PLANNING_SPAN_FT
-    core = accepted_core(plan_max_age_s=3600.0, replan_period_s=3600.0)
+@pytest.mark.parametrize("mode", ["state", "energy"])
+def test_in_the_terminal_span_a_plan_far_off_its_envelope_flies_on_to_the_interface(mode):
+    """No solve starts within MIN_PLANNING_SPAN_FT of the interface, and max L/D does not aim at its state;
+    in state mode the terminal correction flies the plan from wherever it is over its longer span."""
+    span = max(guidance.MIN_PLANNING_SPAN_FT, settings(interface_mode=mode).terminal_correction_span_ft)
+    assert span == pytest.approx(DEFAULT_TERMINAL_SPAN_FT if mode == "state" else guidance.MIN_PLANNING_SPAN_FT)
+    core = accepted_core(plan_max_age_s=3600.0, replan_period_s=3600.0, interface_mode=mode)
     update = core.on_state(terminal_sample(700.0, 0.8 * span), 0.1)   # far from the plan's V and gamma there
     assert update.command.source is CommandSource.OPTIMAL_PLAN and core.plan is not None
     assert not any("dropped" in event.text for event in update.events)
-    core = accepted_core(plan_max_age_s=3600.0, replan_period_s=3600.0)
+    core = accepted_core(plan_max_age_s=3600.0, replan_period_s=3600.0, interface_mode=mode)
     update = core.on_state(terminal_sample(700.0, 1.2 * span), 0.1)   # the same miss above the span: dropped
     assert update.command.source is CommandSource.MAX_LD and "dropped" in update.events[0].text
+
+
+def test_in_state_mode_the_terminal_span_flies_the_profile_with_the_offset_toward_the_interface_velocity():
+    """The command is the plan's profile plus the terminal correction's offset, carried from command to
+    command, predicted with the estimate; its offset and prediction are in the status (NaN above the span)."""
+    core = accepted_core(plan_max_age_s=3600.0, replan_period_s=3600.0, plan_envelope_velocity_mps=300.0,
+                         plan_envelope_flight_path_angle_rad=1.0)
+    above = core.on_state(terminal_sample(700.0, 1.1 * DEFAULT_TERMINAL_SPAN_FT), 0.1)
+    assert math.isnan(core.status().terminal_offset_deg)
+    assert above.command.source is CommandSource.OPTIMAL_PLAN
+    run_until(core, new_plan, wall_s=0.1)   # the energy to go has halved since the first solve: a new plan
+    plan = core.plan
+    offset = 0.0
+    for k, energy_to_go_ft in enumerate((1500.0, 1490.0, 1480.0)):
+        sample = terminal_sample(701.0 + 0.1 * k, energy_to_go_ft, velocity_fps=520.0)
+        expected = terminal_correction(sample.energy_ft, sample.predictor_state, core.settings.final_energy_ft,
+                                       INTERFACE_VELOCITY_FPS, plan.result.node_energies_ft,
+                                       plan.result.deviations_deg, offset, core.estimate().model)
+        update = core.on_state(sample, 0.2 + 0.1 * k)
+        offset = expected.offset_deg
+        assert update.command.source is CommandSource.OPTIMAL_PLAN and update.events == ()
+        assert update.command.alpha_deg == pytest.approx(limit_alpha_deg(plan.alpha_deg(sample) + offset), abs=1e-9)
+        status = core.status()
+        assert status.terminal_offset_deg == pytest.approx(offset, abs=1e-9) and offset != 0.0
+        assert status.terminal_predicted_velocity_fps == pytest.approx(expected.predicted_final_velocity_fps)
+
+
+def test_energy_mode_and_a_zero_span_track_the_plan_to_the_interface_without_the_correction():
+    for changes in ({"interface_mode": "energy"}, {"terminal_span_m": 0.0}):
+        core = accepted_core(plan_max_age_s=3600.0, replan_period_s=3600.0, plan_envelope_velocity_mps=300.0,
+                             plan_envelope_flight_path_angle_rad=1.0, **changes)
+        sample = terminal_sample(700.0, 500.0, velocity_fps=520.0)
+        update = core.on_state(sample, 0.1)
+        tracked = core.plan.tracked(sample, core.settings.tracking_frequency_rad_s)
+        assert update.command.alpha_deg == limit_alpha_deg(tracked.alpha_deg)
+        assert math.isnan(core.status().terminal_offset_deg)
 
 
 def test_a_solve_is_due_when_the_energy_to_go_has_halved_since_the_last():

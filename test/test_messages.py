@@ -38,7 +38,7 @@ FIELDS = {
                        'lift_scale', 'lift_scale_sigma', 'drag_scale', 'drag_scale_sigma',
                        'density_scale', 'density_scale_sigma', 'tailwind', 'tailwind_sigma',
                        'tailwind_shear', 'estimate_samples', 'plan_velocity_error',
-                       'plan_flight_path_angle_error'],
+                       'plan_flight_path_angle_error', 'terminal_offset', 'terminal_predicted_velocity'],
     'FlightSummary': ['header', 'end_reason', 'range', 'flight_time',
                       'final_velocity', 'final_altitude', 'final_flight_path_angle',
                       'final_energy_height', 'target_velocity', 'target_altitude',

@@ -24,7 +24,8 @@ def status(t_s: float) -> dict:
             "last_event": "", "lift_scale": 1.0 - 0.1 * fraction, "lift_scale_sigma": 0.05 * (1 - fraction),
             "drag_scale": 1.0 + 0.1 * fraction, "drag_scale_sigma": 0.01, "density_scale": 1.08,
             "density_scale_sigma": 0.001, "tailwind": -20.0, "tailwind_sigma": 1.0, "tailwind_shear": 1e-3,
-            "estimate_samples": int(10 * t_s), "plan_velocity_error": 0.5, "plan_flight_path_angle_error": float("nan")}
+            "estimate_samples": int(10 * t_s), "plan_velocity_error": 0.5, "plan_flight_path_angle_error": float("nan"),
+            "terminal_offset": float("nan"), "terminal_predicted_velocity": float("nan")}
 
 
 def test_estimates_are_plotted_and_the_last_ones_summarised(tmp_path, capsys):

@@ -36,3 +36,8 @@ uint32 estimate_samples     # 1 (count), force measurements taken
 # Tracking of the active plan at the last command, at the vehicle's energy height; NaN without a plan.
 float64 plan_velocity_error           # m/s, V - V_plan(e)
 float64 plan_flight_path_angle_error  # rad, gamma - gamma_plan(e)
+
+# Terminal correction at the last command (state mode, within terminal_span_m of the interface
+# energy: taem_guidance.terminal); NaN outside that span or without a plan.
+float64 terminal_offset               # rad, constant angle-of-attack offset flown on the plan's profile
+float64 terminal_predicted_velocity   # m/s, interface velocity predicted at the interface energy

@@ -7,7 +7,7 @@ checks a given value against the same spec (one line naming the option and what 
 
 from taem_guidance import guidance
 from taem_guidance.cli.launcher import NodeOption, add_node_options
-from taem_sim.parameters import DEGREES
+from taem_sim.parameters import DEGREES, FEET
 
 # (option, help); the defaults are the node's.
 GUIDANCE_OPTIONS = (
@@ -27,6 +27,9 @@ GUIDANCE_OPTIONS = (
      "the thesis's problem)"),
     (NodeOption("--tracking-frequency-rad-s", "tracking_frequency_rad_s"),
      "natural frequency of the plan's tracking feedback; 0: plans fly open loop, as in the thesis"),
+    (NodeOption("--terminal-span-ft", "terminal_span_m", FEET),
+     "energy height above the interface flown, in state mode, with the terminal correction toward the interface "
+     "velocity instead of the tracking feedback; 0: none"),
 )
 
 

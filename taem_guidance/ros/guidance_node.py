@@ -25,7 +25,7 @@ from taem_msgs.msg import AlphaCommand, GuidancePlan, GuidanceStatus, VehicleSta
 from taem_guidance.diagnostics import guidance_diagnosis
 from taem_guidance.guidance import PARAMETERS, GuidanceCore, GuidanceSettings, SolveWorkerKind, Update, VehicleSample
 from taem_guidance.solve_process import SolveProcess
-from taem_sim.constants import FT_TO_M
+from taem_sim.constants import DEG_TO_RAD, FT_TO_M
 from taem_sim.ros.conversions import alpha_command_message, plan_message, stamp_of, vehicle_state
 from taem_sim.ros.diagnostics import DiagnosticsPublisher
 from taem_sim.ros.lifecycle import ManagedNode
@@ -149,7 +149,9 @@ class GuidanceNode(ManagedNode):
             tailwind=estimate.tailwind_fps * FT_TO_M, tailwind_sigma=estimate.tailwind_sigma_fps * FT_TO_M,
             tailwind_shear=estimate.tailwind_shear_per_s, estimate_samples=estimate.samples,
             plan_velocity_error=status.plan_velocity_error_fps * FT_TO_M,
-            plan_flight_path_angle_error=status.plan_flight_path_angle_error_rad)
+            plan_flight_path_angle_error=status.plan_flight_path_angle_error_rad,
+            terminal_offset=status.terminal_offset_deg * DEG_TO_RAD,
+            terminal_predicted_velocity=status.terminal_predicted_velocity_fps * FT_TO_M)
         msg.header.stamp = self.get_clock().now().to_msg()
         self._status_pub.publish(msg)
 

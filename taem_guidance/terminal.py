@@ -1,0 +1,68 @@
+"""Terminal correction: the last seconds before the A&L interface flown as a predictor-corrector.
+
+In ``state`` mode the vehicle must meet the interface's altitude and velocity at its energy. In
+the last ~2,000 ft of energy height (~15 s) a plan's tracking feedback (``tracking``, poles at
+~0.2 rad/s, ~30 s to settle) is too slow for what moves the state there: the local wind's departure
+from the estimated wind line. Its shear takes energy out of the air-relative state as the vehicle
+descends (dV/dt gains -dW/dh dh/dt), so the interface energy is crossed early, high and slow (a
+tailwind rising 20 ft/s over the last 1,000 ft of descent costs ~340 ft of energy height).
+
+Within ``terminal_span`` the guidance therefore predicts, at every command, where the plan's
+profile shifted by a constant alpha offset c meets the interface energy, and moves c by one
+Newton step toward the interface velocity (at the interface energy the altitude then follows,
+dh = -(V/g) dV):
+
+    c_{k+1} = c_k + (V_interface - V_f(c_k)) / (dV_f/dc),
+
+V_f and dV_f/dc from one call of ``predict.predict_sensitivities`` with the estimate's current
+model (the sum of the node sensitivities is the derivative of a constant offset: the profile's
+interpolation weights sum to one). Repeated at every command (10-20 Hz) the step is a feedback
+on the predicted miss: it asks for little while much time is left, more as time runs out, and
+flares the vehicle level when it arrives fast and low. The offset is limited to +-MAX_OFFSET_DEG,
+so the last instants, where dV_f/dc goes to zero, cannot command an alpha limit.
+
+Units: ft, ft/s, rad for gamma, deg for alpha.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from taem_guidance.predict import NOMINAL_MODEL, PredictionModel, predict_sensitivities
+
+# Energy-height span above the interface flown with the correction (parameter terminal_span_m):
+# over 100 dispersed flights (seed 7), 1,000 ft left 94 within the interface box, 2,000 and
+# 3,000 ft 97 (bench/results/terminal_correction.md).
+DEFAULT_TERMINAL_SPAN_FT = 2000.0
+# As the tracking correction's limit: 10 deg made no flight of those 100 meet the box that 5 missed.
+MAX_OFFSET_DEG = 5.0
+# Below this |dV_f/dc| (ft/s per deg) the offset no longer moves the final velocity: it is held.
+MIN_SLOPE_FPS_PER_DEG = 1e-3
+
+
+@dataclass(frozen=True)
+class TerminalCorrection:
+    """The offset to fly on the profile (deg), the interface velocity predicted with the offset the
+    step started from (ft/s), and whether the offset is at its limit."""
+
+    offset_deg: float
+    predicted_final_velocity_fps: float
+    saturated: bool
+
+
+def terminal_correction(energy_ft: float, state: np.ndarray, final_energy_ft: float, target_velocity_fps: float,
+                        node_energies_ft: np.ndarray, deviations_deg: np.ndarray, offset_deg: float,
+                        model: PredictionModel = NOMINAL_MODEL) -> TerminalCorrection:
+    """One Newton step of the offset on ``deviations_deg`` from ``offset_deg`` toward the final velocity
+    ``target_velocity_fps`` at ``final_energy_ft``, predicted from ``state`` (V ft/s, gamma rad,
+    range ft, time s) at ``energy_ft`` with ``model``; a prediction that is not finite holds the offset."""
+    trajectory, sensitivities = predict_sensitivities(energy_ft, final_energy_ft, state, node_energies_ft,
+                                                      deviations_deg + offset_deg, model=model)
+    final_velocity_fps = float(trajectory.velocity_fps[-1, 0])
+    slope = float(np.sum(sensitivities.velocity_fps[-1]))
+    if not (math.isfinite(final_velocity_fps) and math.isfinite(slope)) or abs(slope) < MIN_SLOPE_FPS_PER_DEG:
+        return TerminalCorrection(offset_deg, final_velocity_fps, abs(offset_deg) >= MAX_OFFSET_DEG)
+    wanted = offset_deg + (target_velocity_fps - final_velocity_fps) / slope
+    limited = min(max(wanted, -MAX_OFFSET_DEG), MAX_OFFSET_DEG)
+    return TerminalCorrection(limited, final_velocity_fps, limited != wanted)

@@ -1,0 +1,74 @@
+"""The terminal correction: its Newton step on a constant alpha offset meets the interface velocity
+the predictor expects, in the right direction, and stays inside its limit."""
+
+import math
+
+import numpy as np
+import pytest
+
+from taem_guidance.predict import NOMINAL_MODEL, PredictionModel, predict_profile
+from taem_guidance.terminal import MAX_OFFSET_DEG, terminal_correction
+from taem_sim.constants import GRAVITY_FPS2, INTERFACE_ALTITUDE_FT, INTERFACE_VELOCITY_FPS
+from taem_sim.dynamics import energy_height_ft
+
+FINAL_ENERGY_FT = float(energy_height_ft(INTERFACE_VELOCITY_FPS, INTERFACE_ALTITUDE_FT))
+ENERGY_TO_GO_FT = 1500.0
+
+
+def start(velocity_fps: float) -> tuple[float, np.ndarray]:
+    """A state ENERGY_TO_GO_FT above the interface energy, diving at -12 deg: (energy, predictor state)."""
+    energy = FINAL_ENERGY_FT + ENERGY_TO_GO_FT
+    assert energy - velocity_fps ** 2 / (2.0 * GRAVITY_FPS2) > 0.0
+    return energy, np.array([velocity_fps, math.radians(-12.0), 0.0, 0.0])
+
+
+NODES_FT = np.linspace(FINAL_ENERGY_FT, FINAL_ENERGY_FT + ENERGY_TO_GO_FT, 4)
+DEVIATIONS_DEG = np.array([0.5, 0.0, -0.5, 0.0])
+
+
+def final_velocity_fps(energy: float, state: np.ndarray, offset_deg: float, model: PredictionModel) -> float:
+    flown = predict_profile(energy, FINAL_ENERGY_FT, state, NODES_FT, DEVIATIONS_DEG + offset_deg, model=model)
+    return float(flown.final()["velocity_fps"])
+
+
+@pytest.mark.parametrize("model", [NOMINAL_MODEL, PredictionModel(lift_scale=0.92, drag_scale=1.08, tailwind_fps=30.0)])
+@pytest.mark.parametrize("velocity_fps", [520.0, 560.0])
+def test_repeated_steps_meet_the_interface_velocity_of_the_prediction(velocity_fps, model):
+    energy, state = start(velocity_fps)
+    offset = 0.0
+    for _ in range(6):   # Newton: quadratic once near (from a state off the profile by ~150 ft/s)
+        correction = terminal_correction(energy, state, FINAL_ENERGY_FT, INTERFACE_VELOCITY_FPS, NODES_FT,
+                                         DEVIATIONS_DEG, offset, model)
+        offset = correction.offset_deg
+    assert not correction.saturated and abs(offset) < MAX_OFFSET_DEG
+    assert correction.predicted_final_velocity_fps == pytest.approx(INTERFACE_VELOCITY_FPS, abs=0.05)
+    assert final_velocity_fps(energy, state, offset, model) == pytest.approx(INTERFACE_VELOCITY_FPS, abs=0.05)
+    # The first step reports the prediction it started from: the uncorrected profile's.
+    first = terminal_correction(energy, state, FINAL_ENERGY_FT, INTERFACE_VELOCITY_FPS, NODES_FT, DEVIATIONS_DEG,
+                                0.0, model)
+    assert first.predicted_final_velocity_fps == pytest.approx(final_velocity_fps(energy, state, 0.0, model), abs=1e-9)
+
+
+def test_a_slow_vehicle_pushes_over_and_a_fast_one_pulls_up():
+    """Less alpha, less lift: a steeper dive trades the altitude it has too much of for speed."""
+    faster = 10.0 + final_velocity_fps(*start(540.0), 0.0, NOMINAL_MODEL)
+    slower = final_velocity_fps(*start(540.0), 0.0, NOMINAL_MODEL) - 10.0
+    push = terminal_correction(*start(540.0), FINAL_ENERGY_FT, faster, NODES_FT, DEVIATIONS_DEG, 0.0)
+    pull = terminal_correction(*start(540.0), FINAL_ENERGY_FT, slower, NODES_FT, DEVIATIONS_DEG, 0.0)
+    assert push.offset_deg < 0.0 < pull.offset_deg
+
+
+def test_an_unreachable_velocity_is_asked_for_at_the_limit_only():
+    energy, state = start(540.0)
+    for target, limit in ((INTERFACE_VELOCITY_FPS + 400.0, -MAX_OFFSET_DEG), (100.0, MAX_OFFSET_DEG)):
+        correction = terminal_correction(energy, state, FINAL_ENERGY_FT, target, NODES_FT, DEVIATIONS_DEG, 0.0)
+        assert correction.saturated and correction.offset_deg == limit
+
+
+def test_a_prediction_that_is_not_finite_holds_the_offset():
+    energy, state = start(540.0)
+    state[1] = math.nan
+    correction = terminal_correction(energy, state, FINAL_ENERGY_FT, INTERFACE_VELOCITY_FPS, NODES_FT, DEVIATIONS_DEG,
+                                     1.5)
+    assert correction.offset_deg == 1.5 and not correction.saturated
+    assert math.isnan(correction.predicted_final_velocity_fps)
