@@ -23,6 +23,7 @@ def campaign_row(label: str, out: Path) -> str:
     low, high = clopper_pearson(succeeded, n)
     dh, dv = np.abs(table["final_altitude_error_ft"]), np.abs(table["final_velocity_error_fps"])
     p5, p50, p95 = np.percentile(gain, [5, 50, 95])
-    return (f"| {label} | {succeeded}/{n} [{100 * low:.1f}, {100 * high:.1f}] % | {p5:+.2f} / {p50:+.2f} / {p95:+.2f} % "
+    return (f"| {label} | {succeeded}/{n} [{100 * low:.1f}, {100 * high:.1f}] % "
+            f"| {p5:+.2f} / {p50:+.2f} / {p95:+.2f} % "
             f"| {100 * np.median(table['time_on_plan_fraction']):.1f} % | {int(np.sum((dh <= 500) & (dv <= 30)))}/{n} "
             f"| {np.median(dh):,.0f} / {dh.max():,.0f} ft | {np.median(dv):.1f} / {dv.max():.1f} ft/s |")

@@ -26,8 +26,8 @@ REPO = Path(__file__).resolve().parents[1]
 VARIANTS = {
     "thesis decisions: energy mode, plans open loop, 0.05 rad envelope":
         {"interface_mode": "energy", "tracking_frequency_rad_s": 0.0, "plan_envelope_flight_path_angle_rad": 0.05},
-    f"today's defaults: state mode, gamma {STATE_FLIGHT_PATH_ANGLE_DEG:g} +- {STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG:g} deg, "
-    "tracking, 0.1 rad envelope, terminal correction": {},
+    (f"today's defaults: state mode, gamma {STATE_FLIGHT_PATH_ANGLE_DEG:g} +- {STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG:g} "
+     "deg, tracking, 0.1 rad envelope, terminal correction"): {},
 }
 
 

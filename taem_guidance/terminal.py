@@ -37,8 +37,11 @@ from taem_guidance.predict import NOMINAL_MODEL, PredictionModel, predict_sensit
 DEFAULT_TERMINAL_SPAN_FT = 2000.0
 # As the tracking correction's limit: 10 deg made no flight of those 100 meet the box that 5 missed.
 MAX_OFFSET_DEG = 5.0
-# Below this |dV_f/dc| (ft/s per deg) the offset no longer moves the final velocity: it is held.
+# More alpha means more lift and drag, so a slower interface: dV_f/dc < 0. A slope above
+# -MIN_SLOPE_FPS_PER_DEG is past the extremum of V_f(c) that a hard push-over meets (the dive then
+# ends slower again, campaign flights at -40 deg): the offset backs off to this fraction of itself.
 MIN_SLOPE_FPS_PER_DEG = 1e-3
+BACK_OFF_FRACTION = 0.5
 
 
 @dataclass(frozen=True)
@@ -61,8 +64,13 @@ def terminal_correction(energy_ft: float, state: np.ndarray, final_energy_ft: fl
                                                       deviations_deg + offset_deg, model=model)
     final_velocity_fps = float(trajectory.velocity_fps[-1, 0])
     slope = float(np.sum(sensitivities.velocity_fps[-1]))
-    if not (math.isfinite(final_velocity_fps) and math.isfinite(slope)) or abs(slope) < MIN_SLOPE_FPS_PER_DEG:
+    if not (math.isfinite(final_velocity_fps) and math.isfinite(slope)):
         return TerminalCorrection(offset_deg, final_velocity_fps, abs(offset_deg) >= MAX_OFFSET_DEG)
-    wanted = offset_deg + (target_velocity_fps - final_velocity_fps) / slope
+    if slope > -MIN_SLOPE_FPS_PER_DEG:
+        # Past the extremum of V_f(c) (a push-over so hard that the dive ends slower): Newton would
+        # push on, so back off toward the profile instead.
+        wanted = BACK_OFF_FRACTION * offset_deg
+    else:
+        wanted = offset_deg + (target_velocity_fps - final_velocity_fps) / slope
     limited = min(max(wanted, -MAX_OFFSET_DEG), MAX_OFFSET_DEG)
     return TerminalCorrection(limited, final_velocity_fps, limited != wanted)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from taem_guidance.predict import NOMINAL_MODEL, PredictionModel, predict_profile
-from taem_guidance.terminal import MAX_OFFSET_DEG, terminal_correction
+from taem_guidance.terminal import BACK_OFF_FRACTION, MAX_OFFSET_DEG, terminal_correction
 from taem_sim.constants import GRAVITY_FPS2, INTERFACE_ALTITUDE_FT, INTERFACE_VELOCITY_FPS
 from taem_sim.dynamics import energy_height_ft
 
@@ -72,3 +72,16 @@ def test_a_prediction_that_is_not_finite_holds_the_offset():
                                      1.5)
     assert correction.offset_deg == 1.5 and not correction.saturated
     assert math.isnan(correction.predicted_final_velocity_fps)
+
+
+def test_past_the_extremum_of_a_hard_push_over_the_offset_backs_off():
+    """Diving at -35 deg with the profile 1 deg low, V_f(c) peaks near c = -4 deg: at -5 deg more alpha
+    would be faster (a slope > 0), and Newton would push on to the limit; the offset backs off."""
+    energy, velocity_fps = FINAL_ENERGY_FT + 400.0, 480.0
+    state = np.array([velocity_fps, math.radians(-35.0), 0.0, 0.0])
+    nodes, deviations = np.linspace(FINAL_ENERGY_FT, energy, 4), np.full(4, -1.0)
+    at_limit = terminal_correction(energy, state, FINAL_ENERGY_FT, 600.0, nodes, deviations, -MAX_OFFSET_DEG)
+    assert at_limit.offset_deg == BACK_OFF_FRACTION * -MAX_OFFSET_DEG and not at_limit.saturated
+    # On the near side of the peak the same unreachable target is asked for at the limit.
+    near = terminal_correction(energy, state, FINAL_ENERGY_FT, 600.0, nodes, deviations, -2.0)
+    assert near.offset_deg == -MAX_OFFSET_DEG and near.saturated

@@ -18,10 +18,12 @@ GUIDANCE_OPTIONS = (
      "train); none: the shipped law, config/trained_law.json"),
     (NodeOption("--interface-gamma-deg", "interface_flight_path_angle_rad", DEGREES),
      "flight-path angle every plan must reach at the interface energy; NaN: the mode's, free in energy mode as in "
-     "the thesis (range-optimal plans then dive into the interface), -15 deg in state mode"),
+     f"the thesis (range-optimal plans then dive into the interface), {guidance.STATE_FLIGHT_PATH_ANGLE_DEG:g} deg "
+     "in state mode"),
     (NodeOption("--interface-gamma-window-deg", "interface_flight_path_angle_tolerance_rad", DEGREES),
-     "half-width of a window about the interface gamma; 0: an equality; NaN: the mode's (5 deg about state mode's "
-     "-15 deg, else 0)"),
+     "half-width of a window about the interface gamma; 0: an equality; NaN: the mode's "
+     f"({guidance.STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG:g} deg about state mode's {guidance.STATE_FLIGHT_PATH_ANGLE_DEG:g} "
+     "deg, else 0)"),
     (NodeOption("--interface-mode", "interface_mode"),
      "what every plan meets at the A&L interface: its altitude and velocity (state) or its energy only (energy, "
      "the thesis's problem)"),
