@@ -3,10 +3,10 @@
     .venv/bin/python bench/terminal_correction.py [--flights 100] [--seed 7] [--out DIR] [--md FILE]
 
 Flies the same flights of config/dispersions.yaml (flight i drawn from (seed, i), guidance
-defaults otherwise, no perfect-knowledge reference) on a 2-worker LocalCluster for each variant:
-the previous window (-15 +- 5 deg) and today's, each without the terminal correction
-(terminal_span_m 0) and with it over today's span, and today's window with spans of 1,000 and
-3,000 ft. One markdown row per variant (``_campaign_table.campaign_row``).
+defaults otherwise, no perfect-knowledge reference) on a 2-worker LocalCluster for each variant
+of VARIANTS: the previous defaults (-15 +- 5 deg, no terminal correction), the correction alone,
+windows of -10 +- 5, -8 +- 3 (today's) and -5 +- 3 deg with it, and today's window without it
+and with half its span. One markdown row per variant (``_campaign_table.campaign_row``).
 
 Why a window matters at all: at the interface energy the altitude miss is the unforeseen energy
 error dE over dE/dh = (D/W) / |sin gamma| of the path, so the steeper the last seconds, the more
@@ -33,6 +33,12 @@ from taem_sim.constants import FT_TO_M  # noqa: E402
 REPO = Path(__file__).resolve().parents[1]
 PREVIOUS_WINDOW_DEG = (-15.0, 5.0)
 TODAY_WINDOW_DEG = (STATE_FLIGHT_PATH_ANGLE_DEG, STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG)
+# (window (deg), terminal span (ft)): the previous defaults, the correction alone, the windows with it,
+# today's defaults without it and with half its span.
+VARIANTS = ((PREVIOUS_WINDOW_DEG, 0.0), (PREVIOUS_WINDOW_DEG, DEFAULT_TERMINAL_SPAN_FT),
+            ((-10.0, 5.0), DEFAULT_TERMINAL_SPAN_FT), (TODAY_WINDOW_DEG, 0.0),
+            (TODAY_WINDOW_DEG, DEFAULT_TERMINAL_SPAN_FT / 2.0), (TODAY_WINDOW_DEG, DEFAULT_TERMINAL_SPAN_FT),
+            ((-5.0, 3.0), DEFAULT_TERMINAL_SPAN_FT))
 
 
 def parameters(window_deg: tuple[float, float], span_ft: float) -> dict:
@@ -41,18 +47,12 @@ def parameters(window_deg: tuple[float, float], span_ft: float) -> dict:
             "terminal_span_m": span_ft * FT_TO_M}
 
 
-def variants() -> dict[str, dict]:
-    rows = {}
-    for window in dict.fromkeys((PREVIOUS_WINDOW_DEG, TODAY_WINDOW_DEG)):
-        spans = (0.0, DEFAULT_TERMINAL_SPAN_FT) if window != TODAY_WINDOW_DEG else (
-            0.0, 1000.0, DEFAULT_TERMINAL_SPAN_FT, 3000.0)
-        for span_ft in spans:
-            label = (f"gamma {window[0]:g} +- {window[1]:g} deg, "
-                     + (f"terminal correction over {span_ft:,.0f} ft" if span_ft else "no terminal correction")
-                     + (" (today's defaults)" if window == TODAY_WINDOW_DEG and span_ft == DEFAULT_TERMINAL_SPAN_FT
-                        else ""))
-            rows[label] = parameters(window, span_ft)
-    return rows
+def label(window_deg: tuple[float, float], span_ft: float) -> str:
+    today = window_deg == TODAY_WINDOW_DEG and span_ft == DEFAULT_TERMINAL_SPAN_FT
+    previous = window_deg == PREVIOUS_WINDOW_DEG and span_ft == 0.0
+    return (f"gamma {window_deg[0]:g} +- {window_deg[1]:g} deg, "
+            + (f"terminal correction over {span_ft:,.0f} ft" if span_ft else "no terminal correction")
+            + (" (today's defaults)" if today else " (the previous defaults)" if previous else ""))
 
 
 def main() -> None:
@@ -67,11 +67,12 @@ def main() -> None:
     spec = DispersionSpec.load(REPO / "config" / "dispersions.yaml")
     base = args.out or Path(tempfile.mkdtemp(prefix="taem-terminal-"))
     lines = [CAMPAIGN_ROW_HEADER.format(flights=args.flights, seed=args.seed)]
-    for index, (label, values) in enumerate(variants().items()):
+    for index, (window_deg, span_ft) in enumerate(VARIANTS):
         out = base / f"variant_{index}"
-        run_campaign(spec, CampaignSettings(flights=args.flights, seed=args.seed, guidance_parameters=values,
-                                            reference_sample=0), out, workers=2)
-        lines.append(campaign_row(label, out))
+        run_campaign(spec, CampaignSettings(flights=args.flights, seed=args.seed,
+                                            guidance_parameters=parameters(window_deg, span_ft), reference_sample=0),
+                     out, workers=2)
+        lines.append(campaign_row(label(window_deg, span_ft), out))
     publish("\n".join(lines) + "\n", args.md)
 
 

@@ -15,8 +15,8 @@ guidance_node:
     state_timeout_s: 1.0             # s of wall time without a valid state -> stale
     interface_velocity_mps: 164.2872 # m/s (539 ft/s), A&L interface
     interface_altitude_m: 3048.0     # m (10,000 ft), A&L interface
-    interface_flight_path_angle_rad: .nan  # rad at the interface energy; .nan: the mode's (energy: free, the thesis; state: -15 deg)
-    interface_flight_path_angle_tolerance_rad: .nan  # rad, half-width of a gamma window about it; 0: equality; .nan: the mode's (state: 5 deg)
+    interface_flight_path_angle_rad: .nan  # rad at the interface energy; .nan: the mode's (energy: free, the thesis; state: -8 deg)
+    interface_flight_path_angle_tolerance_rad: .nan  # rad, half-width of a gamma window about it; 0: equality; .nan: the mode's (state: 3 deg)
     interface_mode: state            # state (altitude and velocity at the interface energy) | energy (thesis)
     tracking_frequency_rad_s: 0.2    # rad/s, plan tracking feedback (damping 0.7); 0: open loop (thesis)
     terminal_span_m: 609.6           # m (2,000 ft) of energy height above the interface flown with the terminal correction (state mode); 0: none

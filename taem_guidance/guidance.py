@@ -106,13 +106,15 @@ PLAN_TOP_MARGIN_FT = 200.0
 # what it was at the last solve: a plan's errors (the alpha lag, unlearnt wind) grow over the
 # terminal push-over, and a fresh plan from nearer the interface meets its state more closely.
 ENERGY_TO_GO_REPLAN_FRACTION = 0.5
-# The state mode hands over in a flight-path-angle window unless told otherwise: with gamma free,
-# its range-optimal plans dive into the interface (-31 deg, the median of 500 dispersed flights)
-# and trade altitude for speed in the last seconds, where the local wind's departure from the
-# estimate upsets the trade; in this window 456 of those 500 flights meet the interface state
-# instead of 399, for 0.1 % of median range gain (README "Robust guidance").
-STATE_FLIGHT_PATH_ANGLE_DEG = -15.0
-STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG = 5.0
+# The state mode hands over in a flight-path-angle window unless told otherwise. At the interface
+# energy the altitude miss is the unforeseen energy error over dE/dh = (D/W) / |sin gamma|: the
+# steeper the last seconds, the more the local wind's departure from the estimate (its shear takes
+# energy) moves the hand-over. With gamma free the range-optimal plans dive in at -31 deg (the
+# median of 500 dispersed flights); windows of -15 +- 5, -10 +- 5 and -8 +- 3 deg with the terminal
+# correction meet the interface state in 92, 97.7 and 99.3 % of dispersed flights
+# (bench/results/terminal_correction.md, README "Robust guidance"), for 0.2 % of median range gain.
+STATE_FLIGHT_PATH_ANGLE_DEG = -8.0
+STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG = 3.0
 _CDPQEG = int(QegMode.CDPQEG)
 
 

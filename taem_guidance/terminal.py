@@ -32,10 +32,11 @@ import numpy as np
 from taem_guidance.predict import NOMINAL_MODEL, PredictionModel, predict_sensitivities
 
 # Energy-height span above the interface flown with the correction (parameter terminal_span_m):
-# over 100 dispersed flights (seed 7), 1,000 ft left 94 within the interface box, 2,000 and
-# 3,000 ft 97 (bench/results/terminal_correction.md).
+# ~15 s of flight near the interface, about one correlation length of descent of the documented
+# wind-profile error (2,000 ft); campaign figures of 1,000 and 2,000 ft in
+# bench/results/terminal_correction.md.
 DEFAULT_TERMINAL_SPAN_FT = 2000.0
-# As the tracking correction's limit: 10 deg made no flight of those 100 meet the box that 5 missed.
+# As the tracking correction's limit.
 MAX_OFFSET_DEG = 5.0
 # More alpha means more lift and drag, so a slower interface: dV_f/dc < 0. A slope above
 # -MIN_SLOPE_FPS_PER_DEG is past the extremum of V_f(c) that a hard push-over meets (the dive then

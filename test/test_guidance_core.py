@@ -153,13 +153,13 @@ def test_state_mode_is_the_default_and_fixes_the_interface_altitude_in_its_fligh
     assert default_settings().interface_mode is InterfaceMode.STATE
     terminal = settings(interface_altitude_m=12000 * FT_TO_M).optimizer_options.terminal
     assert terminal.altitude_ft == pytest.approx(12000.0)
-    assert terminal.flight_path_angle_deg == pytest.approx(STATE_FLIGHT_PATH_ANGLE_DEG) == pytest.approx(-15.0)
-    assert terminal.flight_path_angle_tolerance_deg == pytest.approx(STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG) == 5.0
+    assert terminal.flight_path_angle_deg == pytest.approx(STATE_FLIGHT_PATH_ANGLE_DEG) == pytest.approx(-8.0)
+    assert terminal.flight_path_angle_tolerance_deg == pytest.approx(STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG) == 3.0
     both = settings(interface_flight_path_angle_rad=-7.0 * DEG_TO_RAD).optimizer_options.terminal
     assert both.altitude_ft == pytest.approx(10000.0) and both.flight_path_angle_deg == pytest.approx(-7.0)
     assert both.flight_path_angle_tolerance_deg == 0.0  # a given angle alone is an equality
     window = settings(interface_flight_path_angle_tolerance_rad=2.0 * DEG_TO_RAD).optimizer_options.terminal
-    assert window.flight_path_angle_deg == pytest.approx(-15.0)
+    assert window.flight_path_angle_deg == pytest.approx(STATE_FLIGHT_PATH_ANGLE_DEG)
     assert window.flight_path_angle_tolerance_deg == pytest.approx(2.0)
     energy = settings(interface_mode="energy", interface_flight_path_angle_tolerance_rad=2.0 * DEG_TO_RAD)
     assert energy.optimizer_options.terminal is None  # energy mode's own angle is free: no window to widen

@@ -4,12 +4,13 @@ its range cost, the flight-path-angle window, and convergence from states the gu
 import numpy as np
 import pytest
 
+from taem_guidance.campaign.flight import fly_closed_loop, final_errors
 from taem_guidance.guidance import InterfaceMode, VehicleSample, default_settings
 from taem_guidance.optimize import OptimizerOptions, TerminalConstraints, optimize_case, optimize_range
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
 from taem_sim.aero import max_ld_alpha_deg
-from taem_sim.truth import TruthVehicle
+from taem_sim.truth import EndReason, TruthVehicle
 
 CASE = FlightCase()
 STATE = TerminalConstraints(altitude_ft=CASE.final_altitude_ft)
@@ -26,14 +27,31 @@ def test_state_mode_optimum_meets_the_interface_for_a_stated_range_cost():
     assert 1.0 - state.range_ft / free.range_ft == pytest.approx(0.0064, abs=0.0002)
 
 
-def test_state_modes_default_window_costs_the_nominal_optimum_nothing():
-    """The open-loop state-mode optimum ends at -16.25 deg, inside -15 +- 5 deg: the window only
-    binds where a receding-horizon plan would dive harder into the interface."""
+def test_state_modes_default_window_costs_the_open_loop_optimum_a_stated_range():
+    """The open-loop state-mode optimum ends at -16.25 deg; in the default window of -8 +- 3 deg it ends
+    at the window's steep edge, 7,563 ft (1.45 %) shorter: its 17 nodes are 6,000 ft of energy apart,
+    so the last interval's alpha bends the whole last minute. The receding horizon re-places its
+    nodes near the interface and loses much less (0.2 % of median gain over 500 dispersed flights,
+    README "Robust guidance")."""
     state = optimize_case(CASE, OptimizerOptions(terminal=STATE))
     windowed = optimize_case(CASE, default_settings().optimizer_options)
     assert windowed.converged
-    assert windowed.range_ft == pytest.approx(state.range_ft, abs=1.0)
-    assert -20.0 < np.degrees(windowed.final_flight_path_angle_rad) < -10.0
+    assert np.degrees(state.final_flight_path_angle_rad) == pytest.approx(-16.25, abs=0.01)
+    assert np.degrees(windowed.final_flight_path_angle_rad) == pytest.approx(-11.0, abs=1e-3)
+    assert windowed.range_ft == pytest.approx(513860.0, abs=5.0)
+    assert 1.0 - windowed.range_ft / state.range_ft == pytest.approx(0.0145, abs=0.0002)
+
+
+def test_the_nominal_closed_loop_keeps_the_open_loop_optimum_of_its_interface_conditions_and_meets_them():
+    """The issue's nominal target: state mode >= 99.5 % of the open-loop 17-node optimum with the same
+    terminal conditions (the guidance's defaults), in process with the node's decisions (plans 0.5 s
+    late, the terminal correction), handing over inside 500 ft and 30 ft/s of the interface state."""
+    optimum = optimize_case(CASE, default_settings().optimizer_options)
+    flown = fly_closed_loop(CASE)
+    assert optimum.converged and flown.end_reason is EndReason.INTERFACE_ENERGY
+    assert flown.range_ft >= 0.995 * optimum.range_ft
+    errors = final_errors(flown, CASE)
+    assert abs(errors["final_altitude_error_ft"]) <= 500.0 and abs(errors["final_velocity_error_fps"]) <= 30.0
 
 
 def test_a_flight_path_angle_window_is_met_as_inequalities():
@@ -53,8 +71,8 @@ def test_default_guidance_targets_the_interface_state():
     terminal = settings.optimizer_options.terminal
     assert terminal.altitude_ft == pytest.approx(10000.0) and terminal.velocity_fps is None
     # In state mode's own window unless told otherwise.
-    assert terminal.flight_path_angle_deg == pytest.approx(-15.0)
-    assert terminal.flight_path_angle_tolerance_deg == pytest.approx(5.0)
+    assert terminal.flight_path_angle_deg == pytest.approx(-8.0)
+    assert terminal.flight_path_angle_tolerance_deg == pytest.approx(3.0)
 
 
 @pytest.mark.parametrize("dispersions", [
