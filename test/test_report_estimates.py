@@ -7,8 +7,8 @@ import pytest
 from PIL import Image
 
 from taem_guidance.cli.main import main as taem
-from taem_guidance.recording.mcap_io import RecordingWriter
-from taem_guidance.recording.report import ESTIMATES_FIGSIZE_IN, FIGURE_DPI
+from taem_guidance.recording.mcap_io import RecordingWriter, decoded_messages, load_recording
+from taem_guidance.recording.report import ESTIMATES_FIGSIZE_IN, FIGURE_DPI, flight_data
 from taem_sim.constants import M_TO_FT
 from test_recording import encoder, topic_info
 from test_report import START_S, STATE, header, write_synthetic_flight
@@ -25,7 +25,9 @@ def status(t_s: float) -> dict:
             "drag_scale": 1.0 + 0.1 * fraction, "drag_scale_sigma": 0.01, "density_scale": 1.08,
             "density_scale_sigma": 0.001, "tailwind": -20.0, "tailwind_sigma": 1.0, "tailwind_shear": 1e-3,
             "estimate_samples": int(10 * t_s), "plan_velocity_error": 0.5, "plan_flight_path_angle_error": float("nan"),
-            "terminal_offset": float("nan"), "terminal_predicted_velocity": float("nan")}
+            # The terminal correction flies the last 20 s (NaN before, as the node publishes it).
+            "terminal_offset": -0.02 if t_s >= 180.0 else float("nan"),
+            "terminal_predicted_velocity": 164.0 if t_s >= 180.0 else float("nan")}
 
 
 def test_estimates_are_plotted_and_the_last_ones_summarised(tmp_path, capsys):
@@ -51,6 +53,13 @@ def test_estimates_are_plotted_and_the_last_ones_summarised(tmp_path, capsys):
     assert str(out / "estimates.png") in printed
     with Image.open(out / "estimates.png") as image:
         assert image.size == (round(ESTIMATES_FIGSIZE_IN[0] * FIGURE_DPI), round(ESTIMATES_FIGSIZE_IN[1] * FIGURE_DPI))
+    # The terminal correction's offset (deg) and predicted interface velocity (ft/s), NaN before its span.
+    recording = load_recording(with_status)
+    estimates = flight_data(((m.type_name, d) for m, d in decoded_messages(recording, {STATUS, STATE})), {}).estimates
+    terminal = estimates.time_s >= 180.0
+    assert np.all(np.isnan(estimates.terminal_offset_deg[~terminal]))
+    assert estimates.terminal_offset_deg[terminal] == pytest.approx(np.degrees(-0.02))
+    assert estimates.terminal_predicted_velocity_fps[terminal] == pytest.approx(164.0 * M_TO_FT)
     final = json.loads((out / "summary.json").read_text())["final_estimate"]
     last = status(199.0)
     assert final["lift_scale"] == pytest.approx(last["lift_scale"])

@@ -20,6 +20,7 @@ Plots are in ft, ft/s, deg, psf (the thesis's units); the messages are SI (REP 1
 """
 
 import json
+import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,7 +49,7 @@ REPORT_TYPES = (STATE_TYPE, COMMAND_TYPE, PLAN_TYPE, SUMMARY_TYPE, STATUS_TYPE, 
 FIGURE_DPI = 100
 PROFILE_FIGSIZE_IN = (12.0, 14.0)
 TIMELINE_FIGSIZE_IN = (12.0, 7.0)
-ESTIMATES_FIGSIZE_IN = (12.0, 10.0)
+ESTIMATES_FIGSIZE_IN = (12.0, 12.0)
 FIGURE_NAMES = ("energy_profiles.png", "time_histories.png", "guidance_timeline.png", "diagnostics.png")
 ESTIMATES_FIGURE_NAME = "estimates.png"
 LEVEL_COLORS = {Level.OK: "tab:green", Level.WARN: "tab:orange", Level.ERROR: "tab:red", Level.STALE: "tab:gray"}
@@ -126,6 +127,9 @@ class EstimateHistory:
     tailwind_sigma_fps: np.ndarray
     plan_velocity_error_fps: np.ndarray
     plan_flight_path_angle_error_deg: np.ndarray
+    # The terminal correction (NaN outside its span, and in recordings made before it).
+    terminal_offset_deg: np.ndarray
+    terminal_predicted_velocity_fps: np.ndarray
 
     def final(self) -> dict | None:
         """The last estimates (the summary's ``final_estimate``), or None when none were recorded."""
@@ -236,7 +240,10 @@ def flight_data(messages: Iterable[tuple[str, object]], definitions: dict[str, s
             tailwind_fps=column(statuses, lambda m: m.tailwind, M_TO_FT),
             tailwind_sigma_fps=column(statuses, lambda m: m.tailwind_sigma, M_TO_FT),
             plan_velocity_error_fps=column(statuses, lambda m: m.plan_velocity_error, M_TO_FT),
-            plan_flight_path_angle_error_deg=column(statuses, lambda m: m.plan_flight_path_angle_error, RAD_TO_DEG))
+            plan_flight_path_angle_error_deg=column(statuses, lambda m: m.plan_flight_path_angle_error, RAD_TO_DEG),
+            terminal_offset_deg=column(statuses, lambda m: getattr(m, "terminal_offset", math.nan), RAD_TO_DEG),
+            terminal_predicted_velocity_fps=column(
+                statuses, lambda m: getattr(m, "terminal_predicted_velocity", math.nan), M_TO_FT))
 
     summaries = by_type[SUMMARY_TYPE]
     end_names = _constant_names(definitions.get(SUMMARY_TYPE, ""), "END_")
@@ -521,10 +528,10 @@ def _diagnostics_figure(data: FlightData, title: str, path: Path) -> None:
     plt.close(figure)
 
 
-def _estimates_figure(estimates: EstimateHistory, title: str, path: Path) -> None:
+def _estimates_figure(estimates: EstimateHistory, target_velocity_fps: float, title: str, path: Path) -> None:
     order = np.argsort(estimates.time_s, kind="stable")
     t = estimates.time_s[order]
-    figure, axes = plt.subplots(3, 2, figsize=ESTIMATES_FIGSIZE_IN, sharex=True, layout="constrained")
+    figure, axes = plt.subplots(4, 2, figsize=ESTIMATES_FIGSIZE_IN, sharex=True, layout="constrained")
     panels = [("Lift factor (C_L / model)", estimates.lift_scale, estimates.lift_scale_sigma),
               ("Drag factor (C_D / model)", estimates.drag_scale, estimates.drag_scale_sigma),
               ("Density factor (ρ / model)", estimates.density_scale, estimates.density_scale_sigma),
@@ -534,12 +541,17 @@ def _estimates_figure(estimates: EstimateHistory, title: str, path: Path) -> Non
         axis.fill_between(t, (value - sigma)[order], (value + sigma)[order], alpha=0.3, label="±1σ")
         axis.set_ylabel(label)
         axis.legend(loc="best", fontsize=9)
-    tracking = [("V − V_plan(e) (ft/s)", estimates.plan_velocity_error_fps),
-                ("γ − γ_plan(e) (deg)", estimates.plan_flight_path_angle_error_deg)]
-    for axis, (label, value) in zip(axes[2], tracking):
-        axis.plot(t, value[order], **_FLOWN)   # NaN (no plan flying) leaves gaps
-        axis.axhline(0.0, **_REFERENCE)
-        axis.set_ylabel(f"Tracking: {label}")
+    lines = [("Tracking: V − V_plan(e) (ft/s)", estimates.plan_velocity_error_fps, 0.0),
+             ("Tracking: γ − γ_plan(e) (deg)", estimates.plan_flight_path_angle_error_deg, 0.0),
+             ("Terminal correction: α offset (deg)", estimates.terminal_offset_deg, 0.0),
+             ("Terminal correction: predicted V_f (ft/s)", estimates.terminal_predicted_velocity_fps,
+              target_velocity_fps)]
+    for axis, (label, value, reference) in zip(axes[2:].flat, lines):
+        axis.plot(t, value[order], **_FLOWN)   # NaN (no plan flying, outside the terminal span) leaves gaps
+        if math.isfinite(reference):
+            axis.axhline(reference, **_REFERENCE)
+        axis.set_ylabel(label)
+    for axis in axes[3]:
         axis.set_xlabel("Time since TAEM start, t (s)")
     for axis in axes.flat:
         axis.grid(True, alpha=0.3)
@@ -569,7 +581,8 @@ def write_report(data: FlightData, out_dir: Path, title: str) -> list[Path]:
     _diagnostics_figure(data, f"{title}: /diagnostics levels", paths[3])
     if data.estimates is not None:
         paths.append(out_dir / ESTIMATES_FIGURE_NAME)
-        _estimates_figure(data.estimates, f"{title}: what guidance learnt, and its tracking", paths[-1])
+        _estimates_figure(data.estimates, data.end.target_velocity_fps if data.end else math.nan,
+                          f"{title}: what guidance learnt, its tracking and terminal correction", paths[-1])
     summary = flight_summary(data)
     summary_path, markdown_path = out_dir / "summary.json", out_dir / "summary.md"
     summary_path.write_text(json.dumps(summary, indent=2) + "\n")
