@@ -7,7 +7,7 @@ from the estimated wind line. Its shear takes energy out of the air-relative sta
 descends (dV/dt gains -dW/dh dh/dt), so the interface energy is crossed early, high and slow (a
 tailwind rising 20 ft/s over the last 1,000 ft of descent costs ~340 ft of energy height).
 
-Within ``terminal_span`` the guidance therefore predicts, at every command, where the plan's
+Within ``terminal_span_m`` (guidance parameter) the guidance therefore predicts, at every command, where the plan's
 profile shifted by a constant alpha offset c meets the interface energy, and moves c by one
 Newton step toward the interface velocity (at the interface energy the altitude then follows,
 dh = -(V/g) dV):
@@ -17,9 +17,10 @@ dh = -(V/g) dV):
 V_f and dV_f/dc from one call of ``predict.predict_sensitivities`` with the estimate's current
 model (the sum of the node sensitivities is the derivative of a constant offset: the profile's
 interpolation weights sum to one). Repeated at every command (10-20 Hz) the step is a feedback
-on the predicted miss: it asks for little while much time is left, more as time runs out, and
-flares the vehicle level when it arrives fast and low. The offset is limited to +-MAX_OFFSET_DEG,
-so the last instants, where dV_f/dc goes to zero, cannot command an alpha limit.
+on the predicted miss: it asks for little while much time is left, more as time runs out; it
+flares a fast, low vehicle level and pushes a slow, high one over. The offset is limited to
++-MAX_OFFSET_DEG, so the last instants, where dV_f/dc goes to zero, cannot command an alpha
+limit, and past the extremum of V_f(c) that a hard push-over meets it backs off.
 
 Units: ft, ft/s, rad for gamma, deg for alpha.
 """
@@ -30,14 +31,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from taem_guidance.predict import NOMINAL_MODEL, PredictionModel, predict_sensitivities
+from taem_guidance.tracking import MAX_CORRECTION_DEG
 
 # Energy-height span above the interface flown with the correction (parameter terminal_span_m):
 # ~15 s of flight near the interface, about one correlation length of descent of the documented
 # wind-profile error (2,000 ft); campaign figures of 1,000 and 2,000 ft in
 # bench/results/terminal_correction.md.
 DEFAULT_TERMINAL_SPAN_FT = 2000.0
-# As the tracking correction's limit.
-MAX_OFFSET_DEG = 5.0
+# The tracking correction's limit: neither law may command the profile further away.
+MAX_OFFSET_DEG = MAX_CORRECTION_DEG
 # More alpha means more lift and drag, so a slower interface: dV_f/dc < 0. A slope above
 # -MIN_SLOPE_FPS_PER_DEG is past the extremum of V_f(c) that a hard push-over meets (the dive then
 # ends slower again, campaign flights at -40 deg): the offset backs off to this fraction of itself.
