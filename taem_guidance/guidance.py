@@ -975,7 +975,8 @@ class GuidanceCore:
                                                       use_plan=not self._stale))
 
     def command_for(self, sample: VehicleSample, state_stamp_ns: int, use_plan: bool) -> Command:
-        """The command at ``sample``: the active plan if allowed and usable there, else the fallback law."""
+        """The command at ``sample``: the active plan if allowed and usable there (tracked, or with the
+        terminal correction in its span), else the fallback law."""
         plan = self._plan
         self._tracking = None
         self._terminal = None
