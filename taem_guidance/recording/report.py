@@ -548,6 +548,7 @@ def _estimates_figure(estimates: EstimateHistory, target_velocity_fps: float, ti
               target_velocity_fps)]
     for axis, (label, value, reference) in zip(axes[2:].flat, lines):
         axis.plot(t, value[order], **_FLOWN)   # NaN (no plan flying, outside the terminal span) leaves gaps
+        axis.ticklabel_format(axis="y", useOffset=False)   # V_f in ft/s, not "+5.39e2" and small steps
         if math.isfinite(reference):
             axis.axhline(reference, **_REFERENCE)
         axis.set_ylabel(label)
