@@ -2,6 +2,7 @@
 SIGTERM with status 143, without a traceback (taem_sim.ros.signals). ``taem fly`` is in
 test_fly.py (it also has nodes to stop)."""
 
+import ctypes
 import signal
 import time
 from pathlib import Path
@@ -10,7 +11,7 @@ import pytest
 
 from conftest import spin_until
 from test_play_topics import write_recording
-from taem_sim.ros.signals import STOPPED, exit_status
+from taem_sim.ros.signals import STOPPED, Terminated, exit_status, stop_signals_raise
 
 STOP_SIGNALS = [signal.SIGINT, signal.SIGTERM]
 READY_TIMEOUT_S = 120.0  # several Python processes starting at once on a loaded machine
@@ -97,3 +98,17 @@ def test_offline_commands_end_cleanly_on_a_stop_signal(ros_env, tmp_path, number
         assert wait_for(lambda: catches(command.process.pid, signal.SIGTERM), READY_TIMEOUT_S)
         returncode, err = command.stop(number)
         assert (returncode, err) == (128 + number, ""), f"taem {command.process.args[1:]}: {err}"
+
+
+@pytest.mark.parametrize("stop", [KeyboardInterrupt, Terminated])
+def test_a_stop_swallowed_by_a_c_callback_is_raised_again(stop):
+    """As in llvmlite's callbacks while numba compiles: the stop cannot unwind the C code under the
+    callback, Python reports it as unraisable, and the same signal is then raised again."""
+    def callback() -> None:
+        raise stop()
+
+    from_c = ctypes.CFUNCTYPE(None)(callback)
+    with stop_signals_raise():
+        with pytest.raises(stop):
+            from_c()          # swallowed by ctypes (unraisable) ...
+            time.sleep(5.0)   # ... and raised again here

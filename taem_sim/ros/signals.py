@@ -14,7 +14,10 @@ offline ``taem`` commands use this module too.
 """
 
 import contextlib
+import os
 import signal
+import sys
+import threading
 from collections.abc import Iterator
 
 
@@ -25,21 +28,44 @@ class Terminated(BaseException):
 # The exceptions a stop signal raises, for ``except STOPPED``.
 STOPPED = (KeyboardInterrupt, Terminated)
 SHELL_SIGNAL_BASE = 128
+# How soon a stop swallowed by a C callback is sent again (``_stop_again_hook``).
+STOP_AGAIN_DELAY_S = 0.01
 
 
 def _raise_terminated(signum, frame) -> None:
     raise Terminated()
 
 
+def _stop_again_hook(previous):
+    """An unraisable-exception hook that delivers a swallowed stop again. A stop raised in a ctypes
+    callback (llvmlite's, while numba compiles on a cold cache) cannot unwind the C code under it:
+    Python reports it as unraisable and carries on, and numba then fails on its half-done cache
+    with a RuntimeError instead of stopping (seen in test_signals: `taem valley`). Sent again from
+    another thread once this hook has returned (raised in the hook, it would be unraisable too),
+    the same signal stops the command outside the callback."""
+    def hook(unraisable) -> None:
+        if unraisable.exc_type is not None and issubclass(unraisable.exc_type, STOPPED):
+            number = signal.SIGTERM if issubclass(unraisable.exc_type, Terminated) else signal.SIGINT
+            again = threading.Timer(STOP_AGAIN_DELAY_S, os.kill, (os.getpid(), number))
+            again.daemon = True
+            again.start()
+            return
+        previous(unraisable)
+    return hook
+
+
 @contextlib.contextmanager
 def stop_signals_raise() -> Iterator[None]:
     """SIGINT raises KeyboardInterrupt and SIGTERM raises Terminated inside the block (main thread
-    only); the previous handlers come back after it."""
+    only; one swallowed in a C callback is raised again, ``_stop_again_hook``); the previous
+    handlers come back after it."""
     previous = {signal.SIGINT: signal.signal(signal.SIGINT, signal.default_int_handler),
                 signal.SIGTERM: signal.signal(signal.SIGTERM, _raise_terminated)}
+    previous_hook, sys.unraisablehook = sys.unraisablehook, _stop_again_hook(sys.unraisablehook)
     try:
         yield
     finally:
+        sys.unraisablehook = previous_hook
         for number, handler in previous.items():
             signal.signal(number, handler)
 
