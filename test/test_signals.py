@@ -112,3 +112,16 @@ def test_a_stop_swallowed_by_a_c_callback_is_raised_again(stop):
         with pytest.raises(stop):
             from_c()          # swallowed by ctypes (unraisable) ...
             time.sleep(5.0)   # ... and raised again here
+
+
+def test_an_error_right_after_a_swallowed_stop_is_that_stop():
+    """numba fails on its half-done cache at once, before the signal is sent again: that error is the stop."""
+    def callback() -> None:
+        raise Terminated()
+
+    from_c = ctypes.CFUNCTYPE(None)(callback)
+    with pytest.raises(Terminated):
+        with stop_signals_raise():
+            from_c()
+            raise RuntimeError("no compiled object yet")
+    time.sleep(0.1)   # the signal sent again was cancelled: this process is still here

@@ -28,7 +28,7 @@ class Terminated(BaseException):
 # The exceptions a stop signal raises, for ``except STOPPED``.
 STOPPED = (KeyboardInterrupt, Terminated)
 SHELL_SIGNAL_BASE = 128
-# How soon a stop swallowed by a C callback is sent again (``_stop_again_hook``).
+# How soon a stop swallowed by a C callback is sent again (``_SwallowedStop``).
 STOP_AGAIN_DELAY_S = 0.01
 
 
@@ -36,36 +36,49 @@ def _raise_terminated(signum, frame) -> None:
     raise Terminated()
 
 
-def _stop_again_hook(previous):
-    """An unraisable-exception hook that delivers a swallowed stop again. A stop raised in a ctypes
-    callback (llvmlite's, while numba compiles on a cold cache) cannot unwind the C code under it:
-    Python reports it as unraisable and carries on, and numba then fails on its half-done cache
-    with a RuntimeError instead of stopping (seen in test_signals: `taem valley`). Sent again from
-    another thread once this hook has returned (raised in the hook, it would be unraisable too),
-    the same signal stops the command outside the callback."""
-    def hook(unraisable) -> None:
-        if unraisable.exc_type is not None and issubclass(unraisable.exc_type, STOPPED):
-            number = signal.SIGTERM if issubclass(unraisable.exc_type, Terminated) else signal.SIGINT
-            again = threading.Timer(STOP_AGAIN_DELAY_S, os.kill, (os.getpid(), number))
-            again.daemon = True
-            again.start()
+class _SwallowedStop:
+    """A stop raised in a ctypes callback (llvmlite's, while numba compiles on a cold cache) cannot
+    unwind the C code under it: Python reports it as unraisable and carries on, and numba then
+    fails on its half-done cache with a RuntimeError (seen in test_signals: `taem valley`). This
+    hook remembers the stop and sends the signal again from another thread STOP_AGAIN_DELAY_S later
+    (raised in the hook it would be unraisable too); an exception that ends the block before then
+    is taken for that stop."""
+
+    def __init__(self, previous) -> None:
+        self.previous = previous
+        self.stop: type[BaseException] | None = None
+        self.again: threading.Timer | None = None
+
+    def hook(self, unraisable) -> None:
+        if unraisable.exc_type is None or not issubclass(unraisable.exc_type, STOPPED):
+            self.previous(unraisable)
             return
-        previous(unraisable)
-    return hook
+        self.stop = unraisable.exc_type
+        number = signal.SIGTERM if issubclass(self.stop, Terminated) else signal.SIGINT
+        self.again = threading.Timer(STOP_AGAIN_DELAY_S, os.kill, (os.getpid(), number))
+        self.again.daemon = True
+        self.again.start()
 
 
 @contextlib.contextmanager
 def stop_signals_raise() -> Iterator[None]:
     """SIGINT raises KeyboardInterrupt and SIGTERM raises Terminated inside the block (main thread
-    only; one swallowed in a C callback is raised again, ``_stop_again_hook``); the previous
+    only; one swallowed in a C callback is raised again, ``_SwallowedStop``); the previous
     handlers come back after it."""
     previous = {signal.SIGINT: signal.signal(signal.SIGINT, signal.default_int_handler),
                 signal.SIGTERM: signal.signal(signal.SIGTERM, _raise_terminated)}
-    previous_hook, sys.unraisablehook = sys.unraisablehook, _stop_again_hook(sys.unraisablehook)
+    swallowed = _SwallowedStop(sys.unraisablehook)
+    sys.unraisablehook = swallowed.hook
     try:
         yield
+    except Exception:
+        if swallowed.stop is None:
+            raise
+        raise swallowed.stop() from None
     finally:
-        sys.unraisablehook = previous_hook
+        if swallowed.again is not None:
+            swallowed.again.cancel()
+        sys.unraisablehook = swallowed.previous
         for number, handler in previous.items():
             signal.signal(number, handler)
 
