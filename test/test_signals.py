@@ -3,6 +3,7 @@ SIGTERM with status 143, without a traceback (taem_sim.ros.signals). ``taem fly`
 test_fly.py (it also has nodes to stop)."""
 
 import ctypes
+import os
 import signal
 import time
 from pathlib import Path
@@ -11,7 +12,7 @@ import pytest
 
 from conftest import spin_until
 from test_play_topics import write_recording
-from taem_sim.ros.signals import STOPPED, Terminated, exit_status, stop_signals_raise
+from taem_sim.ros.signals import STOP_EXCEPTIONS, STOPPED, exit_status, stop_signals_raise
 
 STOP_SIGNALS = [signal.SIGINT, signal.SIGTERM]
 READY_TIMEOUT_S = 120.0  # several Python processes starting at once on a loaded machine
@@ -100,28 +101,41 @@ def test_offline_commands_end_cleanly_on_a_stop_signal(ros_env, tmp_path, number
         assert (returncode, err) == (128 + number, ""), f"taem {command.process.args[1:]}: {err}"
 
 
-@pytest.mark.parametrize("stop", [KeyboardInterrupt, Terminated])
-def test_a_stop_swallowed_by_a_c_callback_is_raised_again(stop):
-    """As in llvmlite's callbacks while numba compiles: the stop cannot unwind the C code under the
-    callback, Python reports it as unraisable, and the same signal is then raised again."""
-    def callback() -> None:
-        raise stop()
+def compile_in_llvm(on_object_compiled) -> int:
+    """Compiles a function returning 42 with llvmlite, as numba does, calling
+    ``on_object_compiled`` from LLVM's object-cache callback (C calling Python), and runs it."""
+    import llvmlite.binding as llvm
 
-    from_c = ctypes.CFUNCTYPE(None)(callback)
+    llvm.initialize_native_target()
+    llvm.initialize_native_asmprinter()
+    machine = llvm.Target.from_default_triple().create_target_machine()
+    engine = llvm.create_mcjit_compiler(llvm.parse_assembly(""), machine)
+    engine.set_object_cache(lambda module, buffer: on_object_compiled())
+    engine.add_module(llvm.parse_assembly("define i32 @answer() {\n  ret i32 42\n}"))
+    engine.finalize_object()
+    return ctypes.CFUNCTYPE(ctypes.c_int)(engine.get_function_address("answer"))()
+
+
+def send_and_wait(number: int) -> None:
+    os.kill(os.getpid(), number)
+    time.sleep(0.1)   # the handler runs here, in the callback
+
+
+@pytest.mark.parametrize("number", STOP_SIGNALS, ids=["SIGINT", "SIGTERM"])
+def test_a_stop_in_llvm_s_callback_is_raised_once_llvm_is_done(number):
+    """Raised in the callback, the stop could not unwind LLVM under it (a lost stop, a numba
+    RuntimeError or a segfault): it is held, and raised when the compiled code runs."""
+    answers = []
     with stop_signals_raise():
-        with pytest.raises(stop):
-            from_c()          # swallowed by ctypes (unraisable) ...
-            time.sleep(5.0)   # ... and raised again here
+        with pytest.raises(STOP_EXCEPTIONS[number]):
+            answers.append(compile_in_llvm(lambda: send_and_wait(number)))
+            time.sleep(5.0)
+    assert answers == [42]
 
 
-def test_an_error_right_after_a_swallowed_stop_is_that_stop():
-    """numba fails on its half-done cache at once, before the signal is sent again: that error is the stop."""
-    def callback() -> None:
-        raise Terminated()
-
-    from_c = ctypes.CFUNCTYPE(None)(callback)
-    with pytest.raises(Terminated):
+@pytest.mark.parametrize("number", STOP_SIGNALS, ids=["SIGINT", "SIGTERM"])
+def test_a_held_stop_is_not_lost_when_the_block_ends_first(number):
+    with pytest.raises(STOP_EXCEPTIONS[number]):
         with stop_signals_raise():
-            from_c()
-            raise RuntimeError("no compiled object yet")
-    time.sleep(0.1)   # the signal sent again was cancelled: this process is still here
+            compile_in_llvm(lambda: send_and_wait(number))
+    time.sleep(0.1)   # and is not sent again after the block: this process is still here

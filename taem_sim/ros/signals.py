@@ -3,6 +3,7 @@
 Both signals become exceptions in the main thread (``stop_signals_raise``): SIGINT the usual
 ``KeyboardInterrupt``, SIGTERM ``Terminated``. Whatever runs then unwinds through its
 ``finally`` blocks, in order: nodes destroyed, recordings closed, child processes stopped.
+A stop that comes while LLVM compiles for numba is raised when LLVM is done (``_Deferred``).
 rclpy is initialised without its own handlers (``init_rclpy``): they shut the context down under
 a spinning executor or a publishing callback, which then fails with ``ExternalShutdownException``
 or "publisher's context is invalid" and a traceback.
@@ -14,78 +15,102 @@ offline ``taem`` commands use this module too.
 """
 
 import contextlib
+import importlib.util
 import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Iterator
+from pathlib import Path
+from types import FrameType
 
 
 class Terminated(BaseException):
     """SIGTERM, raised in the main thread; like KeyboardInterrupt, ``except Exception`` lets it through."""
 
 
-# The exceptions a stop signal raises, for ``except STOPPED``.
-STOPPED = (KeyboardInterrupt, Terminated)
+# The exception each stop signal raises; ``except STOPPED`` catches them all.
+STOP_EXCEPTIONS = {signal.SIGINT: KeyboardInterrupt, signal.SIGTERM: Terminated}
+STOPPED = tuple(STOP_EXCEPTIONS.values())
 SHELL_SIGNAL_BASE = 128
-# How soon a stop swallowed by a C callback is sent again (``_SwallowedStop``).
-STOP_AGAIN_DELAY_S = 0.01
+# The package whose frames a stop must not unwind (``_Deferred``), and how often a held stop
+# looks again.
+COMPILER_PACKAGES = ("llvmlite",)
+DEFERRED_POLL_S = 0.01
 
 
-def _raise_terminated(signum, frame) -> None:
-    raise Terminated()
+def _package_dirs(names: tuple[str, ...]) -> tuple[str, ...]:
+    """The source directories of the installed packages ``names``, found without importing them
+    (each as found and as resolved: a frame's file name may be either)."""
+    dirs = set()
+    for name in names:
+        spec = importlib.util.find_spec(name)
+        for found in (spec.submodule_search_locations or []) if spec is not None else []:
+            dirs |= {os.path.join(found, ""), os.path.join(Path(found).resolve(), "")}
+    return tuple(sorted(dirs))
 
 
-class _SwallowedStop:
-    """A stop raised in a ctypes callback (llvmlite's, while numba compiles on a cold cache) cannot
-    unwind the C code under it: Python reports it as unraisable and carries on, and numba then
-    fails on its half-done cache with a RuntimeError (seen in test_signals: `taem valley`). This
-    hook remembers the stop and sends the signal again from another thread STOP_AGAIN_DELAY_S later
-    (raised in the hook it would be unraisable too); an exception that ends the block before then
-    is taken for that stop."""
+class _Deferred:
+    """Stop signals held while LLVM compiles for numba, and raised as soon as it is done.
 
-    def __init__(self, previous) -> None:
-        self.previous = previous
-        self.stop: type[BaseException] | None = None
-        self.again: threading.Timer | None = None
+    llvmlite calls back into Python from LLVM while numba compiles a kernel (a cold cache). A stop
+    raised there cannot unwind the C code under it: Python reports it as unraisable, the callback
+    returns nothing, and LLVM goes on with that: the stop is lost, or numba fails on its half-done
+    cache, or the process dies of a segfault (all three seen in test_signals' `taem valley`). So a
+    signal that finds llvmlite code on the main thread's stack is held, and a thread sends it again
+    once that code has returned: a cold `taem valley` so stopped exits within 1.5 s."""
 
-    def hook(self, unraisable) -> None:
-        if unraisable.exc_type is None or not issubclass(unraisable.exc_type, STOPPED):
-            self.previous(unraisable)
-            return
-        self.stop = unraisable.exc_type
-        number = signal.SIGTERM if issubclass(self.stop, Terminated) else signal.SIGINT
-        self.again = threading.Timer(STOP_AGAIN_DELAY_S, os.kill, (os.getpid(), number))
-        self.again.daemon = True
-        self.again.start()
+    def __init__(self) -> None:
+        self.compiler_dirs = _package_dirs(COMPILER_PACKAGES)
+        self.pending: int | None = None
+        self.watching = False
+        self.closed = False
+
+    def compiling(self, frame: FrameType | None) -> bool:
+        while frame is not None:
+            if frame.f_code.co_filename.startswith(self.compiler_dirs):
+                return True
+            frame = frame.f_back
+        return False
+
+    def handle(self, number: int, frame: FrameType | None) -> None:
+        if not self.compiling(frame):
+            raise STOP_EXCEPTIONS[signal.Signals(number)]()
+        self.pending = number
+        if not self.watching:
+            self.watching = True
+            threading.Thread(target=self._send_when_compiled, args=(number,), daemon=True).start()
+
+    def _send_when_compiled(self, number: int) -> None:
+        main = threading.main_thread().ident
+        while not self.closed and self.compiling(sys._current_frames().get(main)):
+            time.sleep(DEFERRED_POLL_S)
+        self.watching = False
+        if not self.closed:
+            self.pending = None
+            os.kill(os.getpid(), number)
 
 
 @contextlib.contextmanager
 def stop_signals_raise() -> Iterator[None]:
     """SIGINT raises KeyboardInterrupt and SIGTERM raises Terminated inside the block (main thread
-    only; one swallowed in a C callback is raised again, ``_SwallowedStop``); the previous
-    handlers come back after it."""
-    previous = {signal.SIGINT: signal.signal(signal.SIGINT, signal.default_int_handler),
-                signal.SIGTERM: signal.signal(signal.SIGTERM, _raise_terminated)}
-    swallowed = _SwallowedStop(sys.unraisablehook)
-    sys.unraisablehook = swallowed.hook
+    only; held while LLVM compiles, ``_Deferred``); the previous handlers come back after it."""
+    deferred = _Deferred()
+    previous = {number: signal.signal(number, deferred.handle) for number in STOP_EXCEPTIONS}
     try:
         yield
-    except Exception:
-        if swallowed.stop is None:
-            raise
-        raise swallowed.stop() from None
+        if deferred.pending is not None:  # the block ended before its stop was sent again
+            raise STOP_EXCEPTIONS[signal.Signals(deferred.pending)]()
     finally:
-        if swallowed.again is not None:
-            swallowed.again.cancel()
-        sys.unraisablehook = swallowed.previous
+        deferred.closed = True
         for number, handler in previous.items():
             signal.signal(number, handler)
 
 
 def exit_status(stop: BaseException) -> int:
     """The exit status of a command ended by ``stop`` (one of ``STOPPED``): 130 or 143."""
-    number = signal.SIGTERM if isinstance(stop, Terminated) else signal.SIGINT
+    number = next(n for n, kind in STOP_EXCEPTIONS.items() if isinstance(stop, kind))
     return SHELL_SIGNAL_BASE + number
 
 
