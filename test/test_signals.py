@@ -4,8 +4,10 @@ test_fly.py (it also has nodes to stop)."""
 
 import ctypes
 import os
+import pickle
 import signal
 import time
+import uuid
 from pathlib import Path
 
 import pytest
@@ -16,6 +18,9 @@ from taem_sim.ros.signals import STOP_EXCEPTIONS, STOPPED, exit_status, stop_sig
 
 STOP_SIGNALS = [signal.SIGINT, signal.SIGTERM]
 READY_TIMEOUT_S = 120.0  # several Python processes starting at once on a loaded machine
+# A stop held while LLVM compiles waits for it (signals._Deferred: about a second), and ending a
+# process on a loaded machine takes seconds.
+STOP_TIMEOUT_S = 30.0
 
 
 def catches(pid: int, number: int) -> bool:
@@ -55,7 +60,7 @@ class Command:
 
     def stop(self, number: int) -> tuple[int, str]:
         self.process.send_signal(number)
-        return self.process.wait(30), self.err.read_text()
+        return self.process.wait(STOP_TIMEOUT_S), self.err.read_text()
 
 
 @pytest.mark.ros
@@ -92,9 +97,12 @@ def test_live_graph_commands_end_cleanly_on_a_stop_signal(ros_env, rclpy_context
 @pytest.mark.slow
 @pytest.mark.parametrize("number", STOP_SIGNALS, ids=["SIGINT", "SIGTERM"])
 def test_offline_commands_end_cleanly_on_a_stop_signal(ros_env, tmp_path, number):
-    # Each computes for seconds: a 65-node solve, the drag valley over its grid.
-    commands = [Command(ros_env, tmp_path, "optimize", "optimize", "--nodes", "65"),
-                Command(ros_env, tmp_path, "valley", "valley", "--out", str(tmp_path / "valley"))]
+    # Each computes for seconds once its handlers are in (at the defaults both are done within
+    # 0.2-0.7 s, and a loaded machine could let them finish before the signal): a 65-node solve
+    # on a fine predictor grid (~2 s), the drag valley on a fine grid (~6 s).
+    commands = [Command(ros_env, tmp_path, "optimize", "optimize", "--nodes", "65", "--max-step-ft", "5"),
+                Command(ros_env, tmp_path, "valley", "valley", "--out", str(tmp_path / "valley"),
+                        "--v-step-fps", "1", "--h-step-ft", "100")]
     for command in commands:
         assert wait_for(lambda: catches(command.process.pid, signal.SIGTERM), READY_TIMEOUT_S)
         returncode, err = command.stop(number)
@@ -131,6 +139,30 @@ def test_a_stop_in_llvm_s_callback_is_raised_once_llvm_is_done(number):
             answers.append(compile_in_llvm(lambda: send_and_wait(number)))
             time.sleep(5.0)
     assert answers == [42]
+
+
+class SendsAStopWhenUnpickled:
+    def __init__(self, number: int) -> None:
+        self.number = number
+
+    def __reduce__(self):
+        return send_and_wait, (self.number,)
+
+
+@pytest.mark.parametrize("number", STOP_SIGNALS, ids=["SIGINT", "SIGTERM"])
+def test_a_stop_in_numba_s_unpickling_is_raised_once_numba_is_done(number):
+    """A compiled call unpickles its constants with numba's Python code, and ignores an exception
+    raised there (CI: "SystemError: CPUDispatcher(...) returned a result with an exception set")."""
+    from numba.core.serialize import _numba_unpickle
+
+    done = []
+    with stop_signals_raise():
+        with pytest.raises(STOP_EXCEPTIONS[number]):
+            # (a key numba has not cached yet: it unpickles only once per key)
+            _numba_unpickle(0, pickle.dumps(SendsAStopWhenUnpickled(number)), uuid.uuid4().bytes)
+            done.append(True)
+            time.sleep(5.0)
+    assert done == [True]
 
 
 @pytest.mark.parametrize("number", STOP_SIGNALS, ids=["SIGINT", "SIGTERM"])

@@ -3,7 +3,8 @@
 Both signals become exceptions in the main thread (``stop_signals_raise``): SIGINT the usual
 ``KeyboardInterrupt``, SIGTERM ``Terminated``. Whatever runs then unwinds through its
 ``finally`` blocks, in order: nodes destroyed, recordings closed, child processes stopped.
-A stop that comes while LLVM compiles for numba is raised when LLVM is done (``_Deferred``).
+A stop that comes while numba's or llvmlite's own Python code runs (native code calling back) is
+raised once it has returned (``_Deferred``).
 rclpy is initialised without its own handlers (``init_rclpy``): they shut the context down under
 a spinning executor or a publishing callback, which then fails with ``ExternalShutdownException``
 or "publisher's context is invalid" and a traceback.
@@ -34,9 +35,11 @@ class Terminated(BaseException):
 STOP_EXCEPTIONS = {signal.SIGINT: KeyboardInterrupt, signal.SIGTERM: Terminated}
 STOPPED = tuple(STOP_EXCEPTIONS.values())
 SHELL_SIGNAL_BASE = 128
-# The package whose frames a stop must not unwind (``_Deferred``), and how often a held stop
-# looks again.
-COMPILER_PACKAGES = ("llvmlite",)
+# Where native code calls back into Python and cannot be unwound through (``_Deferred``): all of
+# llvmlite; numba outside a compile (a compile, run from Python, unwinds like any Python code);
+# and how often a held stop looks again.
+LLVMLITE, NUMBA = "llvmlite", "numba"
+NUMBA_COMPILE_ENTRIES = ("_compile_for_args", "compile")
 DEFERRED_POLL_S = 0.01
 
 
@@ -52,39 +55,51 @@ def _package_dirs(names: tuple[str, ...]) -> tuple[str, ...]:
 
 
 class _Deferred:
-    """Stop signals held while LLVM compiles for numba, and raised as soon as it is done.
+    """Stop signals held where native code has called back into Python, raised once it has returned.
 
-    llvmlite calls back into Python from LLVM while numba compiles a kernel (a cold cache). A stop
-    raised there cannot unwind the C code under it: Python reports it as unraisable, the callback
-    returns nothing, and LLVM goes on with that: the stop is lost, or numba fails on its half-done
-    cache, or the process dies of a segfault (all three seen in test_signals' `taem valley`). So a
-    signal that finds llvmlite code on the main thread's stack is held, and a thread sends it again
-    once that code has returned: a cold `taem valley` so stopped exits within 1.5 s."""
+    A stop raised in such a callback cannot unwind the C under it, and both places were met in
+    test_signals' `taem optimize` and `taem valley`:
+    * LLVM's object-cache callbacks into llvmlite while numba compiles: Python reports the stop as
+      unraisable and LLVM goes on without it (the stop is lost, numba fails on its half-done
+      cache, or the process dies of a segfault);
+    * numba's unpickling of constants inside a compiled call: the call then fails with
+      "SystemError: ... returned a result with an exception set", which a solve takes for a
+      failed one.
+    So a signal that finds llvmlite's code, or numba's outside a compile, on the main thread's
+    stack is held, and a thread sends it again once that code has returned (milliseconds; the
+    LLVM steps of a cold compile take up to about a second). numba's compiler itself is Python
+    run from Python, and a stop unwinds it: a first run is not deaf for its whole compile."""
 
     def __init__(self) -> None:
-        self.compiler_dirs = _package_dirs(COMPILER_PACKAGES)
+        self.llvmlite_dirs, self.numba_dirs = _package_dirs((LLVMLITE,)), _package_dirs((NUMBA,))
         self.pending: int | None = None
         self.watching = False
         self.closed = False
 
-    def compiling(self, frame: FrameType | None) -> bool:
+    def unsafe(self, frame: FrameType | None) -> bool:
+        """Whether a stop raised in ``frame`` could meet native code that cannot unwind it."""
+        in_numba = compiling = False
         while frame is not None:
-            if frame.f_code.co_filename.startswith(self.compiler_dirs):
+            file_name = frame.f_code.co_filename
+            if file_name.startswith(self.llvmlite_dirs):
                 return True
+            if file_name.startswith(self.numba_dirs):
+                in_numba = True
+                compiling = compiling or frame.f_code.co_name in NUMBA_COMPILE_ENTRIES
             frame = frame.f_back
-        return False
+        return in_numba and not compiling
 
     def handle(self, number: int, frame: FrameType | None) -> None:
-        if not self.compiling(frame):
+        if not self.unsafe(frame):
             raise STOP_EXCEPTIONS[signal.Signals(number)]()
         self.pending = number
         if not self.watching:
             self.watching = True
-            threading.Thread(target=self._send_when_compiled, args=(number,), daemon=True).start()
+            threading.Thread(target=self._send_when_safe, args=(number,), daemon=True).start()
 
-    def _send_when_compiled(self, number: int) -> None:
+    def _send_when_safe(self, number: int) -> None:
         main = threading.main_thread().ident
-        while not self.closed and self.compiling(sys._current_frames().get(main)):
+        while not self.closed and self.unsafe(sys._current_frames().get(main)):
             time.sleep(DEFERRED_POLL_S)
         self.watching = False
         if not self.closed:
@@ -95,7 +110,7 @@ class _Deferred:
 @contextlib.contextmanager
 def stop_signals_raise() -> Iterator[None]:
     """SIGINT raises KeyboardInterrupt and SIGTERM raises Terminated inside the block (main thread
-    only; held while LLVM compiles, ``_Deferred``); the previous handlers come back after it."""
+    only; held while numba's code runs, ``_Deferred``); the previous handlers come back after it."""
     deferred = _Deferred()
     previous = {number: signal.signal(number, deferred.handle) for number in STOP_EXCEPTIONS}
     try:
