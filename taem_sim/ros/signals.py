@@ -3,8 +3,8 @@
 Both signals become exceptions in the main thread (``stop_signals_raise``): SIGINT the usual
 ``KeyboardInterrupt``, SIGTERM ``Terminated``. Whatever runs then unwinds through its
 ``finally`` blocks, in order: nodes destroyed, recordings closed, child processes stopped.
-A stop that comes while numba's or llvmlite's own Python code runs (native code calling back) is
-raised once it has returned (``_Deferred``).
+A stop that comes while native code has called back into numba's or llvmlite's Python code is
+raised once that code has returned (``_Deferred``).
 rclpy is initialised without its own handlers (``init_rclpy``): they shut the context down under
 a spinning executor or a publishing callback, which then fails with ``ExternalShutdownException``
 or "publisher's context is invalid" and a traceback.
@@ -110,7 +110,7 @@ class _Deferred:
 @contextlib.contextmanager
 def stop_signals_raise() -> Iterator[None]:
     """SIGINT raises KeyboardInterrupt and SIGTERM raises Terminated inside the block (main thread
-    only; held while numba's code runs, ``_Deferred``); the previous handlers come back after it."""
+    only; held while native code has called back into numba or llvmlite, ``_Deferred``); the previous handlers come back after it."""
     deferred = _Deferred()
     previous = {number: signal.signal(number, deferred.handle) for number in STOP_EXCEPTIONS}
     try:
