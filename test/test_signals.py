@@ -166,6 +166,29 @@ def test_a_stop_in_numba_s_unpickling_is_raised_once_numba_is_done(number):
 
 
 @pytest.mark.parametrize("number", STOP_SIGNALS, ids=["SIGINT", "SIGTERM"])
+def test_a_stop_while_numba_compiles_ends_the_compile(number):
+    """numba's compiler is Python called from Python: a stop there is not held (a first run on a
+    cold cache would be deaf for its whole compile), it unwinds the compile."""
+    import numba
+    from numba.extending import overload
+
+    def typed_in_python():
+        pass
+
+    @overload(typed_in_python)
+    def _type_it():   # numba's compiler calls this while it types the kernel
+        send_and_wait(number)
+        return lambda: 42
+
+    kernel = numba.njit(lambda: typed_in_python())
+    answers = []
+    with stop_signals_raise():
+        with pytest.raises(STOP_EXCEPTIONS[number]):
+            answers.append(kernel())
+    assert answers == []
+
+
+@pytest.mark.parametrize("number", STOP_SIGNALS, ids=["SIGINT", "SIGTERM"])
 def test_a_held_stop_is_not_lost_when_the_block_ends_first(number):
     with pytest.raises(STOP_EXCEPTIONS[number]):
         with stop_signals_raise():
