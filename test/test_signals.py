@@ -166,6 +166,26 @@ def test_a_stop_in_numba_s_unpickling_is_raised_once_numba_is_done(number):
 
 
 @pytest.mark.parametrize("number", STOP_SIGNALS, ids=["SIGINT", "SIGTERM"])
+def test_a_stop_in_a_message_s_setter_is_raised_once_it_is_done(number):
+    """rclpy's C converts a taken message with the message module's constructor and setters, and a
+    stop raised there is lost in the conversion (test_fly: "RuntimeError: Unable to convert call
+    argument '0' to Python object")."""
+    from taem_msgs.msg import VehicleState
+
+    class SendsAStopWhenChecked(float):
+        def __lt__(self, other):   # the setter's range check
+            send_and_wait(number)
+            return float(self) < other
+
+    built = []
+    with stop_signals_raise():
+        with pytest.raises(STOP_EXCEPTIONS[number]):
+            built.append(VehicleState(check_fields=True, velocity=SendsAStopWhenChecked(500.0)))
+            time.sleep(5.0)
+    assert [state.velocity for state in built] == [500.0]
+
+
+@pytest.mark.parametrize("number", STOP_SIGNALS, ids=["SIGINT", "SIGTERM"])
 def test_a_stop_while_numba_compiles_ends_the_compile(number):
     """numba's compiler is Python called from Python: a stop there is not held (a first run on a
     cold cache would be deaf for its whole compile), it unwinds the compile."""

@@ -18,6 +18,7 @@ offline ``taem`` commands use this module too.
 import contextlib
 import importlib.util
 import os
+import re
 import signal
 import sys
 import threading
@@ -37,9 +38,12 @@ STOPPED = tuple(STOP_EXCEPTIONS.values())
 SHELL_SIGNAL_BASE = 128
 # Where native code calls back into Python and cannot be unwound through (``_Deferred``): all of
 # llvmlite; numba outside a compile (a compile, run from Python, unwinds like any Python code);
-# and how often a held stop looks again.
+# rosidl's message modules; and how often a held stop looks again.
 LLVMLITE, NUMBA = "llvmlite", "numba"
 NUMBA_COMPILE_ENTRIES = ("_compile_for_args", "compile")
+# rosidl's generated message modules (<package>/msg/_<type>.py, srv, action), whose constructors
+# and setters rclpy's C converts a taken message with.
+ROSIDL_MODULE = re.compile(r"[\\/](msg|srv|action)[\\/]_(?!_)\w+\.py$")
 DEFERRED_POLL_S = 0.01
 
 
@@ -57,16 +61,19 @@ def _package_dirs(names: tuple[str, ...]) -> tuple[str, ...]:
 class _Deferred:
     """Stop signals held where native code has called back into Python, raised once it has returned.
 
-    A stop raised in such a callback cannot unwind the C under it, and both places were met in
-    test_signals' `taem optimize` and `taem valley`:
+    A stop raised in such a callback cannot unwind the C under it, as met in test_signals' `taem
+    optimize` and `taem valley`:
     * LLVM's object-cache callbacks into llvmlite while numba compiles: Python reports the stop as
       unraisable and LLVM goes on without it (the stop is lost, numba fails on its half-done
       cache, or the process dies of a segfault);
     * numba's unpickling of constants inside a compiled call: the call then fails with
       "SystemError: ... returned a result with an exception set", which a solve takes for a
-      failed one.
-    So a signal that finds llvmlite's code, or numba's outside a compile, on the main thread's
-    stack is held, and a thread sends it again once that code has returned (milliseconds; the
+      failed one;
+    * (test_fly) a rosidl message's constructor, which rclpy's C calls to convert a taken message:
+      the conversion returns nothing and rclpy fails with "RuntimeError: Unable to convert call
+      argument '0' to Python object".
+    So a signal that finds llvmlite's code, numba's outside a compile, or a message module's on
+    the main thread's stack is held, and a thread sends it again once that code has returned (milliseconds; the
     LLVM steps of a cold compile take up to about a second). numba's compiler itself is Python
     run from Python, and a stop unwinds it: a first run is not deaf for its whole compile."""
 
@@ -81,7 +88,7 @@ class _Deferred:
         in_numba = compiling = False
         while frame is not None:
             file_name = frame.f_code.co_filename
-            if file_name.startswith(self.llvmlite_dirs):
+            if file_name.startswith(self.llvmlite_dirs) or ROSIDL_MODULE.search(file_name):
                 return True
             if file_name.startswith(self.numba_dirs):
                 in_numba = True
