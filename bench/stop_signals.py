@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from taem_sim.ros.signals import catches
+
 REPO = Path(__file__).resolve().parents[1]
 TAEM = REPO / ".venv" / "bin" / "taem"
 READY_TIMEOUT_S = 120.0
@@ -38,16 +40,6 @@ CASES = {"optimize, warm": (OPTIMIZE + ["--max-step-ft", "5"], False, 1.5),
          "valley, warm": (VALLEY + ["--v-step-fps", "1", "--h-step-ft", "100"], False, 5.0),
          "optimize, cold cache": (OPTIMIZE, True, 20.0),
          "valley, cold cache": (VALLEY, True, 10.0)}
-
-
-def catches(pid: int, number: int) -> bool:
-    """True once process ``pid`` has a handler of its own for signal ``number`` (/proc SigCgt)."""
-    try:
-        status = Path(f"/proc/{pid}/status").read_text()
-    except OSError:
-        return False
-    mask = next(int(line.split()[1], 16) for line in status.splitlines() if line.startswith("SigCgt:"))
-    return bool(mask >> (number - 1) & 1)
 
 
 def one_run(args: list[str], cold: bool, delay_s: float, number: int) -> tuple[str, float, str]:

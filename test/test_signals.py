@@ -14,24 +14,13 @@ import pytest
 
 from conftest import spin_until
 from test_play_topics import write_recording
-from taem_sim.ros.signals import STOP_EXCEPTIONS, STOPPED, exit_status, stop_signals_raise
+from taem_sim.ros.signals import STOP_EXCEPTIONS, STOPPED, catches, exit_status, stop_signals_raise
 
 STOP_SIGNALS = [signal.SIGINT, signal.SIGTERM]
 READY_TIMEOUT_S = 120.0  # several Python processes starting at once on a loaded machine
 # A stop held while LLVM compiles waits for it (signals._Deferred: about a second), and ending a
 # process on a loaded machine takes seconds.
 STOP_TIMEOUT_S = 30.0
-
-
-def catches(pid: int, number: int) -> bool:
-    """True once process ``pid`` has a handler of its own for signal ``number`` (/proc SigCgt):
-    then ``taem`` has installed its handlers and runs the subcommand."""
-    try:
-        status = Path(f"/proc/{pid}/status").read_text()
-    except OSError:
-        return False
-    mask = next(int(line.split()[1], 16) for line in status.splitlines() if line.startswith("SigCgt:"))
-    return bool(mask >> (number - 1) & 1)
 
 
 def wait_for(predicate, timeout_s: float) -> bool:

@@ -117,7 +117,8 @@ class _Deferred:
 @contextlib.contextmanager
 def stop_signals_raise() -> Iterator[None]:
     """SIGINT raises KeyboardInterrupt and SIGTERM raises Terminated inside the block (main thread
-    only; held while native code has called back into numba or llvmlite, ``_Deferred``); the previous handlers come back after it."""
+    only; held where native code has called back into Python, ``_Deferred``); the previous
+    handlers come back after it."""
     deferred = _Deferred()
     previous = {number: signal.signal(number, deferred.handle) for number in STOP_EXCEPTIONS}
     try:
@@ -128,6 +129,17 @@ def stop_signals_raise() -> Iterator[None]:
         deferred.closed = True
         for number, handler in previous.items():
             signal.signal(number, handler)
+
+
+def catches(pid: int, number: int) -> bool:
+    """Whether process ``pid`` has a handler of its own for signal ``number`` (Linux /proc SigCgt):
+    for a ``taem`` command, that its handlers are in and a stop now ends it as stopped."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    mask = next(int(line.split()[1], 16) for line in status.splitlines() if line.startswith("SigCgt:"))
+    return bool(mask >> (number - 1) & 1)
 
 
 def exit_status(stop: BaseException) -> int:
