@@ -9,7 +9,7 @@ empty NUMBA_CACHE_DIR each run; the signal lands in numba's compiler and in LLVM
 run ends either stopped (exit 128 + the signal, nothing on stderr), or finished before the signal
 came (exit 0, or killed by the signal after the command had restored the default handlers), or
 failed (anything else: a traceback, a failed solve, a segfault). ``taem_sim.ros.signals`` holds a
-stop where native code has called back into numba or llvmlite; this counts what that buys.
+stop where native code has called back into Python; this counts what that buys.
 Prints a table of outcomes per case and the stop latency (signal to exit) of the stopped runs.
 """
 
@@ -43,7 +43,7 @@ CASES = {"optimize, warm": (OPTIMIZE + ["--max-step-ft", "5"], False, 1.5),
 
 
 def one_run(args: list[str], cold: bool, delay_s: float, number: int) -> tuple[str, float, str]:
-    """(outcome, latency s, stderr's first line) of one run stopped ``delay_s`` after its handlers."""
+    """(outcome, latency s, stderr's last line) of one run stopped ``delay_s`` after its handlers."""
     with tempfile.TemporaryDirectory() as scratch:
         env = dict(os.environ, OPENBLAS_NUM_THREADS="1", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
         if cold:

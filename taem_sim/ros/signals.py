@@ -3,8 +3,8 @@
 Both signals become exceptions in the main thread (``stop_signals_raise``): SIGINT the usual
 ``KeyboardInterrupt``, SIGTERM ``Terminated``. Whatever runs then unwinds through its
 ``finally`` blocks, in order: nodes destroyed, recordings closed, child processes stopped.
-A stop that comes while native code has called back into numba's or llvmlite's Python code is
-raised once that code has returned (``_Deferred``).
+A stop that comes where native code has called back into Python (llvmlite, numba, rosidl's
+message modules) is raised once that code has returned (``_Deferred``).
 rclpy is initialised without its own handlers (``init_rclpy``): they shut the context down under
 a spinning executor or a publishing callback, which then fails with ``ExternalShutdownException``
 or "publisher's context is invalid" and a traceback.
@@ -38,24 +38,22 @@ STOPPED = tuple(STOP_EXCEPTIONS.values())
 SHELL_SIGNAL_BASE = 128
 # Where native code calls back into Python and cannot be unwound through (``_Deferred``): all of
 # llvmlite; numba outside a compile (a compile, run from Python, unwinds like any Python code);
-# rosidl's message modules; and how often a held stop looks again.
-LLVMLITE, NUMBA = "llvmlite", "numba"
-NUMBA_COMPILE_ENTRIES = ("_compile_for_args", "compile")
 # rosidl's generated message modules (<package>/msg/_<type>.py, srv, action), whose constructors
 # and setters rclpy's C converts a taken message with.
+LLVMLITE, NUMBA = "llvmlite", "numba"
+NUMBA_COMPILE_ENTRIES = ("_compile_for_args", "compile")
 ROSIDL_MODULE = re.compile(r"[\\/](msg|srv|action)[\\/]_(?!_)\w+\.py$")
+# How often a held stop looks whether the main thread has left that code.
 DEFERRED_POLL_S = 0.01
 
 
-def _package_dirs(names: tuple[str, ...]) -> tuple[str, ...]:
-    """The source directories of the installed packages ``names``, found without importing them
-    (each as found and as resolved: a frame's file name may be either)."""
-    dirs = set()
-    for name in names:
-        spec = importlib.util.find_spec(name)
-        for found in (spec.submodule_search_locations or []) if spec is not None else []:
-            dirs |= {os.path.join(found, ""), os.path.join(Path(found).resolve(), "")}
-    return tuple(sorted(dirs))
+def _package_dirs(name: str) -> tuple[str, ...]:
+    """The source directories of the installed package ``name``, found without importing it (each
+    as found and as resolved: a frame's file name may be either); none if it is not installed."""
+    spec = importlib.util.find_spec(name)
+    found = (spec.submodule_search_locations or []) if spec is not None else []
+    return tuple(sorted({os.path.join(d, "") for d in found}
+                        | {os.path.join(Path(d).resolve(), "") for d in found}))
 
 
 class _Deferred:
@@ -73,12 +71,12 @@ class _Deferred:
       the conversion returns nothing and rclpy fails with "RuntimeError: Unable to convert call
       argument '0' to Python object".
     So a signal that finds llvmlite's code, numba's outside a compile, or a message module's on
-    the main thread's stack is held, and a thread sends it again once that code has returned (milliseconds; the
-    LLVM steps of a cold compile take up to about a second). numba's compiler itself is Python
+    the main thread's stack is held, and a thread sends it again once that code has returned
+    (milliseconds; the LLVM steps of a cold compile take up to about a second). numba's compiler itself is Python
     run from Python, and a stop unwinds it: a first run is not deaf for its whole compile."""
 
     def __init__(self) -> None:
-        self.llvmlite_dirs, self.numba_dirs = _package_dirs((LLVMLITE,)), _package_dirs((NUMBA,))
+        self.llvmlite_dirs, self.numba_dirs = _package_dirs(LLVMLITE), _package_dirs(NUMBA)
         self.pending: int | None = None
         self.watching = False
         self.closed = False
@@ -98,7 +96,7 @@ class _Deferred:
 
     def handle(self, number: int, frame: FrameType | None) -> None:
         if not self.unsafe(frame):
-            raise STOP_EXCEPTIONS[signal.Signals(number)]()
+            raise STOP_EXCEPTIONS[number]()
         self.pending = number
         if not self.watching:
             self.watching = True
@@ -124,7 +122,7 @@ def stop_signals_raise() -> Iterator[None]:
     try:
         yield
         if deferred.pending is not None:  # the block ended before its stop was sent again
-            raise STOP_EXCEPTIONS[signal.Signals(deferred.pending)]()
+            raise STOP_EXCEPTIONS[deferred.pending]()
     finally:
         deferred.closed = True
         for number, handler in previous.items():
