@@ -1,23 +1,27 @@
 """The in-process closed loop of campaigns agrees with `taem fly` (the ROS nodes over the middleware, lockstep).
 
-Same case, same dispersions, same guidance settings, and the same plan latencies: over the
-middleware a plan flies after its solve's wall time times the lockstep's speed-up (seconds of sim
-time, varying with the machine's load), so the in-process flight is given the latencies the
-recording shows (each plan's publication stamp minus its state's stamp); the ranges then agree
-within 0.2 %. The energy span is shortened (A&L interface at 60,000 ft: ~150 s of sim time) to
-keep each flight to seconds.
+Same case, same dispersions, same guidance settings, and the same timing: over the middleware a
+solve's result comes in, and its plan flies, after the solve's wall time times the lockstep's
+speed-up (seconds of sim time, varying with the machine's load). The in-process flight is given
+what the recording shows of each plan: its result's latency (its anchor, the state it was checked
+against, minus its state) and its check's (the first state whose first answer it commands, minus
+its anchor). It then flies the same plans from the same states: through the first plan (to the
+first replan's state) the two trajectories agree within TRACK_AGREEMENT_M (2.6 cm over four
+dispersed runs; 0.3-9 m when the plans' check was not replayed).
 
-The latencies fix when each plan flies, not the state it is checked against: over the middleware
-the check runs in the solve process, against the state at which the solve's result came in, and
-its plan flies some states later; in process both happen at the state where the plan flies. A
-dispersed flight in the interface-state mode that re-plans close to the interface (the campaign
-flight below) is sensitive to that: `taem fly` itself ranges over 0.33 % from run to run
-(125,772-126,186 ft over seven runs of flight 4), so that flight is held to CAMPAIGN_AGREEMENT,
-and what makes it *that* flight is pinned exactly: its truth (the max-L/D range under its
-dispersions) and its guidance settings (the node count of every recorded plan).
+After that a replan decision (a threshold on the state) may be met one state apart, from those
+centimetres (the case and dispersions reach the nodes as SI parameters); the ranges then part by
+up to 0.18 % (dispersed, eight runs), and `taem fly` itself ranges over 0.32 % from run to run
+(109,714-110,070 ft over six runs of the dispersed flight). The ranges are held to
+RANGE_AGREEMENT; a campaign flight in the interface-state mode, re-planning close to the
+interface, to CAMPAIGN_AGREEMENT, and what makes it *that* flight is pinned exactly: its truth (the
+max-L/D range under its dispersions) and its guidance settings (the node count of every recorded
+plan). What the recording does not show is not replayed: the timing of solves whose plan was
+rejected.
 """
 
 import json
+import math
 import subprocess
 from dataclasses import replace
 
@@ -29,12 +33,17 @@ from taem_guidance.campaign.flight import LoopSettings, fly_closed_loop
 from taem_guidance.campaign.runner import CampaignSettings, fly_flight, write_campaign_files
 from taem_guidance.campaign.spec import DispersionSpec
 from taem_sim.case import FlightCase
+from taem_sim.constants import FT_TO_M
 from taem_sim.dispersions import Dispersions
+from taem_sim.ros.conversions import stamp_of
+from taem_sim.stamps import stamp_ns
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
-AGREEMENT = 0.002
+TRACK_AGREEMENT_M = 0.1
+RANGE_AGREEMENT = 0.005
 CAMPAIGN_AGREEMENT = 0.01
+LATENCY_MARGIN_S = 1e-6  # a latency a hair short of its stamps' difference: due at that state despite rounding
 FLY_TIMEOUT_S = 300
 SHORT_CASE = FlightCase(final_altitude_ft=60000.0)
 DISPERSED = Dispersions(tailwind_fps=-50.0, lift_scale=0.95, drag_scale=1.05, density_scale=0.95,
@@ -50,19 +59,45 @@ def _taem_fly(ros_env, out, options: list[str]) -> dict:
     return json.loads(result.stdout)
 
 
-def _recorded_plans(summary: dict) -> list:
-    """The recorded GuidancePlan messages, read by mcap_ros2 (in plan order)."""
+def _recorded(summary: dict, topic: str) -> list:
+    """The messages recorded on ``topic``, read by mcap_ros2 (in log order)."""
     with open(summary["mcap"], "rb") as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
-        plans = [plan for _, _, _, plan in reader.iter_decoded_messages(topics=["/taem/plan"])]
-    assert plans
-    return plans
+        messages = [message for _, _, _, message in reader.iter_decoded_messages(topics=[topic])]
+    assert messages, topic
+    return messages
 
 
-def _plan_latencies_s(plans: list) -> tuple[float, ...]:
-    """Sim time from each plan's state to its publication."""
-    return tuple((plan.header.stamp.sec - plan.state_stamp.sec)
-                 + (plan.header.stamp.nanosec - plan.state_stamp.nanosec) * 1e-9 for plan in plans)
+def _seconds(stamp) -> float:
+    return stamp_of(stamp) * 1e-9
+
+
+def _latencies_s(summary: dict) -> dict:
+    """``LoopSettings`` latencies replaying the recorded plans' timing (s of sim time, one per plan):
+    from each plan's state to its anchor, and from its anchor to the first state whose first answer
+    it commands (a state's later answers, from the guidance's timer, come after sim_node has stepped
+    on in lockstep: they fly nothing)."""
+    first_answers = {}  # state stamp (ns) -> plan id of its first answer
+    for command in _recorded(summary, "/taem/alpha_command"):
+        first_answers.setdefault(stamp_of(command.state_stamp), command.plan_id)
+    result, check = [], []
+    for plan in _recorded(summary, "/taem/plan"):
+        anchor_s = _seconds(plan.anchor_stamp)
+        # A plan replaced before it commanded anything: its check replayed as at once.
+        flown_s = min((stamp for stamp, plan_id in first_answers.items() if plan_id == plan.plan_id),
+                      default=stamp_of(plan.anchor_stamp)) * 1e-9
+        result.append(max(anchor_s - _seconds(plan.state_stamp) - LATENCY_MARGIN_S, 0.0))
+        check.append(max(flown_s - anchor_s - LATENCY_MARGIN_S, 0.0))
+    return {"plan_latency_s": tuple(result), "check_latency_s": tuple(check)}
+
+
+def _first_plan_track_error_m(summary: dict, states_ft: dict) -> float:
+    """The largest altitude difference (m) between the recorded states and ``states_ft`` (altitude in ft
+    by stamp in ns) up to the recording's second plan's state (the first replan), or to its end."""
+    plans = _recorded(summary, "/taem/plan")
+    until_ns = stamp_of(plans[1].state_stamp) if len(plans) > 1 else math.inf
+    return max(abs(state.altitude - states_ft[stamp_of(state.header.stamp)] * FT_TO_M)
+               for state in _recorded(summary, "/taem/state") if stamp_of(state.header.stamp) <= until_ns)
 
 
 @pytest.mark.timeout(400)
@@ -70,10 +105,15 @@ def _plan_latencies_s(plans: list) -> tuple[float, ...]:
                          ids=["nominal", "dispersed"])
 def test_in_process_flight_agrees_with_taem_fly(ros_env, tmp_path, dispersions, flags):
     flown = _taem_fly(ros_env, tmp_path / "fly", ["--hf-ft", "60000", *flags])
-    latencies = _plan_latencies_s(_recorded_plans(flown))
-    in_process = fly_closed_loop(SHORT_CASE, dispersions, LoopSettings(plan_latency_s=latencies))
+    altitudes_ft = {}  # by stamp (ns), as sim_node stamps its states
+
+    def keep(state):
+        altitudes_ft[stamp_ns(state.time_s)] = state.altitude_ft
+
+    in_process = fly_closed_loop(SHORT_CASE, dispersions, LoopSettings(**_latencies_s(flown)), on_state=keep)
     assert flown["end_reason"] == in_process.end_reason.name == "INTERFACE_ENERGY"
-    assert in_process.range_ft == pytest.approx(flown["range_ft"], rel=AGREEMENT)
+    assert _first_plan_track_error_m(flown, altitudes_ft) < TRACK_AGREEMENT_M
+    assert in_process.range_ft == pytest.approx(flown["range_ft"], rel=RANGE_AGREEMENT)
     assert in_process.plans_accepted >= 2 and flown["plans"] >= 2
 
 
@@ -95,9 +135,9 @@ def test_a_campaign_flight_flown_by_taem_fly_from_campaign_agrees(ros_env, tmp_p
     campaign.mkdir()
     write_campaign_files(campaign, spec, settings)
     flown = _taem_fly(ros_env, tmp_path / "fly", ["--from-campaign", str(campaign), "--flight", "4"])
-    plans = _recorded_plans(flown)
+    plans = _recorded(flown, "/taem/plan")
     assert {len(plan.energy_nodes) for plan in plans} == {9}  # the campaign's guidance settings
-    row = fly_flight(spec, replace(settings, plan_latency_s=_plan_latencies_s(plans)), 4)
+    row = fly_flight(spec, replace(settings, **_latencies_s(flown)), 4)
     assert row["success"], row["error"]
     assert row["tailwind_shear_per_s"] != 0.0 and row["wind_noise_correlation_ft"] == 3000.0
     assert flown["max_ld_range_ft"] == pytest.approx(row["max_ld_range_ft"], abs=1.0)  # the same truth

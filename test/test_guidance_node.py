@@ -87,7 +87,7 @@ def test_answers_each_state_publishes_a_latched_plan_then_flies_it(ros_env, prob
                                CASE.final_energy_ft,
                                OptimizerOptions(terminal=default_settings().optimizer_options.terminal))
     assert plan.plan_id == 1 and plan.status == GuidancePlan.STATUS_CONVERGED
-    assert stamp_ns(plan.state_stamp) == first
+    assert stamp_ns(plan.state_stamp) == stamp_ns(plan.anchor_stamp) == first  # checked against the only state
     # SI on the wire: nodes in m, deviations in rad, range in m.
     assert len(plan.energy_nodes) == 17
     assert plan.energy_nodes[0] == pytest.approx(CASE.final_energy_ft * FT_TO_M)

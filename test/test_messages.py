@@ -26,7 +26,7 @@ FIELDS = {
                      'downrange', 'energy_height', 'mach', 'dynamic_pressure',
                      'alpha', 'time_since_start'],
     'AlphaCommand': ['header', 'alpha', 'source', 'plan_id', 'state_stamp'],
-    'GuidancePlan': ['header', 'plan_id', 'status', 'message', 'state_stamp',
+    'GuidancePlan': ['header', 'plan_id', 'status', 'message', 'state_stamp', 'anchor_stamp',
                      'energy_nodes', 'alpha_deviation_nodes', 'predicted_range',
                      'predicted_final_velocity', 'predicted_final_altitude',
                      'predicted_final_flight_path_angle', 'predicted_flight_time',

@@ -14,6 +14,8 @@ uint8 status                    # 1 (enum), one of STATUS_*
 string message                  # human-readable optimiser message
 
 builtin_interfaces/Time state_stamp  # stamp of the VehicleState planned from (sim time)
+builtin_interfaces/Time anchor_stamp # stamp of the VehicleState it was checked against and predicted from:
+                                     # the last valid one when its solve ended (sim time)
 
 float64[] energy_nodes          # m, energy-height nodes, ascending
 float64[] alpha_deviation_nodes # rad, deviation from alpha*(Mach) at each node

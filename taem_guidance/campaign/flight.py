@@ -16,7 +16,12 @@ bit on any machine under any load (``taem campaign rerun`` must give the same ra
 what a real-time flight sees, the solve's wall time: a 17-node solve takes 13 ms on this
 project's quiet machine and tens of ms under load (bench/optimizer_speed.py), so the margin is
 for a slower flight computer. ``plan_latency_s=None`` uses each solve's
-measured wall time instead (real-time factor 1: one wall second is one sim second).
+measured wall time instead (real-time factor 1: one wall second is one sim second). The check of
+a finished solve's plan (``check_plan``, against the last valid state when the solve ended) runs
+in guidance_node's solve process, and the plan flies from the first state after it; here it runs
+at once unless ``check_latency_s`` delays it too. A recorded flight's two latencies per plan (its
+``anchor_stamp`` minus its ``state_stamp``, and its first command's state minus its anchor) fly
+the same plans from the same states as the recording.
 
 Controllers (``LoopSettings.controller``, one of CONTROLLERS): ``guidance``, the guidance node's
 receding horizon with its fallback law, or one of the fallback laws alone (``max_ld``, ``cdpqeg``,
@@ -62,26 +67,41 @@ SolveJob = Callable[[SolveRequest, threading.Event], OptimizationResult]
 PlanLatency = float | None | tuple[float, ...]
 
 
+def _latency_values(latency_s: PlanLatency, name: str) -> tuple[float | None, ...]:
+    """``latency_s`` as a tuple of latencies; ValueError names ``name`` and what is allowed."""
+    values = latency_s if isinstance(latency_s, tuple) else (latency_s,)
+    if not values or not all(value is None or (isinstance(value, (int, float)) and math.isfinite(value)
+                                               and value >= 0.0) for value in values):
+        raise ValueError(f"{name} must be a finite number >= 0 s, None (measured) or a non-empty tuple of such "
+                         f"numbers, got {latency_s!r}")
+    return values
+
+
+def _kth_latency_s(values: tuple[float | None, ...], k: int, measured_s: float) -> float:
+    """The k-th (from 1) latency of ``values``, whose last one repeats; None: ``measured_s``."""
+    latency_s = values[min(k, len(values)) - 1]
+    return measured_s if latency_s is None else latency_s
+
+
 class DelayedSolveWorker:
     """Runs each solve at once in the caller's thread; its outcome becomes visible to ``poll``
-    ``latency_s`` (``PlanLatency``) later on the caller's clock.
+    ``latency_s`` (``PlanLatency``) later on the caller's clock, and the check of its plan
+    ``check_latency_s`` after that (0: ``check`` returns it at once).
 
     The watchdog of ``SolveWorker`` is kept: a latency beyond the time limit plus
     ``WATCHDOG_GRACE_S`` gives a TIMED_OUT outcome at that deadline and the result LATE after it.
     ``busy`` is true until the outcome has been handed over, as the node's thread is alive until
-    its solve ends.
+    its solve ends (and its process until the check ends).
     """
 
-    def __init__(self, job: SolveJob, latency_s: PlanLatency = DEFAULT_PLAN_LATENCY_S) -> None:
-        values = latency_s if isinstance(latency_s, tuple) else (latency_s,)
-        if not values or not all(value is None or (isinstance(value, (int, float)) and math.isfinite(value)
-                                                   and value >= 0.0) for value in values):
-            raise ValueError(f"plan latency must be a finite number >= 0 s, None (measured) or a non-empty tuple of "
-                             f"such numbers, got {latency_s!r}")
+    def __init__(self, job: SolveJob, latency_s: PlanLatency = DEFAULT_PLAN_LATENCY_S,
+                 check_latency_s: PlanLatency = 0.0) -> None:
         self._job = job
-        self._latencies_s = values
+        self._latencies_s = _latency_values(latency_s, "plan latency")
+        self._check_latencies_s = _latency_values(check_latency_s, "check latency")
         self._queue: list[tuple[float, SolveOutcome]] = []  # (due on the caller's clock, outcome)
         self._now_s = -math.inf
+        self._checks = 0
         self.solve_times_s: list[float] = []  # measured wall time of every solve started
 
     @property
@@ -103,9 +123,7 @@ class DelayedSolveWorker:
             result, error = None, f"{type(exception).__name__}: {exception}"
         elapsed_s = time.perf_counter() - started
         self.solve_times_s.append(elapsed_s)
-        # The k-th solve's latency; the last one of a tuple repeats.
-        latency_s = self._latencies_s[min(len(self.solve_times_s), len(self._latencies_s)) - 1]
-        latency_s = elapsed_s if latency_s is None else latency_s
+        latency_s = _kth_latency_s(self._latencies_s, len(self.solve_times_s), elapsed_s)
         deadline_s = request.options.time_limit_s + WATCHDOG_GRACE_S
         if latency_s > deadline_s:
             self._queue.append((wall_now_s + deadline_s, SolveOutcome(OutcomeKind.TIMED_OUT, request, deadline_s)))
@@ -116,9 +134,17 @@ class DelayedSolveWorker:
             self._queue.append((wall_now_s + latency_s, SolveOutcome(kind, request, elapsed_s, result, error)))
         return True
 
-    def check(self, check: PlanCheck) -> SolveOutcome:
-        """At once, as the node's thread worker (the plan latency has delayed the outcome already)."""
-        return check_plan(check)
+    def check(self, check: PlanCheck) -> SolveOutcome | None:
+        """At once (a check latency of 0), as the node's thread worker; else None, and a later ``poll``
+        reports it, as the node's solve process does."""
+        self._checks += 1
+        started = time.perf_counter()
+        checked = check_plan(check)
+        latency_s = _kth_latency_s(self._check_latencies_s, self._checks, time.perf_counter() - started)
+        if latency_s == 0.0:
+            return checked
+        self._queue.append((self._now_s + latency_s, checked))
+        return None
 
     def poll(self, wall_now_s: float) -> list[SolveOutcome]:
         self._now_s = wall_now_s
@@ -156,13 +182,15 @@ class LawAlone:
 
 @dataclass(frozen=True)
 class LoopSettings:
-    """How the in-process loop flies: the simulator's step, state rate and time limit, the plan
-    latency, and the guidance settings (the guidance node's defaults unless given)."""
+    """How the in-process loop flies: the simulator's step, state rate and time limit, the plan and
+    check latencies (``DelayedSolveWorker``), and the guidance settings (the guidance node's defaults
+    unless given)."""
 
     step_s: float = DEFAULT_STEP_S
     state_rate_hz: float = SIM_PARAMETER_DEFAULTS["state_rate_hz"]
     max_flight_time_s: float = DEFAULT_MAX_FLIGHT_TIME_S
     plan_latency_s: PlanLatency = DEFAULT_PLAN_LATENCY_S
+    check_latency_s: PlanLatency = 0.0
     guidance: GuidanceSettings = field(default_factory=default_settings)
     controller: str = GUIDANCE_CONTROLLER
 
@@ -173,7 +201,7 @@ class LoopSettings:
             raise ValueError("controller trained needs a trained law (guidance parameter trained_law_file)")
         # sim_node's checks of step, state rate and time limit, and the worker's of the latency.
         sim_settings(FlightCase(), Dispersions(), self)
-        DelayedSolveWorker(lambda request, cancel: None, self.plan_latency_s)
+        DelayedSolveWorker(lambda request, cancel: None, self.plan_latency_s, self.check_latency_s)
 
 
 @dataclass(frozen=True)
@@ -227,7 +255,8 @@ def fly_closed_loop(case: FlightCase, dispersions: Dispersions = Dispersions(), 
     """
     guidance = replace(settings.guidance, final_energy_ft=case.final_energy_ft,
                        final_altitude_ft=case.final_altitude_ft)
-    worker = DelayedSolveWorker(lambda request, cancel: run_solver(request, cancel, solver), settings.plan_latency_s)
+    worker = DelayedSolveWorker(lambda request, cancel: run_solver(request, cancel, solver), settings.plan_latency_s,
+                                settings.check_latency_s)
     if settings.controller == GUIDANCE_CONTROLLER:
         core = GuidanceCore(guidance, solver, worker=worker)
     else:

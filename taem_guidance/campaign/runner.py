@@ -102,6 +102,7 @@ class CampaignSettings:
     state_rate_hz: float = LoopSettings.state_rate_hz
     max_flight_time_s: float = LoopSettings.max_flight_time_s
     plan_latency_s: PlanLatency = LoopSettings.plan_latency_s
+    check_latency_s: PlanLatency = LoopSettings.check_latency_s
     guidance_parameters: Mapping[str, object] = field(default_factory=dict)
     reference_sample: int | None = None
     fault_flights: tuple[int, ...] = ()
@@ -127,7 +128,7 @@ class CampaignSettings:
                   "interface_velocity_mps": spec.case.final_velocity_fps * FT_TO_M,
                   "interface_altitude_m": spec.case.final_altitude_ft * FT_TO_M}
         return LoopSettings(self.step_s, self.state_rate_hz, self.max_flight_time_s, self.plan_latency_s,
-                            GuidanceSettings.from_parameters(values), self.controller)
+                            self.check_latency_s, GuidanceSettings.from_parameters(values), self.controller)
 
     def has_reference(self, flight: int) -> bool:
         """Whether flight ``flight`` gets the perfect-knowledge reference."""
@@ -139,9 +140,10 @@ class CampaignSettings:
 
     @classmethod
     def from_mapping(cls, data: Mapping) -> "CampaignSettings":
-        latency = data.get("plan_latency_s", LoopSettings.plan_latency_s)
-        return cls(**{**data, "fault_flights": tuple(data.get("fault_flights", ())),
-                      "plan_latency_s": tuple(latency) if isinstance(latency, list) else latency})
+        # JSON gives a tuple of latencies back as a list.
+        latencies = {name: tuple(data[name]) for name in ("plan_latency_s", "check_latency_s")
+                     if isinstance(data.get(name), list)}
+        return cls(**{**data, "fault_flights": tuple(data.get("fault_flights", ())), **latencies})
 
 
 @cache

@@ -99,11 +99,11 @@ def command_alpha_deg(message: AlphaCommand) -> float:
 # -- plan ---------------------------------------------------------------------------------------
 
 def plan_message(plan: "Plan", stamp: Time) -> GuidancePlan:
-    """An accepted plan in SI; the predicted end state is that of flying it from where it was accepted."""
+    """An accepted plan in SI; the predicted end state is that of flying it from its anchor (where it was accepted)."""
     result, prediction = plan.result, plan.prediction
     message = GuidancePlan(
         plan_id=plan.plan_id, status=int(result.status), message=result.message,
-        state_stamp=time_message(plan.state.stamp_ns),
+        state_stamp=time_message(plan.state.stamp_ns), anchor_stamp=time_message(plan.anchor.stamp_ns),
         energy_nodes=(result.node_energies_ft * FT_TO_M).tolist(),
         alpha_deviation_nodes=(result.deviations_deg * DEG_TO_RAD).tolist(),
         predicted_range=prediction.range_ft * FT_TO_M,
