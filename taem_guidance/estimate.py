@@ -28,7 +28,9 @@ short stretch of altitude cannot make the extrapolated shear wild.
 Uncertainty (1 sigma) of a factor: the weighted least-squares standard error, the residual
 variance times sum(w^2 x^2) / (sum(w x^2))^2, with the prior's sigma until MIN_SAMPLES
 measurements have been taken; of the wind: the fit's covariance propagated to the current
-altitude. Estimates that are not finite or leave the physically meaningful range are not used
+altitude. The wind's scatter (the RMS of its measurements about the line) is the wind-profile
+error the line cannot follow: what the guidance keeps a reserve against (``guidance``).
+Estimates that are not finite or leave the physically meaningful range are not used
 (``ModelEstimate.model`` falls back to the prior). ``ModelEstimate.model`` is what prediction and
 optimization fly with (``predict.PredictionModel``): each estimate weighed against its prior by
 the two uncertainties, so that a young, uncertain estimate stays near nominal.
@@ -97,6 +99,9 @@ class ModelEstimate:
     tailwind_fps: float
     tailwind_sigma_fps: float
     samples: int                 # force measurements taken
+    # RMS of the wind measurements about the fitted line over its memory: the wind-profile error the
+    # line cannot follow, and so what the wind may still do unforeseen (0 until MIN_SAMPLES).
+    wind_scatter_fps: float = 0.0
 
     @property
     def model(self) -> PredictionModel:
@@ -196,10 +201,11 @@ class FadingLine:
         self._w = fade * self._w + 1.0
         self.count += 1
 
-    def estimate(self, z: float) -> tuple[float, float, float, float]:
-        """(a, b, y at z, sigma of y at z); zeros and the prior sigma until MIN_SAMPLES measurements."""
+    def estimate(self, z: float) -> tuple[float, float, float, float, float]:
+        """(a, b, y at z, sigma of y at z, scatter: the RMS of the measurements about the line); zeros
+        and the prior sigma until MIN_SAMPLES measurements."""
         if self.count < MIN_SAMPLES:
-            return 0.0, 0.0, 0.0, self.prior_sigma
+            return 0.0, 0.0, 0.0, self.prior_sigma, 0.0
         normal = self._normal + np.diag([0.0, self.ridge])
         coefficients = np.linalg.solve(normal, self._rhs)
         a, b = float(coefficients[0]), float(coefficients[1])
@@ -208,7 +214,7 @@ class FadingLine:
                        0.0) / self._w
         row = np.array([1.0, z - self.reference])
         sigma = math.sqrt(residual * float(row @ np.linalg.solve(normal, row)))
-        return a, b, a + b * (z - self.reference), sigma
+        return a, b, a + b * (z - self.reference), sigma, math.sqrt(residual)
 
 
 def _model_forces_per_mass(velocity_fps: float, altitude_ft: float, alpha_deg: float,
@@ -308,7 +314,7 @@ class ModelEstimator:
         lift, lift_sigma = self._lift.estimate(1.0, FACTOR_PRIOR_SIGMA)
         drag, drag_sigma = self._drag.estimate(1.0, FACTOR_PRIOR_SIGMA)
         density, density_sigma = self._density.estimate(1.0, FACTOR_PRIOR_SIGMA)
-        a, shear, tailwind, tailwind_sigma = self._wind.estimate(self._altitude_ft)
+        a, shear, tailwind, tailwind_sigma, scatter = self._wind.estimate(self._altitude_ft)
         return ModelEstimate(lift, lift_sigma, drag, drag_sigma, density, density_sigma,
                              a - shear * WIND_REFERENCE_ALTITUDE_FT, shear, self._altitude_ft, tailwind,
-                             tailwind_sigma, self._lift.count)
+                             tailwind_sigma, self._lift.count, scatter)

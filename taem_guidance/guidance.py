@@ -115,6 +115,19 @@ ENERGY_TO_GO_REPLAN_FRACTION = 0.5
 # (bench/results/terminal_correction.md, README "Robust guidance"), for 0.2 % of median range gain.
 STATE_FLIGHT_PATH_ANGLE_DEG = -8.0
 STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG = 3.0
+# The interface reserve (state mode): each plan aims at the interface energy faster, and so lower,
+# than the interface state by this many times the wind's scatter about its estimated line (the
+# wind-profile error the line cannot follow, ``ModelEstimate.wind_scatter_fps``). A tailwind
+# rising over the last few hundred feet of descent takes airspeed, and so energy, at once: the
+# interface energy comes early, high and slow, and a dive cannot give the speed back in the seconds
+# left, while a surplus is within the terminal correction's authority (it flares it away). 3
+# scatters (10-50 ft/s in gusty air, ~0 in calm air) met the interface state in 7 of the 10
+# dispersed flights of 500 that missed it without a reserve, for 0.08 % of median range
+# (README "Robust guidance").
+DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER = 3.0
+# Whatever the scatter, a plan aims at most this much faster than the interface (a young or
+# disturbed wind fit must not send a plan far below it).
+MAX_INTERFACE_RESERVE_FPS = 60.0
 _CDPQEG = int(QegMode.CDPQEG)
 
 
@@ -217,6 +230,11 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   "(taem_guidance.terminal: a constant alpha offset moved at every command toward the interface "
                   "velocity predicted at its energy) instead of its tracking feedback, and is no longer dropped; "
                   "0: tracked to the interface", 0.0, 10000.0),
+    ParameterSpec("interface_reserve_per_wind_scatter", DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER, "",
+                  "in state mode, how many times the wind's estimated scatter about its fitted line each plan aims "
+                  "faster (and so lower) at the interface energy than the interface state, at most "
+                  f"{MAX_INTERFACE_RESERVE_FPS * FT_TO_M:.1f} m/s: a reserve against the wind of the last seconds "
+                  "that the terminal correction flares away; 0: plans aim at the interface state", 0.0, 10.0),
     ParameterSpec("plan_max_age_s", 180.0, "s", "sim time after the plan's state beyond which a plan is dropped",
                   1.0, 3600.0),
     ParameterSpec("plan_envelope_velocity_mps", 30.0, "m/s", "largest |V - V_plan(e)| (the plan's predicted "
@@ -260,6 +278,7 @@ class GuidanceSettings:
     interface_mode: InterfaceMode
     tracking_frequency_rad_s: float
     terminal_span_ft: float
+    interface_reserve_per_wind_scatter: float
     plan_max_age_s: float
     plan_envelope_velocity_fps: float
     plan_envelope_flight_path_angle_rad: float
@@ -303,6 +322,7 @@ class GuidanceSettings:
             interface_mode=InterfaceMode(values["interface_mode"]),
             tracking_frequency_rad_s=float(values["tracking_frequency_rad_s"]),
             terminal_span_ft=float(values["terminal_span_m"]) * M_TO_FT,
+            interface_reserve_per_wind_scatter=float(values["interface_reserve_per_wind_scatter"]),
             plan_max_age_s=float(values["plan_max_age_s"]),
             plan_envelope_velocity_fps=float(values["plan_envelope_velocity_mps"]) * M_TO_FT,
             plan_envelope_flight_path_angle_rad=float(values["plan_envelope_flight_path_angle_rad"]),
@@ -345,6 +365,25 @@ class GuidanceSettings:
                                            flight_path_angle_tolerance_deg=tolerance_rad * RAD_TO_DEG)
         return OptimizerOptions(node_count=self.node_count, max_iterations=self.max_iterations,
                                 time_limit_s=self.solve_time_limit_s, terminal=terminal)
+
+    def interface_reserve_fps(self, estimate: ModelEstimate) -> float:
+        """How much faster than the interface velocity a plan solved with ``estimate`` aims (ft/s): the
+        interface reserve of the wind's scatter in state mode, none in energy mode."""
+        scatter_fps = estimate.wind_scatter_fps
+        if self.interface_mode is not InterfaceMode.STATE or not math.isfinite(scatter_fps):
+            return 0.0
+        return min(self.interface_reserve_per_wind_scatter * max(scatter_fps, 0.0), MAX_INTERFACE_RESERVE_FPS)
+
+    def plan_options(self, estimate: ModelEstimate) -> OptimizerOptions:
+        """``optimizer_options`` for a plan solved with ``estimate``: the terminal altitude lowered to
+        where the interface energy holds the interface reserve's extra speed."""
+        options = self.optimizer_options
+        reserve_fps = self.interface_reserve_fps(estimate)
+        if reserve_fps == 0.0 or options.terminal is None or options.terminal.altitude_ft is None:
+            return options
+        velocity_fps = self.final_velocity_fps + reserve_fps
+        altitude_ft = max(self.final_energy_ft - velocity_fps ** 2 / (2.0 * GRAVITY_FPS2), 0.0)
+        return replace(options, terminal=replace(options.terminal, altitude_ft=altitude_ft))
 
 
 def default_settings() -> GuidanceSettings:
@@ -1111,9 +1150,10 @@ class GuidanceCore:
             return
         settings = self._settings
         good = self._last_good_plan
-        request = SolveRequest(self._next_request_id, sample, settings.final_energy_ft, settings.optimizer_options,
+        estimate = self._estimator.estimate()
+        request = SolveRequest(self._next_request_id, sample, settings.final_energy_ft, settings.plan_options(estimate),
                                (good.result.node_energies_ft, good.result.deviations_deg) if good else None,
-                               settings.solver_fault, self._estimator.estimate())
+                               settings.solver_fault, estimate)
         if not self._worker.start(request, wall_now_s):
             if not self._busy_reported:
                 self._busy_reported = True

@@ -95,6 +95,9 @@ def test_a_noisy_wind_profile_shows_in_the_wind_sigma():
     calm = learn(Dispersions(tailwind_fps=30.0), 150.0).estimate()
     gusty = learn(Dispersions(tailwind_fps=30.0, wind_noise_sigma_fps=15.0, seed=4), 150.0).estimate()
     assert gusty.tailwind_sigma_fps > 5.0 * calm.tailwind_sigma_fps
+    # The scatter about the line is the profile noise the line cannot follow (a few ft/s of it over
+    # the fit's memory of ~6,000 ft of descent); a straight wind leaves none.
+    assert calm.wind_scatter_fps < 0.5 < 5.0 < gusty.wind_scatter_fps < 15.0
     assert gusty.lift_scale == pytest.approx(1.0, abs=0.03)
 
 

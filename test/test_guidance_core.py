@@ -12,11 +12,12 @@ import pytest
 
 from taem_guidance import guidance
 from taem_guidance.guidance import (
-    PARAMETERS, CommandSource, FallbackLaw, GuidanceCore, GuidanceSettings, InjectedSolverFault, InterfaceMode,
-    OutcomeKind, STATE_FLIGHT_PATH_ANGLE_DEG, STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG,
+    DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER, MAX_INTERFACE_RESERVE_FPS, PARAMETERS, CommandSource, FallbackLaw,
+    GuidanceCore, GuidanceSettings, InjectedSolverFault, InterfaceMode, OutcomeKind, STATE_FLIGHT_PATH_ANGLE_DEG, STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG,
     SettingsError, SolveRequest, SolverFault, SolveWorker, VehicleSample, default_settings, run_solver,
     state_problem,
 )
+from taem_guidance.estimate import PRIOR_ESTIMATE
 from taem_guidance.laws import QegMode, qeg_alpha_command_deg
 from taem_guidance.optimize import OptimizationResult, OptimizationStatus, OptimizerOptions, optimize_range
 from taem_guidance.predict import NOMINAL_MODEL, predict_profile
@@ -25,7 +26,7 @@ from taem_guidance.terminal import DEFAULT_TERMINAL_SPAN_FT, terminal_correction
 from taem_sim.aero import alpha_star_deg, limit_alpha_deg
 from taem_sim.case import ALTITUDE_RANGE_FT, FLIGHT_PATH_ANGLE_RANGE_DEG, VELOCITY_RANGE_FPS, FlightCase
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, FT_TO_M, INTERFACE_VELOCITY_FPS
-from taem_sim.dynamics import flight_condition
+from taem_sim.dynamics import energy_height_ft, flight_condition
 
 CASE = FlightCase()
 NS = 1_000_000_000
@@ -165,6 +166,57 @@ def test_state_mode_is_the_default_and_fixes_the_interface_altitude_in_its_fligh
     assert energy.optimizer_options.terminal is None  # energy mode's own angle is free: no window to widen
     # The mode's window is resolved where it is used: the settings with another mode get that mode's.
     assert replace(default_settings(), interface_mode=InterfaceMode.ENERGY).optimizer_options.terminal is None
+
+
+def test_a_plan_aims_faster_and_lower_by_the_interface_reserve_of_the_wind_scatter():
+    gusty = replace(PRIOR_ESTIMATE, wind_scatter_fps=10.0)
+    s = settings()
+    assert s.interface_reserve_fps(gusty) == pytest.approx(DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER * 10.0)
+    terminal = s.plan_options(gusty).terminal
+    aimed_fps = INTERFACE_VELOCITY_FPS + s.interface_reserve_fps(gusty)
+    # The interface energy, held at the reserve's extra speed: lower by (V_aim^2 - V_i^2) / 2g (517 ft).
+    assert energy_height_ft(aimed_fps, terminal.altitude_ft) == pytest.approx(s.final_energy_ft)
+    assert s.final_altitude_ft - terminal.altitude_ft == pytest.approx(516.6, abs=0.1)
+    assert replace(terminal, altitude_ft=s.final_altitude_ft) == s.optimizer_options.terminal  # nothing else moves
+    assert s.plan_options(PRIOR_ESTIMATE) == s.optimizer_options  # calm air (or nothing learnt): none
+    assert settings(interface_reserve_per_wind_scatter=0.0).plan_options(gusty) == s.optimizer_options
+    assert settings(interface_mode="energy").plan_options(gusty) == settings(interface_mode="energy").optimizer_options
+    assert s.interface_reserve_fps(replace(gusty, wind_scatter_fps=1e3)) == MAX_INTERFACE_RESERVE_FPS
+    assert s.interface_reserve_fps(replace(gusty, wind_scatter_fps=math.nan)) == 0.0
+
+
+class RecordingWorker:
+    """A worker that keeps the requests it is given and never reports an outcome."""
+
+    busy = False
+
+    def __init__(self, requests: list) -> None:
+        self._requests = requests
+
+    def warm_up(self, request):
+        return None
+
+    def start(self, request, wall_now_s):
+        self._requests.append(request)
+        return True
+
+    def check(self, check):
+        return None
+
+    def poll(self, wall_now_s):
+        return []
+
+    def shutdown(self, timeout_s=1.0):
+        pass
+
+
+def test_a_solve_is_requested_with_the_reserve_of_what_the_guidance_has_learnt(monkeypatch):
+    requests = []
+    core = GuidanceCore(settings(), worker=RecordingWorker(requests))
+    monkeypatch.setattr(core._estimator, "estimate", lambda: replace(PRIOR_ESTIMATE, wind_scatter_fps=5.0))
+    core.on_state(nominal_sample(), wall_now_s=0.0)
+    (request,) = requests
+    assert request.options == settings().plan_options(request.estimate) != settings().optimizer_options
 
 
 # -- states and laws ---------------------------------------------------------------------------

@@ -313,7 +313,8 @@ def final_errors(result: FlightResult, case: FlightCase) -> dict[str, float]:
 
 def estimate_errors(result: FlightResult, dispersions: Dispersions) -> dict[str, float]:
     """The guidance's final estimates and their errors from the truth: lift, drag and density factors,
-    and the tailwind (ft/s) at the final altitude (the truth's wind there includes its profile noise)."""
+    and the tailwind (ft/s) at the final altitude (the truth's wind there includes its profile noise);
+    and the wind's scatter about its line (ft/s; the truth's profile noise is ``wind_noise_sigma_fps``)."""
     estimate = result.final_estimate
     truth_wind_fps, _ = dispersions.wind_profile().at(estimate.altitude_ft)
     return {"lift_scale_estimate": estimate.lift_scale,
@@ -323,7 +324,8 @@ def estimate_errors(result: FlightResult, dispersions: Dispersions) -> dict[str,
             "density_scale_estimate": estimate.density_scale,
             "density_scale_estimate_error": estimate.density_scale - dispersions.density_scale,
             "tailwind_estimate_fps": estimate.tailwind_fps,
-            "tailwind_estimate_error_fps": estimate.tailwind_fps - float(truth_wind_fps)}
+            "tailwind_estimate_error_fps": estimate.tailwind_fps - float(truth_wind_fps),
+            "wind_scatter_estimate_fps": estimate.wind_scatter_fps}
 
 
 def solve_time_stats(times_s: tuple[float, ...]) -> dict[str, float]:

@@ -71,6 +71,7 @@ ROW_SCHEMA = pa.schema(
        ("drag_scale_estimate", pa.float64()), ("drag_scale_estimate_error", pa.float64()),
        ("density_scale_estimate", pa.float64()), ("density_scale_estimate_error", pa.float64()),
        ("tailwind_estimate_fps", pa.float64()), ("tailwind_estimate_error_fps", pa.float64()),
+       ("wind_scatter_estimate_fps", pa.float64()),
        # PERFECT KNOWLEDGE reference (campaign.reference), not the guidance's: null outside the sample.
        ("perfect_knowledge_range_ft", pa.float64()), ("perfect_knowledge_gain_pct", pa.float64()),
        ("gain_share_of_perfect", pa.float64()), ("perfect_knowledge_status", pa.string())]

@@ -32,6 +32,10 @@ GUIDANCE_OPTIONS = (
     (NodeOption("--terminal-span-ft", "terminal_span_m", FEET),
      "energy height above the interface flown, in state mode, with the terminal correction toward the interface "
      "velocity instead of the tracking feedback; 0: none"),
+    (NodeOption("--interface-reserve", "interface_reserve_per_wind_scatter"),
+     "in state mode, how many times the wind's estimated scatter about its fitted line each plan aims faster (and "
+     "lower) at the interface energy than the interface state, a reserve the terminal correction flares away; 0: "
+     "none"),
 )
 
 

@@ -125,6 +125,9 @@ class EstimateHistory:
     density_scale_sigma: np.ndarray
     tailwind_fps: np.ndarray
     tailwind_sigma_fps: np.ndarray
+    # The wind's scatter about its line and the interface reserve it buys (NaN in older recordings).
+    wind_scatter_fps: np.ndarray
+    interface_reserve_fps: np.ndarray
     plan_velocity_error_fps: np.ndarray
     plan_flight_path_angle_error_deg: np.ndarray
     # The terminal correction (NaN outside its span, and in recordings made before it).
@@ -137,7 +140,8 @@ class EstimateHistory:
             return None
         last = int(np.argmax(self.time_s))
         names = ("lift_scale", "lift_scale_sigma", "drag_scale", "drag_scale_sigma", "density_scale",
-                 "density_scale_sigma", "tailwind_fps", "tailwind_sigma_fps")
+                 "density_scale_sigma", "tailwind_fps", "tailwind_sigma_fps", "wind_scatter_fps",
+                 "interface_reserve_fps")
         return {name: float(getattr(self, name)[last]) for name in names}
 
 
@@ -239,6 +243,8 @@ def flight_data(messages: Iterable[tuple[str, object]], definitions: dict[str, s
             density_scale_sigma=column(statuses, lambda m: m.density_scale_sigma),
             tailwind_fps=column(statuses, lambda m: m.tailwind, M_TO_FT),
             tailwind_sigma_fps=column(statuses, lambda m: m.tailwind_sigma, M_TO_FT),
+            wind_scatter_fps=column(statuses, lambda m: getattr(m, "wind_scatter", math.nan), M_TO_FT),
+            interface_reserve_fps=column(statuses, lambda m: getattr(m, "interface_reserve", math.nan), M_TO_FT),
             plan_velocity_error_fps=column(statuses, lambda m: m.plan_velocity_error, M_TO_FT),
             plan_flight_path_angle_error_deg=column(statuses, lambda m: m.plan_flight_path_angle_error, RAD_TO_DEG),
             terminal_offset_deg=column(statuses, lambda m: getattr(m, "terminal_offset", math.nan), RAD_TO_DEG),
@@ -424,6 +430,8 @@ def summary_markdown(summary: dict, title: str) -> str:
 
 _FLOWN = {"linewidth": 1.4}
 _REFERENCE = {"linewidth": 1.0, "linestyle": "--", "color": "k"}
+_SCATTER = {"linewidth": 1.0, "linestyle": ":"}
+_RESERVE = {"linewidth": 1.0, "linestyle": "-."}
 
 
 def _profile_panels(data: FlightData) -> list[tuple[str, list[tuple[np.ndarray, str, dict]]]]:
@@ -540,6 +548,10 @@ def _estimates_figure(estimates: EstimateHistory, target_velocity_fps: float, ti
         axis.plot(t, value[order], label="estimate", **_FLOWN)
         axis.fill_between(t, (value - sigma)[order], (value + sigma)[order], alpha=0.3, label="±1σ")
         axis.set_ylabel(label)
+    wind_axis = axes.flat[3]
+    wind_axis.plot(t, estimates.wind_scatter_fps[order], label="scatter about the line", **_SCATTER)
+    wind_axis.plot(t, estimates.interface_reserve_fps[order], label="interface reserve", **_RESERVE)
+    for axis in axes.flat[:4]:
         axis.legend(loc="best", fontsize=9)
     lines = [("Tracking: V − V_plan(e) (ft/s)", estimates.plan_velocity_error_fps, 0.0),
              ("Tracking: γ − γ_plan(e) (deg)", estimates.plan_flight_path_angle_error_deg, 0.0),

@@ -148,6 +148,8 @@ class GuidanceNode(ManagedNode):
             density_scale=estimate.density_scale, density_scale_sigma=estimate.density_scale_sigma,
             tailwind=estimate.tailwind_fps * FT_TO_M, tailwind_sigma=estimate.tailwind_sigma_fps * FT_TO_M,
             tailwind_shear=estimate.tailwind_shear_per_s, estimate_samples=estimate.samples,
+            wind_scatter=estimate.wind_scatter_fps * FT_TO_M,
+            interface_reserve=self._core.settings.interface_reserve_fps(estimate) * FT_TO_M,
             plan_velocity_error=status.plan_velocity_error_fps * FT_TO_M,
             plan_flight_path_angle_error=status.plan_flight_path_angle_error_rad,
             terminal_offset=status.terminal_offset_deg * DEG_TO_RAD,
