@@ -374,12 +374,16 @@ class GuidanceSettings:
             return 0.0
         return min(self.interface_reserve_per_wind_scatter * max(scatter_fps, 0.0), MAX_INTERFACE_RESERVE_FPS)
 
-    def plan_options(self, estimate: ModelEstimate) -> OptimizerOptions:
-        """``optimizer_options`` for a plan solved with ``estimate``: the terminal altitude lowered to
-        where the interface energy holds the interface reserve's extra speed."""
+    def plan_options(self, estimate: ModelEstimate, energy_ft: float) -> OptimizerOptions:
+        """``optimizer_options`` for a plan solved with ``estimate`` from energy height ``energy_ft``: the
+        terminal altitude lowered to where the interface energy holds the interface reserve's extra
+        speed, but not within the terminal correction's span, where the correction spends the reserve
+        and aims at the interface state itself (a plan solved there aims at it too: the reserve's
+        lower target is then mostly out of reach, and the solve fails)."""
         options = self.optimizer_options
         reserve_fps = self.interface_reserve_fps(estimate)
-        if reserve_fps == 0.0 or options.terminal is None or options.terminal.altitude_ft is None:
+        if (reserve_fps == 0.0 or options.terminal is None or options.terminal.altitude_ft is None
+                or energy_ft - self.final_energy_ft < self.terminal_correction_span_ft):
             return options
         velocity_fps = self.final_velocity_fps + reserve_fps
         altitude_ft = max(self.final_energy_ft - velocity_fps ** 2 / (2.0 * GRAVITY_FPS2), 0.0)
@@ -1151,7 +1155,8 @@ class GuidanceCore:
         settings = self._settings
         good = self._last_good_plan
         estimate = self._estimator.estimate()
-        request = SolveRequest(self._next_request_id, sample, settings.final_energy_ft, settings.plan_options(estimate),
+        request = SolveRequest(self._next_request_id, sample, settings.final_energy_ft,
+                               settings.plan_options(estimate, sample.energy_ft),
                                (good.result.node_energies_ft, good.result.deviations_deg) if good else None,
                                settings.solver_fault, estimate)
         if not self._worker.start(request, wall_now_s):
