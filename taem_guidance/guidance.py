@@ -24,7 +24,8 @@ The node (``guidance_node.py``) only translates messages; this module decides:
 * how a plan survives drift: beyond REPLAN_ENVELOPE_FRACTION of its envelope a new solve starts at
   once while the plan keeps flying, tracked; it is dropped only outside the envelope itself or when
   its tracking correction has stayed saturated for MAX_SATURATED_S (it cannot recover), and never
-  within MIN_PLANNING_SPAN_FT of the interface or the terminal correction's span (``in_terminal_span``);
+  within MIN_PLANNING_SPAN_FT of the interface or the terminal correction's span (``in_terminal_span``),
+  where no solve starts while a plan flies;
 * how the interface state is met in its last seconds (state mode, within ``terminal_span_m``): the
   plan's profile with the offset of ``terminal``, moved at every command toward the interface
   velocity predicted from the state with the current estimate, instead of the tracking feedback;
@@ -378,8 +379,8 @@ class GuidanceSettings:
         """``optimizer_options`` for a plan solved with ``estimate`` from energy height ``energy_ft``: the
         terminal altitude lowered to where the interface energy holds the interface reserve's extra
         speed, but not within the terminal correction's span, where the correction spends the reserve
-        and aims at the interface state itself (a plan solved there aims at it too: the reserve's
-        lower target is then mostly out of reach, and the solve fails)."""
+        and aims at the interface state itself (a plan solved there, when none flies, aims at it too:
+        the reserve's lower target is then mostly out of reach, and the solve fails)."""
         options = self.optimizer_options
         reserve_fps = self.interface_reserve_fps(estimate)
         if (reserve_fps == 0.0 or options.terminal is None or options.terminal.altitude_ft is None
@@ -1150,7 +1151,10 @@ class GuidanceCore:
         due = (self._replan_now or last is None or sample.stamp_s < last
                or sample.stamp_s - last >= self._settings.replan_period_s
                or energy_to_go_ft <= ENERGY_TO_GO_REPLAN_FRACTION * self._last_request_energy_to_go_ft)
-        if not due or self._checking or energy_to_go_ft < MIN_PLANNING_SPAN_FT:
+        # In the terminal correction's span a plan flies on with the correction, spending the interface
+        # reserve it was solved with: a solve starts there only when no plan flies.
+        correcting = self._plan is not None and in_terminal_correction(sample, self._settings)
+        if not due or self._checking or energy_to_go_ft < MIN_PLANNING_SPAN_FT or correcting:
             return
         settings = self._settings
         good = self._last_good_plan

@@ -468,6 +468,22 @@ def test_in_the_terminal_span_a_plan_far_off_its_envelope_flies_on_to_the_interf
     assert update.command.source is CommandSource.MAX_LD and "dropped" in update.events[0].text
 
 
+def test_in_the_terminal_span_no_solve_starts_while_a_plan_flies_and_one_does_without():
+    """The plan flies the correction on with the interface reserve it was solved with; with no plan a
+    solve starts there all the same (above MIN_PLANNING_SPAN_FT), and aims at the interface state."""
+    solver = FakeSolver()
+    core = accepted_core(solver, plan_max_age_s=3600.0, replan_period_s=3600.0)
+    inside = terminal_sample(700.0, 0.8 * DEFAULT_TERMINAL_SPAN_FT)   # the energy to go has halved: due
+    assert core.on_state(inside, 0.1).command.source is CommandSource.OPTIMAL_PLAN
+    time.sleep(0.2)   # a solve started would have called the solver in its thread by now
+    assert len(solver.calls) == 1
+    requests = []
+    bare = GuidanceCore(settings(), worker=RecordingWorker(requests))
+    bare.on_state(inside, 0.1)
+    (request,) = requests
+    assert request.options == settings().optimizer_options
+
+
 def test_in_state_mode_the_terminal_span_flies_the_profile_with_the_offset_toward_the_interface_velocity():
     """The command is the plan's profile plus the terminal correction's offset, carried from command to
     command, predicted with the estimate; its offset and prediction are in the status (NaN above the span)."""
