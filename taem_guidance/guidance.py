@@ -122,9 +122,9 @@ STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG = 3.0
 # rising over the last few hundred feet of descent takes airspeed, and so energy, at once: the
 # interface energy comes early, high and slow, and a dive cannot give the speed back in the seconds
 # left, while a surplus is within the terminal correction's authority (it flares it away). 3
-# scatters (10-50 ft/s in gusty air, ~0 in calm air) met the interface state in 7 of the 10
-# dispersed flights of 500 that missed it without a reserve, for 0.08 % of median range
-# (README "Robust guidance").
+# scatters (20-50 ft/s in the gustiest air, ~0 in calm air), with no solve in the terminal span,
+# met the interface state in 7 of the 10 dispersed flights of 500 that missed it without them, for
+# 0.06 % of median range gain (README "Robust guidance").
 DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER = 3.0
 # Whatever the scatter, a plan aims at most this much faster than the interface (a young or
 # disturbed wind fit must not send a plan far below it).

@@ -33,7 +33,8 @@ float64 tailwind_sigma      # m/s
 float64 tailwind_shear      # 1/s, dW/dh of the fitted wind line W = W0 + shear h
 uint32 estimate_samples     # 1 (count), force measurements taken
 float64 wind_scatter        # m/s, RMS of the wind measurements about the fitted line: what it cannot follow
-float64 interface_reserve   # m/s, how much faster than the interface state a plan solved now aims (state mode)
+float64 interface_reserve   # m/s, how much faster than the interface state a plan solved now above the
+                            # terminal correction's span aims (state mode; 0 in energy mode)
 
 # Tracking of the active plan at the last command, at the vehicle's energy height; NaN without a plan.
 float64 plan_velocity_error           # m/s, V - V_plan(e)
