@@ -113,21 +113,22 @@ def compile_in_llvm(on_object_compiled) -> int:
     return ctypes.CFUNCTYPE(ctypes.c_int)(engine.get_function_address("answer"))()
 
 
-def send_and_wait(number: int) -> None:
+def send_and_wait(number: int) -> bool:
     os.kill(os.getpid(), number)
     time.sleep(0.1)   # the handler runs here, in the callback
+    return True       # and the callback runs to its end
 
 
 @pytest.mark.parametrize("number", STOP_SIGNALS, ids=["SIGINT", "SIGTERM"])
 def test_a_stop_in_llvm_s_callback_is_raised_once_llvm_is_done(number):
     """Raised in the callback, the stop could not unwind LLVM under it (a lost stop, a numba
-    RuntimeError or a segfault): it is held, and raised when the compiled code runs."""
-    answers = []
+    RuntimeError or a segfault): it is held, and raised at the first line after LLVM returns."""
+    finished = []
     with stop_signals_raise():
         with pytest.raises(STOP_EXCEPTIONS[number]):
-            answers.append(compile_in_llvm(lambda: send_and_wait(number)))
+            compile_in_llvm(lambda: finished.append(send_and_wait(number)))
             time.sleep(5.0)
-    assert answers == [42]
+    assert finished and all(finished)   # (LLVM notifies once per object: twice here)
 
 
 class SendsAStopWhenUnpickled:
@@ -144,14 +145,13 @@ def test_a_stop_in_numba_s_unpickling_is_raised_once_numba_is_done(number):
     raised there (CI: "SystemError: CPUDispatcher(...) returned a result with an exception set")."""
     from numba.core.serialize import _numba_unpickle
 
-    done = []
+    unpickled = []
     with stop_signals_raise():
         with pytest.raises(STOP_EXCEPTIONS[number]):
             # (a key numba has not cached yet: it unpickles only once per key)
-            _numba_unpickle(0, pickle.dumps(SendsAStopWhenUnpickled(number)), uuid.uuid4().bytes)
-            done.append(True)
-            time.sleep(5.0)
-    assert done == [True]
+            unpickled.append(_numba_unpickle(0, pickle.dumps(SendsAStopWhenUnpickled(number)), uuid.uuid4().bytes))
+            time.sleep(5.0)   # the next line: the stop is raised here
+    assert unpickled == [True]
 
 
 @pytest.mark.parametrize("number", STOP_SIGNALS, ids=["SIGINT", "SIGTERM"])

@@ -21,8 +21,6 @@ import os
 import re
 import signal
 import sys
-import threading
-import time
 from collections.abc import Iterator
 from pathlib import Path
 from types import FrameType
@@ -43,8 +41,6 @@ SHELL_SIGNAL_BASE = 128
 LLVMLITE, NUMBA = "llvmlite", "numba"
 NUMBA_COMPILE_ENTRIES = ("_compile_for_args", "compile")
 ROSIDL_MODULE = re.compile(r"[\\/](msg|srv|action)[\\/]_(?!_)\w+\.py$")
-# How often a held stop looks whether the main thread has left that code.
-DEFERRED_POLL_S = 0.01
 
 
 def _package_dirs(name: str) -> tuple[str, ...]:
@@ -71,15 +67,16 @@ class _Deferred:
       the conversion returns nothing and rclpy fails with "RuntimeError: Unable to convert call
       argument '0' to Python object".
     So a signal that finds llvmlite's code, numba's outside a compile, or a message module's on
-    the main thread's stack is held, and a thread sends it again once that code has returned
-    (milliseconds; the LLVM steps of a cold compile take up to about a second). numba's compiler itself is Python
+    the main thread's stack is held, and raised at the first line of safe code the main thread
+    runs (traced from the handler on: sending the signal again would only meet the next unsafe
+    frame, since inside a compiled call the first Python run is numba's unpickler, and a solve
+    would be deaf to the end). numba's compiler itself is Python
     run from Python, and a stop unwinds it: a first run is not deaf for its whole compile."""
 
     def __init__(self) -> None:
         self.llvmlite_dirs, self.numba_dirs = _package_dirs(LLVMLITE), _package_dirs(NUMBA)
         self.pending: int | None = None
-        self.watching = False
-        self.closed = False
+        self.previous_trace = None
 
     def unsafe(self, frame: FrameType | None) -> bool:
         """Whether a stop raised in ``frame`` could meet native code that cannot unwind it."""
@@ -97,19 +94,33 @@ class _Deferred:
     def handle(self, number: int, frame: FrameType | None) -> None:
         if not self.unsafe(frame):
             raise STOP_EXCEPTIONS[number]()
+        if self.pending is None:
+            # Trace the main thread (the handler runs there) until it runs a line of safe code:
+            # new frames through settrace, the frames already on the stack through f_trace.
+            self.previous_trace = sys.gettrace()
+            sys.settrace(self._trace)
+            while frame is not None:
+                frame.f_trace = self._trace
+                frame = frame.f_back
         self.pending = number
-        if not self.watching:
-            self.watching = True
-            threading.Thread(target=self._send_when_safe, args=(number,), daemon=True).start()
 
-    def _send_when_safe(self, number: int) -> None:
-        main = threading.main_thread().ident
-        while not self.closed and self.unsafe(sys._current_frames().get(main)):
-            time.sleep(DEFERRED_POLL_S)
-        self.watching = False
-        if not self.closed:
-            self.pending = None
-            os.kill(os.getpid(), number)
+    def _trace(self, frame: FrameType, event: str, arg):
+        if self.pending is None:
+            return None
+        if event == "line" and not self.unsafe(frame):
+            self.raise_pending(frame)
+        return self._trace
+
+    def raise_pending(self, frame: FrameType | None) -> None:
+        """Stop tracing, and raise the held stop (if any) in ``frame``."""
+        if self.pending is None:
+            return
+        number, self.pending = self.pending, None
+        sys.settrace(self.previous_trace)
+        while frame is not None:
+            frame.f_trace = None
+            frame = frame.f_back
+        raise STOP_EXCEPTIONS[number]()
 
 
 @contextlib.contextmanager
@@ -121,10 +132,8 @@ def stop_signals_raise() -> Iterator[None]:
     previous = {number: signal.signal(number, deferred.handle) for number in STOP_EXCEPTIONS}
     try:
         yield
-        if deferred.pending is not None:  # the block ended before its stop was sent again
-            raise STOP_EXCEPTIONS[deferred.pending]()
+        deferred.raise_pending(sys._getframe())  # the block ended before a line of safe code ran
     finally:
-        deferred.closed = True
         for number, handler in previous.items():
             signal.signal(number, handler)
 
