@@ -11,7 +11,8 @@ dispersed runs; 0.3-9 m when the plans' check was not replayed).
 
 After that a replan decision (a threshold on the state) may be met one state apart, from those
 centimetres (the case and dispersions reach the nodes as SI parameters); the ranges then part by
-up to 0.18 % (dispersed, eight runs), and `taem fly` itself ranges over 0.32 % from run to run
+up to 0.13 % (six dispersed runs; 0.18 % in four more, replayed from the first answer of any
+kind), and `taem fly` itself ranges over 0.32 % from run to run
 (109,714-110,070 ft over six runs of the dispersed flight). The ranges are held to
 RANGE_AGREEMENT; a campaign flight in the interface-state mode, re-planning close to the
 interface, to CAMPAIGN_AGREEMENT, and what makes it *that* flight is pinned exactly: its truth (the
