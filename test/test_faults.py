@@ -116,7 +116,6 @@ def test_solver_past_its_limit_is_cancelled_and_commands_keep_flowing(ros_env, p
 def test_guidance_killed_and_restarted_mid_flight(ros_env, probe, tmp_path):
     guidance, sim = start_flight(ros_env, probe, tmp_path)
     assert probe.wait_for_sim_time(FAULT_TIME_S)
-    plans_before = len(probe.plans)
     # The solve process may be between a restart's exit and its successor (a loaded machine).
     assert probe.spin_until(lambda: len(child_pids(guidance.pid)) == 1, 30.0), "no solve process"
     (solve_process,) = child_pids(guidance.pid)
@@ -131,8 +130,9 @@ def test_guidance_killed_and_restarted_mid_flight(ros_env, probe, tmp_path):
         lambda: next((s for s in probe.statuses[statuses_before:] if s.plans_accepted >= 1), None), 60.0)
     assert restarted is not None, "the restarted guidance never accepted a plan"
     summary = finish_flight(probe, sim)
-    # The new process counts afresh and plans from the vehicle's state at its start.
-    assert restarted.plans_accepted < plans_before
+    # The new process plans from the vehicle's state at its start. (Which of its plans and statuses
+    # the probe sees first depends on when it discovers the new node: the plan topic's latched
+    # sample is only the newest, and in lockstep a second of discovery is tens of seconds of sim time.)
     assert stamp_ns(probe.plans[-1].state_stamp) > killed_at * 1e9
     assert summary.command_timeouts > 0  # the steps without guidance
     assert probe.answer_to_last_state().source == AlphaCommand.SOURCE_OPTIMAL_PLAN
