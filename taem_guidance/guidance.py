@@ -375,16 +375,16 @@ class GuidanceSettings:
             return 0.0
         return min(self.interface_reserve_per_wind_scatter * max(scatter_fps, 0.0), MAX_INTERFACE_RESERVE_FPS)
 
-    def plan_options(self, estimate: ModelEstimate, energy_ft: float) -> OptimizerOptions:
-        """``optimizer_options`` for a plan solved with ``estimate`` from energy height ``energy_ft``: the
-        terminal altitude lowered to where the interface energy holds the interface reserve's extra
+    def plan_options(self, estimate: ModelEstimate, sample: "VehicleSample") -> OptimizerOptions:
+        """``optimizer_options`` for a plan solved with ``estimate`` from ``sample``: the terminal
+        altitude lowered to where the interface energy holds the interface reserve's extra
         speed, but not within the terminal correction's span, where the correction spends the reserve
         and aims at the interface state itself (a plan solved there, when none flies, aims at it too:
         the reserve's lower target is then mostly out of reach, and the solve fails)."""
         options = self.optimizer_options
         reserve_fps = self.interface_reserve_fps(estimate)
         if (reserve_fps == 0.0 or options.terminal is None or options.terminal.altitude_ft is None
-                or energy_ft - self.final_energy_ft < self.terminal_correction_span_ft):
+                or in_terminal_correction(sample, self)):
             return options
         velocity_fps = self.final_velocity_fps + reserve_fps
         altitude_ft = max(self.final_energy_ft - velocity_fps ** 2 / (2.0 * GRAVITY_FPS2), 0.0)
@@ -906,6 +906,9 @@ class StatusSnapshot:
     # interface velocity it predicted (ft/s); NaN outside its span or without a plan.
     terminal_offset_deg: float = math.nan
     terminal_predicted_velocity_fps: float = math.nan
+    # How much faster than the interface velocity a plan solved now above the terminal span aims
+    # (ft/s, ``GuidanceSettings.interface_reserve_fps``).
+    interface_reserve_fps: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -1062,12 +1065,14 @@ class GuidanceCore:
             age = self._last_valid.stamp_s - plan.state.stamp_s
         tracking = self._tracking if plan is not None else None
         terminal = self._terminal if tracking is not None else None
+        estimate = self._estimator.estimate()
         return StatusSnapshot(self._active_source, plan.plan_id if plan else 0, age, self._last_solve_time_s,
-                              replace(self._counters), self._stale, self._last_event, self._estimator.estimate(),
+                              replace(self._counters), self._stale, self._last_event, estimate,
                               tracking.velocity_error_fps if tracking else math.nan,
                               tracking.flight_path_angle_error_rad if tracking else math.nan,
                               terminal.offset_deg if terminal else math.nan,
-                              terminal.predicted_final_velocity_fps if terminal else math.nan)
+                              terminal.predicted_final_velocity_fps if terminal else math.nan,
+                              self._settings.interface_reserve_fps(estimate))
 
     def estimate(self) -> ModelEstimate:
         """What the guidance has learnt about the vehicle and its air so far."""
@@ -1160,7 +1165,7 @@ class GuidanceCore:
         good = self._last_good_plan
         estimate = self._estimator.estimate()
         request = SolveRequest(self._next_request_id, sample, settings.final_energy_ft,
-                               settings.plan_options(estimate, sample.energy_ft),
+                               settings.plan_options(estimate, sample),
                                (good.result.node_energies_ft, good.result.deviations_deg) if good else None,
                                settings.solver_fault, estimate)
         if not self._worker.start(request, wall_now_s):

@@ -37,7 +37,7 @@ from taem_sim.case import FlightCase
 from taem_sim.constants import FT_TO_M
 from taem_sim.dispersions import Dispersions
 from taem_sim.ros.conversions import stamp_of
-from taem_sim.stamps import stamp_ns
+from taem_sim.stamps import seconds, stamp_ns
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -69,10 +69,6 @@ def _recorded(summary: dict, topic: str) -> list:
     return messages
 
 
-def _seconds(stamp) -> float:
-    return stamp_of(stamp) * 1e-9
-
-
 def _latencies_s(summary: dict) -> dict:
     """``LoopSettings`` latencies replaying the recorded plans' timing (s of sim time, one per plan):
     from each plan's state to its anchor, and from its anchor to the first state whose first answer
@@ -83,11 +79,11 @@ def _latencies_s(summary: dict) -> dict:
         first_answers.setdefault(stamp_of(command.state_stamp), command.plan_id)
     result, check = [], []
     for plan in _recorded(summary, "/taem/plan"):
-        anchor_s = _seconds(plan.anchor_stamp)
+        anchor_s = seconds(stamp_of(plan.anchor_stamp))
         # A plan replaced before it commanded anything: its check replayed as at once.
-        flown_s = min((stamp for stamp, plan_id in first_answers.items() if plan_id == plan.plan_id),
-                      default=stamp_of(plan.anchor_stamp)) * 1e-9
-        result.append(max(anchor_s - _seconds(plan.state_stamp) - LATENCY_MARGIN_S, 0.0))
+        flown_s = seconds(min((stamp for stamp, plan_id in first_answers.items() if plan_id == plan.plan_id),
+                              default=stamp_of(plan.anchor_stamp)))
+        result.append(max(anchor_s - seconds(stamp_of(plan.state_stamp)) - LATENCY_MARGIN_S, 0.0))
         check.append(max(flown_s - anchor_s - LATENCY_MARGIN_S, 0.0))
     return {"plan_latency_s": tuple(result), "check_latency_s": tuple(check)}
 

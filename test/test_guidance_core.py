@@ -14,8 +14,8 @@ from taem_guidance import guidance
 from taem_guidance.guidance import (
     DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER, MAX_INTERFACE_RESERVE_FPS, PARAMETERS, CommandSource, FallbackLaw,
     GuidanceCore, GuidanceSettings, InjectedSolverFault, InterfaceMode, OutcomeKind, STATE_FLIGHT_PATH_ANGLE_DEG,
-    STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG, SettingsError, SolveRequest, SolverFault, SolveWorker, VehicleSample, default_settings, run_solver,
-    state_problem,
+    STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG, SettingsError, SolveRequest, SolverFault, SolveWorker, VehicleSample,
+    default_settings, run_solver, state_problem,
 )
 from taem_guidance.estimate import PRIOR_ESTIMATE
 from taem_guidance.laws import QegMode, qeg_alpha_command_deg
@@ -168,25 +168,22 @@ def test_state_mode_is_the_default_and_fixes_the_interface_altitude_in_its_fligh
     assert replace(default_settings(), interface_mode=InterfaceMode.ENERGY).optimizer_options.terminal is None
 
 
-START_FT = CASE.initial_energy_ft
-
-
 def test_a_plan_aims_faster_and_lower_by_the_interface_reserve_of_the_wind_scatter():
     gusty = replace(PRIOR_ESTIMATE, wind_scatter_fps=10.0)
     s = settings()
     assert s.interface_reserve_fps(gusty) == pytest.approx(DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER * 10.0)
-    terminal = s.plan_options(gusty, START_FT).terminal
+    terminal = s.plan_options(gusty, nominal_sample()).terminal
     aimed_fps = INTERFACE_VELOCITY_FPS + s.interface_reserve_fps(gusty)
     # The interface energy, held at the reserve's extra speed: lower by (V_aim^2 - V_i^2) / 2g (517 ft).
     assert energy_height_ft(aimed_fps, terminal.altitude_ft) == pytest.approx(s.final_energy_ft)
     assert s.final_altitude_ft - terminal.altitude_ft == pytest.approx(516.6, abs=0.1)
     assert replace(terminal, altitude_ft=s.final_altitude_ft) == s.optimizer_options.terminal  # nothing else moves
-    assert s.plan_options(PRIOR_ESTIMATE, START_FT) == s.optimizer_options  # calm air, or nothing learnt
+    assert s.plan_options(PRIOR_ESTIMATE, nominal_sample()) == s.optimizer_options  # calm air, or nothing learnt
     # Within the terminal correction's span a plan aims at the interface state itself.
-    assert s.plan_options(gusty, s.final_energy_ft + 0.9 * s.terminal_correction_span_ft) == s.optimizer_options
-    assert settings(interface_reserve_per_wind_scatter=0.0).plan_options(gusty, START_FT) == s.optimizer_options
+    assert s.plan_options(gusty, terminal_sample(0.0, 0.9 * s.terminal_correction_span_ft)) == s.optimizer_options
+    assert settings(interface_reserve_per_wind_scatter=0.0).plan_options(gusty, nominal_sample()) == s.optimizer_options
     energy = settings(interface_mode="energy")
-    assert energy.plan_options(gusty, START_FT) == energy.optimizer_options
+    assert energy.plan_options(gusty, nominal_sample()) == energy.optimizer_options
     assert s.interface_reserve_fps(replace(gusty, wind_scatter_fps=1e3)) == MAX_INTERFACE_RESERVE_FPS
     assert s.interface_reserve_fps(replace(gusty, wind_scatter_fps=math.nan)) == 0.0
 
@@ -222,7 +219,8 @@ def test_a_solve_is_requested_with_the_reserve_of_what_the_guidance_has_learnt(m
     monkeypatch.setattr(core._estimator, "estimate", lambda: replace(PRIOR_ESTIMATE, wind_scatter_fps=5.0))
     core.on_state(nominal_sample(), wall_now_s=0.0)
     (request,) = requests
-    assert request.options == settings().plan_options(request.estimate, START_FT) != settings().optimizer_options
+    assert (request.options == settings().plan_options(request.estimate, nominal_sample())
+            != settings().optimizer_options)
 
 
 # -- states and laws ---------------------------------------------------------------------------

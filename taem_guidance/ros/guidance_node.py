@@ -149,7 +149,7 @@ class GuidanceNode(ManagedNode):
             tailwind=estimate.tailwind_fps * FT_TO_M, tailwind_sigma=estimate.tailwind_sigma_fps * FT_TO_M,
             tailwind_shear=estimate.tailwind_shear_per_s, estimate_samples=estimate.samples,
             wind_scatter=estimate.wind_scatter_fps * FT_TO_M,
-            interface_reserve=self._core.settings.interface_reserve_fps(estimate) * FT_TO_M,
+            interface_reserve=status.interface_reserve_fps * FT_TO_M,
             plan_velocity_error=status.plan_velocity_error_fps * FT_TO_M,
             plan_flight_path_angle_error=status.plan_flight_path_angle_error_rad,
             terminal_offset=status.terminal_offset_deg * DEG_TO_RAD,
