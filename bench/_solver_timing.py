@@ -14,9 +14,14 @@ import time
 
 import numpy as np
 
-from taem_guidance.optimize import OptimizerOptions, optimize_case, optimize_range
-from taem_guidance.predict import predict_profile
-from taem_guidance.profile import node_energies_ft
+try:
+    from taem_guidance.prediction.optimize import OptimizerOptions, optimize_case, optimize_range
+    from taem_guidance.prediction.predict import predict_profile
+    from taem_guidance.prediction.profile import node_energies_ft
+except ImportError:  # a baseline tree from before the prediction/ subpackage
+    from taem_guidance.optimize import OptimizerOptions, optimize_case, optimize_range
+    from taem_guidance.predict import predict_profile
+    from taem_guidance.profile import node_energies_ft
 from taem_sim.case import FlightCase
 
 # The guidance node's replan period (s of flight): the receding-horizon re-solves start there.

@@ -16,8 +16,10 @@ import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 from _common import publish  # noqa: E402
-from taem_guidance.bounds import DEFAULT_NODE_COUNTS, BoundsReport, compute_bounds, plot_paths  # noqa: E402
 from taem_guidance.cli.bounds import summary  # noqa: E402
+from taem_guidance.prediction.bounds import (  # noqa: E402
+    DEFAULT_NODE_COUNTS, BoundsReport, compute_bounds, plot_paths,
+)
 from taem_sim.case import FlightCase  # noqa: E402
 
 

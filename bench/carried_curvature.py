@@ -13,7 +13,7 @@ new plan is at the same fraction of the span to go as node i of the old one (rea
 matrix at the new energies instead leaves it singular: fewer old nodes lie in the shorter span).
 The first solve (17 nodes from zero) starts from the identity, as SLSQP does. In z the
 deviation box becomes a general constraint; it is left out (the node alpha limits, which imply it at
-any feasible point, stay). Both variants evaluate the optimizer's own problem (taem_guidance.optimize's
+any feasible point, stay). Both variants evaluate the optimizer's own problem (taem_guidance.prediction.optimize's
 private ``_RangeProblem``: the same predictor, exact gradients and constraints), from the same
 resampled warm start, alternately in the same run. What counts: iterations and trajectory
 evaluations (machine-independent), the wall time, and the same optimum (range within 1 ft).
@@ -32,11 +32,11 @@ from scipy.optimize import minimize  # noqa: E402
 from _baseline import load_average  # noqa: E402
 from _common import parse_repeats  # noqa: E402
 from _solver_timing import _replan_states  # noqa: E402
-from taem_guidance.optimize import (  # noqa: E402
+from taem_guidance.prediction.optimize import (  # noqa: E402
     SLSQP_TOLERANCE, OptimizerOptions, _initial_deviations, _RangeProblem, optimize_case, optimize_range,
 )
-from taem_guidance.predict import NOMINAL_MODEL  # noqa: E402
-from taem_guidance.profile import node_energies_ft  # noqa: E402
+from taem_guidance.prediction.predict import NOMINAL_MODEL  # noqa: E402
+from taem_guidance.prediction.profile import node_energies_ft  # noqa: E402
 from taem_sim.case import FlightCase  # noqa: E402
 
 NODES = 17

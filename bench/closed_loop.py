@@ -23,7 +23,7 @@ from pathlib import Path  # noqa: E402
 
 from _common import publish  # noqa: E402
 from taem_guidance.guidance import PARAMETER_DEFAULTS, GuidanceSettings  # noqa: E402
-from taem_guidance.optimize import optimize_case  # noqa: E402
+from taem_guidance.prediction.optimize import optimize_case  # noqa: E402
 from taem_sim.case import FlightCase  # noqa: E402
 
 BENCH_DOMAIN_ID = "90"

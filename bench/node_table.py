@@ -16,8 +16,8 @@ import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 from _common import publish  # noqa: E402
-from taem_guidance.offline import fly  # noqa: E402
-from taem_guidance.optimize import OptimizationResult, OptimizerOptions, optimize_case  # noqa: E402
+from taem_guidance.laws.offline import fly  # noqa: E402
+from taem_guidance.prediction.optimize import OptimizationResult, OptimizerOptions, optimize_case  # noqa: E402
 from taem_sim.case import FlightCase  # noqa: E402
 
 NODE_COUNTS = (1, 2, 3, 5, 9, 17, 33, 65)

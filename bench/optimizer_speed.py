@@ -29,7 +29,7 @@ from dataclasses import dataclass  # noqa: E402
 
 from _baseline import BASELINE_COMMIT, load_average, measure_both  # noqa: E402
 from _common import parse_repeats  # noqa: E402
-from taem_guidance.optimize import OptimizationResult, OptimizerOptions, optimize_case  # noqa: E402
+from taem_guidance.prediction.optimize import OptimizationResult, OptimizerOptions, optimize_case  # noqa: E402
 from taem_sim.case import FlightCase  # noqa: E402
 
 INHERITED_CHAIN = (1, 2, 3, 5, 9, 17, 33, 65)

@@ -28,9 +28,9 @@ from optimizer_speed import (  # noqa: E402
     inherited_chain, time_runs, zero_initials,
 )
 from _common import publish  # noqa: E402
-from taem_guidance.offline import fly  # noqa: E402
-from taem_guidance.laws import QegMode, qeg_initial_case  # noqa: E402
-from taem_guidance.predict import Trajectory  # noqa: E402
+from taem_guidance.laws.offline import fly  # noqa: E402
+from taem_guidance.laws.qeg import QegMode, qeg_initial_case  # noqa: E402
+from taem_guidance.prediction.predict import Trajectory  # noqa: E402
 from taem_sim.case import FlightCase  # noqa: E402
 
 # Thesis reference values (Bryan 2011).

@@ -26,8 +26,8 @@ from _campaign_table import CAMPAIGN_ROW_HEADER, campaign_row  # noqa: E402
 from _common import publish  # noqa: E402
 from taem_guidance.campaign.runner import CampaignSettings, run_campaign  # noqa: E402
 from taem_guidance.campaign.spec import DispersionSpec  # noqa: E402
+from taem_guidance.estimation.terminal import DEFAULT_TERMINAL_SPAN_FT  # noqa: E402
 from taem_guidance.guidance import STATE_FLIGHT_PATH_ANGLE_DEG, STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG  # noqa: E402
-from taem_guidance.terminal import DEFAULT_TERMINAL_SPAN_FT  # noqa: E402
 from taem_sim.constants import FT_TO_M  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]

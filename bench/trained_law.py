@@ -29,13 +29,13 @@ from _common import publish  # noqa: E402
 from taem_guidance.campaign.reference import perfect_knowledge  # noqa: E402
 from taem_guidance.campaign.spec import DispersionSpec  # noqa: E402
 from taem_guidance.guidance import PARAMETER_DEFAULTS, GuidanceSettings  # noqa: E402
-from taem_guidance.offline import fly, fly_law  # noqa: E402
-from taem_guidance.optimize import optimize_case  # noqa: E402
-from taem_guidance.trained_law import TrainedLaw, load_law  # noqa: E402
+from taem_guidance.laws.offline import fly, fly_law  # noqa: E402
+from taem_guidance.laws.trained_law import TrainedLaw, load_law  # noqa: E402
+from taem_guidance.prediction.optimize import optimize_case  # noqa: E402
+from taem_sim.aero import max_ld_alpha_deg  # noqa: E402
 from taem_sim.case import FlightCase  # noqa: E402
 from taem_sim.dispersions import Dispersions  # noqa: E402
 from taem_sim.dynamics import altitude_from_energy_ft, flight_condition  # noqa: E402
-from taem_sim.aero import max_ld_alpha_deg  # noqa: E402
 from taem_sim.truth import TruthVehicle, fly as fly_truth, max_ld_law  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent

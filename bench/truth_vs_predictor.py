@@ -7,7 +7,7 @@ simulator come from here.
 
 import time
 
-from taem_guidance.offline import fly as predict
+from taem_guidance.laws.offline import fly as predict
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
 from taem_sim.truth import TruthVehicle, fly

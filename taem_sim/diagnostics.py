@@ -2,7 +2,7 @@
 
 A ``Diagnosis`` is one status: a level (OK / WARN / ERROR, the message's constants), one line of
 reasons, and key-value pairs. Each node builds it from its core's status with a pure function
-(``sim_diagnosis`` here; the guidance and recorder ones in ``taem_guidance.diagnostics``), which
+(``sim_diagnosis`` here; the guidance and recorder ones in ``taem_guidance.guidance.diagnostics``), which
 gets the previous snapshot too, so that counters can be judged by what happened since the last
 diagnosis; ``taem_sim.ros.diagnostics`` publishes it on ``/diagnostics`` at 1 Hz and on change.
 """

@@ -1,4 +1,4 @@
-"""taem_guidance.bounds and ``taem bounds``: the node study on one grid, its Richardson limit, the
+"""taem_guidance.prediction.bounds and ``taem bounds``: the node study on one grid, its Richardson limit, the
 second-order check of the optima, and the command's output and refusals.
 
 The 129- and 257-node reference (minutes of solves) is measured by bench/bounds.py; here the study
@@ -10,10 +10,10 @@ import json
 import numpy as np
 import pytest
 
-from taem_guidance.bounds import (
+from taem_guidance.cli.main import main
+from taem_guidance.prediction.bounds import (
     node_study, reduced_hessian, richardson, second_order_check, study_max_step_ft, study_node_counts,
 )
-from taem_guidance.cli.main import main
 from taem_sim.case import FlightCase
 
 # About 10 s of CPU for the module and 15 s for the command test, but minutes of wall time on a
@@ -37,8 +37,8 @@ def test_study_node_counts_halve_the_spacing():
 
 
 def test_every_node_count_of_the_study_integrates_on_the_same_grid():
-    from taem_guidance.predict import energy_grid_ft
-    from taem_guidance.profile import node_energies_ft
+    from taem_guidance.prediction.predict import energy_grid_ft
+    from taem_guidance.prediction.profile import node_energies_ft
 
     step_ft = study_max_step_ft(CASE, SMALL_STUDY)
     grids = [energy_grid_ft(CASE.initial_energy_ft, CASE.final_energy_ft,

@@ -1,4 +1,4 @@
-"""taem_guidance.intermediate_model: the seed's intermediate vehicle model of the X-34 (level-flight drag,
+"""taem_guidance.prediction.intermediate_model: the seed's intermediate vehicle model of the X-34 (level-flight drag,
 flight-path angle as the control) and its maximum-range path, checked against independent
 computations: the lift balance through the aerodynamic model itself, the gradient against finite
 differences, and the path flown in time with solve_ivp.
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from taem_guidance.intermediate_model import (
+from taem_guidance.prediction.intermediate_model import (
     Aerodynamics, _Transcription, ceilings_ft, energy_state_path, level_flight_alpha_deg, level_flight_lift_to_drag,
     solve,
 )

@@ -26,6 +26,8 @@ from taem_guidance.campaign.runner import (
 from taem_guidance.campaign.spec import DispersionSpec
 from taem_guidance.cli.main import main
 
+pytestmark = pytest.mark.campaign  # Dask clusters and campaigns: not in `make test-fast`
+
 SHORT_SPEC = {
     "case": {"final_altitude_ft": 60000.0},
     "initial_velocity_offset_fps": {"distribution": "normal", "three_sigma": 30.0, "truncate_at_sigma": 3.0},

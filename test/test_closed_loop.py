@@ -14,7 +14,7 @@ import pytest
 from taem_msgs.msg import AlphaCommand, FlightSummary
 
 from guidance_probe import start_guidance, start_sim, stop, unsafe_commands
-from taem_guidance.optimize import optimize_range
+from taem_guidance.prediction.optimize import optimize_range
 from taem_sim.case import FlightCase
 from taem_sim.constants import FT_TO_M, M_TO_FT
 

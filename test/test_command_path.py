@@ -6,11 +6,11 @@ import math
 import numpy as np
 import pytest
 
+from taem_guidance.estimation.tracking import TRACKING_DAMPING, error_dynamics, tracking_gains
 from taem_guidance.guidance import FallbackLaw, VehicleSample, fallback_alpha_deg, profile_alpha_deg
-from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, qeg_alpha_command_deg
-from taem_guidance.predict import interpolated_state, profile_law
-from taem_guidance.tracking import TRACKING_DAMPING, error_dynamics, tracking_gains
-from taem_guidance.trained_law import LawForm, TrainedLaw, parameter_count, trained_alpha_point
+from taem_guidance.laws.qeg import DEFAULT_LAMBDA_CL_PER_S, QegMode, qeg_alpha_command_deg
+from taem_guidance.laws.trained_law import LawForm, TrainedLaw, parameter_count, trained_alpha_point
+from taem_guidance.prediction.predict import interpolated_state, profile_law
 from taem_sim.aero import max_ld_alpha_deg
 from taem_sim.dynamics import energy_height_ft, flight_condition, flight_condition_point
 

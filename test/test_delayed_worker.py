@@ -5,7 +5,7 @@ import pytest
 
 from taem_guidance.campaign.flight import DelayedSolveWorker, LoopSettings
 from taem_guidance.guidance import OutcomeKind, PlanCheck, SolveRequest, SolverFault, VehicleSample
-from taem_guidance.optimize import OptimizationResult, OptimizationStatus, OptimizerOptions
+from taem_guidance.prediction.optimize import OptimizationResult, OptimizationStatus, OptimizerOptions
 
 STATE = VehicleSample(0, 1500.0, 0.0, 70000.0, 0.0, 0.0)
 ANCHOR = VehicleSample(2_000_000_000, 1490.0, 0.0, 69900.0, 3000.0, 2.0)

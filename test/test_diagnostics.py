@@ -7,10 +7,10 @@ import pytest
 
 from conftest import spin_until
 from guidance_probe import start_guidance, start_node
-from taem_guidance.diagnostics import SOURCE_NAMES, guidance_diagnosis
-from taem_guidance.recording.diagnostics import RecorderHealth, recorder_diagnosis
-from taem_guidance.estimate import ModelEstimate
+from taem_guidance.estimation.estimate import ModelEstimate
 from taem_guidance.guidance import CommandSource, GuidanceCounters, StatusSnapshot, default_settings
+from taem_guidance.guidance.diagnostics import SOURCE_NAMES, guidance_diagnosis
+from taem_guidance.recording.diagnostics import RecorderHealth, recorder_diagnosis
 from taem_sim.diagnostics import Level, SimHealth, SimPhase, diagnose, sim_diagnosis
 
 

@@ -6,13 +6,13 @@ import pytest
 
 from dataclasses import replace
 
-from taem_guidance.estimate import (
+from taem_guidance.estimation.estimate import (
     FACTOR_PRIOR_SIGMA, PRIOR_ESTIMATE, WIND_PRIOR_SIGMA_FPS, ModelEstimator, StateMeasurement,
 )
-from taem_guidance.predict import NOMINAL_MODEL, PredictionModel
+from taem_guidance.prediction.predict import NOMINAL_MODEL, PredictionModel
+from taem_sim.aero import max_ld_alpha_deg
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
-from taem_sim.aero import max_ld_alpha_deg
 from taem_sim.truth import TruthVehicle
 
 STATE_PERIOD_STEPS = 2   # the simulator's 10 Hz state stream at its 0.05 s step

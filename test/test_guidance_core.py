@@ -11,18 +11,18 @@ import numpy as np
 import pytest
 
 from taem_guidance import guidance
+from taem_guidance.estimation.estimate import PRIOR_ESTIMATE
+from taem_guidance.estimation.terminal import DEFAULT_TERMINAL_SPAN_FT, terminal_correction
 from taem_guidance.guidance import (
     DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER, MAX_INTERFACE_RESERVE_FPS, PARAMETERS, CommandSource, FallbackLaw,
     GuidanceCore, GuidanceSettings, InjectedSolverFault, InterfaceMode, OutcomeKind, STATE_FLIGHT_PATH_ANGLE_DEG,
     STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG, SettingsError, SolveRequest, SolverFault, SolveWorker, VehicleSample,
     default_settings, run_solver, state_problem,
 )
-from taem_guidance.estimate import PRIOR_ESTIMATE
-from taem_guidance.laws import QegMode, qeg_alpha_command_deg
-from taem_guidance.optimize import OptimizationResult, OptimizationStatus, OptimizerOptions, optimize_range
-from taem_guidance.predict import NOMINAL_MODEL, predict_profile
-from taem_guidance.profile import node_energies_ft
-from taem_guidance.terminal import DEFAULT_TERMINAL_SPAN_FT, terminal_correction
+from taem_guidance.laws.qeg import QegMode, qeg_alpha_command_deg
+from taem_guidance.prediction.optimize import OptimizationResult, OptimizationStatus, OptimizerOptions, optimize_range
+from taem_guidance.prediction.predict import NOMINAL_MODEL, predict_profile
+from taem_guidance.prediction.profile import node_energies_ft
 from taem_sim.aero import alpha_star_deg, limit_alpha_deg
 from taem_sim.case import ALTITUDE_RANGE_FT, FLIGHT_PATH_ANGLE_RANGE_DEG, VELOCITY_RANGE_FPS, FlightCase
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, FT_TO_M, INTERFACE_VELOCITY_FPS

@@ -17,7 +17,7 @@ from guidance_probe import stamp_ns, start_node, stop, unsafe_commands
 from taem_guidance.guidance import (
     PARAMETER_DEFAULTS, CommandSource, VehicleSample, default_settings, fallback_alpha_deg,
 )
-from taem_guidance.optimize import OptimizationStatus, OptimizerOptions, optimize_range
+from taem_guidance.prediction.optimize import OptimizationStatus, OptimizerOptions, optimize_range
 from taem_sim.case import FlightCase
 from taem_sim.constants import DEG_TO_RAD, FT_TO_M
 from taem_sim.ros.qos import PLAN_QOS, PLAN_TOPIC

@@ -6,10 +6,10 @@ import pytest
 
 from taem_guidance.campaign.flight import fly_closed_loop, final_errors
 from taem_guidance.guidance import InterfaceMode, VehicleSample, default_settings
-from taem_guidance.optimize import OptimizerOptions, TerminalConstraints, optimize_case, optimize_range
+from taem_guidance.prediction.optimize import OptimizerOptions, TerminalConstraints, optimize_case, optimize_range
+from taem_sim.aero import max_ld_alpha_deg
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
-from taem_sim.aero import max_ld_alpha_deg
 from taem_sim.truth import EndReason, TruthVehicle
 
 CASE = FlightCase()
@@ -32,7 +32,7 @@ def test_state_modes_default_window_costs_the_open_loop_optimum_a_stated_range()
     at the window's steep edge, 7,563 ft (1.45 %) shorter: its 17 nodes are 6,000 ft of energy apart,
     so the last interval's alpha bends the whole last minute. The receding horizon re-places its
     nodes near the interface and loses much less (0.2 % of median gain over 500 dispersed flights,
-    README "Robust guidance")."""
+    docs/robust-guidance.md)."""
     state = optimize_case(CASE, OptimizerOptions(terminal=STATE))
     windowed = optimize_case(CASE, default_settings().optimizer_options)
     assert windowed.converged

@@ -1,4 +1,4 @@
-"""Max-L/D and quasi-equilibrium-glide laws (taem_guidance.laws) and their offline flights (thesis Sec. 4.4)."""
+"""Max-L/D and quasi-equilibrium-glide laws (taem_guidance.laws.qeg) and their offline flights (thesis Sec. 4.4)."""
 
 import json
 
@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from taem_guidance.cli.main import main
-from taem_guidance.laws import (
+from taem_guidance.laws.qeg import (
     NO_SOLUTION_ALPHA_DEG, QegMode, qeg_alpha_command_deg, qeg_initial_case, solve_qeg,
 )
-from taem_guidance.predict import QEG_MAX_STEP_FT, ControlLaw, integrate, qeg_shared_params
+from taem_guidance.prediction.predict import QEG_MAX_STEP_FT, ControlLaw, integrate, qeg_shared_params
 from taem_sim.aero import POLAR_CL1_PER_DEG
 from taem_sim.case import FlightCase
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, GRAVITY_FPS2, MASS_SLUG, RAD_TO_DEG, WING_AREA_FT2

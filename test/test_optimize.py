@@ -1,4 +1,4 @@
-"""taem_guidance.optimize: the thesis's optimum ranges (Sec. 3.2), warm starts from later states,
+"""taem_guidance.prediction.optimize: the thesis's optimum ranges (Sec. 3.2), warm starts from later states,
 stopping on cancel and time limit, the side, terminal and path constraints, and option validation.
 
 Ranges are compared with max L/D flown by the same predictor (zero deviations), so the
@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 
 from taem_guidance.cli.main import main
-from taem_guidance.optimize import (
+from taem_guidance.prediction.optimize import (
     DEVIATION_BOUNDS_DEG, FINITE_DIFFERENCE_GRADIENT, OptimizationStatus, OptimizerOptions, PathLimits,
     TerminalConstraints, _RangeProblem, optimize_range,
 )
-from taem_guidance.predict import PredictionModel, Trajectory, predict_profile, predict_sensitivities
-from taem_guidance.profile import node_energies_ft
+from taem_guidance.prediction.predict import PredictionModel, Trajectory, predict_profile, predict_sensitivities
+from taem_guidance.prediction.profile import node_energies_ft
 from taem_sim.aero import alpha_star_deg
 from taem_sim.case import FlightCase
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, DEG_TO_RAD, RAD_TO_DEG, WEIGHT_LBF
@@ -126,7 +126,7 @@ def test_cancel_during_a_solve_stops_it_at_the_next_evaluation():
         return predict_sensitivities(*args, **kwargs)
 
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr("taem_guidance.optimize.predict_sensitivities", cancel_after_three_batches)
+        patch.setattr("taem_guidance.prediction.optimize.predict_sensitivities", cancel_after_three_batches)
         result = optimize_range(E0, INITIAL_STATE, EF, cancel=cancel)
     assert result.status == OptimizationStatus.TIME_LIMIT and result.message == "cancelled"
     assert len(evaluations) == 3 and result.evaluations == 3  # one forward-tangent pass each

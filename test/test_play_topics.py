@@ -14,9 +14,8 @@ from conftest import spin_until
 from taem_guidance.cli.main import main as taem
 from taem_guidance.cli.play import playback_offsets_s
 from taem_guidance.cli.topics import message_to_yaml, rate_statistics
-from taem_guidance.recording.mcap_io import (
-    RecordedMessage, RecordingWriter, TopicInfo, full_message_definition, load_recording,
-)
+from taem_guidance.recording.definitions import full_message_definition
+from taem_guidance.recording.mcap_io import RecordedMessage, RecordingWriter, TopicInfo, load_recording
 
 pytestmark = pytest.mark.ros
 

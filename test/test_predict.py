@@ -1,4 +1,4 @@
-"""taem_guidance.predict: the fixed-step RK4 in energy height against scipy's solve_ivp on the same
+"""taem_guidance.prediction.predict: the fixed-step RK4 in energy height against scipy's solve_ivp on the same
 equations, its order of convergence, batched integration against one-at-a-time, and where a
 prediction stops being a glide (``Trajectory.breakdown``)."""
 
@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from taem_guidance.predict import (
+from taem_guidance.prediction.predict import (
     DEFAULT_MAX_STEP_FT, BreakdownReason, ControlLaw, PredictionModel, integrate, predict_profile,
     predict_sensitivities,
 )
-from taem_guidance.profile import node_energies_ft
+from taem_guidance.prediction.profile import node_energies_ft
 from taem_sim.aero import alpha_star_deg
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions

@@ -24,7 +24,8 @@ from rosbags.rosbag2 import Reader as Rosbag2Reader
 
 from conftest import spin_until
 from taem_guidance.cli.main import main as taem
-from taem_guidance.recording.mcap_io import RecordingError, RecordingReader, load_recording
+from taem_guidance.recording.definitions import RecordingError
+from taem_guidance.recording.mcap_io import RecordingReader, load_recording
 
 pytestmark = pytest.mark.ros
 

@@ -27,10 +27,13 @@ from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
 from conftest import REPO
 from taem_guidance.cli.main import main as taem
+from taem_guidance.recording.definitions import (
+    DEFINITION_SEPARATOR, RecordingError, full_message_definition, leading_stamp_ns, message_constants,
+    package_share_directory, starts_with_stamp,
+)
 from taem_guidance.recording.mcap_io import (
-    DEFINITION_SEPARATOR, BagWriter, ReadEnd, RecordingError, RecordingReader, RecordingWriter, TopicInfo,
-    full_message_definition, leading_stamp_ns, load_recording, message_constants, open_writer,
-    package_share_directory, recover_recording, starts_with_stamp,
+    BagWriter, ReadEnd, RecordingReader, RecordingWriter, TopicInfo, load_recording, open_writer,
+    recover_recording,
 )
 
 TAEM_TYPES = ["taem_msgs/msg/AlphaCommand", "taem_msgs/msg/FlightSummary", "taem_msgs/msg/GuidancePlan",

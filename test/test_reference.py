@@ -16,8 +16,8 @@ from taem_guidance.campaign.reference import perfect_knowledge, truth_model
 from taem_guidance.campaign.runner import CampaignSettings, fly_flight
 from taem_guidance.campaign.spec import DispersionSpec
 from taem_guidance.guidance import GuidanceSettings, InterfaceMode, default_settings
-from taem_guidance.optimize import optimize_case
-from taem_guidance.predict import profile_alpha_point
+from taem_guidance.prediction.optimize import optimize_case
+from taem_guidance.prediction.predict import profile_alpha_point
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
 from taem_sim.truth import EndReason, TruthVehicle, fly
@@ -73,7 +73,7 @@ def test_knowing_the_truth_beats_the_nominal_models_optimum_on_the_same_truth():
     assert np.isfinite(reference.solve_time_s) and reference.flight_time_s > 0
 
 
-@pytest.mark.parametrize("module", ["taem_guidance.ros.guidance_node", "taem_guidance.solve_process",
+@pytest.mark.parametrize("module", ["taem_guidance.ros.guidance_node", "taem_guidance.guidance.solve_process",
                                     "taem_guidance.campaign.flight"])
 def test_no_module_the_guidance_runs_can_reach_the_reference(module):
     """guidance_node, its solve process and the campaign's in-process guidance loop never import it."""

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from taem_guidance.offline import fly
+from taem_guidance.laws.offline import fly
 from taem_sim.case import FlightCase
 from taem_sim.constants import RAD_TO_DEG
 from taem_sim.dynamics import energy_height_ft

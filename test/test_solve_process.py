@@ -1,4 +1,4 @@
-"""The solve worker process (taem_guidance.solve_process) without ROS: real child processes
+"""The solve worker process (taem_guidance.guidance.solve_process) without ROS: real child processes
 running the real optimizer, with the thread worker's outcomes, a dead or stuck child restarted,
 and no process left behind however its parent ends."""
 
@@ -13,14 +13,14 @@ from pathlib import Path
 import pytest
 
 from conftest import alive
-from taem_guidance import solve_process
-from taem_guidance.estimate import PRIOR_ESTIMATE
+from taem_guidance.estimation.estimate import PRIOR_ESTIMATE
+from taem_guidance.guidance import solve_process
 from taem_guidance.guidance import (
-    HANG_FAULT_LIMITS, WATCHDOG_GRACE_S, CommandSource, GuidanceCore, OptimizerOptions, OutcomeKind, PlanCheck,
+    HANG_FAULT_LIMITS, WATCHDOG_GRACE_S, CommandSource, GuidanceCore, OutcomeKind, PlanCheck,
     SolveRequest, SolverFault, VehicleSample, check_plan, default_settings,
 )
-from taem_guidance.optimize import OptimizationStatus
-from taem_guidance.solve_process import KILL_AFTER_LIMITS, SolveProcess
+from taem_guidance.guidance.solve_process import KILL_AFTER_LIMITS, SolveProcess
+from taem_guidance.prediction.optimize import OptimizationStatus, OptimizerOptions
 from taem_sim.case import FlightCase
 
 CASE = FlightCase()
@@ -77,7 +77,7 @@ def test_the_process_runs_on_the_cpu_it_is_given():
 
 
 def test_a_solve_in_the_process_is_the_optimizer_s_own(worker):
-    from taem_guidance.optimize import optimize_range
+    from taem_guidance.prediction.optimize import optimize_range
 
     first = request(1)
     assert worker.start(first, time.monotonic())
@@ -91,7 +91,7 @@ def test_a_solve_in_the_process_is_the_optimizer_s_own(worker):
 
 def test_the_solve_in_the_process_predicts_with_the_request_s_estimate(worker):
     """The estimate crosses the pipe with its request: the child optimizes with its model, not the nominal one."""
-    from taem_guidance.optimize import optimize_range
+    from taem_guidance.prediction.optimize import optimize_range
 
     learnt = replace(PRIOR_ESTIMATE, lift_scale=0.9, lift_scale_sigma=1e-4, drag_scale=1.1, drag_scale_sigma=1e-4,
                      surface_tailwind_fps=-60.0, tailwind_sigma_fps=0.5)
@@ -245,7 +245,7 @@ def test_the_process_ends_when_its_parent_is_killed(tmp_path):
     """However the node dies (here SIGKILL), its solve process sees its pipe close and exits."""
     script = ("import time\n"
               "from taem_guidance.guidance import GuidanceCore, default_settings\n"
-              "from taem_guidance.solve_process import SolveProcess\n"
+              "from taem_guidance.guidance.solve_process import SolveProcess\n"
               "worker = SolveProcess()\n"
               "GuidanceCore(default_settings(), worker=worker).warm_up()\n"
               "print(worker.pid, flush=True)\n"

@@ -7,7 +7,7 @@ each optimized from max L/D (zero initials) as in Sec. 4.5.
 
 How "converge toward the valley bottom" is checked. Everything is compared at equal energy
 height, on the CDPQEG bottom's energy contours (20, evenly spaced from e0 to e_f; at each the
-bottom is the least-drag point, ``taem_guidance.valley``), with the optimal trajectories
+bottom is the least-drag point, ``taem_guidance.laws.valley``), with the optimal trajectories
 interpolated linearly in energy. On a contour of constant energy the velocity fixes the altitude
 (h = e - V^2/2g), so the distance between two points at the same energy in the V-h plane is set by
 their velocity difference alone: dh = -V dV / g, about 25 ft of altitude per ft/s at 800 ft/s.
@@ -37,11 +37,11 @@ initial condition (499,008.5 and 514,604.7 ft).
 import numpy as np
 import pytest
 
-from taem_guidance.offline import fly
-from taem_guidance.laws import QegMode
-from taem_guidance.optimize import OptimizationResult, OptimizerOptions, optimize_case
-from taem_guidance.predict import Trajectory, predict_profile
-from taem_guidance.valley import ValleyBottom, default_energies_ft, drag_valley, valley_bottom
+from taem_guidance.laws.offline import fly
+from taem_guidance.laws.qeg import QegMode
+from taem_guidance.laws.valley import ValleyBottom, default_energies_ft, drag_valley, valley_bottom
+from taem_guidance.prediction.optimize import OptimizationResult, OptimizerOptions, optimize_case
+from taem_guidance.prediction.predict import Trajectory, predict_profile
 from taem_sim.case import FlightCase
 from taem_sim.constants import RAD_TO_DEG
 

@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from taem_guidance.predict import NOMINAL_MODEL, PredictionModel, predict_profile
-from taem_guidance.terminal import BACK_OFF_FRACTION, MAX_OFFSET_DEG, terminal_correction
+from taem_guidance.estimation.terminal import BACK_OFF_FRACTION, MAX_OFFSET_DEG, terminal_correction
+from taem_guidance.prediction.predict import NOMINAL_MODEL, PredictionModel, predict_profile
 from taem_sim.constants import GRAVITY_FPS2, INTERFACE_ALTITUDE_FT, INTERFACE_VELOCITY_FPS
 from taem_sim.dynamics import energy_height_ft
 

@@ -4,7 +4,7 @@ plan that open loop would leave under a model error."""
 import numpy as np
 import pytest
 
-from taem_guidance.tracking import (
+from taem_guidance.estimation.tracking import (
     MAX_CORRECTION_DEG, TRACKING_DAMPING, ZERO_GAINS, TrackingGains, error_dynamics, tracking_correction_deg,
     tracking_gains,
 )

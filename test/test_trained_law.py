@@ -1,4 +1,4 @@
-"""Trained feedback laws (taem_guidance.trained_law, law_training): the kernel, files, training, the CLI."""
+"""Trained feedback laws (taem_guidance.laws.trained_law, law_training): the kernel, files, training, the CLI."""
 
 import json
 import math
@@ -7,12 +7,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from taem_guidance import guidance, trained_law
+from taem_guidance import guidance
 from taem_guidance.cli.main import main
 from taem_guidance.guidance import CommandSource, GuidanceCore, GuidanceSettings, SettingsError, VehicleSample
-from taem_guidance.law_training import feature_normalization, initial_theta, train_law
-from taem_guidance.offline import fly, fly_law
-from taem_guidance.trained_law import (
+from taem_guidance.laws import trained_law
+from taem_guidance.laws.law_training import feature_normalization, initial_theta, train_law
+from taem_guidance.laws.offline import fly, fly_law
+from taem_guidance.laws.trained_law import (
     FEATURE_COUNT, LawForm, TrainedLaw, load_law, parameter_count, polynomial_exponents, saturate_alpha_deg, save_law,
 )
 from taem_sim.aero import alpha_star_deg
@@ -190,7 +191,7 @@ def test_without_a_file_the_trained_fallback_flies_the_shipped_law(monkeypatch, 
     assert guidance_settings(fallback_law="trained").trained_law == shipped
     assert guidance_settings(fallback_law="max_ld").trained_law is None
     # An install without it: one line naming where it was looked for.
-    monkeypatch.setattr(trained_law, "__file__", str(tmp_path / "lib" / "python3" / "site-packages" / "m" / "x.py"))
+    monkeypatch.setattr(trained_law, "__file__", str(tmp_path / "lib" / "python3" / "site-packages" / "m" / "laws" / "x.py"))
     monkeypatch.setattr(trained_law.sys, "prefix", str(tmp_path))
     monkeypatch.setenv("AMENT_PREFIX_PATH", str(tmp_path / "ament"))
     with pytest.raises(SettingsError, match=r"trained_law_file: the shipped trained law trained_law.json is not "

@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from taem_guidance.offline import fly as predict
+from taem_guidance.laws.offline import fly as predict
 from taem_sim.case import FlightCase
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG
 from taem_sim.dispersions import Dispersions

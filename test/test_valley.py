@@ -1,4 +1,4 @@
-"""Drag valley and its bottom (taem_guidance.valley) and ``taem valley`` (thesis Secs. 4.2-4.3, 4.5)."""
+"""Drag valley and its bottom (taem_guidance.laws.valley) and ``taem valley`` (thesis Secs. 4.2-4.3, 4.5)."""
 
 import csv
 import json
@@ -10,8 +10,8 @@ from scipy.interpolate import RegularGridInterpolator
 
 from taem_guidance.cli.main import main
 from taem_guidance.cli.valley import FIGURE_DPI, FIGURE_SIZE_IN
-from taem_guidance.laws import QegMode, solve_qeg
-from taem_guidance.valley import (
+from taem_guidance.laws.qeg import QegMode, solve_qeg
+from taem_guidance.laws.valley import (
     ValleyGrid, contour_velocities_fps, default_altitudes_ft, default_energies_ft, default_velocities_fps,
     drag_valley, valley_bottom,
 )

@@ -39,12 +39,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from taem_guidance.estimation.estimate import ModelEstimate
 from taem_guidance.guidance import (
     WATCHDOG_GRACE_S, CommandSource, FallbackLaw, GuidanceCore, GuidanceSettings, OutcomeKind, PlanCheck,
     SolveOutcome, SolveRequest, Solver, Update, VehicleSample, check_plan, default_settings, run_solver, state_problem,
 )
-from taem_guidance.estimate import ModelEstimate
-from taem_guidance.optimize import OptimizationResult, optimize_range
+from taem_guidance.prediction.optimize import OptimizationResult, optimize_range
 from taem_sim.case import FlightCase
 from taem_sim.constants import RAD_TO_DEG
 from taem_sim.dispersions import Dispersions

@@ -32,8 +32,8 @@ import numpy as np
 
 from taem_guidance.campaign.flight import max_ld_range_ft
 from taem_guidance.guidance import GuidanceSettings, default_settings
-from taem_guidance.optimize import OptimizationResult, optimize_case
-from taem_guidance.predict import PredictionModel, profile_alpha_point
+from taem_guidance.prediction.optimize import OptimizationResult, optimize_case
+from taem_guidance.prediction.predict import PredictionModel, profile_alpha_point
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
 from taem_sim.truth import DEFAULT_STEP_S, EndReason, TruthState, TruthVehicle, fly

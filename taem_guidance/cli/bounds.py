@@ -1,11 +1,11 @@
 """``taem bounds``: how far the optima are from the best range the vehicle can fly (issue 14).
 
 Reports the max-L/D glide, the intermediate-model optimum (level-flight drag, flight-path angle as
-the control; ``taem_guidance.intermediate_model``) with its energy-state bound and the energy span
+the control; ``taem_guidance.prediction.intermediate_model``) with its energy-state bound and the energy span
 on which it flies the level-flight max-L/D locus, the point-mass optima as the node count grows
 (17, 33, 65, ... up to --reference-nodes, inherited initials, one common energy grid) with the
 Richardson limit of the last three, and the second-order check of the 17- and 65-node optima
-(``taem_guidance.bounds``). With the default 257 reference nodes the node study takes minutes;
+(``taem_guidance.prediction.bounds``). With the default 257 reference nodes the node study takes minutes;
 --reference-nodes 65 takes seconds. Exit status 0 when every solve converged, 1 otherwise, 2 for
 bad input.
 """
@@ -17,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from taem_guidance.bounds import BoundsReport, compute_bounds, plot_paths, study_node_counts
 from taem_guidance.cli import UsageError
 from taem_guidance.cli.case_args import add_case_arguments, case_from_args
-from taem_guidance.intermediate_model import DEFAULT_SEGMENTS, INTERIOR_ARC_TOLERANCE_FT, arc_on_locus
+from taem_guidance.prediction.bounds import BoundsReport, compute_bounds, plot_paths, study_node_counts
+from taem_guidance.prediction.intermediate_model import DEFAULT_SEGMENTS, INTERIOR_ARC_TOLERANCE_FT, arc_on_locus
 from taem_sim.constants import RAD_TO_DEG
 
 _DEFAULT_REFERENCE_NODES = 257

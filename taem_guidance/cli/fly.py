@@ -204,7 +204,10 @@ def _fly(nodes: list[NodeProcess], monitor, executor, progress_stream) -> None:
 
     for node in nodes:
         node.start(environment)
-    clients = {node.executable: LifecycleClient(monitor, node.executable, spin) for node in nodes}
+    def progress(node: NodeProcess):
+        return lambda text: print(f"               {'/' + node.executable:<15} {text}", file=progress_stream, flush=True)
+
+    clients = {node.executable: LifecycleClient(monitor, node.executable, spin, progress(node)) for node in nodes}
     _spin_until(executor, nodes, lambda: all(c.services_ready() for c in clients.values()), deadline,
                 "the nodes' lifecycle services")
 

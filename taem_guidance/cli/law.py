@@ -5,7 +5,7 @@ The training set is flights 0 .. N-1 of the dispersion file drawn with --seed
 onboard predictor, which knows no winds or aerodynamic errors, so the law is trained for the
 initial-state scatter and meets the other dispersions only as feedback. The law's file records
 the form, the features and their normalization, the parameters, the training set, the seed and
-the achieved figures (``taem_guidance.trained_law``).
+the achieved figures (``taem_guidance.laws.trained_law``).
 """
 
 import argparse
@@ -13,8 +13,8 @@ import sys
 from pathlib import Path
 
 from taem_guidance.cli import UsageError
-from taem_guidance.law_training import DEFAULT_MAX_ITERATIONS, InterfaceTarget, train_law
-from taem_guidance.trained_law import MAX_DEGREE, MAX_NEURONS, LawForm, save_law
+from taem_guidance.laws.law_training import DEFAULT_MAX_ITERATIONS, InterfaceTarget, train_law
+from taem_guidance.laws.trained_law import MAX_DEGREE, MAX_NEURONS, LawForm, save_law
 
 DEFAULT_DEGREE = 2
 DEFAULT_NEURONS = 4

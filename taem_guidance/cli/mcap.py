@@ -7,9 +7,8 @@ import argparse
 from pathlib import Path
 
 from taem_guidance.cli import UsageError
-from taem_guidance.recording.mcap_io import (
-    ReadEnd, Recording, RecordingError, load_recording, read_bag_metadata, recover_recording,
-)
+from taem_guidance.recording.definitions import RecordingError
+from taem_guidance.recording.mcap_io import ReadEnd, Recording, load_recording, read_bag_metadata, recover_recording
 from taem_sim.stamps import NS_PER_S
 
 

@@ -12,9 +12,11 @@ import math
 
 from taem_guidance.cli import UsageError
 from taem_guidance.cli.case_args import add_case_arguments, case_from_args
-from taem_guidance.offline import fly
-from taem_guidance.optimize import OptimizationResult, OptimizerOptions, PathLimits, TerminalConstraints, optimize_case
-from taem_guidance.predict import DEFAULT_MAX_STEP_FT
+from taem_guidance.laws.offline import fly
+from taem_guidance.prediction.optimize import (
+    OptimizationResult, OptimizerOptions, PathLimits, TerminalConstraints, optimize_case,
+)
+from taem_guidance.prediction.predict import DEFAULT_MAX_STEP_FT
 from taem_sim.case import FlightCase
 from taem_sim.constants import RAD_TO_DEG
 

@@ -12,7 +12,8 @@ import time
 from pathlib import Path
 
 from taem_guidance.cli import UsageError
-from taem_guidance.recording.mcap_io import RecordedMessage, RecordingError, TopicInfo, load_recording
+from taem_guidance.recording.definitions import RecordingError
+from taem_guidance.recording.mcap_io import RecordedMessage, TopicInfo, load_recording
 from taem_sim.stamps import seconds
 
 ACK_TIMEOUT_S = 2.0   # how long to wait at the end for reliable subscribers to acknowledge

@@ -4,7 +4,7 @@ import argparse
 from pathlib import Path
 
 from taem_guidance.cli import UsageError
-from taem_guidance.recording.mcap_io import RecordingError
+from taem_guidance.recording.definitions import RecordingError
 
 
 def add_parser(subparsers) -> None:

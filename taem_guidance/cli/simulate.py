@@ -3,7 +3,7 @@
 cvqeg and cdpqeg start at their own quasi-equilibrium flight-path angle at (V0, h0), as RangeSim.m
 does, unless --gamma0-deg is given; the other controllers start at -7.56 deg (Table 3.1) unless
 it is given. optimal first solves for the maximum-range profile over --nodes nodes from max L/D
-(``taem_guidance.optimize``), then flies it; it refuses to fly a solve that did not converge.
+(``taem_guidance.prediction.optimize``), then flies it; it refuses to fly a solve that did not converge.
 trained flies the feedback law of --law (a file of ``taem law train``).
 """
 
@@ -14,11 +14,11 @@ from pathlib import Path
 
 from taem_guidance.cli import UsageError
 from taem_guidance.cli.case_args import add_case_arguments, case_from_args
-from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S, QegMode, qeg_initial_case
-from taem_guidance.offline import CONTROLLERS, QEG_LAWS, fly
-from taem_guidance.optimize import OptimizerOptions
-from taem_guidance.predict import Trajectory
-from taem_guidance.trained_law import TrainedLaw, load_law
+from taem_guidance.laws.offline import CONTROLLERS, QEG_LAWS, fly
+from taem_guidance.laws.qeg import DEFAULT_LAMBDA_CL_PER_S, QegMode, qeg_initial_case
+from taem_guidance.laws.trained_law import TrainedLaw, load_law
+from taem_guidance.prediction.optimize import OptimizerOptions
+from taem_guidance.prediction.predict import Trajectory
 from taem_sim.case import FlightCase
 from taem_sim.constants import NOMINAL_FLIGHT_PATH_ANGLE_DEG, RAD_TO_DEG
 

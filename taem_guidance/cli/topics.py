@@ -132,7 +132,7 @@ class _Session(RosSession):
     def subscribe(self, topic: str, timeout_s: float, callback, raw: bool = False):
         """Subscribe to ``topic`` with a profile compatible with all its publishers."""
         from taem_guidance.ros.graph import adapted_qos, message_class
-        from taem_guidance.recording.mcap_io import RecordingError
+        from taem_guidance.recording.definitions import RecordingError
 
         type_name, publishers = self.wait_for_publisher(topic, timeout_s)
         try:

@@ -18,8 +18,8 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from taem_guidance.cli import UsageError
-from taem_guidance.laws import QegMode
-from taem_guidance.valley import (
+from taem_guidance.laws.qeg import QegMode
+from taem_guidance.laws.valley import (
     DEFAULT_ALTITUDE_STEP_FT, DEFAULT_CONTOUR_COUNT, DEFAULT_MIN_ALTITUDE_FT, DEFAULT_MIN_VELOCITY_FPS,
     DEFAULT_VELOCITY_STEP_FPS, ValleyBottom, ValleyGrid, default_altitudes_ft, default_velocities_fps, drag_valley,
     valley_bottom,

@@ -1,6 +1,6 @@
 """The recorder's diagnosis (``taem_sim.diagnostics``), no ROS: what it has written.
 
-Kept apart from ``taem_guidance.diagnostics`` so that the recorder does not import the guidance
+Kept apart from ``taem_guidance.guidance.diagnostics`` so that the recorder does not import the guidance
 (scipy, numba: seconds of start-up).
 """
 

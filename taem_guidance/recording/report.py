@@ -32,7 +32,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 import numpy as np  # noqa: E402
 
-from taem_guidance.recording.mcap_io import decoded_messages, load_recording, message_constants  # noqa: E402
+from taem_guidance.recording.definitions import message_constants
+from taem_guidance.recording.mcap_io import decoded_messages, load_recording
 from taem_sim.aero import alpha_star_deg  # noqa: E402
 from taem_sim.constants import FT_TO_M, M_TO_FT, PSF_TO_PA, RAD_TO_DEG  # noqa: E402
 from taem_sim.diagnostics import Level  # noqa: E402

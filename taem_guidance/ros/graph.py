@@ -12,7 +12,7 @@ import yaml
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from taem_guidance.recording.mcap_io import MessageType, RecordingError
+from taem_guidance.recording.definitions import MessageType, RecordingError
 from taem_sim.ros.qos import (
     CLOCK_QOS, CLOCK_TOPIC, COMMAND_QOS, COMMAND_TOPIC, DIAGNOSTICS_QOS, DIAGNOSTICS_TOPIC, PLAN_QOS, PLAN_TOPIC,
     STATE_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC, SUMMARY_QOS, SUMMARY_TOPIC,

@@ -6,7 +6,7 @@ Publishes   /taem/alpha_command    AlphaCommand: at once for every state receive
                                    clock, so commands keep flowing when sim time stops
             /taem/plan             GuidancePlan, each accepted plan (latched)
             /taem/guidance_status  GuidanceStatus, every STATUS_PERIOD_S of wall time and on events
-            /diagnostics           DiagnosticArray (taem_guidance.diagnostics), 1 Hz and on change
+            /diagnostics           DiagnosticArray (taem_guidance.guidance.diagnostics), 1 Hz and on change
 
 A managed node (``taem_sim.ros.lifecycle``): configure validates the parameters and warms the
 numerical code; only an active node answers states and publishes. A thin translator: every decision (which states to trust, when to solve, which plan or fallback
@@ -22,10 +22,11 @@ from rclpy.clock import Clock, ClockType
 from rclpy.parameter import Parameter
 from taem_msgs.msg import AlphaCommand, GuidancePlan, GuidanceStatus, VehicleState
 
-from taem_guidance.diagnostics import guidance_diagnosis
 from taem_guidance.guidance import PARAMETERS, GuidanceCore, GuidanceSettings, SolveWorkerKind, Update, VehicleSample
-from taem_guidance.solve_process import SolveProcess
+from taem_guidance.guidance.diagnostics import guidance_diagnosis
+from taem_guidance.guidance.solve_process import SolveProcess
 from taem_sim.constants import DEG_TO_RAD, FT_TO_M
+from taem_sim.kernels import CompileReport
 from taem_sim.ros.conversions import alpha_command_message, plan_message, stamp_of, vehicle_state
 from taem_sim.ros.diagnostics import DiagnosticsPublisher
 from taem_sim.ros.lifecycle import ManagedNode
@@ -59,7 +60,8 @@ class GuidanceNode(ManagedNode):
         worker = SolveProcess(settings.solve_cpu) if settings.solve_worker is SolveWorkerKind.PROCESS else None
         self._core = GuidanceCore(settings, worker=worker)
         started = time.monotonic()
-        self._core.warm_up()  # before subscribing: no state waits for numba (nor a solve, in its process)
+        with CompileReport(self.get_logger().info):
+            self._core.warm_up()  # before subscribing: no state waits for numba (nor a solve, in its process)
         self.get_logger().info(f"numerical code ready in {time.monotonic() - started:.2f} s")
         self._command_pub = self.create_lifecycle_publisher(AlphaCommand, COMMAND_TOPIC, COMMAND_PUBLISHER_QOS)
         self._plan_pub = self.create_lifecycle_publisher(GuidancePlan, PLAN_TOPIC, PLAN_QOS)

@@ -3,7 +3,9 @@
 ``LifecycleClient`` calls a node's ``lifecycle_msgs`` services (``get_state``, ``change_state``,
 ``get_available_transitions``) and, because ``ChangeState`` answers only success or failure, also
 listens to ``/rosout`` for the errors the node logs during a transition: that is the reason a
-``configure`` failed (an invalid parameter, a file that cannot be created).
+``configure`` failed (an invalid parameter, a file that cannot be created). The node's reports of
+numba compiles (``taem_sim.kernels``) go to ``on_progress`` as they come, so that a caller waiting
+for a long configure can show what it waits for.
 """
 
 import time
@@ -15,6 +17,8 @@ from lifecycle_msgs.srv import ChangeState, GetAvailableTransitions, GetState
 from rcl_interfaces.msg import Log
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from taem_sim.kernels import REPORT_PREFIX
 
 ROSOUT_TOPIC = "/rosout"
 # Errors logged up to this long after a failed transition's answer still count as its reason
@@ -51,9 +55,11 @@ class LifecycleClient:
     """The lifecycle services of one managed node; ``spin(predicate, timeout_s)`` spins the caller's
     executor until the predicate holds (returns whether it did)."""
 
-    def __init__(self, node: Node, target: str, spin: Callable[[Callable[[], bool], float], bool]) -> None:
+    def __init__(self, node: Node, target: str, spin: Callable[[Callable[[], bool], float], bool],
+                 on_progress: Callable[[str], None] | None = None) -> None:
         self.name = _qualified(target)
         self._spin = spin
+        self._on_progress = on_progress
         self._get_state = node.create_client(GetState, f"{self.name}/get_state")
         self._change_state = node.create_client(ChangeState, f"{self.name}/change_state")
         self._transitions = node.create_client(GetAvailableTransitions, f"{self.name}/get_available_transitions")
@@ -63,8 +69,12 @@ class LifecycleClient:
                                  QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
 
     def _on_log(self, log: Log) -> None:
-        if log.name == self._logger_name and log.level >= Log.ERROR:
+        if log.name != self._logger_name:
+            return
+        if log.level >= Log.ERROR:
             self._errors.append((time.monotonic(), log.msg))
+        elif self._on_progress is not None and log.msg.startswith(REPORT_PREFIX):
+            self._on_progress(log.msg)
 
     def services_ready(self) -> bool:
         return all(client.service_is_ready() for client in (self._get_state, self._change_state, self._transitions))

@@ -34,11 +34,11 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from rclpy.timer import Timer
 
-from taem_guidance.recording.diagnostics import RecorderHealth, recorder_diagnosis
-from taem_guidance.recording.mcap_io import (
-    RecordingError, RecordingWriter, TopicInfo, full_message_definition, leading_stamp_ns, open_writer,
-    starts_with_stamp,
+from taem_guidance.recording.definitions import (
+    RecordingError, full_message_definition, leading_stamp_ns, starts_with_stamp,
 )
+from taem_guidance.recording.diagnostics import RecorderHealth, recorder_diagnosis
+from taem_guidance.recording.mcap_io import RecordingWriter, TopicInfo, open_writer
 from taem_guidance.recording.settings import PARAMETERS, settings_from
 from taem_guidance.ros.graph import TAEM_TOPICS, adapted_qos, message_class, offered_qos_yaml, with_depth
 from taem_sim.ros.diagnostics import DiagnosticsPublisher

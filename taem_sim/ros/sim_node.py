@@ -26,8 +26,9 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMessage
 from taem_msgs.msg import AlphaCommand, FlightSummary, VehicleState
 
-from taem_sim.ros import qos
 from taem_sim.diagnostics import sim_diagnosis
+from taem_sim.kernels import CompileReport
+from taem_sim.ros import qos
 from taem_sim.ros.conversions import (
     clock_message, command_alpha_deg, flight_summary_message, sim_time_message, stamp_of, vehicle_state_message,
 )
@@ -62,7 +63,8 @@ class SimNode(ManagedNode):
 
     def configure(self) -> None:
         settings = settings_from(parameter_values(self, PARAMETERS))
-        SimCore(settings).step(time.monotonic())  # compiles the flight model (numba) before the first state
+        with CompileReport(self.get_logger().info):
+            SimCore(settings).step(time.monotonic())  # the flight model compiled (numba) before the first state
         self._core = SimCore(settings)
         self._clock_publisher = self.create_lifecycle_publisher(ClockMessage, qos.CLOCK_TOPIC,
                                                                 qos.CLOCK_PUBLISHER_QOS)

@@ -12,7 +12,7 @@
 
 The QEG functions are numba-compiled and vectorized over a batch of states (a compiled Newton
 iteration per state, ~0.3 us each in a batch). The ``*_kernel`` functions take 1-D float64
-arrays and are what ``taem_guidance.predict`` calls at each Runge-Kutta stage; the public
+arrays and are what ``taem_guidance.prediction.predict`` calls at each Runge-Kutta stage; the public
 functions accept any array shape (or scalars) and broadcast their arguments against each other.
 
 Units: ft, ft/s, lbf, psf, rad for gamma, deg for alpha (as in App. B).
@@ -217,7 +217,7 @@ def qeg_alpha_command_deg(mode: QegMode, velocity_fps, flight_path_angle_rad, al
     is therefore 180/pi times the pole-placed one, and the closed-loop eigenvalue of the
     linearization is 57.3 lambda_CL - 56.3 dgammadot/dgamma (about -1.0 1/s for lambda_CL =
     -0.02 1/s), not lambda_CL. The thesis's closed-loop results (Figs. 4.17-4.25) come from it, so
-    this is what is flown; it is stiff, hence ``taem_guidance.predict.QEG_MAX_STEP_FT``.
+    this is what is flown; it is stiff, hence ``taem_guidance.prediction.predict.QEG_MAX_STEP_FT``.
     """
     if not np.isfinite(lambda_cl_per_s):
         raise ValueError(f"lambda_cl_per_s must be a finite number (1/s), got {lambda_cl_per_s!r}")

@@ -8,7 +8,7 @@ normalized as x_i = (feature_i - center_i) / scale_i; f is added to the max-L/D 
 so that theta = 0 flies max L/D exactly. The command is kept inside [-6, 21] deg by a smooth
 saturation (two softplus corners ``SATURATION_SOFTNESS_DEG`` wide: within 1e-8 deg of the raw value
 more than 10 deg inside the limits, never outside them), so that the range stays a smooth function
-of theta for the trainer's finite differences (``taem_guidance.law_training``).
+of theta for the trainer's finite differences (``taem_guidance.laws.law_training``).
 
 The law is evaluated by ``trained_alpha_point`` (numba): the batched predictor calls it as
 ``ControlLaw.TRAINED`` with one parameter row per trajectory and the law's layout
@@ -221,7 +221,7 @@ class TrainedLaw:
             "saturation_softness_deg": SATURATION_SOFTNESS_DEG,
             "features": [{"name": name, "center": c, "scale": s}
                          for name, c, s in zip(FEATURES, self.centers, self.scales)],
-            "parameter_layout": ("monomial coefficients, exponents as taem_guidance.trained_law.polynomial_exponents"
+            "parameter_layout": ("monomial coefficients, exponents as taem_guidance.laws.trained_law.polynomial_exponents"
                                  if self.form is LawForm.POLYNOMIAL else "W1 (K x 4, row-major), b1 (K), w2 (K), b2"),
             "parameters": list(self.theta),
             "training": self.training,
@@ -266,12 +266,12 @@ def shipped_law_path() -> Path:
     ament_index does ($AMENT_PREFIX_PATH, then the prefix of this module's site-packages, then this
     interpreter's), else the source tree's config/ (an editable install). ValueError if there is none."""
     relative = Path("share") / PACKAGE / "config" / SHIPPED_LAW_NAME
-    module_dir = Path(__file__).resolve().parent
+    package_dir = Path(__file__).resolve().parents[1]  # taem_guidance/, this module is in laws/
     candidates = [Path(prefix) / relative for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)
                   if prefix]
-    if len(module_dir.parents) > 3:  # <prefix>/lib/pythonX.Y/site-packages/taem_guidance
-        candidates.append(module_dir.parents[3] / relative)
-    candidates += [Path(sys.prefix) / relative, module_dir.parent / "config" / SHIPPED_LAW_NAME]
+    if len(package_dir.parents) > 3:  # <prefix>/lib/pythonX.Y/site-packages/taem_guidance
+        candidates.append(package_dir.parents[3] / relative)
+    candidates += [Path(sys.prefix) / relative, package_dir.parent / "config" / SHIPPED_LAW_NAME]
     for candidate in candidates:
         if candidate.is_file():
             return candidate

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from taem_guidance.predict import PredictionModel
+from taem_guidance.prediction.predict import PredictionModel
 from taem_sim.aero import polynomial_coefficients
 from taem_sim.atmosphere import piecewise_thermal
 from taem_sim.constants import GRAVITY_FPS2, MASS_SLUG, WING_AREA_FT2

@@ -1,4 +1,4 @@
-"""Training of the feedback laws of ``taem_guidance.trained_law`` by SQP (the heat-load study's Sec. 3.5).
+"""Training of the feedback laws of ``taem_guidance.laws.trained_law`` by SQP (the heat-load study's Sec. 3.5).
 
 The parameters theta of a law of fixed form are chosen by SLSQP to maximize the mean range gain
 over max L/D, sum_i (R_i(theta) / R_maxLD,i - 1) / n in percent, over a training set of flight cases,
@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
-from taem_guidance.offline import fly, fly_law
-from taem_guidance.predict import Trajectory
-from taem_guidance.trained_law import FEATURE_COUNT, LawForm, TrainedLaw, parameter_count
+from taem_guidance.laws.offline import fly, fly_law
+from taem_guidance.laws.trained_law import FEATURE_COUNT, LawForm, TrainedLaw, parameter_count
+from taem_guidance.prediction.predict import Trajectory
 from taem_sim.case import FlightCase
 from taem_sim.constants import RAD_TO_DEG
 from taem_sim.dynamics import flight_condition

@@ -30,8 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from taem_guidance.predict import NOMINAL_MODEL, PredictionModel, predict_sensitivities
-from taem_guidance.tracking import MAX_CORRECTION_DEG
+from taem_guidance.estimation.tracking import MAX_CORRECTION_DEG
+from taem_guidance.prediction.predict import NOMINAL_MODEL, PredictionModel, predict_sensitivities
 
 # Energy-height span above the interface flown with the correction (parameter terminal_span_m):
 # ~15 s of flight near the interface, about one correlation length of descent of the documented

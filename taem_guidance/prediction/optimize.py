@@ -67,11 +67,11 @@ from enum import IntEnum
 import numpy as np
 from scipy.optimize import minimize
 
-from taem_guidance.predict import (
+from taem_guidance.prediction.predict import (
     DEFAULT_MAX_STEP_FT, NOMINAL_MODEL, Breakdown, PredictionModel, Sensitivities, Trajectory, energy_grid_ft,
     predict_profile, predict_sensitivities, profile_quantities,
 )
-from taem_guidance.profile import node_energies_ft, resample
+from taem_guidance.prediction.profile import node_energies_ft, resample
 from taem_sim.aero import MACH_NODES, alpha_star_deg
 from taem_sim.case import FlightCase
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, GRAVITY_FPS2, RAD_TO_DEG, WEIGHT_LBF

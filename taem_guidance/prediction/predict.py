@@ -21,9 +21,9 @@ from enum import Enum, IntEnum
 import numpy as np
 from numba import njit
 
-from taem_guidance.laws import QegMode, qeg_alpha_command_kernel
-from taem_guidance.profile import interpolated_deviation, node_interval
-from taem_guidance.trained_law import trained_alpha_point
+from taem_guidance.laws.qeg import QegMode, qeg_alpha_command_kernel
+from taem_guidance.laws.trained_law import trained_alpha_point
+from taem_guidance.prediction.profile import interpolated_deviation, node_interval
 from taem_sim.aero import alpha_star_point, polynomial_point
 from taem_sim.constants import WING_AREA_FT2
 from taem_sim.dynamics import air_data_point, altitude_from_energy_ft, energy_rates_point, flight_condition
@@ -31,7 +31,7 @@ from taem_sim.dynamics import air_data_point, altitude_from_energy_ft, energy_ra
 # 500 ft steps put the max-L/D range within 1 ft of the step-converged value (test_predict.py).
 DEFAULT_MAX_STEP_FT = 500.0
 # The QEG feedback of EOM.m is stiff (its gain works out about 57 times the pole-placed one, see
-# taem_guidance.laws): RK4 on 500 ft steps goes unstable for lambda_CL <= -0.02 1/s. 25 ft steps
+# taem_guidance.laws.qeg): RK4 on 500 ft steps goes unstable for lambda_CL <= -0.02 1/s. 25 ft steps
 # put the QEG ranges within ~10 ft of the step-converged values for lambda_CL in [-0.06, -0.01]
 # and in open loop (test_laws.py).
 QEG_MAX_STEP_FT = 25.0
@@ -53,7 +53,7 @@ class ControlLaw(IntEnum):
     CVQEG = int(QegMode.CVQEG)
     CDPQEG = int(QegMode.CDPQEG)
     # alpha*(Mach) + f(features; theta): batch params one theta per row, shared params the law's layout
-    # (taem_guidance.trained_law).
+    # (taem_guidance.laws.trained_law).
     TRAINED = 3
 
 
@@ -132,12 +132,14 @@ def _alpha_point(law, energy_ft, velocity_fps, flight_path_angle_rad, altitude_f
     """
     if law == ControlLaw.CVQEG or law == ControlLaw.CDPQEG:
         # The QEG laws are not differentiated (the optimizer flies profiles); their one-state
-        # arrays cost an allocation per stage, which their 25-ft steps can afford.
-        alpha = qeg_alpha_command_kernel(law, np.array([velocity_fps]), np.array([flight_path_angle_rad]),
+        # arrays cost an allocation per stage, which their 25-ft steps can afford. int(law): the
+        # profile kernels pass a literal law, and the QEG kernels typed for that literal would be
+        # compiled again (15 s of a cold start) for a branch the compiler then drops.
+        alpha = qeg_alpha_command_kernel(int(law), np.array([velocity_fps]), np.array([flight_path_angle_rad]),
                                          np.array([altitude_ft]), shared_params[0], shared_params[1] != 0.0)[0]
         return alpha, 0.0
     if law == ControlLaw.TRAINED:
-        # Its features use the dynamic pressure of the nominal atmosphere (taem_guidance.trained_law).
+        # Its features use the dynamic pressure of the nominal atmosphere (taem_guidance.laws.trained_law).
         return trained_alpha_point(energy_ft, velocity_fps, flight_path_angle_rad, nominal_dynamic_pressure_psf, mach,
                                    params, shared_params), 0.0
     alpha_star, slope = alpha_star_point(mach)

@@ -8,7 +8,7 @@ running solve, the wall-clock watchdog of ``guidance.SolveLedger`` (TIMED_OUT, t
 discarded), the injected faults of ``guidance.run_solver`` -- and runs the real optimizer
 (``optimize_range``) in a child Python process:
 
-* a fresh interpreter (``subprocess``: ``python -m taem_guidance.solve_process``), not a fork
+* a fresh interpreter (``subprocess``: ``python -m taem_guidance.guidance.solve_process``), not a fork
   of the node's multi-threaded process, importing the numerical core only; every (re)started
   child first runs the warm-up solve, so numba is compiled (or loaded from its cache) there
   before the first real solve reaches it;
@@ -49,7 +49,7 @@ from taem_guidance.guidance import (
     WARM_UP_TIME_LIMIT_S, WATCHDOG_GRACE_S, Finished, OutcomeKind, PlanCheck, SolveLedger, SolveOutcome, SolveRequest,
     check_plan, predict_from, run_solver,
 )
-from taem_guidance.optimize import OptimizationResult
+from taem_guidance.prediction.optimize import OptimizationResult
 
 # A solve that has not answered this many time limits (plus WATCHDOG_GRACE_S) after it started is
 # stuck: the optimizer looks at its cancel and its limit between trajectory batches of a few ms,
@@ -178,7 +178,7 @@ class SolveProcess:
         child_fds = (requests_read.fileno(), results_write.fileno())
         try:
             self._process = subprocess.Popen(
-                [sys.executable, "-m", "taem_guidance.solve_process", *map(str, child_fds), str(self._cpu)],
+                [sys.executable, "-m", "taem_guidance.guidance.solve_process", *map(str, child_fds), str(self._cpu)],
                 pass_fds=child_fds, stdin=subprocess.DEVNULL)
         finally:
             requests_read.close()  # the child's ends: this process keeps only its own

@@ -1,16 +1,18 @@
 """Offline flights of a control law in energy height, from a flight case to the A&L-interface energy.
 
-The same batched RK4 predictor the guidance uses (``taem_guidance.predict``); ``optimal`` first solves
-for the maximum-range profile (``taem_guidance.optimize``) and flies it; ``trained`` flies a trained
-feedback law (``taem_guidance.trained_law``).
+The same batched RK4 predictor the guidance uses (``taem_guidance.prediction.predict``); ``optimal`` first solves
+for the maximum-range profile (``taem_guidance.prediction.optimize``) and flies it; ``trained`` flies a trained
+feedback law (``taem_guidance.laws.trained_law``).
 """
 
 import numpy as np
 
-from taem_guidance.laws import DEFAULT_LAMBDA_CL_PER_S
-from taem_guidance.optimize import OptimizerOptions, optimize_case
-from taem_guidance.predict import DEFAULT_MAX_STEP_FT, QEG_MAX_STEP_FT, ControlLaw, Trajectory, integrate, predict_profile, qeg_shared_params
-from taem_guidance.trained_law import TrainedLaw
+from taem_guidance.laws.qeg import DEFAULT_LAMBDA_CL_PER_S
+from taem_guidance.laws.trained_law import TrainedLaw
+from taem_guidance.prediction.optimize import OptimizerOptions, optimize_case
+from taem_guidance.prediction.predict import (
+    DEFAULT_MAX_STEP_FT, QEG_MAX_STEP_FT, ControlLaw, Trajectory, integrate, predict_profile, qeg_shared_params,
+)
 from taem_sim.case import FlightCase
 
 CONTROLLERS = ("max-ld", "cvqeg", "cdpqeg", "optimal", "trained")

@@ -1,6 +1,6 @@
 """The drag valley of a quasi-equilibrium glide (thesis Secs. 4.2-4.3, Figs. 4.1-4.8; RangeOpt.m).
 
-``drag_valley`` solves the QEG conditions (``taem_guidance.laws.solve_qeg``) over a velocity x
+``drag_valley`` solves the QEG conditions (``taem_guidance.laws.qeg.solve_qeg``) over a velocity x
 altitude grid: the QEG drag forms a valley in the V-h plane. ``valley_bottom`` finds, on each
 contour of constant energy height e = h + V^2/(2g), the point of least QEG drag, and the QEG
 alpha, gamma and dynamic pressure there: the states toward which the thesis's optimal trajectories
@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import RegularGridInterpolator
 
-from taem_guidance.laws import QegMode, solve_qeg
+from taem_guidance.laws.qeg import QegMode, solve_qeg
 from taem_sim.case import FlightCase
 from taem_sim.constants import GRAVITY_FPS2
 from taem_sim.dynamics import energy_height_ft

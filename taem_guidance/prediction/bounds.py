@@ -1,6 +1,6 @@
 """How far the optima are from the best range the vehicle can fly (issue 14).
 
-* ``node_study``: the point-mass optimum (``taem_guidance.optimize``) as the node count grows,
+* ``node_study``: the point-mass optimum (``taem_guidance.prediction.optimize``) as the node count grows,
   each solve started from the previous optimum resampled onto its nodes (the thesis's "inherited
   initials"), every solve on one common energy grid so that the differences between node counts
   are those of the control parameterization alone, not of the integration.
@@ -26,11 +26,13 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from scipy.linalg import null_space
 
-from taem_guidance.intermediate_model import DEFAULT_SEGMENTS, IntermediateSolution, level_flight_alpha_deg
-from taem_guidance.intermediate_model import solve as solve_intermediate
-from taem_guidance.offline import fly
-from taem_guidance.optimize import DEVIATION_BOUNDS_DEG, OptimizationResult, OptimizerOptions, optimize_case
-from taem_guidance.predict import DEFAULT_MAX_STEP_FT, Trajectory, predict_profile
+from taem_guidance.laws.offline import fly
+from taem_guidance.prediction.intermediate_model import DEFAULT_SEGMENTS, IntermediateSolution, level_flight_alpha_deg
+from taem_guidance.prediction.intermediate_model import solve as solve_intermediate
+from taem_guidance.prediction.optimize import (
+    DEVIATION_BOUNDS_DEG, OptimizationResult, OptimizerOptions, optimize_case,
+)
+from taem_guidance.prediction.predict import DEFAULT_MAX_STEP_FT, Trajectory, predict_profile
 from taem_sim.aero import alpha_star_deg
 from taem_sim.case import FlightCase
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, RAD_TO_DEG

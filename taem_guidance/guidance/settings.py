@@ -1,0 +1,350 @@
+"""The guidance node's parameters and settings: the one table of defaults, bounds and units
+(``PARAMETERS``), the tuning constants of the guidance decisions, and the validated
+``GuidanceSettings`` the core flies by (flight-model units: ft, ft/s, rad, deg for alpha)."""
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from enum import Enum, IntEnum
+from typing import TYPE_CHECKING
+
+from taem_guidance.estimation.estimate import ModelEstimate
+from taem_guidance.estimation.terminal import DEFAULT_TERMINAL_SPAN_FT
+from taem_guidance.estimation.tracking import (
+    DEFAULT_TRACKING_FREQUENCY_RAD_S,
+)
+from taem_guidance.laws.qeg import DEFAULT_LAMBDA_CL_PER_S, QegMode
+from taem_guidance.laws.trained_law import TrainedLaw, load_law, shipped_law_path
+from taem_guidance.prediction.optimize import (
+    OptimizerOptions, TerminalConstraints,
+)
+from taem_sim.case import ALTITUDE_RANGE_FT, VELOCITY_RANGE_FPS
+from taem_sim.constants import (
+    DEG_TO_RAD, FT_TO_M, GRAVITY_FPS2, INTERFACE_ALTITUDE_FT, INTERFACE_VELOCITY_FPS, M_TO_FT, RAD_TO_DEG,
+)
+from taem_sim.dynamics import energy_height_ft
+from taem_sim.parameters import ParameterSpec, parameter_problems
+
+if TYPE_CHECKING:  # sample.py imports this module
+    from taem_guidance.guidance.sample import VehicleSample
+
+# A plan needs some energy left to shape: below this span above the interface the optimizer has
+# too little trajectory to work with (two predictor steps), and the fallback finishes the glide.
+MIN_PLANNING_SPAN_FT = 1000.0
+# The watchdog gives the optimizer this long beyond its own time limit (it checks the limit only
+# between trajectory batches) before it cancels the solve and discards whatever comes later.
+WATCHDOG_GRACE_S = 1.0
+# The injected "hang" fault sleeps this many solve time limits, ignoring the cancel event.
+HANG_FAULT_LIMITS = 3.0
+# The made-up state of ``GuidanceCore.warm_up``: subsonic, WARM_UP_SPAN_FT above the interface
+# energy (valid for any interface), and a time limit that a cold numba compile fits in.
+WARM_UP_VELOCITY_FPS = 500.0
+WARM_UP_FLIGHT_PATH_ANGLE_RAD = -0.1
+WARM_UP_SPAN_FT = 10000.0
+WARM_UP_TIME_LIMIT_S = 600.0
+# A plan must predict at least the max-L/D range from the same state (on the same energy grid),
+# less this round-off margin.
+RANGE_MARGIN_FT = 1.0
+# Beyond this fraction of its envelope a plan is drifting: a new solve starts at once, the plan
+# keeps flying (tracked) until it arrives.
+REPLAN_ENVELOPE_FRACTION = 0.5
+# A plan whose tracking correction stays at its limit this long (sim time) cannot recover: dropped.
+MAX_SATURATED_S = 10.0
+# A plan flies from energies up to this far above its top node (the profile holds its first node's
+# value there): in a wind shear the energy height can rise while a solve runs (18 ft in a 0.5 s
+# latency in a campaign flight), and the plan of a state just below would be thrown away.
+PLAN_TOP_MARGIN_FT = 200.0
+# Toward the interface a solve is also due once the energy to go has fallen to this fraction of
+# what it was at the last solve: a plan's errors (the alpha lag, unlearnt wind) grow over the
+# terminal push-over, and a fresh plan from nearer the interface meets its state more closely.
+ENERGY_TO_GO_REPLAN_FRACTION = 0.5
+# The state mode hands over in a flight-path-angle window unless told otherwise. At the interface
+# energy the altitude miss is the unforeseen energy error over dE/dh = (D/W) / |sin gamma|: the
+# steeper the last seconds, the more the local wind's departure from the estimate (its shear takes
+# energy) moves the hand-over. With gamma free the range-optimal plans dive in at -31 deg (the
+# median of 500 dispersed flights); windows of -15 +- 5, -10 +- 5 and -8 +- 3 deg with the terminal
+# correction meet the interface state in 92, 97.7 and 99.3 % of dispersed flights
+# (bench/results/terminal_correction.md, docs/robust-guidance.md), for 0.2 % of median range gain.
+STATE_FLIGHT_PATH_ANGLE_DEG = -8.0
+STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG = 3.0
+# The interface reserve (state mode): each plan aims at the interface energy faster, and so lower,
+# than the interface state by this many times the wind's scatter about its estimated line (the
+# wind-profile error the line cannot follow, ``ModelEstimate.wind_scatter_fps``). A tailwind
+# rising over the last few hundred feet of descent takes airspeed, and so energy, at once: the
+# interface energy comes early, high and slow, and a dive cannot give the speed back in the seconds
+# left, while a surplus is within the terminal correction's authority (it flares it away). 3
+# scatters (20-50 ft/s in the gustiest air, ~0 in calm air), with no solve in the terminal span,
+# met the interface state in 7 of the 10 dispersed flights of 500 that missed it without them, for
+# 0.06 % of median range gain (docs/robust-guidance.md).
+DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER = 3.0
+# Whatever the scatter, a plan aims at most this much faster than the interface (a young or
+# disturbed wind fit must not send a plan far below it).
+MAX_INTERFACE_RESERVE_FPS = 60.0
+_CDPQEG = int(QegMode.CDPQEG)
+
+
+class CommandSource(IntEnum):
+    """Which law produced a command; the values are AlphaCommand.SOURCE_*."""
+
+    OPTIMAL_PLAN = 0
+    MAX_LD = 1
+    CDPQEG = 2
+    CVQEG = 3
+    TRAINED = 4
+
+
+class FallbackLaw(Enum):
+    """The law flown when no usable plan exists (parameter ``fallback_law``)."""
+
+    MAX_LD = "max_ld"
+    CDPQEG = "cdpqeg"
+    TRAINED = "trained"  # the law of parameter trained_law_file (taem_guidance.laws.trained_law)
+
+    @property
+    def source(self) -> CommandSource:
+        return CommandSource[self.name]
+
+
+class InterfaceMode(Enum):
+    """What every plan must meet at the A&L interface (parameter ``interface_mode``)."""
+
+    ENERGY = "energy"   # its energy height only: the thesis's problem (the results table)
+    STATE = "state"     # its altitude and velocity at its energy (a terminal altitude constraint)
+
+
+class SolverFault(Enum):
+    """Fault injection for tests (parameter ``solver_fault``); NONE in flight."""
+
+    NONE = "none"
+    RAISE = "raise"   # the solver raises InjectedSolverFault
+    HANG = "hang"     # the solver ignores cancel and runs HANG_FAULT_LIMITS time limits before solving
+
+
+class SolveWorkerKind(Enum):
+    """Where guidance_node runs its solves (parameter ``solve_worker``)."""
+
+    PROCESS = "process"   # taem_guidance.guidance.solve_process.SolveProcess: the solve never delays a command
+    THREAD = "thread"     # SolveWorker: the solve shares the GIL with the command callbacks
+
+
+class InjectedSolverFault(RuntimeError):
+    """Raised by the solver when ``solver_fault`` is ``raise``."""
+
+
+class SettingsError(ValueError):
+    """A parameter value that is not allowed; the message names the parameter and what is allowed."""
+
+
+
+PARAMETERS: tuple[ParameterSpec, ...] = (
+    ParameterSpec("replan_period_s", 60.0, "s", "sim time between solves (the first starts at the first valid state)",
+                  1.0, 3600.0),
+    ParameterSpec("control_rate_hz", 10.0, "Hz", "rate of the steady-clock command timer (commands keep flowing "
+                  "when sim time stops); every fresh state is also answered at once", 1.0, 100.0),
+    ParameterSpec("node_count", 17, "", "alpha-deviation nodes of each plan, evenly spaced in energy height", 2, 65),
+    ParameterSpec("solve_time_limit_s", 10.0, "s", "wall-clock limit of one solve; the watchdog cancels it "
+                  f"{WATCHDOG_GRACE_S:g} s later and discards a late result", 0.1, 600.0),
+    ParameterSpec("max_iterations", 200, "", "SLSQP iteration limit of one solve", 1, 10000),
+    ParameterSpec("fallback_law", FallbackLaw.TRAINED.value, "", "law flown without a usable plan: max_ld (alpha of "
+                  "maximum L/D), cdpqeg (constant-dynamic-pressure QEG feedback law) or trained (the feedback law "
+                  "of trained_law_file)", choices=tuple(law.value for law in FallbackLaw)),
+    ParameterSpec("trained_law_file", "", "", "JSON file of the trained fallback law (taem law train); empty: the "
+                  "shipped law, config/trained_law.json as installed in share/taem_guidance/config/",
+                  any_text=True),
+    ParameterSpec("lambda_cl_per_s", DEFAULT_LAMBDA_CL_PER_S, "1/s", "closed-loop pole of the CDPQEG fallback's "
+                  "flight-path-angle feedback (must be negative: stable)", -10.0, -1e-4),
+    ParameterSpec("state_timeout_s", 1.0, "s", "wall time without a valid state after which the state is stale "
+                  "(then the fallback law flies from the last valid state)", 0.05, 60.0),
+    ParameterSpec("interface_velocity_mps", INTERFACE_VELOCITY_FPS * FT_TO_M, "m/s",
+                  "velocity of the A&L interface (with its altitude, the final energy height of every plan)",
+                  VELOCITY_RANGE_FPS[0] * FT_TO_M, VELOCITY_RANGE_FPS[1] * FT_TO_M, read_only=True),
+    ParameterSpec("interface_altitude_m", INTERFACE_ALTITUDE_FT * FT_TO_M, "m", "altitude of the A&L interface",
+                  ALTITUDE_RANGE_FT[0] * FT_TO_M, ALTITUDE_RANGE_FT[1] * FT_TO_M, read_only=True),
+    ParameterSpec("interface_flight_path_angle_rad", math.nan, "rad", "flight-path angle every plan must reach at "
+                  "the interface energy (a terminal constraint of the optimizer); NaN: the mode's, free in energy "
+                  "mode (the thesis's problem, whose range-optimal plans push alpha down in their last node interval "
+                  f"and so dive into the interface), {STATE_FLIGHT_PATH_ANGLE_DEG:g} deg in state mode", -1.5, 0.5,
+                  read_only=True, nan_means="the mode's"),
+    ParameterSpec("interface_flight_path_angle_tolerance_rad", math.nan, "rad", "half-width of a window about the "
+                  "terminal flight-path angle (inequality constraints); 0: an equality; NaN: the mode's, "
+                  f"{STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG:g} deg about state mode's own angle, else 0", 0.0, 0.5,
+                  read_only=True, nan_means="the mode's"),
+    ParameterSpec("interface_mode", InterfaceMode.STATE.value, "", "what every plan meets at the A&L interface: "
+                  "energy (its energy height only, the thesis's problem) or state (its altitude and velocity, met "
+                  "at its energy)", choices=tuple(mode.value for mode in InterfaceMode), read_only=True),
+    ParameterSpec("tracking_frequency_rad_s", DEFAULT_TRACKING_FREQUENCY_RAD_S, "rad/s", "natural frequency of the "
+                  "plan's tracking feedback on the velocity and flight-path-angle errors at the same energy "
+                  "(damping 0.7, gains placed at every command); 0: the plan flies open loop, as in the thesis",
+                  0.0, 2.0),
+    ParameterSpec("terminal_span_m", DEFAULT_TERMINAL_SPAN_FT * FT_TO_M, "m", "energy-height span above the "
+                  "interface within which, in state mode, the plan's profile flies with the terminal correction "
+                  "(taem_guidance.estimation.terminal: a constant alpha offset moved at every command toward the interface "
+                  "velocity predicted at its energy) instead of its tracking feedback, and is no longer dropped; "
+                  "0: tracked to the interface", 0.0, 10000.0),
+    ParameterSpec("interface_reserve_per_wind_scatter", DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER, "",
+                  "in state mode, how many times the wind's estimated scatter about its fitted line each plan aims "
+                  "faster (and so lower) at the interface energy than the interface state, at most "
+                  f"{MAX_INTERFACE_RESERVE_FPS * FT_TO_M:.1f} m/s: a reserve against the wind of the last seconds "
+                  "that the terminal correction flares away; 0: plans aim at the interface state", 0.0, 10.0),
+    ParameterSpec("plan_max_age_s", 180.0, "s", "sim time after the plan's state beyond which a plan is dropped",
+                  1.0, 3600.0),
+    ParameterSpec("plan_envelope_velocity_mps", 30.0, "m/s", "largest |V - V_plan(e)| (the plan's predicted "
+                  "velocity at the current energy) before the plan is dropped; beyond "
+                  f"{REPLAN_ENVELOPE_FRACTION:g} of it a new solve starts while the plan keeps flying", 0.1, 300.0),
+    ParameterSpec("plan_envelope_flight_path_angle_rad", 0.1, "rad", "largest |gamma - gamma_plan(e)| before the "
+                  f"plan is dropped; beyond {REPLAN_ENVELOPE_FRACTION:g} of it a new solve starts", 1e-3, 1.0),
+    ParameterSpec("solver_fault", SolverFault.NONE.value, "", "FAULT INJECTION FOR TESTS ONLY: none (flight), raise "
+                  "(every solve raises), hang (every solve ignores cancel and overruns its time limit "
+                  f"{HANG_FAULT_LIMITS:g}-fold)", choices=tuple(fault.value for fault in SolverFault)),
+    ParameterSpec("solve_worker", SolveWorkerKind.PROCESS.value, "", "where solves run: process (a worker process of "
+                  "its own, restarted if it dies or hangs, so that a solve never delays a command) or thread (in the "
+                  "node's process, sharing the GIL with the command callbacks; the baseline of "
+                  "bench/command_latency.py)", choices=tuple(kind.value for kind in SolveWorkerKind), read_only=True),
+    ParameterSpec("solve_cpu", -1, "", "CPU the solve process runs on (solve_worker process), a core of its own "
+                  "when the other processes are kept off it (e.g. taskset): then a solve takes no CPU from the "
+                  "commands; -1: any CPU", -1, 1023, read_only=True),
+)
+PARAMETER_DEFAULTS: dict[str, object] = {spec.name: spec.default for spec in PARAMETERS}
+
+
+@dataclass(frozen=True)
+class GuidanceSettings:
+    """Validated settings of the guidance core, in the flight model's units."""
+
+    replan_period_s: float
+    control_rate_hz: float
+    node_count: int
+    solve_time_limit_s: float
+    max_iterations: int
+    fallback_law: FallbackLaw
+    trained_law: TrainedLaw | None  # loaded from trained_law_file when given
+    lambda_cl_per_s: float
+    state_timeout_s: float
+    final_energy_ft: float
+    final_altitude_ft: float
+    # The parameters' values: NaN is the interface mode's own (``flight_path_angle_target``), so that
+    # settings with another mode (``dataclasses.replace``) get that mode's.
+    final_flight_path_angle_rad: float
+    final_flight_path_angle_tolerance_rad: float
+    interface_mode: InterfaceMode
+    tracking_frequency_rad_s: float
+    terminal_span_ft: float
+    interface_reserve_per_wind_scatter: float
+    plan_max_age_s: float
+    plan_envelope_velocity_fps: float
+    plan_envelope_flight_path_angle_rad: float
+    solver_fault: SolverFault
+    solve_worker: SolveWorkerKind = SolveWorkerKind.PROCESS
+    solve_cpu: int = -1  # -1: any
+
+    @classmethod
+    def from_parameters(cls, values: Mapping[str, object]) -> "GuidanceSettings":
+        """Settings from ROS parameter values (SI, names of ``PARAMETERS``); SettingsError lists every problem."""
+        problems = parameter_problems(PARAMETERS, values)
+        if problems:
+            raise SettingsError("; ".join(problems))
+        velocity_fps = float(values["interface_velocity_mps"]) * M_TO_FT
+        altitude_ft = float(values["interface_altitude_m"]) * M_TO_FT
+        fallback_law = FallbackLaw(values["fallback_law"])
+        # Any CPU of the machine: the node itself may be kept off the solve's CPU (taskset).
+        if int(values["solve_cpu"]) >= os.cpu_count():
+            raise SettingsError(f"solve_cpu = {values['solve_cpu']} is not a CPU of this machine; choose -1 (any) "
+                                f"or 0 .. {os.cpu_count() - 1}")
+        trained_law = None
+        if values["trained_law_file"] or fallback_law is FallbackLaw.TRAINED:
+            try:
+                trained_law = load_law(str(values["trained_law_file"]) or shipped_law_path())
+            except ValueError as error:
+                raise SettingsError(f"trained_law_file: {error}") from None
+        return cls(
+            replan_period_s=float(values["replan_period_s"]),
+            control_rate_hz=float(values["control_rate_hz"]),
+            node_count=int(values["node_count"]),
+            solve_time_limit_s=float(values["solve_time_limit_s"]),
+            max_iterations=int(values["max_iterations"]),
+            fallback_law=fallback_law,
+            trained_law=trained_law,
+            lambda_cl_per_s=float(values["lambda_cl_per_s"]),
+            state_timeout_s=float(values["state_timeout_s"]),
+            final_energy_ft=float(energy_height_ft(velocity_fps, altitude_ft)),
+            final_altitude_ft=altitude_ft,
+            final_flight_path_angle_rad=float(values["interface_flight_path_angle_rad"]),
+            final_flight_path_angle_tolerance_rad=float(values["interface_flight_path_angle_tolerance_rad"]),
+            interface_mode=InterfaceMode(values["interface_mode"]),
+            tracking_frequency_rad_s=float(values["tracking_frequency_rad_s"]),
+            terminal_span_ft=float(values["terminal_span_m"]) * M_TO_FT,
+            interface_reserve_per_wind_scatter=float(values["interface_reserve_per_wind_scatter"]),
+            plan_max_age_s=float(values["plan_max_age_s"]),
+            plan_envelope_velocity_fps=float(values["plan_envelope_velocity_mps"]) * M_TO_FT,
+            plan_envelope_flight_path_angle_rad=float(values["plan_envelope_flight_path_angle_rad"]),
+            solver_fault=SolverFault(values["solver_fault"]),
+            solve_worker=SolveWorkerKind(values["solve_worker"]),
+            solve_cpu=int(values["solve_cpu"]),
+        )
+
+    @property
+    def final_velocity_fps(self) -> float:
+        """The interface velocity (ft/s), from its energy height and altitude."""
+        return math.sqrt(2.0 * GRAVITY_FPS2 * (self.final_energy_ft - self.final_altitude_ft))
+
+    @property
+    def terminal_correction_span_ft(self) -> float:
+        """Span above the interface energy flown with the terminal correction: ``terminal_span_ft`` in
+        state mode, none in energy mode (the thesis's problem has no interface state to correct toward)."""
+        return self.terminal_span_ft if self.interface_mode is InterfaceMode.STATE else 0.0
+
+    @property
+    def flight_path_angle_target(self) -> tuple[float, float]:
+        """(terminal flight-path angle, window half-width), rad, NaN resolved to the interface mode's:
+        STATE_FLIGHT_PATH_ANGLE_DEG +- STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG in state mode, a free angle
+        in energy mode; a given angle alone is an equality."""
+        angle_rad, tolerance_rad = self.final_flight_path_angle_rad, self.final_flight_path_angle_tolerance_rad
+        default_tolerance_rad = 0.0
+        if math.isnan(angle_rad) and self.interface_mode is InterfaceMode.STATE:
+            angle_rad = STATE_FLIGHT_PATH_ANGLE_DEG * DEG_TO_RAD
+            default_tolerance_rad = STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG * DEG_TO_RAD
+        return angle_rad, default_tolerance_rad if math.isnan(tolerance_rad) else tolerance_rad
+
+    @property
+    def optimizer_options(self) -> OptimizerOptions:
+        terminal = None
+        angle_rad, tolerance_rad = self.flight_path_angle_target
+        gamma_deg = None if math.isnan(angle_rad) else angle_rad * RAD_TO_DEG
+        altitude_ft = self.final_altitude_ft if self.interface_mode is InterfaceMode.STATE else None
+        if gamma_deg is not None or altitude_ft is not None:
+            terminal = TerminalConstraints(altitude_ft=altitude_ft, flight_path_angle_deg=gamma_deg,
+                                           flight_path_angle_tolerance_deg=tolerance_rad * RAD_TO_DEG)
+        return OptimizerOptions(node_count=self.node_count, max_iterations=self.max_iterations,
+                                time_limit_s=self.solve_time_limit_s, terminal=terminal)
+
+    def interface_reserve_fps(self, estimate: ModelEstimate) -> float:
+        """How much faster than the interface velocity a plan solved with ``estimate`` aims (ft/s): the
+        interface reserve of the wind's scatter in state mode, none in energy mode."""
+        scatter_fps = estimate.wind_scatter_fps
+        if self.interface_mode is not InterfaceMode.STATE or not math.isfinite(scatter_fps):
+            return 0.0
+        return min(self.interface_reserve_per_wind_scatter * max(scatter_fps, 0.0), MAX_INTERFACE_RESERVE_FPS)
+
+    def plan_options(self, estimate: ModelEstimate, sample: "VehicleSample") -> OptimizerOptions:
+        """``optimizer_options`` for a plan solved with ``estimate`` from ``sample``: the terminal
+        altitude lowered to where the interface energy holds the interface reserve's extra
+        speed, but not within the terminal correction's span, where the correction spends the reserve
+        and aims at the interface state itself (a plan solved there, when none flies, aims at it too:
+        the reserve's lower target is then mostly out of reach, and the solve fails)."""
+        options = self.optimizer_options
+        reserve_fps = self.interface_reserve_fps(estimate)
+        if (reserve_fps == 0.0 or options.terminal is None or options.terminal.altitude_ft is None
+                or in_terminal_correction(sample, self)):
+            return options
+        velocity_fps = self.final_velocity_fps + reserve_fps
+        altitude_ft = max(self.final_energy_ft - velocity_fps ** 2 / (2.0 * GRAVITY_FPS2), 0.0)
+        return replace(options, terminal=replace(options.terminal, altitude_ft=altitude_ft))
+
+
+def default_settings() -> GuidanceSettings:
+    return GuidanceSettings.from_parameters(PARAMETER_DEFAULTS)
+
+def in_terminal_correction(sample: "VehicleSample", settings: GuidanceSettings) -> bool:
+    """Within the terminal correction's span of the interface energy (``terminal``; state mode only)."""
+    return sample.energy_ft - settings.final_energy_ft < settings.terminal_correction_span_ft
