@@ -17,9 +17,11 @@ made no plan (rejected, failed, timed out) shows only as a changed counter on
 [status receipt - duration] to that receipt count in neither set. Every other answered state is
 "outside".
 
-Three solve workers of guidance_node fly in the same run, in alternating rounds of
-``--duration-s`` each, so a load change of the machine hits all: the process (the node's
-default), the thread (a solve holding the node's GIL; the baseline), and ``process-pinned``, which
+Four solve workers of guidance_node fly in the same run, in alternating rounds of
+``--duration-s`` each, so a load change of the machine hits all: the process at the lowest CPU
+priority (``SCHED_IDLE``, the node's default), ``process-normal`` (the same at the node's own
+priority, the default before), the thread (a solve holding the node's GIL; the baseline), and
+``process-pinned`` (at normal priority), which
 partitions the cores: the solve process alone on the last CPU (guidance_node's
 ``solve_cpu``), this probe and the nodes it starts (which inherit its affinity, as under
 ``taskset``) on the others: whether what remains during solves is the node's work or a core
@@ -60,8 +62,9 @@ ALL_CPUS = frozenset(os.sched_getaffinity(0))
 SOLVE_CPU = max(ALL_CPUS)  # process-pinned: the solve process's core, kept free of the others
 # Each worker's guidance_node parameters.
 WORKERS = {"process": ("solve_worker:=process",),
+           "process-normal": ("solve_worker:=process", "solve_priority:=normal"),
            "thread": ("solve_worker:=thread",),
-           "process-pinned": ("solve_worker:=process", f"solve_cpu:={SOLVE_CPU}")}
+           "process-pinned": ("solve_worker:=process", f"solve_cpu:={SOLVE_CPU}", "solve_priority:=normal")}
 
 
 def pin(cpus: set[int]) -> None:

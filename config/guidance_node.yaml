@@ -27,3 +27,4 @@ guidance_node:
     solver_fault: none               # TESTS ONLY: none | raise | hang
     solve_worker: process            # process | thread (shares the GIL with the commands)
     solve_cpu: -1                    # CPU of the solve process (a core of its own); -1: any
+    solve_priority: idle             # SCHED_IDLE: commands win the CPU; or normal

@@ -346,3 +346,102 @@ def test_guidance_options_become_the_campaign_s_guidance_parameters(spec_file, t
     assert parameters == pytest.approx({"tracking_frequency_rad_s": 0.0,
                                         "interface_flight_path_angle_rad": math.radians(-20.0),
                                         "interface_flight_path_angle_tolerance_rad": math.radians(5.0)})
+
+
+# Resume: flights cut short (60 s of sim time, max L/D alone: a few hundredths of a second each),
+# so that part files (one every FLUSH_ROWS rows) come fast enough to kill the campaign between them.
+RESUME_OPTIONS = ["--controller", "max_ld", "--max-flight-time-s", "60", "--reference-sample", "0", "--seed", "5"]
+RESUME_FLIGHTS = 400
+# Wall-clock columns and the worker's name differ from run to run; every other column must not.
+UNREPEATABLE_COLUMNS = {"wall_time_s", "worker"}
+
+
+def _repeatable(rows: list[dict]) -> list[dict]:
+    """The rows less their wall-clock columns, NaN as a string (NaN equals nothing, not even itself)."""
+    return [{key: "NaN" if isinstance(value, float) and math.isnan(value) else value for key, value in row.items()
+             if key not in UNREPEATABLE_COLUMNS} for row in rows]
+
+
+@pytest.mark.slow
+@pytest.mark.campaign
+@pytest.mark.timeout(600)
+def test_a_campaign_killed_mid_write_resumes_to_the_rows_of_an_uninterrupted_one(spec_file, tmp_path):
+    from taem_guidance.campaign.runner import FLUSH_ROWS, fly_flight, load_campaign
+
+    out = tmp_path / "killed"
+    mark = uuid.uuid4().hex
+    process = subprocess.Popen([TAEM, "campaign", "run", "--flights", str(RESUME_FLIGHTS), "--dispersions",
+                                str(spec_file), "--out", str(out), "--workers", "2", "--json", *RESUME_OPTIONS],
+                               env=_env(mark), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)
+    try:
+        deadline = time.monotonic() + 240
+        while not list((out / PARTS_DIR).glob("part-*.parquet")) and time.monotonic() < deadline:
+            assert process.poll() is None, process.communicate()[1][-3000:]
+            time.sleep(0.05)
+        os.killpg(process.pid, signal.SIGKILL)  # the campaign and its cluster, with no chance to clean up
+        process.wait(timeout=30)
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+    for pid in processes_marked(mark):  # a worker the kill did not reach (it is in its own session)
+        os.kill(pid, signal.SIGKILL)
+    assert not (out / RESULTS_FILE).exists()
+    kept = read_results(out).num_rows
+    assert FLUSH_ROWS <= kept < RESUME_FLIGHTS
+    # A part caught mid-write: what a SIGKILL inside pq.write_table leaves. The resume drops it.
+    (out / PARTS_DIR / "part-99999.tmp").write_bytes(b"PAR1 half a part")
+
+    resumed = _run(["campaign", "run", "--resume", str(out), "--workers", "2", "--json"])
+    assert resumed.returncode == 0, resumed.stderr[-3000:]
+    summary = json.loads(resumed.stdout)
+    assert summary["flights"] == RESUME_FLIGHTS and not summary["interrupted"]
+    rows = pq.read_table(out / RESULTS_FILE).to_pylist()
+    assert [row["flight"] for row in rows] == list(range(RESUME_FLIGHTS))
+    assert not (out / PARTS_DIR).exists()
+
+    spec, settings = load_campaign(out)
+    uninterrupted = [fly_flight(spec, settings, flight) for flight in range(RESUME_FLIGHTS)]
+    assert _repeatable(rows) == _repeatable(uninterrupted)
+
+    again = _run(["campaign", "run", "--resume", str(out), "--json"])  # nothing left to fly
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert _repeatable(pq.read_table(out / RESULTS_FILE).to_pylist()) == _repeatable(rows)
+
+
+@pytest.mark.parametrize("options, named", [
+    (["--seed", "3"], "--seed"), (["--flights", "10"], "--flights"), (["--nodes", "9"], "--nodes"),
+])
+def test_resume_refuses_an_option_that_would_change_the_campaign(capsys, tmp_path, options, named):
+    write_campaign_files(tmp_path, DispersionSpec.from_mapping(SHORT_SPEC), CampaignSettings(flights=3))
+    assert main(["campaign", "run", "--resume", str(tmp_path), *options]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and named in err and "--resume" in err
+
+
+def test_resume_of_a_folder_that_is_no_campaign_is_refused(capsys, tmp_path):
+    assert main(["campaign", "run", "--resume", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "campaign.json" in err
+
+
+def test_run_without_its_required_options_says_which(capsys):
+    assert main(["campaign", "run", "--flights", "3"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--dispersions, --out are required" in err
+
+
+def test_joining_again_after_a_kill_between_join_and_cleanup_counts_each_flight_once(tmp_path):
+    writer = ResultWriter(tmp_path)
+    rows = [{name: None for name in ROW_SCHEMA.names} | {"flight": i, "success": True} for i in range(3)]
+    for row in rows:
+        writer.add(row)
+    writer.flush()
+    parts = list((tmp_path / PARTS_DIR).glob("part-*.parquet"))
+    kept = [path.read_bytes() for path in parts]
+    writer.finish()
+    for path, data in zip(parts, kept):  # the parts back, as if the kill came before their removal
+        (tmp_path / PARTS_DIR).mkdir(exist_ok=True)
+        path.write_bytes(data)
+    assert read_results(tmp_path)["flight"].to_pylist() == [0, 1, 2]
+    assert ResultWriter(tmp_path).finish() and read_results(tmp_path)["flight"].to_pylist() == [0, 1, 2]

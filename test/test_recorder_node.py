@@ -133,7 +133,12 @@ def test_recorded_file_holds_what_was_published_for_both_readers(ros_env, publis
     path = tmp_path / "flight.mcap"
     recorder = start_recorder(ros_env, path, "discovery_period_s:=0.2", "flush_period_s:=0.2")
     assert spin_until(executor, lambda: all(p.get_subscription_count() for p in publishers.values()), timeout=15)
-    publishers[EXTRA_TOPIC] = node.create_publisher(String, EXTRA_TOPIC, 10)
+    # Transient local with the whole test in its history: the recorder's reader may match this writer a
+    # moment after the writer has matched it (CI lost the first message of a volatile one), and then
+    # still gets every message on matching.
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    publishers[EXTRA_TOPIC] = node.create_publisher(String, EXTRA_TOPIC, QoSProfile(
+        depth=STEPS, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
     assert spin_until(executor, lambda: publishers[EXTRA_TOPIC].get_subscription_count(), timeout=10), \
         "the recorder did not discover a late /taem/* topic"
 

@@ -17,7 +17,7 @@ from taem_guidance.estimation.estimate import PRIOR_ESTIMATE
 from taem_guidance.guidance import solve_process
 from taem_guidance.guidance import (
     HANG_FAULT_LIMITS, WATCHDOG_GRACE_S, CommandSource, GuidanceCore, OutcomeKind, PlanCheck,
-    SolveRequest, SolverFault, VehicleSample, check_plan, default_settings,
+    SolvePriority, SolveRequest, SolverFault, VehicleSample, check_plan, default_settings,
 )
 from taem_guidance.guidance.solve_process import KILL_AFTER_LIMITS, SolveProcess
 from taem_guidance.prediction.optimize import OptimizationStatus, OptimizerOptions
@@ -74,6 +74,18 @@ def test_the_process_runs_on_the_cpu_it_is_given():
         assert all(os.sched_getaffinity(int(task.name)) == {cpu} for task in Path(f"/proc/{pinned.pid}/task").iterdir())
     finally:
         pinned.shutdown()
+
+
+def test_the_process_runs_at_the_lowest_cpu_priority_by_default(worker):
+    # SCHED_IDLE for the process and every thread it started (they inherit it): commands win the CPU.
+    tasks = [int(task.name) for task in Path(f"/proc/{worker.pid}/task").iterdir()]
+    assert all(os.sched_getscheduler(task) == os.SCHED_IDLE for task in tasks)
+    normal = SolveProcess(priority=SolvePriority.NORMAL)
+    try:
+        GuidanceCore(SETTINGS, worker=normal).warm_up()
+        assert os.sched_getscheduler(normal.pid) == os.SCHED_OTHER
+    finally:
+        normal.shutdown()
 
 
 def test_a_solve_in_the_process_is_the_optimizer_s_own(worker):

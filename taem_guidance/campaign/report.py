@@ -1,7 +1,10 @@
 """Statistics and figures of a campaign's results table: ``summary.json``, ``summary.md``, PNGs.
 
 Success is ``runner.SUCCESS_CRITERIA``; its rate gets a Clopper-Pearson 95 % interval (exact
-binomial: with no failure in N flights its upper end for the failure rate is about 3/N).
+binomial: with no failure in N flights its upper end for the failure rate is about 3/N) and the
+one-sided lower bounds at 90 and 95 % that a certification claim rests on
+(``campaign.statistics``), as does the interface box (a flight that succeeded within 500 ft and
+30 ft/s of the interface state; over all flights, a failed one is not in the box).
 Range and gain percentiles are over the flights that succeeded (a ground contact's range is not
 a range to the interface); the gain is over max L/D flown on the same dispersed truth.
 The share of the perfect-knowledge gain (``campaign.reference``: the optimum on the truth itself,
@@ -19,13 +22,14 @@ matplotlib.use("Agg")  # files only, never a display
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pyarrow as pa  # noqa: E402
-from scipy.stats import beta  # noqa: E402
 
 from taem_guidance.campaign.runner import SUCCESS_CRITERIA, TIME_ON_COLUMNS  # noqa: E402
 from taem_guidance.campaign.spec import DispersionSpec  # noqa: E402
+from taem_guidance.campaign.statistics import (  # noqa: E402
+    CLAIM_CONFIDENCE, THREE_SIGMA_RATE, clopper_pearson, flights_needed, lower_bound,
+)
 
 PERCENTILES = (1, 5, 50, 95, 99)
-CONFIDENCE = 0.95
 FIGURE_DPI = 100
 FIGURE_NAMES = ("range_histogram.png", "gain_histogram.png", "gain_vs_dispersions.png", "interface_states.png",
                 "time_on_laws.png", "gain_vs_perfect.png")
@@ -34,16 +38,8 @@ INTERFACE_ALTITUDE_WINDOW_FT = 500.0
 INTERFACE_VELOCITY_WINDOW_FPS = 30.0
 # Shares of the perfect-knowledge gain drawn as lines on its figure (issue 12's targets).
 SHARE_LINES = (1.0, 0.75, 0.5)
-
-
-def clopper_pearson(successes: int, trials: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
-    """Exact (Clopper-Pearson) two-sided interval of a binomial proportion; (0, 1) without trials."""
-    if trials == 0:
-        return (0.0, 1.0)
-    tail = (1.0 - confidence) / 2.0
-    low = 0.0 if successes == 0 else float(beta.ppf(tail, successes, trials - successes + 1))
-    high = 1.0 if successes == trials else float(beta.ppf(1.0 - tail, successes + 1, trials - successes))
-    return (low, high)
+BOX_CRITERIA = (f"success, |h - h_interface| <= {INTERFACE_ALTITUDE_WINDOW_FT:g} ft and |V - V_interface| <= "
+                f"{INTERFACE_VELOCITY_WINDOW_FPS:g} ft/s at the interface energy; over all flights")
 
 
 def _percentiles(values: np.ndarray, which=PERCENTILES) -> dict[str, float | None]:
@@ -58,6 +54,22 @@ def _column(table: pa.Table, name: str, mask: np.ndarray | None = None) -> np.nd
     return values if mask is None else values[mask]
 
 
+def in_box(table: pa.Table) -> np.ndarray:
+    """Per flight, whether it succeeded within the interface box (INTERFACE_*_WINDOW of its state)."""
+    success = np.array([bool(v) for v in table["success"].to_pylist()], dtype=bool)
+    with np.errstate(invalid="ignore"):
+        return (success & (np.abs(_column(table, "final_altitude_error_ft")) <= INTERFACE_ALTITUDE_WINDOW_FT)
+                & (np.abs(_column(table, "final_velocity_error_fps")) <= INTERFACE_VELOCITY_WINDOW_FPS))
+
+
+def claims(successes: int, trials: int) -> dict:
+    """The rate, its one-sided lower bounds at 90 and 95 %, and whether the 3-sigma claim (THREE_SIGMA_RATE
+    with CLAIM_CONFIDENCE) is shown."""
+    lower_claim = lower_bound(successes, trials, CLAIM_CONFIDENCE)
+    return {"rate": successes / trials if trials else None, "lower_90": lower_bound(successes, trials, 0.90),
+            "lower_95": lower_bound(successes, trials, 0.95), "three_sigma_shown": lower_claim >= THREE_SIGMA_RATE}
+
+
 def summarize(table: pa.Table, wall_time_s: float | None, requested: int, interrupted: bool) -> dict:
     """The campaign's statistics (the ``--json`` object, less the paths); ``wall_time_s`` None: unknown."""
     success = np.array([bool(v) for v in table["success"].to_pylist()], dtype=bool)
@@ -66,6 +78,8 @@ def summarize(table: pa.Table, wall_time_s: float | None, requested: int, interr
     for reason in table["end_reason"].to_pylist():
         reasons[reason] = reasons.get(reason, 0) + 1
     low, high = clopper_pearson(succeeded, flights)
+    box = in_box(table)
+    success_claims, box_claims = claims(succeeded, flights), claims(int(box.sum()), flights)
     flight_time = _column(table, "flight_time_s", success)
     referenced = np.array([status is not None for status in table["perfect_knowledge_status"].to_pylist()],
                           dtype=bool)
@@ -76,7 +90,19 @@ def summarize(table: pa.Table, wall_time_s: float | None, requested: int, interr
         "succeeded": succeeded,
         "success_rate": succeeded / flights if flights else None,
         "success_rate_ci95": [low, high],
+        "success_lower_90": success_claims["lower_90"],
+        "success_lower_95": success_claims["lower_95"],
         "success_criteria": SUCCESS_CRITERIA,
+        "box_flights": int(box.sum()),
+        "box_rate": box_claims["rate"],
+        "box_lower_90": box_claims["lower_90"],
+        "box_lower_95": box_claims["lower_95"],
+        "box_criteria": BOX_CRITERIA,
+        "three_sigma_claim": {
+            "statement": f"probability >= {THREE_SIGMA_RATE:.2%} with {CLAIM_CONFIDENCE:.0%} confidence",
+            "success_shown": success_claims["three_sigma_shown"], "box_shown": box_claims["three_sigma_shown"],
+            "flights_needed": {str(k): flights_needed(THREE_SIGMA_RATE, CLAIM_CONFIDENCE, k) for k in (0, 1, 2, 5)},
+        },
         "end_reasons": reasons,
         "gain_pct": _percentiles(_column(table, "gain_pct", success)),
         "range_ft": _percentiles(_column(table, "range_ft", success)),
@@ -99,10 +125,9 @@ def summarize(table: pa.Table, wall_time_s: float | None, requested: int, interr
 
 def _window_share(table: pa.Table, success: np.ndarray) -> dict:
     """How many of the flights that succeeded end within the interface window (altitude and velocity)."""
-    altitude = np.abs(_column(table, "final_altitude_error_ft", success))
-    velocity = np.abs(_column(table, "final_velocity_error_fps", success))
-    within = int(np.sum((altitude <= INTERFACE_ALTITUDE_WINDOW_FT) & (velocity <= INTERFACE_VELOCITY_WINDOW_FPS)))
-    return {"flights": within, "share": within / altitude.size if altitude.size else None,
+    within = int(in_box(table).sum())
+    succeeded = int(success.sum())
+    return {"flights": within, "share": within / succeeded if succeeded else None,
             "criteria": f"|h - h_interface| <= {INTERFACE_ALTITUDE_WINDOW_FT:g} ft and |V - V_interface| <= "
                         f"{INTERFACE_VELOCITY_WINDOW_FPS:g} ft/s at the interface energy, of the flights that "
                         "succeeded"}
@@ -131,6 +156,7 @@ def summary_markdown(summary: dict, title: str) -> str:
     rate = summary["success_rate"]
     share = summary["gain_share_of_perfect"]
     window = summary["within_interface_window"]
+    claim = summary["three_sigma_claim"]
     lines = [
         f"# Campaign {title}", "",
         f"- flights: {summary['flights']} of {summary['flights_requested']} requested"
@@ -138,6 +164,15 @@ def summary_markdown(summary: dict, title: str) -> str:
         f"- success: {summary['succeeded']} ({_fmt(None if rate is None else 100 * rate, '.2f')} %), 95 % "
         f"Clopper-Pearson interval [{100 * ci[0]:.2f} %, {100 * ci[1]:.2f} %]",
         f"- success criteria: {summary['success_criteria']}",
+        f"- interface box ({summary['box_criteria']}): {summary['box_flights']} "
+        f"({_fmt(None if summary['box_rate'] is None else 100 * summary['box_rate'], '.2f')} %)",
+        f"- one-sided lower confidence bounds (Clopper-Pearson): success {100 * summary['success_lower_90']:.2f} % "
+        f"at 90 %, {100 * summary['success_lower_95']:.2f} % at 95 %; interface box "
+        f"{100 * summary['box_lower_90']:.2f} % at 90 %, {100 * summary['box_lower_95']:.2f} % at 95 %",
+        f"- {claim['statement']}: {'shown' if claim['success_shown'] else 'not shown'} for success, "
+        f"{'shown' if claim['box_shown'] else 'not shown'} for the interface box (it needs "
+        + ", ".join(f"{n:,} flights with {k} failure{'s' if k != '1' else ''}" for k, n in claim["flights_needed"].items())
+        + ")",
         f"- end reasons: " + ", ".join(f"{k} {v}" for k, v in sorted(summary["end_reasons"].items())),
         f"- time on the optimal plan (fraction of flight time): p5 "
         f"{_fmt(summary['time_on_plan_fraction']['p5'], '.3f')}, p50 {_fmt(summary['time_on_plan_fraction']['p50'], '.3f')}",
@@ -152,7 +187,7 @@ def summary_markdown(summary: dict, title: str) -> str:
     return "\n".join(lines)
 
 
-def _save(fig, path: Path) -> None:
+def save_figure(fig, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=FIGURE_DPI)
     plt.close(fig)
@@ -164,7 +199,7 @@ def _histogram(values: np.ndarray, label: str, title: str, path: Path) -> None:
     ax.hist(values, bins=max(10, min(60, int(np.sqrt(values.size)) * 2)) if values.size else 10, color="tab:blue")
     ax.set(xlabel=label, ylabel="flights", title=title)
     ax.grid(alpha=0.3)
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def write_figures(table: pa.Table, spec: DispersionSpec, out: Path, title: str) -> list[Path]:
@@ -193,7 +228,7 @@ def write_figures(table: pa.Table, spec: DispersionSpec, out: Path, title: str) 
         ax.set_visible(False)
     axes.flat[0].legend(fontsize=8)
     fig.suptitle(f"{title}: gain over max L/D against each dispersed quantity")
-    _save(fig, paths[2])
+    save_figure(fig, paths[2])
 
     fig, ax = plt.subplots(figsize=(8, 6))
     velocity, altitude = _column(table, "final_velocity_fps"), _column(table, "final_altitude_ft")
@@ -205,7 +240,7 @@ def write_figures(table: pa.Table, spec: DispersionSpec, out: Path, title: str) 
     ax.set(xlabel="final velocity (ft/s)", ylabel="final altitude (ft)", title=f"{title}: state at the end")
     ax.legend()
     ax.grid(alpha=0.3)
-    _save(fig, paths[3])
+    save_figure(fig, paths[3])
 
     fig, ax = plt.subplots(figsize=(8, 5))
     flight_time = _column(table, "flight_time_s")
@@ -218,7 +253,7 @@ def write_figures(table: pa.Table, spec: DispersionSpec, out: Path, title: str) 
     if ax.get_legend_handles_labels()[0]:  # no flight, no law
         ax.legend()
     ax.grid(alpha=0.3)
-    _save(fig, paths[4])
+    save_figure(fig, paths[4])
 
     fig, ax = plt.subplots(figsize=(7, 6))
     perfect = _column(table, "perfect_knowledge_gain_pct")
@@ -231,7 +266,7 @@ def write_figures(table: pa.Table, spec: DispersionSpec, out: Path, title: str) 
            ylabel="closed-loop gain over max L/D (%)", title=f"{title}: closed loop against perfect knowledge")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    _save(fig, paths[5])
+    save_figure(fig, paths[5])
     return paths
 
 

@@ -5,6 +5,10 @@ with its reason). ``run_campaign`` sends flights 0 .. N-1 to a Dask cluster (a `
 of one single-threaded worker process per core on 127.0.0.1, or an existing scheduler), writes
 finished rows to Parquet part files as they arrive (so an interrupt or a crash keeps them), and
 on the way out (end, Ctrl-C, SIGTERM) joins them into ``flights.parquet``, sorted by flight.
+``resume=True`` continues an interrupted campaign in its folder: it flies only the flights that
+have no row yet, with the folder's own spec and settings, so the rows equal an uninterrupted run's.
+A part is written under a temporary name and renamed whole, so a SIGKILL mid-write leaves a
+``.tmp`` file that a resume drops (its flights are flown again), never half a part.
 
 A campaign folder holds ``campaign.json`` (seed, flight count, loop and guidance settings, the
 dispersion spec: everything ``rerun_flight`` needs), ``dispersions.yaml`` (the spec as flown),
@@ -228,6 +232,8 @@ class ResultWriter:
         self._parts.mkdir(parents=True, exist_ok=True)
         self._results = out / RESULTS_FILE
         self._pending: list[dict] = []
+        for partial in self._parts.glob("*.tmp"):  # a part a SIGKILL caught mid-write: its flights fly again
+            partial.unlink()
         self._count = len(list(self._parts.glob("part-*.parquet")))
         self._flushed_at = time.monotonic()
 
@@ -257,7 +263,7 @@ class ResultWriter:
         if self._results.exists():
             tables.insert(0, pq.read_table(self._results, schema=ROW_SCHEMA))
         table = pa.concat_tables(tables) if tables else rows_table([])
-        table = table.sort_by("flight")
+        table = _one_row_per_flight(table.sort_by("flight"))
         pq.write_table(table, self._results.with_suffix(".tmp"))
         self._results.with_suffix(".tmp").rename(self._results)
         for path in parts:
@@ -265,6 +271,14 @@ class ResultWriter:
         if self._parts.exists():
             self._parts.rmdir()
         return self._results
+
+
+def _one_row_per_flight(table: pa.Table) -> pa.Table:
+    """The first row of each flight: a kill between writing the joined table and removing the parts
+    leaves both, and joining again must not count a flight twice."""
+    flights = table["flight"].to_pylist()
+    first = [i for i, flight in enumerate(flights) if i == 0 or flights[i - 1] != flight]
+    return table if len(first) == len(flights) else table.take(first)
 
 
 def write_campaign_files(out: Path, spec: DispersionSpec, settings: CampaignSettings) -> None:
@@ -299,7 +313,14 @@ def read_results(out: Path) -> pa.Table:
     parts = sorted((Path(out) / PARTS_DIR).glob("part-*.parquet"))
     if not parts:
         raise ValueError(f"{out}: no {RESULTS_FILE} (and no part files): not a campaign folder, or no flight finished")
-    return pa.concat_tables([pq.read_table(p, schema=ROW_SCHEMA) for p in parts]).sort_by("flight")
+    return _one_row_per_flight(pa.concat_tables([pq.read_table(p, schema=ROW_SCHEMA) for p in parts]).sort_by("flight"))
+
+
+def flights_done(out: Path) -> set[int]:
+    """The flights of the campaign in ``out`` that have a row, joined or in part files (none: empty)."""
+    tables = [pq.read_table(path, columns=["flight"]) for path in
+              [Path(out) / RESULTS_FILE, *sorted((Path(out) / PARTS_DIR).glob("part-*.parquet"))] if path.exists()]
+    return {flight for table in tables for flight in table["flight"].to_pylist()}
 
 
 def flight_row(out: Path, flight: int) -> dict:
@@ -314,25 +335,31 @@ def flight_row(out: Path, flight: int) -> dict:
 @dataclass(frozen=True)
 class CampaignOutcome:
     results: Path
-    flights_done: int
+    flights_done: int      # flown by this call
+    flights_before: int    # rows the folder had already (a resumed campaign's)
     interrupted: bool
     wall_time_s: float
 
 
 def run_campaign(spec: DispersionSpec, settings: CampaignSettings, out: Path, scheduler: str | None = None,
-                 workers: int | None = None, progress: Callable[[dict], None] | None = None) -> CampaignOutcome:
+                 workers: int | None = None, progress: Callable[[dict], None] | None = None,
+                 resume: bool = False) -> CampaignOutcome:
     """Fly the campaign on Dask and write ``out/flights.parquet``; KeyboardInterrupt keeps every finished row.
 
     ``scheduler``: address of an existing Dask scheduler (tcp://HOST:PORT); else a LocalCluster of
     ``workers`` processes (default: one per core), one thread each, on 127.0.0.1 with no dashboard.
-    ``progress(row)`` is called with each finished row.
+    ``progress(row)`` is called with each finished row. ``resume``: ``out`` holds this campaign
+    (``load_campaign``), and only its flights without a row are flown.
     """
     from distributed import Client, LocalCluster, as_completed
 
     started = time.monotonic()
     out.mkdir(parents=True, exist_ok=True)
-    write_campaign_files(out, spec, settings)
-    writer = ResultWriter(out)
+    if not resume:
+        write_campaign_files(out, spec, settings)
+    writer = ResultWriter(out)  # drops a part a SIGKILL left half-written before the rows are counted
+    before = flights_done(out) if resume else set()
+    todo = [flight for flight in range(settings.flights) if flight not in before]
     done = 0
     interrupted = False
     cluster = None
@@ -350,9 +377,8 @@ def run_campaign(spec: DispersionSpec, settings: CampaignSettings, out: Path, sc
         else:
             client = Client(scheduler, timeout="30s")
         try:
-            futures = client.map(fly_flight, [spec] * settings.flights, [settings] * settings.flights,
-                                 range(settings.flights), pure=False)
-            flight_of = {future.key: flight for flight, future in enumerate(futures)}
+            futures = client.map(fly_flight, [spec] * len(todo), [settings] * len(todo), todo, pure=False)
+            flight_of = {future.key: flight for flight, future in zip(todo, futures)}
             try:
                 for future in as_completed(futures):
                     try:
@@ -378,4 +404,4 @@ def run_campaign(spec: DispersionSpec, settings: CampaignSettings, out: Path, sc
         except KeyboardInterrupt:  # a second Ctrl-C while the workers stop: the rows are joined all the same
             interrupted = True
         results = writer.finish()
-    return CampaignOutcome(results, done, interrupted, time.monotonic() - started)
+    return CampaignOutcome(results, done, len(before), interrupted, time.monotonic() - started)

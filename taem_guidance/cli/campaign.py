@@ -5,9 +5,13 @@
 (``GuidanceCore``) against the simulator's truth vehicle, in process, on a Dask cluster: a
 LocalCluster of one worker process per core on 127.0.0.1 by default, or ``--scheduler`` for an
 existing one. Results, summary and figures go to ``--out``. Ctrl-C stops it and keeps every
-finished flight. ``rerun`` reflies one flight of a campaign in process to the same range.
+finished flight; ``run --resume DIR`` continues it, flying only the flights without a row (also
+after a SIGKILL). ``rerun`` reflies one flight of a campaign in process to the same range.
 ``report`` writes a campaign's summary and figures again from its results, also after an
-interrupt or a hard kill (it then joins the part files first).
+interrupt or a hard kill (it then joins the part files first). ``compare A B`` pairs two campaigns
+on the same draws (dispersion file and seed) flight by flight: B's gain and interface errors less
+A's, the flights that joined or left the interface box with McNemar's exact test, the change in
+success.
 """
 
 import argparse
@@ -29,13 +33,20 @@ _SCHEDULER_ADDRESS = re.compile(r"^tcp://[^\s:/]+:\d{1,5}$")
 def add_parser(subparsers) -> None:
     parser = subparsers.add_parser("campaign", help="Monte Carlo dispersion campaigns of closed-loop glides on Dask",
                                    description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    commands = parser.add_subparsers(dest="campaign_command", required=True, metavar="{run,rerun,report}")
+    commands = parser.add_subparsers(dest="campaign_command", required=True,
+                                     metavar="{run,rerun,report,compare}")
 
     run_parser = commands.add_parser("run", help="fly N dispersed closed-loop glides and report their statistics")
-    run_parser.add_argument("--flights", type=int, required=True, help="number of flights N (flights 0 .. N-1)")
-    run_parser.add_argument("--dispersions", type=Path, required=True,
-                            help="dispersion file (YAML; see config/dispersions.yaml)")
-    run_parser.add_argument("--out", type=Path, required=True, help="new (or empty) folder for results and figures")
+    run_parser.add_argument("--flights", type=int, help="number of flights N (flights 0 .. N-1); required unless "
+                                                        "--resume")
+    run_parser.add_argument("--dispersions", type=Path,
+                            help="dispersion file (YAML; see config/dispersions.yaml); required unless --resume")
+    run_parser.add_argument("--out", type=Path, help="new (or empty) folder for results and figures; required unless "
+                                                     "--resume")
+    run_parser.add_argument("--resume", type=Path, metavar="DIR",
+                            help="continue the interrupted campaign in DIR as it was started (its dispersions, seed "
+                                 "and settings): only the flights without a row fly; only --workers, --scheduler and "
+                                 "--json go with it")
     run_parser.add_argument("--seed", type=int, default=0, help="campaign seed: flight i draws from (seed, i) alone")
     run_parser.add_argument("--workers", type=int, help="LocalCluster worker processes (default: one per core)")
     run_parser.add_argument("--scheduler", help="address of an existing Dask scheduler, tcp://HOST:PORT, instead of "
@@ -57,7 +68,9 @@ def add_parser(subparsers) -> None:
                             help="FAULT INJECTION FOR TESTS ONLY: comma-separated flights that raise mid-flight")
     run_parser.add_argument("--json", action="store_true", help="print the summary as one JSON object "
                                                                 "(progress on stderr)")
-    run_parser.set_defaults(func=run)
+    # What each option is when not given: --resume refuses any other option given with it.
+    run_parser.set_defaults(func=run, parser_defaults={action.dest: action.default for action in run_parser._actions
+                                                       if action.dest != "help"})
 
     rerun_parser = commands.add_parser("rerun", help="refly one flight of a campaign in process")
     rerun_parser.add_argument("dir", type=Path, help="the campaign's folder (--out of campaign run)")
@@ -70,6 +83,15 @@ def add_parser(subparsers) -> None:
     report_parser.add_argument("dir", type=Path, help="the campaign's folder (--out of campaign run)")
     report_parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     report_parser.set_defaults(func=report)
+
+    compare_parser = commands.add_parser("compare", help="pair two campaigns on the same draws flight by flight "
+                                                        "(B against A)")
+    compare_parser.add_argument("a", type=Path, help="campaign A's folder (before)")
+    compare_parser.add_argument("b", type=Path, help="campaign B's folder (after), same dispersion file and seed")
+    compare_parser.add_argument("--out", type=Path, help="folder for comparison.json, comparison.md and "
+                                                         "comparison.png (default: B/compare-<A's name>)")
+    compare_parser.add_argument("--json", action="store_true", help="print the comparison as one JSON object")
+    compare_parser.set_defaults(func=compare)
 
 
 def _plan_latency(text: str | None) -> float | None | str:
@@ -131,31 +153,63 @@ def _raise_interrupt(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
+# The options a resumed campaign takes; every other one is the campaign's own, from its folder.
+_RESUME_OPTIONS = {"resume", "workers", "scheduler", "json"}
+
+
+def _resumed(args: argparse.Namespace, parser_defaults: dict):
+    """The spec and settings of the campaign ``--resume`` continues; UsageError for an option that
+    would change it, or a folder that holds no campaign."""
+    from taem_guidance.campaign.runner import load_campaign
+
+    given = sorted(f"--{name.replace('_', '-')}" for name, value in vars(args).items()
+                   if name in parser_defaults and name not in _RESUME_OPTIONS and value != parser_defaults[name])
+    if given:
+        raise UsageError(f"--resume continues the campaign as it was started: {', '.join(given)} cannot go with it "
+                         f"(allowed: --workers, --scheduler, --json)")
+    try:
+        return load_campaign(args.resume)
+    except ValueError as error:
+        raise UsageError(f"--resume {error}") from None
+
+
 def run(args: argparse.Namespace) -> int:
     from taem_guidance.campaign.spec import DispersionSpec
 
-    try:
-        spec = DispersionSpec.load(args.dispersions)
-    except ValueError as error:
-        raise UsageError(f"--dispersions {error}") from None
-    settings = _settings(args)
+    if args.resume is not None:
+        spec, settings = _resumed(args, args.parser_defaults)
+        out_dir = args.resume
+    else:
+        missing = [flag for flag, value in (("--flights", args.flights), ("--dispersions", args.dispersions),
+                                            ("--out", args.out)) if value is None]
+        if missing:
+            raise UsageError(f"{', '.join(missing)} {'is' if len(missing) == 1 else 'are'} required (or --resume DIR)")
+        try:
+            spec = DispersionSpec.load(args.dispersions)
+        except ValueError as error:
+            raise UsageError(f"--dispersions {error}") from None
+        settings = _settings(args)
+        out_dir = args.out
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be at least 1, got {args.workers}")
     if args.scheduler is not None and not _SCHEDULER_ADDRESS.match(args.scheduler):
         raise UsageError(f"--scheduler must be a Dask scheduler address tcp://HOST:PORT, got {args.scheduler!r}")
     if args.scheduler is not None and args.workers is not None:
         raise UsageError("--workers is for the LocalCluster; an existing cluster (--scheduler) has its own workers")
-    _check_out(args.out)
+    if args.resume is None:
+        _check_out(args.out)
 
     # Imported once the arguments are good: Dask, pyarrow and matplotlib take a while.
     from tqdm import tqdm
 
-    from taem_guidance.campaign.runner import run_campaign
+    from taem_guidance.campaign.runner import flights_done, run_campaign
 
-    out = args.out.resolve()
+    out = out_dir.resolve()
+    earlier_wall_time_s = _recorded_wall_time_s(out) if args.resume is not None else 0.0
     stream = sys.stderr if args.json else sys.stdout
     interactive = stream.isatty()
-    bar = tqdm(total=settings.flights, unit="flight", file=stream, dynamic_ncols=interactive,
+    bar = tqdm(total=settings.flights, initial=len(flights_done(out)) if args.resume is not None else 0,
+               unit="flight", file=stream, dynamic_ncols=interactive,
                mininterval=0.5 if interactive else 10.0, desc="flights", smoothing=0.1)
     failed = 0
 
@@ -169,19 +223,28 @@ def run(args: argparse.Namespace) -> int:
     started = time.monotonic()
     try:
         outcome = run_campaign(spec, settings, out, scheduler=args.scheduler, workers=args.workers,
-                               progress=progress)
+                               progress=progress, resume=args.resume is not None)
     except OSError as error:
         raise UsageError(f"--scheduler {args.scheduler}: cannot connect ({error})") from None
     finally:
         bar.close()
         signal.signal(signal.SIGTERM, previous)
-    summary = _write_report(out, spec, settings, time.monotonic() - started, outcome.interrupted)
+    summary = _write_report(out, spec, settings, earlier_wall_time_s + time.monotonic() - started,
+                            outcome.interrupted)
     _print_summary(out, summary, args.json)
     if outcome.interrupted:
-        print(f"interrupted: {outcome.flights_done} of {settings.flights} flights finished and kept in "
-              f"{outcome.results}", file=sys.stderr)
+        print(f"interrupted: {outcome.flights_before + outcome.flights_done} of {settings.flights} flights finished "
+              f"and kept in {outcome.results}; `taem campaign run --resume {out}` continues it", file=sys.stderr)
         return 130
     return 0
+
+
+def _recorded_wall_time_s(out: Path) -> float:
+    """The wall time the campaign in ``out`` had spent before (its last summary's), 0 if unknown."""
+    try:
+        return float(json.loads((out / "summary.json").read_text()).get("wall_time_s") or 0.0)
+    except (OSError, ValueError):
+        return 0.0
 
 
 def _write_report(out: Path, spec, settings, wall_time_s: float | None, interrupted: bool) -> dict:
@@ -221,6 +284,25 @@ def report(args: argparse.Namespace) -> int:
         before = {}  # killed before its first summary: the wall time is unknown
     interrupted = before.get("interrupted", read_results(out).num_rows < settings.flights)
     _print_summary(out, _write_report(out, spec, settings, before.get("wall_time_s"), interrupted), args.json)
+    return 0
+
+
+def compare(args: argparse.Namespace) -> int:
+    from taem_guidance.campaign.compare import write_comparison
+
+    for name, folder in (("A", args.a), ("B", args.b)):
+        if not folder.is_dir():
+            raise UsageError(f"campaign {name}: {folder} is not a folder")
+    out = args.out if args.out is not None else args.b / f"compare-{args.a.resolve().name}"
+    try:
+        summary, paths = write_comparison(args.a.resolve(), args.b.resolve(), out.resolve())
+    except ValueError as error:
+        raise UsageError(str(error)) from None
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print((out / "comparison.md").read_text())
+        print("written  " + "\n         ".join(str(path) for path in paths))
     return 0
 
 

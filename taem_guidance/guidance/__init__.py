@@ -59,7 +59,7 @@ from taem_guidance.guidance.settings import (  # noqa: F401
     FallbackLaw, GuidanceSettings, HANG_FAULT_LIMITS, InjectedSolverFault, InterfaceMode,
     MAX_INTERFACE_RESERVE_FPS, MAX_SATURATED_S, MIN_PLANNING_SPAN_FT, PARAMETERS, PARAMETER_DEFAULTS,
     PLAN_TOP_MARGIN_FT, RANGE_MARGIN_FT, REPLAN_ENVELOPE_FRACTION, STATE_FLIGHT_PATH_ANGLE_DEG,
-    STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG, SettingsError, in_terminal_correction, SolveWorkerKind,
+    STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG, SettingsError, in_terminal_correction, SolvePriority, SolveWorkerKind,
     SolverFault, WARM_UP_FLIGHT_PATH_ANGLE_RAD, WARM_UP_SPAN_FT, WARM_UP_TIME_LIMIT_S,
     WARM_UP_VELOCITY_FPS, WATCHDOG_GRACE_S, default_settings,
 )

@@ -128,6 +128,13 @@ class SolveWorkerKind(Enum):
     THREAD = "thread"     # SolveWorker: the solve shares the GIL with the command callbacks
 
 
+class SolvePriority(Enum):
+    """The CPU priority of the solve process (parameter ``solve_priority``)."""
+
+    IDLE = "idle"       # SCHED_IDLE: it runs only on a core nothing else wants, so commands win the CPU
+    NORMAL = "normal"   # the node's own priority (SCHED_OTHER)
+
+
 class InjectedSolverFault(RuntimeError):
     """Raised by the solver when ``solver_fault`` is ``raise``."""
 
@@ -204,6 +211,10 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("solve_cpu", -1, "", "CPU the solve process runs on (solve_worker process), a core of its own "
                   "when the other processes are kept off it (e.g. taskset): then a solve takes no CPU from the "
                   "commands; -1: any CPU", -1, 1023, read_only=True),
+    ParameterSpec("solve_priority", SolvePriority.IDLE.value, "", "CPU priority of the solve process (solve_worker "
+                  "process): idle (the kernel's SCHED_IDLE, the lowest: a solve runs on what the command path "
+                  "leaves of the CPUs, so it never delays a command) or normal (the node's own priority)",
+                  choices=tuple(priority.value for priority in SolvePriority), read_only=True),
 )
 PARAMETER_DEFAULTS: dict[str, object] = {spec.name: spec.default for spec in PARAMETERS}
 
@@ -237,6 +248,7 @@ class GuidanceSettings:
     solver_fault: SolverFault
     solve_worker: SolveWorkerKind = SolveWorkerKind.PROCESS
     solve_cpu: int = -1  # -1: any
+    solve_priority: SolvePriority = SolvePriority.IDLE
 
     @classmethod
     def from_parameters(cls, values: Mapping[str, object]) -> "GuidanceSettings":
@@ -281,6 +293,7 @@ class GuidanceSettings:
             solver_fault=SolverFault(values["solver_fault"]),
             solve_worker=SolveWorkerKind(values["solve_worker"]),
             solve_cpu=int(values["solve_cpu"]),
+            solve_priority=SolvePriority(values["solve_priority"]),
         )
 
     @property

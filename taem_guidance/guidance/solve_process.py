@@ -24,6 +24,9 @@ discarded), the injected faults of ``guidance.run_solver`` -- and runs the real 
   its solve started, long after the watchdog gave up on it, is stuck beyond any cancel: it is
   killed and restarted, its solve reported LOST. Meanwhile the fallback law flies, as for any
   solve without a plan;
+* the child runs at the lowest CPU priority the kernel offers (``SCHED_IDLE``, guidance_node's
+  ``solve_priority`` idle, the default): on 2 shared cores the simulator, the node and the
+  recorder always win the CPU, and the solve runs on what they leave (bench/command_latency.py);
 * the child runs on one CPU of its own if guidance_node's ``solve_cpu`` says so
   (bench/command_latency.py: on 2 cores a solve delays commands only by taking one of the two
   cores; with the others kept off its core it no longer does);
@@ -46,8 +49,8 @@ from multiprocessing import Pipe
 from multiprocessing.connection import Connection
 
 from taem_guidance.guidance import (
-    WARM_UP_TIME_LIMIT_S, WATCHDOG_GRACE_S, Finished, OutcomeKind, PlanCheck, SolveLedger, SolveOutcome, SolveRequest,
-    check_plan, predict_from, run_solver,
+    WARM_UP_TIME_LIMIT_S, WATCHDOG_GRACE_S, Finished, OutcomeKind, PlanCheck, SolveLedger, SolveOutcome, SolvePriority,
+    SolveRequest, check_plan, predict_from, run_solver,
 )
 from taem_guidance.prediction.optimize import OptimizationResult
 
@@ -68,9 +71,10 @@ class SolveProcess:
     """One solve at a time in a child process; ``poll`` collects outcomes, enforces the limit and
     restarts a child that died or hung. Call it from one thread (the node's executor)."""
 
-    def __init__(self, cpu: int = -1) -> None:
+    def __init__(self, cpu: int = -1, priority: SolvePriority = SolvePriority.IDLE) -> None:
         """``cpu``: the one CPU the child runs on, -1 for this process's CPUs."""
         self._cpu = cpu
+        self._priority = priority
         self._ledger = SolveLedger()
         self._process: subprocess.Popen | None = None
         # To the child: ("warm_up" | "solve", request), ("check", PlanCheck) or ("cancel", request id);
@@ -178,7 +182,8 @@ class SolveProcess:
         child_fds = (requests_read.fileno(), results_write.fileno())
         try:
             self._process = subprocess.Popen(
-                [sys.executable, "-m", "taem_guidance.guidance.solve_process", *map(str, child_fds), str(self._cpu)],
+                [sys.executable, "-m", "taem_guidance.guidance.solve_process", *map(str, child_fds), str(self._cpu),
+                 self._priority.value],
                 pass_fds=child_fds, stdin=subprocess.DEVNULL)
         finally:
             requests_read.close()  # the child's ends: this process keeps only its own
@@ -219,7 +224,12 @@ class SolveProcess:
             self._child_ended()
 
     def _child_ended(self) -> None:
-        returncode = self._process.poll()
+        # Its pipe closes a moment before the kernel reports its exit (CI saw "status None"): wait for
+        # the status as _end_child would (a child still alive then is killed there).
+        try:
+            returncode = self._process.wait(EXIT_GRACE_S)
+        except subprocess.TimeoutExpired:
+            returncode = None
         self._end_child(f"its process exited with status {returncode}; restarted")
 
     def _end_child(self, reason: str, timeout_s: float = EXIT_GRACE_S) -> None:
@@ -263,12 +273,15 @@ def _warm_up(request: SolveRequest, cancel: threading.Event) -> OptimizationResu
 _JOBS = {"warm_up": _warm_up, "solve": run_solver, "check": lambda check, cancel: check_plan(check)}
 
 
-def serve(requests_fd: int, results_fd: int, cpu: int = -1) -> None:
+def serve(requests_fd: int, results_fd: int, cpu: int = -1, priority: SolvePriority = SolvePriority.IDLE) -> None:
     """The child's main loop: run each job received (a solve or a plan check), one at a time, and send
-    back its answer; ``cpu`` (unless -1) pins it first."""
+    back its answer; ``cpu`` (unless -1) pins it first, ``priority`` sets its scheduling policy."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the node decides when its worker ends
+    # Both before its threads start: they inherit them.
     if cpu >= 0:
-        os.sched_setaffinity(0, {cpu})  # before its threads start: they inherit it
+        os.sched_setaffinity(0, {cpu})
+    if priority is SolvePriority.IDLE:
+        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
     requests = Connection(requests_fd, writable=False)
     results = Connection(results_fd, readable=False)
     jobs: queue.SimpleQueue = queue.SimpleQueue()
@@ -304,4 +317,4 @@ def serve(requests_fd: int, results_fd: int, cpu: int = -1) -> None:
 
 
 if __name__ == "__main__":
-    serve(*map(int, sys.argv[1:4]))
+    serve(*map(int, sys.argv[1:4]), SolvePriority(sys.argv[4]))

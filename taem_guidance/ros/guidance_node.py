@@ -57,7 +57,7 @@ class GuidanceNode(ManagedNode):
     def configure(self) -> None:
         settings = GuidanceSettings.from_parameters(parameter_values(self, PARAMETERS))
         # In a process of its own a solve cannot hold this process's GIL while a command waits.
-        worker = SolveProcess(settings.solve_cpu) if settings.solve_worker is SolveWorkerKind.PROCESS else None
+        worker = SolveProcess(settings.solve_cpu, settings.solve_priority) if settings.solve_worker is SolveWorkerKind.PROCESS else None
         self._core = GuidanceCore(settings, worker=worker)
         started = time.monotonic()
         with CompileReport(self.get_logger().info):

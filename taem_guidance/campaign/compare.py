@@ -1,0 +1,216 @@
+"""Two campaigns on the same draws, flight by flight: what a change to the guidance did.
+
+Two campaigns fly the same draws when their dispersion specs and seeds are the same (flight i's
+dispersions come from (seed, i) alone): then flight i of one and flight i of the other met the same
+truth, and their differences are paired. ``compare_campaigns`` gives, over the flights both have:
+
+* the paired differences B - A of the gain over max L/D and of the interface errors (|dV|, |dh|
+  at the interface energy), with percentiles and bootstrap intervals of their median and mean;
+* the flights that joined and left the interface box (success, |dh| <= 500 ft and |dV| <= 30
+  ft/s), and McNemar's exact test on them; the same for success;
+* what differs between the two campaigns' settings (the change being judged).
+
+A is the "before", B the "after". No ROS; the command is ``taem campaign compare A B``.
+"""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+
+from taem_guidance.campaign.report import (
+    BOX_CRITERIA, INTERFACE_ALTITUDE_WINDOW_FT, INTERFACE_VELOCITY_WINDOW_FPS, in_box, save_figure,
+)
+from taem_guidance.campaign.runner import load_campaign, read_results
+from taem_guidance.campaign.statistics import CONFIDENCE, bootstrap_interval, mcnemar_exact
+
+COMPARISON_JSON = "comparison.json"
+COMPARISON_MD = "comparison.md"
+COMPARISON_FIGURE = "comparison.png"
+DIFFERENCE_PERCENTILES = (5, 50, 95)
+
+
+class DifferentDraws(ValueError):
+    """The two campaigns did not fly the same draws: their flights cannot be paired."""
+
+
+def _values(table: pa.Table, name: str) -> np.ndarray:
+    return np.array([math.nan if v is None else v for v in table[name].to_pylist()], dtype=float)
+
+
+def _difference(values: np.ndarray) -> dict:
+    finite = values[np.isfinite(values)]
+    result = {"flights": int(finite.size)}
+    result.update({f"p{p}": float(np.percentile(finite, p)) if finite.size else None for p in DIFFERENCE_PERCENTILES})
+    result["mean"] = float(finite.mean()) if finite.size else None
+    result["p50_ci95"] = bootstrap_interval(finite, np.median)
+    result["mean_ci95"] = bootstrap_interval(finite, np.mean)
+    return result
+
+
+def _changes(before: np.ndarray, after: np.ndarray, flights: np.ndarray) -> tuple[list[int], list[int]]:
+    return [int(f) for f in flights[after & ~before]], [int(f) for f in flights[before & ~after]]
+
+
+def _settings_changes(a: dict, b: dict) -> dict:
+    """What differs between two campaigns' settings, guidance parameters one by one."""
+    changes = {}
+    for key in sorted(set(a) | set(b)):
+        if key in ("flights", "guidance_parameters"):
+            continue
+        if a.get(key) != b.get(key):
+            changes[key] = [a.get(key), b.get(key)]
+    pa_, pb = a.get("guidance_parameters", {}), b.get("guidance_parameters", {})
+    for key in sorted(set(pa_) | set(pb)):
+        if pa_.get(key) != pb.get(key):
+            changes[f"guidance_parameters.{key}"] = [pa_.get(key, "default"), pb.get(key, "default")]
+    return changes
+
+
+def paired_tables(a_dir: Path, b_dir: Path) -> tuple[pa.Table, pa.Table, dict]:
+    """The rows of the flights both campaigns have, in flight order, and what their settings differ in.
+    DifferentDraws (one line) when the dispersion specs or the seeds differ."""
+    spec_a, settings_a = load_campaign(a_dir)
+    spec_b, settings_b = load_campaign(b_dir)
+    if settings_a.seed != settings_b.seed:
+        raise DifferentDraws(f"{a_dir} and {b_dir} flew different draws: seed {settings_a.seed} against "
+                             f"{settings_b.seed} (compare needs the same dispersion file and seed)")
+    if spec_a.to_mapping() != spec_b.to_mapping():
+        differing = sorted(key for key in set(spec_a.to_mapping()) | set(spec_b.to_mapping())
+                           if spec_a.to_mapping().get(key) != spec_b.to_mapping().get(key))
+        raise DifferentDraws(f"{a_dir} and {b_dir} flew different draws: their dispersion files differ in "
+                             f"{', '.join(differing)} (compare needs the same dispersion file and seed)")
+    table_a, table_b = read_results(a_dir), read_results(b_dir)
+    common = sorted(set(table_a["flight"].to_pylist()) & set(table_b["flight"].to_pylist()))
+    if not common:
+        raise DifferentDraws(f"{a_dir} and {b_dir} have no flight in common")
+
+    def rows(table: pa.Table) -> pa.Table:
+        table = table.filter(pa.compute.is_in(table["flight"], value_set=pa.array(common)))
+        return table.sort_by("flight")
+
+    return rows(table_a), rows(table_b), _settings_changes(settings_a.to_mapping(), settings_b.to_mapping())
+
+
+def compare_campaigns(a_dir: Path, b_dir: Path) -> dict:
+    """The paired comparison of campaign B against campaign A (see the module's docstring)."""
+    table_a, table_b, changes = paired_tables(a_dir, b_dir)
+    flights = np.array(table_a["flight"].to_pylist())
+    box_a, box_b = in_box(table_a), in_box(table_b)
+    success_a = np.array([bool(v) for v in table_a["success"].to_pylist()], dtype=bool)
+    success_b = np.array([bool(v) for v in table_b["success"].to_pylist()], dtype=bool)
+    joined_box, left_box = _changes(box_a, box_b, flights)
+    joined_success, left_success = _changes(success_a, success_b, flights)
+    both = success_a & success_b
+    gain = np.where(both, _values(table_b, "gain_pct") - _values(table_a, "gain_pct"), math.nan)
+    velocity = np.where(both, np.abs(_values(table_b, "final_velocity_error_fps"))
+                        - np.abs(_values(table_a, "final_velocity_error_fps")), math.nan)
+    altitude = np.where(both, np.abs(_values(table_b, "final_altitude_error_ft"))
+                        - np.abs(_values(table_a, "final_altitude_error_ft")), math.nan)
+    n = int(flights.size)
+    return {
+        "a": str(a_dir), "b": str(b_dir),
+        "flights": n,
+        "settings_changes": changes,
+        "box_criteria": BOX_CRITERIA,
+        "box_a": int(box_a.sum()), "box_b": int(box_b.sum()),
+        "box_rate_a": box_a.sum() / n, "box_rate_b": box_b.sum() / n,
+        "joined_box": joined_box, "left_box": left_box,
+        "mcnemar_p": mcnemar_exact(len(joined_box), len(left_box)),
+        "success_a": int(success_a.sum()), "success_b": int(success_b.sum()),
+        "success_change": int(success_b.sum() - success_a.sum()),
+        "joined_success": joined_success, "left_success": left_success,
+        "success_mcnemar_p": mcnemar_exact(len(joined_success), len(left_success)),
+        "confidence": CONFIDENCE,
+        "gain_difference_pct": _difference(gain),
+        "abs_velocity_error_difference_fps": _difference(velocity),
+        "abs_altitude_error_difference_ft": _difference(altitude),
+    }
+
+
+def _interval(values) -> str:
+    return "n/a" if values is None else f"[{values[0]:+.3f}, {values[1]:+.3f}]"
+
+
+def _flights(numbers: list[int]) -> str:
+    return ", ".join(map(str, numbers[:40])) + (f" (+{len(numbers) - 40} more)" if len(numbers) > 40 else "") \
+        if numbers else "none"
+
+
+def comparison_markdown(summary: dict) -> str:
+    n = summary["flights"]
+    lines = [f"# Campaign comparison: B = `{summary['b']}` against A = `{summary['a']}`", "",
+             f"- paired flights (same draws): {n}",
+             "- what differs (A -> B): " + (", ".join(f"{k} {v[0]} -> {v[1]}"
+                                                      for k, v in summary["settings_changes"].items()) or "nothing"),
+             f"- interface box ({summary['box_criteria']}): A {summary['box_a']}/{n}, B {summary['box_b']}/{n}; "
+             f"joined {len(summary['joined_box'])}, left {len(summary['left_box'])}; McNemar exact p = "
+             f"{summary['mcnemar_p']:.4g}",
+             f"  - joined: {_flights(summary['joined_box'])}",
+             f"  - left: {_flights(summary['left_box'])}",
+             f"- success: A {summary['success_a']}/{n}, B {summary['success_b']}/{n} (change "
+             f"{summary['success_change']:+d}); joined {_flights(summary['joined_success'])}, left "
+             f"{_flights(summary['left_success'])}; McNemar exact p = {summary['success_mcnemar_p']:.4g}", "",
+             f"Paired differences B - A over the flights both flew to the interface, with "
+             f"{summary['confidence']:.0%} bootstrap intervals:", "",
+             "| difference | flights | p5 | p50 | p95 | p50 interval | mean | mean interval |",
+             "|---|---|---|---|---|---|---|---|"]
+    for key, label in (("gain_difference_pct", "gain over max L/D (percentage points)"),
+                       ("abs_velocity_error_difference_fps", "abs interface velocity error (ft/s)"),
+                       ("abs_altitude_error_difference_ft", "abs interface altitude error (ft)")):
+        d = summary[key]
+
+        def fmt(value):
+            return "n/a" if value is None else f"{value:+.3f}"
+        lines.append(f"| {label} | {d['flights']} | {fmt(d['p5'])} | {fmt(d['p50'])} | {fmt(d['p95'])} | "
+                     f"{_interval(d['p50_ci95'])} | {fmt(d['mean'])} | {_interval(d['mean_ci95'])} |")
+    return "\n".join(lines) + "\n"
+
+
+def comparison_figure(a_dir: Path, b_dir: Path, path: Path) -> Path:
+    """The paired gain differences and the interface states of both, the flights that changed box marked."""
+    import matplotlib.pyplot as plt
+
+    table_a, table_b, _ = paired_tables(a_dir, b_dir)
+    box_a, box_b = in_box(table_a), in_box(table_b)
+    gain = _values(table_b, "gain_pct") - _values(table_a, "gain_pct")
+    fig, (left, right) = plt.subplots(1, 2, figsize=(13, 5))
+    finite = gain[np.isfinite(gain)]
+    left.hist(finite, bins=max(10, min(60, int(np.sqrt(finite.size)) * 2)) if finite.size else 10, color="tab:blue")
+    if finite.size:
+        left.axvline(float(np.median(finite)), color="k", linestyle="--", label=f"median {np.median(finite):+.3f}")
+        left.legend()
+    left.set(xlabel="gain B - gain A, same truth (percentage points)", ylabel="flights",
+             title=f"paired gain differences, {finite.size} flights")
+    left.grid(alpha=0.3)
+    for table, marker, label in ((table_a, "o", "A"), (table_b, "^", "B")):
+        right.scatter(_values(table, "final_velocity_error_fps"), _values(table, "final_altitude_error_ft"), s=8,
+                      marker=marker, alpha=0.5, label=label)
+    changed = box_a != box_b
+    for index in np.flatnonzero(changed):
+        right.annotate("", xy=(_values(table_b, "final_velocity_error_fps")[index],
+                               _values(table_b, "final_altitude_error_ft")[index]),
+                       xytext=(_values(table_a, "final_velocity_error_fps")[index],
+                               _values(table_a, "final_altitude_error_ft")[index]),
+                       arrowprops={"arrowstyle": "->", "color": "tab:green" if box_b[index] else "tab:red"})
+    right.add_patch(plt.Rectangle((-INTERFACE_VELOCITY_WINDOW_FPS, -INTERFACE_ALTITUDE_WINDOW_FT),
+                                  2 * INTERFACE_VELOCITY_WINDOW_FPS, 2 * INTERFACE_ALTITUDE_WINDOW_FT, fill=False,
+                                  edgecolor="k", linestyle="--", label="interface box"))
+    right.set(xlabel="final velocity - interface (ft/s)", ylabel="final altitude - interface (ft)",
+              title=f"interface states; arrows: {int(changed.sum())} flights that changed box (green joined)")
+    right.legend()
+    right.grid(alpha=0.3)
+    save_figure(fig, path)
+    return path
+
+
+def write_comparison(a_dir: Path, b_dir: Path, out: Path) -> tuple[dict, list[Path]]:
+    """``comparison.json``, ``comparison.md`` and ``comparison.png`` in ``out``; the summary and their paths."""
+    summary = compare_campaigns(a_dir, b_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / COMPARISON_JSON, out / COMPARISON_MD, comparison_figure(a_dir, b_dir, out / COMPARISON_FIGURE)]
+    paths[0].write_text(json.dumps(summary, indent=2) + "\n")
+    paths[1].write_text(comparison_markdown(summary))
+    return summary, paths

@@ -1,0 +1,159 @@
+"""`taem campaign compare` and the statistics of a campaign's claims.
+
+The statistics against independent values (closed forms, scipy's own binomial test); the paired
+comparison on two folders whose rows are set by hand (so every count is known), and end to end
+on two small real campaigns on the same draws.
+"""
+
+import json
+import math
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from scipy.stats import binomtest
+
+from taem_guidance.campaign.compare import COMPARISON_FIGURE, compare_campaigns
+from taem_guidance.campaign.report import summarize
+from taem_guidance.campaign.runner import RESULTS_FILE, ROW_SCHEMA, CampaignSettings, rows_table, write_campaign_files
+from taem_guidance.campaign.spec import DispersionSpec
+from taem_guidance.campaign.statistics import (
+    bootstrap_interval, clopper_pearson, flights_needed, lower_bound, mcnemar_exact,
+)
+from taem_guidance.cli.main import main
+
+# -- statistics --------------------------------------------------------------------------------
+
+
+def test_with_no_failure_the_lower_bound_is_the_closed_form():
+    # P(all n succeed | p) = p^n = 1 - confidence at the bound.
+    for n in (10, 852, 5000):
+        assert lower_bound(n, n, 0.90) == pytest.approx(0.10 ** (1.0 / n), rel=1e-12)
+
+
+def test_lower_bound_agrees_with_scipys_one_sided_exact_interval():
+    for successes, trials, confidence in ((497, 500, 0.90), (497, 500, 0.95), (9990, 10000, 0.90), (3, 7, 0.95)):
+        scipy_low = binomtest(successes, trials, alternative="greater").proportion_ci(
+            confidence_level=confidence, method="exact").low
+        assert lower_bound(successes, trials, confidence) == pytest.approx(scipy_low, rel=1e-9)
+    assert lower_bound(0, 10, 0.9) == 0.0 and lower_bound(0, 0, 0.9) == 0.0
+
+
+def test_a_three_sigma_claim_at_90_percent_needs_852_flights_without_failure():
+    assert flights_needed(0.9973, 0.90) == 852
+    assert lower_bound(852, 852, 0.90) >= 0.9973 > lower_bound(851, 851, 0.90)
+    with_one = flights_needed(0.9973, 0.90, failures=1)
+    assert lower_bound(with_one - 1, with_one, 0.90) >= 0.9973 > lower_bound(with_one - 2, with_one - 1, 0.90)
+    assert flights_needed(0.9973, 0.90, 5) > with_one > 852
+    with pytest.raises(ValueError):
+        flights_needed(1.0, 0.9)
+
+
+def test_two_sided_interval_holds_the_one_sided_bounds():
+    low, high = clopper_pearson(497, 500, 0.95)
+    assert low < lower_bound(497, 500, 0.95) < 497 / 500 < high
+    assert lower_bound(497, 500, 0.90) == pytest.approx(clopper_pearson(497, 500, 0.80)[0], rel=1e-12)
+
+
+def test_mcnemar_exact_is_the_binomial_test_of_the_discordant_pairs():
+    assert mcnemar_exact(7, 0) == pytest.approx(2 * 0.5 ** 7)
+    assert mcnemar_exact(0, 0) == 1.0
+    assert mcnemar_exact(3, 5) == pytest.approx(binomtest(3, 8, 0.5).pvalue)
+    assert mcnemar_exact(5, 3) == pytest.approx(mcnemar_exact(3, 5))
+
+
+def test_bootstrap_interval_is_reproducible_and_holds_the_statistic():
+    values = np.random.default_rng(1).normal(0.3, 1.0, 400)
+    first = bootstrap_interval(values)
+    assert first == bootstrap_interval(values)
+    assert first[0] < np.median(values) < first[1]
+    assert bootstrap_interval(np.array([np.nan])) is None
+    low, high = bootstrap_interval(values, np.mean, confidence=0.95)
+    assert low < 0.3 < high and high - low == pytest.approx(2 * 1.96 / 20, rel=0.2)
+
+
+# -- the paired comparison ----------------------------------------------------------------------
+
+FLIGHTS = 12
+
+
+def _row(flight: int, success: bool, gain_pct: float, velocity_error_fps: float, altitude_error_ft: float) -> dict:
+    row = {name: None for name in ROW_SCHEMA.names}
+    row.update(flight=flight, success=success, end_reason="INTERFACE_ENERGY" if success else "GROUND_CONTACT",
+               gain_pct=gain_pct, final_velocity_error_fps=velocity_error_fps,
+               final_altitude_error_ft=altitude_error_ft, range_ft=500000.0, max_ld_range_ft=490000.0)
+    return row
+
+
+def _campaign(folder, rows, seed=7, spec=None, **guidance):
+    folder.mkdir()
+    settings = CampaignSettings(flights=FLIGHTS, seed=seed, guidance_parameters=guidance)
+    write_campaign_files(folder, spec or DispersionSpec(), settings)
+    pq.write_table(rows_table(rows), folder / RESULTS_FILE)
+    return folder
+
+
+@pytest.fixture()
+def before_after(tmp_path):
+    # A: flights 0-8 in the box, 9 and 10 out (slow), 11 failed. B: 9 and 10 join, 3 leaves, 11 succeeds.
+    a = [_row(i, True, 2.0 + 0.01 * i, 1.0, 10.0) for i in range(9)]
+    a += [_row(9, True, 2.0, -45.0, 600.0), _row(10, True, 2.1, -35.0, 100.0), _row(11, False, math.nan, 0, 0)]
+    b = [_row(i, True, 2.0 + 0.01 * i - 0.05, 0.5, 5.0) for i in range(9)]
+    b[3] = _row(3, True, 1.9, 31.0, 10.0)
+    b += [_row(9, True, 1.95, -5.0, 50.0), _row(10, True, 2.05, 2.0, 10.0), _row(11, True, 1.0, 0.0, 0.0)]
+    return (_campaign(tmp_path / "a", a), _campaign(tmp_path / "b", b, interface_reserve_per_wind_scatter=3.0))
+
+
+def test_comparison_counts_the_flights_that_joined_and_left_the_box(before_after):
+    summary = compare_campaigns(*before_after)
+    assert summary["flights"] == FLIGHTS
+    assert summary["joined_box"] == [9, 10, 11] and summary["left_box"] == [3]
+    assert (summary["box_a"], summary["box_b"]) == (9, 11)
+    assert summary["mcnemar_p"] == pytest.approx(binomtest(3, 4, 0.5).pvalue)
+    assert summary["joined_success"] == [11] and summary["left_success"] == []
+    assert summary["success_change"] == 1
+    gain = summary["gain_difference_pct"]
+    # The paired differences of the 11 flights both flew to the interface: -0.05 eight times, ...
+    expected = [-0.05] * 8 + [1.9 - 2.03, 1.95 - 2.0, 2.05 - 2.1]
+    assert gain["flights"] == 11 and gain["p50"] == pytest.approx(np.median(expected))
+    assert gain["p50_ci95"][0] <= gain["p50"] <= gain["p50_ci95"][1]
+    assert summary["settings_changes"] == {"guidance_parameters.interface_reserve_per_wind_scatter": ["default", 3.0]}
+
+
+def test_compare_command_writes_json_markdown_and_figure(before_after, tmp_path, capsys):
+    a, b = before_after
+    assert main(["campaign", "compare", str(a), str(b), "--out", str(tmp_path / "cmp"), "--json"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["joined_box"] == [9, 10, 11] and printed["left_box"] == [3]
+    assert {"flights", "mcnemar_p", "gain_difference_pct"} <= set(printed)
+    assert json.loads((tmp_path / "cmp" / "comparison.json").read_text()) == printed
+    assert "joined 3, left 1" in (tmp_path / "cmp" / "comparison.md").read_text()
+    assert (tmp_path / "cmp" / COMPARISON_FIGURE).read_bytes().startswith(b"\x89PNG")
+
+
+@pytest.mark.parametrize("change, named", [({"seed": 8}, "seed 7 against 8"),
+                                           ({"spec": DispersionSpec.from_mapping({"lift_scale": 0.9})}, "lift_scale")])
+def test_campaigns_on_different_draws_are_refused_with_one_line(tmp_path, capsys, change, named):
+    rows = [_row(i, True, 2.0, 0.0, 0.0) for i in range(FLIGHTS)]
+    a = _campaign(tmp_path / "a", rows)
+    b = _campaign(tmp_path / "b", rows, **change)
+    assert main(["campaign", "compare", str(a), str(b)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "different draws" in err and named in err
+
+
+def test_compare_of_a_folder_that_is_no_campaign_is_refused(tmp_path, capsys):
+    assert main(["campaign", "compare", str(tmp_path / "none"), str(tmp_path)]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_summary_states_the_one_sided_bounds_and_the_three_sigma_claim():
+    rows = [_row(i, True, 2.0, 0.0, 0.0) for i in range(900)] + [_row(900, True, 2.0, 40.0, 0.0)]
+    summary = summarize(rows_table(rows), 10.0, 901, False)
+    assert summary["success_lower_90"] == pytest.approx(lower_bound(901, 901, 0.90))
+    assert summary["success_lower_95"] == pytest.approx(lower_bound(901, 901, 0.95))
+    assert summary["box_rate"] == pytest.approx(900 / 901)
+    assert summary["box_lower_90"] == pytest.approx(lower_bound(900, 901, 0.90))
+    claim = summary["three_sigma_claim"]
+    assert claim["success_shown"] and not claim["box_shown"]  # 901/901 shows it; 900/901 would need 1,440
+    assert claim["flights_needed"]["0"] == 852
