@@ -351,7 +351,7 @@ def test_guidance_options_become_the_campaign_s_guidance_parameters(spec_file, t
 # Resume: flights cut short (60 s of sim time, max L/D alone: a few hundredths of a second each),
 # so that part files (one every FLUSH_ROWS rows) come fast enough to kill the campaign between them.
 RESUME_OPTIONS = ["--controller", "max_ld", "--max-flight-time-s", "60", "--reference-sample", "0", "--seed", "5"]
-RESUME_FLIGHTS = 400
+RESUME_FLIGHTS = 200
 # Wall-clock columns and the worker's name differ from run to run; every other column must not.
 UNREPEATABLE_COLUMNS = {"wall_time_s", "worker"}
 

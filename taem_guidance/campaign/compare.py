@@ -25,6 +25,7 @@ from taem_guidance.campaign.report import (
 )
 from taem_guidance.campaign.runner import load_campaign, read_results
 from taem_guidance.campaign.statistics import CONFIDENCE, bootstrap_interval, mcnemar_exact
+from taem_guidance.guidance import PARAMETER_DEFAULTS
 
 COMPARISON_JSON = "comparison.json"
 COMPARISON_MD = "comparison.md"
@@ -63,9 +64,13 @@ def _settings_changes(a: dict, b: dict) -> dict:
         if a.get(key) != b.get(key):
             changes[key] = [a.get(key), b.get(key)]
     pa_, pb = a.get("guidance_parameters", {}), b.get("guidance_parameters", {})
+
+    def value(parameters: dict, key: str):
+        return parameters[key] if key in parameters else f"{PARAMETER_DEFAULTS[key]} (default)"
+
     for key in sorted(set(pa_) | set(pb)):
-        if pa_.get(key) != pb.get(key):
-            changes[f"guidance_parameters.{key}"] = [pa_.get(key, "default"), pb.get(key, "default")]
+        if value(pa_, key) != value(pb, key):
+            changes[f"guidance_parameters.{key}"] = [value(pa_, key), value(pb, key)]
     return changes
 
 
