@@ -21,7 +21,7 @@ import numpy as np
 import pyarrow as pa
 
 from taem_guidance.campaign.report import (
-    BOX_CRITERIA, INTERFACE_ALTITUDE_WINDOW_FT, INTERFACE_VELOCITY_WINDOW_FPS, in_box, save_figure,
+    BOX_CRITERIA, INTERFACE_ALTITUDE_WINDOW_FT, INTERFACE_VELOCITY_WINDOW_FPS, column_values, in_box, save_figure, success_mask,
 )
 from taem_guidance.campaign.runner import load_campaign, read_results
 from taem_guidance.campaign.statistics import CONFIDENCE, bootstrap_interval, mcnemar_exact
@@ -35,10 +35,6 @@ DIFFERENCE_PERCENTILES = (5, 50, 95)
 
 class DifferentDraws(ValueError):
     """The two campaigns did not fly the same draws: their flights cannot be paired."""
-
-
-def _values(table: pa.Table, name: str) -> np.ndarray:
-    return np.array([math.nan if v is None else v for v in table[name].to_pylist()], dtype=float)
 
 
 def _difference(values: np.ndarray) -> dict:
@@ -104,16 +100,15 @@ def compare_campaigns(a_dir: Path, b_dir: Path) -> dict:
     table_a, table_b, changes = paired_tables(a_dir, b_dir)
     flights = np.array(table_a["flight"].to_pylist())
     box_a, box_b = in_box(table_a), in_box(table_b)
-    success_a = np.array([bool(v) for v in table_a["success"].to_pylist()], dtype=bool)
-    success_b = np.array([bool(v) for v in table_b["success"].to_pylist()], dtype=bool)
+    success_a, success_b = success_mask(table_a), success_mask(table_b)
     joined_box, left_box = _changes(box_a, box_b, flights)
     joined_success, left_success = _changes(success_a, success_b, flights)
     both = success_a & success_b
-    gain = np.where(both, _values(table_b, "gain_pct") - _values(table_a, "gain_pct"), math.nan)
-    velocity = np.where(both, np.abs(_values(table_b, "final_velocity_error_fps"))
-                        - np.abs(_values(table_a, "final_velocity_error_fps")), math.nan)
-    altitude = np.where(both, np.abs(_values(table_b, "final_altitude_error_ft"))
-                        - np.abs(_values(table_a, "final_altitude_error_ft")), math.nan)
+    gain = np.where(both, column_values(table_b, "gain_pct") - column_values(table_a, "gain_pct"), math.nan)
+    velocity = np.where(both, np.abs(column_values(table_b, "final_velocity_error_fps"))
+                        - np.abs(column_values(table_a, "final_velocity_error_fps")), math.nan)
+    altitude = np.where(both, np.abs(column_values(table_b, "final_altitude_error_ft"))
+                        - np.abs(column_values(table_a, "final_altitude_error_ft")), math.nan)
     n = int(flights.size)
     return {
         "a": str(a_dir), "b": str(b_dir),
@@ -180,7 +175,7 @@ def comparison_figure(a_dir: Path, b_dir: Path, path: Path) -> Path:
 
     table_a, table_b, _ = paired_tables(a_dir, b_dir)
     box_a, box_b = in_box(table_a), in_box(table_b)
-    gain = _values(table_b, "gain_pct") - _values(table_a, "gain_pct")
+    gain = column_values(table_b, "gain_pct") - column_values(table_a, "gain_pct")
     fig, (left, right) = plt.subplots(1, 2, figsize=(13, 5))
     finite = gain[np.isfinite(gain)]
     left.hist(finite, bins=max(10, min(60, int(np.sqrt(finite.size)) * 2)) if finite.size else 10, color="tab:blue")
@@ -191,14 +186,14 @@ def comparison_figure(a_dir: Path, b_dir: Path, path: Path) -> Path:
              title=f"paired gain differences, {finite.size} flights")
     left.grid(alpha=0.3)
     for table, marker, label in ((table_a, "o", "A"), (table_b, "^", "B")):
-        right.scatter(_values(table, "final_velocity_error_fps"), _values(table, "final_altitude_error_ft"), s=8,
+        right.scatter(column_values(table, "final_velocity_error_fps"), column_values(table, "final_altitude_error_ft"), s=8,
                       marker=marker, alpha=0.5, label=label)
     changed = box_a != box_b
     for index in np.flatnonzero(changed):
-        right.annotate("", xy=(_values(table_b, "final_velocity_error_fps")[index],
-                               _values(table_b, "final_altitude_error_ft")[index]),
-                       xytext=(_values(table_a, "final_velocity_error_fps")[index],
-                               _values(table_a, "final_altitude_error_ft")[index]),
+        right.annotate("", xy=(column_values(table_b, "final_velocity_error_fps")[index],
+                               column_values(table_b, "final_altitude_error_ft")[index]),
+                       xytext=(column_values(table_a, "final_velocity_error_fps")[index],
+                               column_values(table_a, "final_altitude_error_ft")[index]),
                        arrowprops={"arrowstyle": "->", "color": "tab:green" if box_b[index] else "tab:red"})
     right.add_patch(plt.Rectangle((-INTERFACE_VELOCITY_WINDOW_FPS, -INTERFACE_ALTITUDE_WINDOW_FT),
                                   2 * INTERFACE_VELOCITY_WINDOW_FPS, 2 * INTERFACE_ALTITUDE_WINDOW_FT, fill=False,

@@ -49,17 +49,23 @@ def _percentiles(values: np.ndarray, which=PERCENTILES) -> dict[str, float | Non
     return {f"p{p}": float(np.percentile(values, p)) for p in which}
 
 
-def _column(table: pa.Table, name: str, mask: np.ndarray | None = None) -> np.ndarray:
+def column_values(table: pa.Table, name: str, mask: np.ndarray | None = None) -> np.ndarray:
+    """A results column as floats (null as NaN), of the rows of ``mask`` if given."""
     values = np.array([math.nan if v is None else v for v in table[name].to_pylist()], dtype=float)
     return values if mask is None else values[mask]
 
 
+def success_mask(table: pa.Table) -> np.ndarray:
+    """Per flight, whether it succeeded (``runner.SUCCESS_CRITERIA``)."""
+    return np.array([bool(v) for v in table["success"].to_pylist()], dtype=bool)
+
+
 def in_box(table: pa.Table) -> np.ndarray:
     """Per flight, whether it succeeded within the interface box (INTERFACE_*_WINDOW of its state)."""
-    success = np.array([bool(v) for v in table["success"].to_pylist()], dtype=bool)
+    success = success_mask(table)
     with np.errstate(invalid="ignore"):
-        return (success & (np.abs(_column(table, "final_altitude_error_ft")) <= INTERFACE_ALTITUDE_WINDOW_FT)
-                & (np.abs(_column(table, "final_velocity_error_fps")) <= INTERFACE_VELOCITY_WINDOW_FPS))
+        return (success & (np.abs(column_values(table, "final_altitude_error_ft")) <= INTERFACE_ALTITUDE_WINDOW_FT)
+                & (np.abs(column_values(table, "final_velocity_error_fps")) <= INTERFACE_VELOCITY_WINDOW_FPS))
 
 
 def claims(successes: int, trials: int) -> dict:
@@ -72,7 +78,7 @@ def claims(successes: int, trials: int) -> dict:
 
 def summarize(table: pa.Table, wall_time_s: float | None, requested: int, interrupted: bool) -> dict:
     """The campaign's statistics (the ``--json`` object, less the paths); ``wall_time_s`` None: unknown."""
-    success = np.array([bool(v) for v in table["success"].to_pylist()], dtype=bool)
+    success = success_mask(table)
     flights, succeeded = int(table.num_rows), int(success.sum())
     reasons: dict[str, int] = {}
     for reason in table["end_reason"].to_pylist():
@@ -80,7 +86,7 @@ def summarize(table: pa.Table, wall_time_s: float | None, requested: int, interr
     low, high = clopper_pearson(succeeded, flights)
     box = in_box(table)
     success_claims, box_claims = claims(succeeded, flights), claims(int(box.sum()), flights)
-    flight_time = _column(table, "flight_time_s", success)
+    flight_time = column_values(table, "flight_time_s", success)
     referenced = np.array([status is not None for status in table["perfect_knowledge_status"].to_pylist()],
                           dtype=bool)
     return {
@@ -104,19 +110,19 @@ def summarize(table: pa.Table, wall_time_s: float | None, requested: int, interr
             "flights_needed": {str(k): flights_needed(THREE_SIGMA_RATE, CLAIM_CONFIDENCE, k) for k in (0, 1, 2, 5)},
         },
         "end_reasons": reasons,
-        "gain_pct": _percentiles(_column(table, "gain_pct", success)),
-        "range_ft": _percentiles(_column(table, "range_ft", success)),
-        "max_ld_range_ft": _percentiles(_column(table, "max_ld_range_ft", success)),
-        "time_on_plan_fraction": _percentiles(_column(table, "time_on_plan_fraction", success), (5, 50)),
+        "gain_pct": _percentiles(column_values(table, "gain_pct", success)),
+        "range_ft": _percentiles(column_values(table, "range_ft", success)),
+        "max_ld_range_ft": _percentiles(column_values(table, "max_ld_range_ft", success)),
+        "time_on_plan_fraction": _percentiles(column_values(table, "time_on_plan_fraction", success), (5, 50)),
         "perfect_knowledge_flights": int(referenced.sum()),
-        "perfect_knowledge_gain_pct": _percentiles(_column(table, "perfect_knowledge_gain_pct", success & referenced)),
-        "gain_share_of_perfect": _percentiles(_column(table, "gain_share_of_perfect", success & referenced), (5, 50)),
+        "perfect_knowledge_gain_pct": _percentiles(column_values(table, "perfect_knowledge_gain_pct", success & referenced)),
+        "gain_share_of_perfect": _percentiles(column_values(table, "gain_share_of_perfect", success & referenced), (5, 50)),
         "within_interface_window": _window_share(table, success),
-        "final_velocity_error_fps": _percentiles(_column(table, "final_velocity_error_fps", success)),
-        "final_altitude_error_ft": _percentiles(_column(table, "final_altitude_error_ft", success)),
+        "final_velocity_error_fps": _percentiles(column_values(table, "final_velocity_error_fps", success)),
+        "final_altitude_error_ft": _percentiles(column_values(table, "final_altitude_error_ft", success)),
         "flight_time_s": _percentiles(flight_time),
-        "solve_time_median_s": _percentiles(_column(table, "solve_time_median_s"), (50, 95)),
-        "flight_wall_time_s": _percentiles(_column(table, "wall_time_s"), (50, 95)),
+        "solve_time_median_s": _percentiles(column_values(table, "solve_time_median_s"), (50, 95)),
+        "flight_wall_time_s": _percentiles(column_values(table, "wall_time_s"), (50, 95)),
         "wall_time_s": wall_time_s,
         "flights_per_minute": 60.0 * flights / wall_time_s if wall_time_s else None,
         "failed_flights": [int(f) for f, ok in zip(table["flight"].to_pylist(), success) if not ok][:100],
@@ -206,9 +212,9 @@ def write_figures(table: pa.Table, spec: DispersionSpec, out: Path, title: str) 
     """The campaign's PNG figures in ``out``; their paths."""
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / name for name in FIGURE_NAMES]
-    success = np.array([bool(v) for v in table["success"].to_pylist()], dtype=bool)
-    gain = _column(table, "gain_pct")
-    _histogram(_column(table, "range_ft", success), "range to the A&L interface (ft)",
+    success = success_mask(table)
+    gain = column_values(table, "gain_pct")
+    _histogram(column_values(table, "range_ft", success), "range to the A&L interface (ft)",
                f"{title}: range of the {int(success.sum())} flights that succeeded", paths[0])
     _histogram(gain[success], "gain over max L/D on the same truth (%)", f"{title}: gain over max L/D", paths[1])
 
@@ -217,7 +223,7 @@ def write_figures(table: pa.Table, spec: DispersionSpec, out: Path, title: str) 
     rows = math.ceil(len(keys) / columns)
     fig, axes = plt.subplots(rows, columns, figsize=(4.5 * columns, 3.4 * rows), squeeze=False)
     for ax, key in zip(axes.flat, keys):
-        x = _column(table, key)
+        x = column_values(table, key)
         ax.scatter(x[success], gain[success], s=6, color="tab:blue", label="succeeded")
         if (~success).any():
             ax.scatter(x[~success], np.where(np.isfinite(gain[~success]), gain[~success], 0.0), s=12,
@@ -231,8 +237,8 @@ def write_figures(table: pa.Table, spec: DispersionSpec, out: Path, title: str) 
     save_figure(fig, paths[2])
 
     fig, ax = plt.subplots(figsize=(8, 6))
-    velocity, altitude = _column(table, "final_velocity_fps"), _column(table, "final_altitude_ft")
-    gamma = _column(table, "final_flight_path_angle_deg")
+    velocity, altitude = column_values(table, "final_velocity_fps"), column_values(table, "final_altitude_ft")
+    gamma = column_values(table, "final_flight_path_angle_deg")
     points = ax.scatter(velocity, altitude, c=gamma, s=10, cmap="viridis")
     fig.colorbar(points, ax=ax, label="final flight-path angle (deg)")
     ax.plot([spec.case.final_velocity_fps], [spec.case.final_altitude_ft], "r*", markersize=14,
@@ -243,9 +249,9 @@ def write_figures(table: pa.Table, spec: DispersionSpec, out: Path, title: str) 
     save_figure(fig, paths[3])
 
     fig, ax = plt.subplots(figsize=(8, 5))
-    flight_time = _column(table, "flight_time_s")
+    flight_time = column_values(table, "flight_time_s")
     for column in TIME_ON_COLUMNS:
-        fraction = _column(table, column) / flight_time
+        fraction = column_values(table, column) / flight_time
         if np.nansum(fraction) > 0:
             ax.hist(fraction[np.isfinite(fraction)], bins=20, range=(0, 1), alpha=0.6,
                     label=column.removeprefix("time_on_").removesuffix("_s"))
@@ -256,7 +262,7 @@ def write_figures(table: pa.Table, spec: DispersionSpec, out: Path, title: str) 
     save_figure(fig, paths[4])
 
     fig, ax = plt.subplots(figsize=(7, 6))
-    perfect = _column(table, "perfect_knowledge_gain_pct")
+    perfect = column_values(table, "perfect_knowledge_gain_pct")
     shown = success & np.isfinite(perfect)
     ax.scatter(perfect[shown], gain[shown], s=8, color="tab:blue", label=f"{int(shown.sum())} flights")
     top = float(np.nanmax(perfect[shown])) if shown.any() else 1.0
