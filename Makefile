@@ -49,6 +49,11 @@ EDITABLE_STAMP := $(VENV)/.stamp-editable
 MSGS_STAMP := build/.stamp-taem_msgs
 PKG_STAMP := build/.stamp-taem_guidance
 KERNELS_STAMP := build/.stamp-kernels
+# The live view's tests use a Foxglove WebSocket client from npm (test/foxglove_client); without
+# npm they skip, saying why.
+NODE_CLIENT := test/foxglove_client
+NODE_CLIENT_STAMP := $(NODE_CLIENT)/node_modules/.stamp-npm
+TEST_DEPS := build $(if $(shell command -v npm 2>/dev/null),$(NODE_CLIENT_STAMP))
 
 REQUIREMENTS := requirements/build.txt requirements/ros.txt requirements/py.txt \
                 requirements/constraints.txt
@@ -132,11 +137,16 @@ $(KERNELS_STAMP): $(PKG_STAMP) $(EDITABLE_STAMP) tools/compile_kernels.py
 	  env PYTHONPATH= $(VPY) tools/compile_kernels.py
 	@touch $@
 
-test: build
+$(NODE_CLIENT_STAMP): $(NODE_CLIENT)/package.json $(NODE_CLIENT)/package-lock.json $(STEP)
+	@$(STEP) $(LOG_DIR)/make-node-client.log "installing the Foxglove test client (npm ci, $(NODE_CLIENT))" \
+	  npm ci --prefix $(NODE_CLIENT) --no-audit --no-fund
+	@touch $@
+
+test: $(TEST_DEPS)
 	$(VPY) -m pytest test/ $(PYTEST_ARGS)
 
 # The numerical core's tests: no ROS process, no campaign (the markers of pytest.ini).
-test-fast: build
+test-fast: $(TEST_DEPS)
 	$(VPY) -m pytest test/ -m "not ros and not campaign" $(PYTEST_ARGS)
 
 docs: build

@@ -31,6 +31,11 @@ Printed: the counts, p50/p95/p99/max of each set, the ratios p99(during)/p99(out
 machine's load average before and after. The defaults (a solve every second of flight, three
 minutes per worker) put a few hundred states in the "during" set, so that its p99 is not its
 maximum. Uses $ROS_DOMAIN_ID, or domain 91 when it is not set.
+
+The live view's cost (``--workers process+recorder process+live``): the default solve worker with a
+recorder_node beside it, recording every topic, without and with its live stream on
+(``live:=true``) and one Foxglove client (test/foxglove_client, npm ci there first) subscribed to
+every topic of it for the whole round.
 """
 
 import os
@@ -58,6 +63,10 @@ STARTUP_TIMEOUT_S = 300.0     # a cold numba cache compiles the flight model fir
 DISCOVERY_SETTLE_S = 3.5      # one participant-announcement period (as taem fly)
 STOP_TIMEOUT_S = 15.0
 NS_PER_S = 1_000_000_000
+ROOT = Path(__file__).resolve().parent.parent
+LIVE_CLIENT = ROOT / "test" / "foxglove_client" / "client.mjs"
+LIVE_TOPICS = ("/clock", "/taem/state", "/taem/alpha_command", "/taem/plan", "/taem/guidance_status",
+               "/diagnostics")
 ALL_CPUS = frozenset(os.sched_getaffinity(0))
 SOLVE_CPU = max(ALL_CPUS)  # process-pinned: the solve process's core, kept free of the others
 # Each worker's guidance_node parameters.
@@ -65,6 +74,9 @@ WORKERS = {"process": ("solve_worker:=process",),
            "process-normal": ("solve_worker:=process", "solve_priority:=normal"),
            "thread": ("solve_worker:=thread",),
            "process-pinned": ("solve_worker:=process", f"solve_cpu:={SOLVE_CPU}", "solve_priority:=normal")}
+# The recorder beside the default worker: its parameters, without and with the live stream.
+RECORDERS = {"process+recorder": ("live:=false",), "process+live": ("live:=true",)}
+WORKERS |= {name: WORKERS["process"] for name in RECORDERS}
 
 
 def pin(cpus: set[int]) -> None:
@@ -102,6 +114,14 @@ def p99_ratio_interval(during_ms: list[float], outside_ms: list[float]) -> tuple
               / np.percentile(generator.choice(outside, outside.size), 99) for _ in range(BOOTSTRAP_RESAMPLES)]
     low, high = np.percentile(ratios, [5, 95])
     return float(low), float(high)
+
+
+def free_port() -> int:
+    import socket
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
 
 
 def load_average() -> str:
@@ -175,6 +195,15 @@ def fly_round(worker: str, args: argparse.Namespace, environment: dict, log_dir:
         if worker == "process-pinned":
             pin(ALL_CPUS - {SOLVE_CPU})
         start("guidance_node", *WORKERS[worker], f"replan_period_s:={args.replan_period_s}")
+        if worker in RECORDERS:
+            port = free_port()
+            start("recorder_node", f"output_path:={log_dir / f'bag-{worker}-{time.time_ns()}'}",
+                  f"live_port:={port}", *RECORDERS[worker])
+            if worker == "process+live":
+                client = subprocess.Popen(["node", str(LIVE_CLIENT), f"ws://127.0.0.1:{port}",
+                                           str(log_dir / f"client-{time.time_ns()}.jsonl"), *LIVE_TOPICS],
+                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                processes.append(client)
         if not spin_for(STARTUP_TIMEOUT_S, lambda: statuses and node.count_subscribers(STATE_TOPIC) > 0):
             raise SystemExit(f"guidance_node ({worker}) did not come up; see {log_dir}")
         spin_for(DISCOVERY_SETTLE_S)
@@ -266,7 +295,8 @@ def main() -> None:
     parser.add_argument("--replan-period-s", type=float, default=1.0, help="guidance_node's replan_period_s "
                         "(default 1, its lower bound: the most solves per round)")
     parser.add_argument("--state-rate-hz", type=float, default=20.0, help="sim_node's state_rate_hz (default 20)")
-    parser.add_argument("--workers", nargs="+", choices=WORKERS, default=list(WORKERS))
+    parser.add_argument("--workers", nargs="+", choices=WORKERS,
+                        default=[worker for worker in WORKERS if worker not in RECORDERS])
     parser.add_argument("--out", type=Path, default=None, help="also write the table to this markdown file")
     args = parser.parse_args()
     environment = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")

@@ -97,6 +97,14 @@ def test_answers_each_state_publishes_a_latched_plan_then_flies_it(ros_env, prob
     assert np.array(plan.alpha_deviation_nodes) == pytest.approx(reference.deviations_deg * DEG_TO_RAD, abs=1e-5)
     assert plan.predicted_range == pytest.approx(reference.range_ft * FT_TO_M, rel=1e-6)
     assert plan.predicted_flight_time == pytest.approx(reference.flight_time_s, rel=1e-6)
+    # The predicted track: ascending energy from the interface to the anchor, ending at the predicted end state.
+    track_e = np.array(plan.predicted_energy_height)
+    assert len(track_e) == len(plan.predicted_velocity) == len(plan.predicted_flight_path_angle) > 17
+    assert np.all(np.diff(track_e) > 0)
+    assert track_e[0] == pytest.approx(CASE.final_energy_ft * FT_TO_M)
+    assert track_e[-1] == pytest.approx(CASE.initial_energy_ft * FT_TO_M)
+    assert plan.predicted_velocity[0] == pytest.approx(plan.predicted_final_velocity)
+    assert plan.predicted_flight_path_angle[0] == pytest.approx(plan.predicted_final_flight_path_angle)
 
     # A late joiner still gets the plan (transient_local).
     late = probe.node.create_subscription(GuidancePlan, PLAN_TOPIC, probe.plans.append, PLAN_QOS)

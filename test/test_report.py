@@ -95,7 +95,8 @@ def run_report(tmp_path, capsys, **flight) -> dict:
     assert taem(["report", str(path), "--out", str(out)]) == 0
     printed = capsys.readouterr().out.split()
     assert printed == [str(out / name) for name in ("energy_profiles.png", "time_histories.png",
-                                                    "guidance_timeline.png", "diagnostics.png", "summary.json",
+                                                    "guidance_timeline.png", "diagnostics.png",
+                                                    "foxglove_views.png", "summary.json",
                                                     "summary.md")]
     return json.loads((out / "summary.json").read_text())
 

@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """The generated reference pages of docs/: node parameters from the nodes' ``PARAMETERS`` tables,
-the command line from the ``taem`` argparse parsers.
+the command line from the ``taem`` argparse parsers; and the Foxglove layout,
+config/foxglove_layout.json, from ``taem_guidance.recording.layout``.
 
-    python tools/reference_docs.py           # write docs/parameters.md and docs/command-line.md
+    python tools/reference_docs.py           # write them all
     python tools/reference_docs.py --check   # exit 1, naming the stale pages, if they differ
 
 ``make docs`` runs the first; ``test/test_docs.py`` runs the second, so a parameter or an option
@@ -122,7 +123,10 @@ def anchor(heading: str) -> str:
 
 def pages() -> dict[Path, str]:
     os.environ["COLUMNS"] = HELP_COLUMNS
-    return {DOCS / "parameters.md": parameters_page(), DOCS / "command-line.md": command_line_page()}
+    from taem_guidance.recording.layout import layout_json
+
+    return {DOCS / "parameters.md": parameters_page(), DOCS / "command-line.md": command_line_page(),
+            ROOT / "config" / "foxglove_layout.json": layout_json()}
 
 
 def main(argv=None) -> int:

@@ -20,6 +20,12 @@ builtin_interfaces/Time anchor_stamp # stamp of the VehicleState it was checked 
 float64[] energy_nodes          # m, energy-height nodes, ascending
 float64[] alpha_deviation_nodes # rad, deviation from alpha*(Mach) at each node
 
+# The track the plan predicts from its anchor to the interface energy, ascending energy height: the
+# reference its tracking flies to (the flown track is /taem/state's, against the same energy height).
+float64[] predicted_energy_height      # m
+float64[] predicted_velocity           # m/s, airspeed at each predicted_energy_height
+float64[] predicted_flight_path_angle  # rad, gamma at each predicted_energy_height, positive up
+
 float64 predicted_range                   # m, downrange at the A&L interface, from TAEM start
 float64 predicted_final_velocity          # m/s, airspeed at the A&L interface
 float64 predicted_final_altitude          # m, altitude at the A&L interface

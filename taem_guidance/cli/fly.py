@@ -21,7 +21,9 @@ from taem_guidance.cli.case_args import add_case_arguments
 from taem_guidance.cli.launcher import (
     NodeOption, NodeProcess, add_node_options, node_parameters, ros_environment, stop_all,
 )
+from taem_guidance.cli.live_args import add_live_options, live_endpoint
 from taem_guidance.recording import settings as recorder_settings
+from taem_guidance.recording.live import live_url
 from taem_sim import sim_settings
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
@@ -83,6 +85,7 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--flight", type=int, help="with --from-campaign: the flight's index")
     parser.add_argument("--out", type=Path, help="folder for the recording and report (default flights/<time>)")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object (progress on stderr)")
+    add_live_options(parser, "the flight (every recorded topic)")
     parser.set_defaults(func=run)
 
 
@@ -127,6 +130,9 @@ def node_processes(args: argparse.Namespace, out: Path) -> tuple[list[NodeProces
     elif args.flight is not None:
         raise UsageError("--flight is the index of a flight of --from-campaign DIR")
     recorder = {"output_path": str(out / BAG_FOLDER), "topics": RECORDED_TOPICS}
+    if args.live:
+        address, port = live_endpoint(args)
+        recorder |= {"live": True, "live_address": address, "live_port": port}
     try:
         settings = sim_settings.settings_from({**sim_settings.PARAMETER_DEFAULTS, **sim})
         guidance.GuidanceSettings.from_parameters({**guidance.PARAMETER_DEFAULTS, **guidance_parameters})
@@ -223,6 +229,9 @@ def _fly(nodes: list[NodeProcess], monitor, executor, progress_stream) -> None:
 
     for node in nodes:
         transition(node, "configure")
+    if url := flight_live_url(nodes):
+        print(f"live           {url}  (Foxglove: open connection > Foxglove WebSocket; layout "
+              f"config/foxglove_layout.json)", file=progress_stream, flush=True)
     transition(recorder, "activate")
     transition(guidance, "activate")
     _spin_until(executor, nodes, lambda: monitor.progress.status is not None, deadline, "guidance status")
@@ -245,6 +254,12 @@ def _fly(nodes: list[NodeProcess], monitor, executor, progress_stream) -> None:
         print(file=progress_stream)
     sim.wait(5.0)  # the simulator exits by itself after the summary
     stop_all(nodes)
+
+
+def flight_live_url(nodes: list[NodeProcess]) -> str | None:
+    """The ws:// URL the recorder streams the flight on, None without --live."""
+    recorder = nodes[0].parameters
+    return live_url(recorder["live_address"], recorder["live_port"]) if recorder.get("live") else None
 
 
 def interface_mode(nodes: list[NodeProcess]) -> str:
@@ -288,6 +303,7 @@ def run(args: argparse.Namespace) -> int:
             rclpy.shutdown(context=context)
     summary = flight_report(out, settings.case, settings.dispersions, time.monotonic() - started,
                             interface_mode(nodes))
+    summary["live_url"] = flight_live_url(nodes)
     if args.json:
         print(json.dumps(summary))
     else:

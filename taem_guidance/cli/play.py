@@ -5,6 +5,10 @@ bytes that were recorded (no re-serialization). The recorded /clock is republish
 so a node running with use_sim_time sees the flight as if it were live. Each topic is published
 with the profile its live publisher uses (``taem_sim.ros.qos``), or, for other topics, with the
 reliability and durability the recording says its publishers offered.
+
+With ``--live`` the messages go to Foxglove instead, on the Foxglove WebSocket protocol
+(``taem_guidance.recording.live``), with the same timing: every topic is advertised with its
+recorded schema, and the clients' clock follows the recorded log times. No ROS graph is involved.
 """
 
 import argparse
@@ -12,6 +16,7 @@ import time
 from pathlib import Path
 
 from taem_guidance.cli import UsageError
+from taem_guidance.cli.live_args import add_live_options, live_endpoint
 from taem_guidance.recording.definitions import RecordingError
 from taem_guidance.recording.mcap_io import RecordedMessage, TopicInfo, load_recording
 from taem_sim.stamps import seconds
@@ -32,7 +37,9 @@ def add_parser(subparsers) -> None:
                         help="s to wait after creating the publishers, for subscribers to discover them "
                              "(default 0.5)")
     parser.add_argument("--wait-for-subscribers", type=float, metavar="TIMEOUT",
-                        help="first wait (at most TIMEOUT s) until every republished topic has a subscriber")
+                        help="first wait (at most TIMEOUT s) until every republished topic has a subscriber "
+                             "(with --live: until a client has subscribed)")
+    add_live_options(parser, "the recording, instead of republishing it on ROS,")
     parser.set_defaults(func=run)
 
 
@@ -89,6 +96,8 @@ def run(args: argparse.Namespace) -> int:
     if not messages:
         raise UsageError(f"{args.file} has no messages on {', '.join(sorted(selected))}")
     offsets_s = playback_offsets_s(messages, args.rate)
+    if args.live:
+        return _play_live(args, recording, selected, messages, offsets_s)
 
     # Imported here, not at the top: `taem` starts without ROS for every other subcommand.
     import rclpy
@@ -113,20 +122,64 @@ def run(args: argparse.Namespace) -> int:
             if args.wait_for_subscribers is not None:
                 _wait_for_subscribers(publishers, args.wait_for_subscribers)
             time.sleep(args.delay)
-            while True:
-                start = time.monotonic()
-                for message, offset_s in zip(messages, offsets_s):
-                    _sleep_until(start + offset_s)
-                    publishers[message.topic].publish(message.data)
-                if not args.loop:
-                    break
+            _play(messages, offsets_s, args.loop, lambda message: publishers[message.topic].publish(message.data))
             for publisher in publishers.values():
                 if publisher.qos_profile.reliability == ReliabilityPolicy.RELIABLE:
                     publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
-            print(f"played {len(messages)} messages on {len(publishers)} topics "
-                  f"({offsets_s[-1]:.3f} s at rate {args.rate:g}) from {args.file}", flush=True)
+            _say_played(messages, len(publishers), offsets_s, args)
         finally:
             node.destroy_node()
     finally:
         rclpy.try_shutdown()
+    return 0
+
+
+def _play(messages: list[RecordedMessage], offsets_s: list[float], loop: bool, send) -> None:
+    """``send`` each message at its offset from the start, again from the start with ``loop``."""
+    while True:
+        start = time.monotonic()
+        for message, offset_s in zip(messages, offsets_s):
+            _sleep_until(start + offset_s)
+            send(message)
+        if not loop:
+            return
+
+
+def _say_played(messages: list[RecordedMessage], topics: int, offsets_s: list[float], args) -> None:
+    print(f"played {len(messages)} messages on {topics} topics ({offsets_s[-1]:.3f} s at rate {args.rate:g}) "
+          f"from {args.file}", flush=True)
+
+
+def _play_live(args: argparse.Namespace, recording, selected: set[str], messages: list[RecordedMessage],
+               offsets_s: list[float]) -> int:
+    """Stream the messages to Foxglove clients with their timing; the clients' clock is the log time."""
+    from taem_guidance.recording.live import LiveError, LiveStream
+
+    address, port = live_endpoint(args)
+    try:
+        stream = LiveStream(address, port)
+    except LiveError as error:
+        raise UsageError(str(error)) from None
+    try:
+        for topic in sorted(selected):
+            info = recording.topics[topic]
+            stream.add_topic(topic, info.type_name, info.definition)
+        print(f"streaming live on {stream.url} (Foxglove: open connection > Foxglove WebSocket)", flush=True)
+        if args.wait_for_subscribers is not None:
+            deadline = time.monotonic() + args.wait_for_subscribers
+            while not stream.health.clients:
+                if time.monotonic() >= deadline:
+                    raise UsageError(f"no client subscribed on {stream.url} after {args.wait_for_subscribers:g} s")
+                time.sleep(MAX_SLEEP_S)
+        time.sleep(args.delay)
+
+        def send(message: RecordedMessage) -> None:
+            stream.send(message.topic, message.data, message.log_time_ns)
+            stream.set_time(message.log_time_ns)
+
+        _play(messages, offsets_s, args.loop, send)
+        time.sleep(args.delay)  # the last messages leave the server's queues
+        _say_played(messages, len(selected), offsets_s, args)
+    finally:
+        stream.close()
     return 0

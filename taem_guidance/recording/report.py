@@ -14,6 +14,8 @@ Input: decoded messages (any objects with the taem_msgs field names, e.g. from
 * ``estimates.png`` (when the recording has GuidanceStatus messages with estimates): what the
   guidance learnt from the state stream, the lift, drag and density factors and the wind, each
   with its 1-sigma band, and the active plan's tracking errors;
+* ``foxglove_views.png``: the plots of the shipped Foxglove layout (``recording.layout``), drawn
+  from the recording by their message paths, in SI as Foxglove shows them;
 * ``summary.json`` (ft and SI) and ``summary.md``.
 
 Plots are in ft, ft/s, deg, psf (the thesis's units); the messages are SI (REP 103).
@@ -33,6 +35,7 @@ from matplotlib.patches import Patch  # noqa: E402
 import numpy as np  # noqa: E402
 
 from taem_guidance.recording.definitions import message_constants
+from taem_guidance.recording.layout import draw_views
 from taem_guidance.recording.mcap_io import decoded_messages, load_recording
 from taem_sim.aero import alpha_star_deg  # noqa: E402
 from taem_sim.constants import FT_TO_M, M_TO_FT, PSF_TO_PA, RAD_TO_DEG  # noqa: E402
@@ -53,6 +56,7 @@ TIMELINE_FIGSIZE_IN = (12.0, 7.0)
 ESTIMATES_FIGSIZE_IN = (12.0, 12.0)
 FIGURE_NAMES = ("energy_profiles.png", "time_histories.png", "guidance_timeline.png", "diagnostics.png")
 ESTIMATES_FIGURE_NAME = "estimates.png"
+VIEWS_FIGURE_NAME = "foxglove_views.png"
 LEVEL_COLORS = {Level.OK: "tab:green", Level.WARN: "tab:orange", Level.ERROR: "tab:red", Level.STALE: "tab:gray"}
 # Distinct reasons listed per diagnostic status in the summary.
 MAX_REASONS = 20
@@ -579,9 +583,18 @@ def report_from_recording(recording_path: Path, out_dir: Path, title: str) -> tu
     the summary. Raises RecordingError or ReportError on a file that cannot be reported."""
     recording = load_recording(recording_path)
     definitions = {info.type_name: info.definition for info in recording.topics.values()}
-    data = flight_data(((message.type_name, decoded) for message, decoded in
-                        decoded_messages(recording, set(REPORT_TYPES))), definitions)
-    return write_report(data, out_dir, title), flight_summary(data)
+    decoded = list(decoded_messages(recording, set(REPORT_TYPES)))
+    data = flight_data(((message.type_name, message_data) for message, message_data in decoded), definitions)
+    paths = write_report(data, out_dir, title)
+    by_topic: dict[str, list] = {}
+    for message, message_data in decoded:
+        by_topic.setdefault(message.topic, []).append((message.log_time_ns, message_data))
+    figure = draw_views(by_topic, f"{title}: the Foxglove layout's plots (config/foxglove_layout.json), SI")
+    views_path = out_dir / VIEWS_FIGURE_NAME
+    figure.savefig(views_path, dpi=FIGURE_DPI)
+    plt.close(figure)
+    paths.insert(len(paths) - 2, views_path)  # after the other figures, before the summaries
+    return paths, flight_summary(data)
 
 
 def write_report(data: FlightData, out_dir: Path, title: str) -> list[Path]:

@@ -9,6 +9,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+from taem_guidance.recording.live import DEFAULT_ADDRESS, DEFAULT_BACKLOG_MESSAGES, DEFAULT_PORT, address_problem
 from taem_guidance.recording.mcap_io import DEFAULT_CHUNK_SIZE_BYTES
 from taem_sim.parameters import ParameterSpec, ParameterValue, parameter_problems
 
@@ -26,6 +27,15 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   "through at the latest (what a SIGKILL can lose)", high=60.0, **_POSITIVE, read_only=True),
     ParameterSpec("chunk_size_bytes", DEFAULT_CHUNK_SIZE_BYTES, "bytes", "messages in a chunk after which it is "
                   "closed early", 1, 1 << 30, read_only=True),
+    ParameterSpec("live", False, "", "also stream every recorded message live on the Foxglove WebSocket protocol "
+                  "(recording.live), for Foxglove to show the flight as it flies", read_only=True),
+    ParameterSpec("live_address", DEFAULT_ADDRESS, "", "IP address the live stream binds to (loopback unless you "
+                  "name another)", any_text=True, read_only=True),
+    ParameterSpec("live_port", DEFAULT_PORT, "", "TCP port of the live stream (0: any free port, logged)",
+                  0, 65535, read_only=True),
+    ParameterSpec("live_backlog_messages", DEFAULT_BACKLOG_MESSAGES, "messages", "messages queued per live "
+                  "client; when full the oldest is dropped, so a slow client never delays the recording",
+                  1, 1 << 20, read_only=True),
 )
 PARAMETER_DEFAULTS: dict[str, ParameterValue] = {spec.name: spec.default for spec in PARAMETERS}
 
@@ -39,6 +49,10 @@ class RecorderSettings:
     discovery_period_s: float
     flush_period_s: float
     chunk_size_bytes: int
+    live: bool
+    live_address: str
+    live_port: int
+    live_backlog_messages: int
 
 
 def settings_from(values: Mapping[str, object], now: datetime.datetime | None = None) -> RecorderSettings:
@@ -51,7 +65,10 @@ def settings_from(values: Mapping[str, object], now: datetime.datetime | None = 
     topics = values["topics"]
     if not all(topic.startswith("/") for topic in topics):
         raise ValueError(f"topics must list absolute topic names (/name), got {list(topics)}")
+    if problem := address_problem(values["live_address"]):
+        raise ValueError(problem)
     output_path = values["output_path"] or \
         (now or datetime.datetime.now(datetime.UTC)).strftime("flight_%Y%m%d_%H%M%S")
     return RecorderSettings(Path(output_path), topics or None, values["discovery_period_s"],
-                            values["flush_period_s"], values["chunk_size_bytes"])
+                            values["flush_period_s"], values["chunk_size_bytes"], values["live"],
+                            values["live_address"], values["live_port"], values["live_backlog_messages"])

@@ -4,7 +4,11 @@ Parameters (``taem_guidance.recording.settings.PARAMETERS``, all read-only): ``o
 bag folder to create, ``NAME/NAME_0.mcap`` and ``metadata.yaml``, or a bare MCAP file if it ends in
 ``.mcap``; never overwritten), ``topics`` (default every ``/taem/*`` topic plus ``/clock`` and
 ``/diagnostics``), ``discovery_period_s``, ``flush_period_s`` (bounds what a SIGKILL loses) and
-``chunk_size_bytes``.
+``chunk_size_bytes``; ``live``, ``live_address``, ``live_port`` and ``live_backlog_messages``.
+With ``live`` true, every recorded message is also streamed, the same CDR bytes with the same log
+time, on the Foxglove WebSocket protocol (``taem_guidance.recording.live``): each topic is advertised
+when it is subscribed, so a client connected before the flight starts gets every message, and the
+clients' clock follows /clock. A slow client loses messages (the oldest first), never slows the recording.
 The TAEM topics of ``taem_sim.ros.qos`` are subscribed at start-up (their types are known); others
 are found by graph discovery, repeated every ``discovery_period_s``, so late publishers are caught.
 
@@ -38,6 +42,7 @@ from taem_guidance.recording.definitions import (
     RecordingError, full_message_definition, leading_stamp_ns, starts_with_stamp,
 )
 from taem_guidance.recording.diagnostics import RecorderHealth, recorder_diagnosis
+from taem_guidance.recording.live import LiveStream
 from taem_guidance.recording.mcap_io import RecordingWriter, TopicInfo, open_writer
 from taem_guidance.recording.settings import PARAMETERS, settings_from
 from taem_guidance.ros.graph import TAEM_TOPICS, adapted_qos, message_class, offered_qos_yaml, with_depth
@@ -68,7 +73,7 @@ class _RecordedTopic:
 class RecorderNode(ManagedNode):
     """Subscribes raw to the recorded topics and writes every message to a RecordingWriter."""
 
-    configuration_errors = (RecordingError, ValueError)
+    configuration_errors = (RecordingError, ValueError)  # LiveError is a RecordingError
 
     def __init__(self):
         # Log times are sim times: a recording of a simulated flight is timed by the simulator.
@@ -76,6 +81,7 @@ class RecorderNode(ManagedNode):
         declare_parameters(self, PARAMETERS)
         self.add_on_set_parameters_callback(self._refuse_changes)
         self._writer: RecordingWriter | None = None
+        self._live: LiveStream | None = None
         self._topics: dict[str, _RecordedTopic] = {}
         self._entities: list = []   # subscriptions and timers, destroyed by cleanup
         self._last_recording = "recorded nothing (never configured)"
@@ -89,6 +95,10 @@ class RecorderNode(ManagedNode):
         known = {topic: (type_name, profile) for topic, (type_name, profile) in TAEM_TOPICS.items()
                  if self._wanted(topic)}
         recorded = {topic: self._recorded_topic(type_name) for topic, (type_name, _) in known.items()}
+        # The live stream first: a port in use fails configure before any file is made.
+        if settings.live:
+            self._live = LiveStream(settings.live_address, settings.live_port, settings.live_backlog_messages)
+            self.get_logger().info(f"streaming live on {self._live.url} (Foxglove WebSocket protocol)")
         self._writer = open_writer(settings.output_path, chunk_size_bytes=settings.chunk_size_bytes)
         self.get_logger().info(f"recording to {self._writer.location}")
         for topic, (type_name, profile) in known.items():
@@ -111,6 +121,9 @@ class RecorderNode(ManagedNode):
             self._diagnostics.destroy()
             self.get_logger().info(self.close())
             self._writer = None
+        if self._live is not None:
+            self._live.close()
+            self._live = None
         self._topics.clear()
 
     @property
@@ -119,7 +132,8 @@ class RecorderNode(ManagedNode):
 
     def _health(self) -> RecorderHealth:
         writer = self._writer
-        return RecorderHealth(str(writer.location), writer.message_count, len(writer.topics), writer.size_bytes)
+        return RecorderHealth(str(writer.location), writer.message_count, len(writer.topics), writer.size_bytes,
+                              self._live.health if self._live is not None else None)
 
     def _refuse_changes(self, parameters) -> SetParametersResult:
         return SetParametersResult(successful=False, reason="recorder parameters cannot change while recording")
@@ -152,6 +166,8 @@ class RecorderNode(ManagedNode):
         self._entities.append(self.create_subscription(msg_type, topic, partial(self._on_message, topic), profile,
                                                        raw=True))
         self._topics[topic] = recorded
+        if self._live is not None:
+            self._live.add_topic(topic, recorded.type_name, recorded.definition)
 
     def _channel(self, topic: str) -> int:
         """Channel of ``topic``, registered at its first message, when its publishers are known."""
@@ -171,6 +187,10 @@ class RecorderNode(ManagedNode):
         log_time_ns = self.get_clock().now().nanoseconds
         stamp = leading_stamp_ns(data) if self._topics[topic].stamped else None
         self._writer.write(self._channel(topic), data, log_time_ns, log_time_ns if stamp is None else stamp)
+        if self._live is not None:
+            self._live.send(topic, data, log_time_ns)
+            if topic == CLOCK_TOPIC:
+                self._live.set_time(log_time_ns)
 
     def close(self) -> str:
         """Write the summary and index and close the recording (if open); returns what was
