@@ -5,9 +5,14 @@ Each flight is the short lockstep glide of the tests (interface moved up to 60,0
 unless ``--full`` (the nominal glide). Measured per flight: the wall time from the simulator's
 activation (the line `taem fly` prints) to the exit of `taem fly` (the flight, the report and the
 max-L/D reference, the same work in both), the range, and every command of the recording. Printed:
-the median and each round's times, their ratio (on / off, target <= 1.10), whether range and
-commands are the same to the bit with the stream on, and what the client received against what the
-recording holds. Needs Node.js and `npm ci` in test/foxglove_client (make test does it).
+the median and each round's times, their ratios (on / off, target <= 1.10), and what the client
+received against what the recording holds.
+
+A lockstep flight is not bit-reproducible from run to run: a plan starts flying after its solve's
+wall time times the lockstep's speed-up, which the machine's load moves (test_campaign_vs_fly). So
+the commands are compared where no solve has answered yet, the fallback law's commands before the
+first plan, which must be the same to the bit, and the ranges with the stream on are set beside
+the spread of those with it off.
 """
 
 import argparse
@@ -49,8 +54,20 @@ def recorded(mcap: Path) -> tuple[dict[str, int], list[tuple[float, int]]]:
         for _, channel, _, message in make_reader(stream, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
             if channel.topic == "/taem/alpha_command":
-                commands.append((message.alpha, message.source))
+                stamp = message.state_stamp.sec * 1_000_000_000 + message.state_stamp.nanosec
+                commands.append((stamp, message.alpha, message.source, message.plan_id))
     return counts, commands
+
+
+def before_first_plan(commands: list[tuple[int, float, int, int]]) -> dict[int, tuple[float, int]]:
+    """State stamp -> (alpha, source) of each state's first answer, up to the first command made
+    from a plan (plan_id 0: no plan yet). (How many answers a state gets depends on timing too.)"""
+    answers: dict[int, tuple[float, int]] = {}
+    for stamp, alpha, source, plan_id in commands:
+        if plan_id:
+            break
+        answers.setdefault(stamp, (alpha, source))
+    return answers
 
 
 def fly(live: bool, flight_args: list[str], out: Path, environment: dict) -> dict:
@@ -84,8 +101,8 @@ def fly(live: bool, flight_args: list[str], out: Path, environment: dict) -> dic
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--rounds", type=int, default=3, help="flights with the stream off and on, alternating "
-                        "(default 3 of each)")
+    parser.add_argument("--rounds", type=int, default=5, help="flights with the stream off and on, alternating "
+                        "(default 5 of each)")
     parser.add_argument("--full", action="store_true", help="the nominal glide instead of the short one")
     parser.add_argument("--out", type=Path, default=None, help="also write the table to this markdown file")
     args = parser.parse_args()
@@ -101,9 +118,11 @@ def main() -> None:
                 out = Path(scratch) / f"{'on' if live else 'off'}-{round_index}"
                 flights[live].append(fly(live, flight_args, out, environment))
     off, on = (statistics.median(f["seconds"] for f in flights[live]) for live in (False, True))
-    reference = flights[False][0]
-    same = all(f["range_ft"] == reference["range_ft"] and f["commands"] == reference["commands"]
-               for f in flights[False] + flights[True])
+    paired = [f_on["seconds"] / f_off["seconds"] for f_off, f_on in zip(flights[False], flights[True])]
+    answers = [before_first_plan(f["commands"]) for f in flights[False] + flights[True]]
+    common = set.intersection(*(set(a) for a in answers))
+    same = all(a[stamp] == answers[0][stamp] for a in answers for stamp in common)
+    ranges = {live: [f["range_ft"] for f in flights[live]] for live in (False, True)}
     whole = all(f["received"] == {t: f["counts"][t] for t in f["received"]} and
                 set(f["received"]) == set(TOPICS) & set(f["counts"]) for f in flights[True])
     lines = [
@@ -116,9 +135,11 @@ def main() -> None:
         *(f"| {'on, 1 client' if live else 'off'} | {statistics.median(f['seconds'] for f in flights[live]):.2f} | "
           f"{', '.join(format(f['seconds'], '.2f') for f in flights[live])} |" for live in (False, True)),
         "",
-        f"Ratio on / off of the medians: **{on / off:.3f}** (target <= 1.10).",
-        f"Range and every command the same to the bit in all {2 * args.rounds} flights: **{same}** "
-        f"(range {reference['range_ft']:,.1f} ft, {len(reference['commands'])} commands).",
+        f"Ratio on / off of the medians: **{on / off:.3f}**; median of the rounds' paired ratios: "
+        f"**{statistics.median(paired):.3f}** ({', '.join(format(r, '.3f') for r in paired)}; target <= 1.10).",
+        f"The answers to the {len(common)} states that every flight answered before its first plan the same to "
+        f"the bit in all {2 * args.rounds} flights: **{same}**. Range (ft) with the stream off "
+        f"{min(ranges[False]):,.1f} - {max(ranges[False]):,.1f}, on {min(ranges[True]):,.1f} - {max(ranges[True]):,.1f}.",
         f"The client received every recorded message of its topics in every flight: **{whole}** "
         f"({', '.join(f'{t} {n}' for t, n in sorted(flights[True][0]['received'].items()))}).",
         "",

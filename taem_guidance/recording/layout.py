@@ -164,7 +164,9 @@ def draw_views(messages_by_topic: dict[str, list], title: str = ""):
         for series in view.series:
             x, y = _series_values(messages_by_topic, series)
             style = {"drawstyle": "steps-post"} if isinstance(view, Transitions) else {}
-            axis.plot(x, y, label=series.label, linewidth=1.0, **style)
+            if series.latest:  # the current plan over the flown history: on top, dashed
+                style = {"linestyle": "--", "linewidth": 2.0, "zorder": 3}
+            axis.plot(x, y, label=series.label, **({"linewidth": 1.0} | style))
         axis.set_title(view.title, fontsize=9)
         axis.set_xlabel(view.x_label if isinstance(view, Plot) else "sim time [s]", fontsize=8)
         axis.set_ylabel(view.y_label if isinstance(view, Plot) else "source", fontsize=8)
