@@ -79,12 +79,15 @@ def run_until(core, predicate, wall_s, timeout_s=120.0):
     The generous limit covers a cold numba cache: accepting a plan re-predicts it, and the first
     prediction in a fresh checkout compiles the flight model (tens of seconds on a loaded machine)."""
     deadline = time.monotonic() + timeout_s
+    events = []
     while time.monotonic() < deadline:
         update = core.on_timer(wall_s)
         if predicate(update):
             return update
+        events += [event.text for event in update.events]
         time.sleep(0.005)
-    raise AssertionError("the core never produced the expected update")
+    raise AssertionError(f"the core never produced the expected update in {timeout_s:g} s; its events: {events}, "
+                         f"its status: {core.status()}")
 
 
 def new_plan(update):
@@ -754,6 +757,10 @@ def test_warm_up_runs_the_solver_once_on_a_state_above_the_interface():
     assert core.status().counters == guidance.GuidanceCounters()
 
 
+# Its plan check flies max L/D with the batched law predictor, predict._integrate: 33 s to compile
+# on a quiet machine. CI once ran this test before `make build` compiled that kernel and timed it
+# out at 120 s; the build compiles it now, and this limit is for a cold cache.
+@pytest.mark.timeout(300)
 def test_solves_and_their_plans_predict_with_what_the_state_stream_taught():
     """Only states reach the core; the second solve and its plan fly the learnt lift and drag factors."""
     from taem_sim.dispersions import Dispersions

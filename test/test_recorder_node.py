@@ -10,6 +10,7 @@ the simulator node recorded by graph discovery into a bag folder.
 import signal
 import subprocess
 import time
+from collections import Counter
 from pathlib import Path
 
 import pytest
@@ -161,7 +162,9 @@ def test_recorded_file_holds_what_was_published_for_both_readers(ros_env, publis
     for publisher in publishers.values():
         publisher.wait_for_all_acked(Duration(seconds=5))
     total = 1 + 4 * STEPS + STEPS // 5 + 1
-    assert wait_for_messages(executor, path, total) == total
+    recorded = wait_for_messages(executor, path, total)
+    # (CI once recorded 85 of 86: which topic lost one says whether discovery, latching or a flush did.)
+    assert recorded == total, f"{recorded} of {total} recorded: {Counter(m.topic for m in messages_so_far(path))}"
 
     returncode, out, err = stop(recorder)
     assert returncode == 0, err
