@@ -111,3 +111,13 @@ def piecewise_thermal_point(altitude_ft):
     sound_speed_gradient = _HEAT_CAPACITY_RATIO * _GAS_CONSTANT_J_KG_K * lapse / (2.0 * sound_speed_mps)
     return (density_si * _DENSITY_SI_TO_SLUG_FT3, sound_speed_mps * M_TO_FT,
             ddensity_si * _DENSITY_SI_TO_SLUG_FT3 * FT_TO_M, sound_speed_gradient)
+
+
+def thesis_si(altitude_m):
+    """The thesis atmosphere in SI at ``altitude_m`` (vectorized): (density kg/m^3, temperature K),
+    atmos.m's layers before its conversion of density to slug/ft^3 (``piecewise_thermal`` is this in
+    the flight model's units). For comparing other atmospheres with it, and for writing it as a
+    profile (``taem_sim.air_profile``)."""
+    density_slug_ft3, sound_speed_fps, _ = piecewise_thermal(np.asarray(altitude_m, dtype=float) * M_TO_FT)
+    temperature_k = (sound_speed_fps * FT_TO_M) ** 2 / (_HEAT_CAPACITY_RATIO * _GAS_CONSTANT_J_KG_K)
+    return density_slug_ft3 / _DENSITY_SI_TO_SLUG_FT3, temperature_k
