@@ -33,4 +33,19 @@ sim_node:
     density_scale: 1.0           # factor on the air density
     alpha_time_constant_s: 0.0   # s, first-order lag of the flown alpha (0: none)
     alpha_rate_limit_rad_s: .inf # rad/s, largest |d alpha/dt| (.inf: none)
-    random_seed: 0               # seed of the wind-profile error
+    random_seed: 0               # seed of the wind-profile error and the atmosphere's perturbations
+    # Truth atmosphere (docs/atmospheres.md); these values are the thesis atmosphere itself.
+    atmosphere: thesis           # thesis | file (atmosphere_file) | msis (NRLMSIS 2.1 at msis_*)
+    atmosphere_file: ""          # profile file: CSV altitude_m,density_kg_m3,temperature_k[,tailwind_m_s]
+    msis_latitude_deg: 0.0       # deg, geodetic latitude of the NRLMSIS site
+    msis_longitude_deg: 0.0      # deg east
+    msis_time_utc: ""            # ISO 8601 UTC, e.g. 2026-07-15T12:00
+    msis_f107: 150.0             # sfu, previous day's F10.7 (never looked up)
+    msis_f107a: 150.0            # sfu, its 81-day mean
+    msis_ap: 4.0                 # daily Ap
+    density_perturbation_sigma: 0.0        # 1-sigma relative density perturbation (0: none)
+    temperature_perturbation_sigma_k: 0.0  # K, 1-sigma temperature perturbation
+    perturbation_correlation_m: 4572.0     # m (15,000 ft), their correlation length in altitude
+    jet_peak_tailwind_mps: 0.0   # m/s, a jet stream's peak tailwind (negative: headwind; 0: none)
+    jet_altitude_m: 10668.0      # m (35,000 ft), its altitude
+    jet_thickness_m: 2438.4      # m (8,000 ft), its full width at half the peak

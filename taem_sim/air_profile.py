@@ -18,6 +18,7 @@ SI, as in the files; ``taem atmosphere`` shows a profile against the thesis atmo
 
 import csv
 import datetime
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,6 +37,8 @@ DEFAULT_AP = 4.0
 F107_RANGE = (50.0, 400.0)      # solar flux units; the observed record lies inside
 AP_RANGE = (0.0, 400.0)
 MSIS_YEARS = (1950, 2100)
+LATITUDE_RANGE_DEG = (-90.0, 90.0)
+LONGITUDE_RANGE_DEG = (-180.0, 360.0)
 # The altitudes a profile is made at by default (m): the ground to 100,000 ft, every 250 m.
 DEFAULT_ALTITUDES_M = np.arange(0.0, 30_500.0, 250.0)
 
@@ -44,9 +47,10 @@ class ProfileError(ValueError):
     """A profile that cannot be used as asked; the message is one line naming the source and why."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class AirProfile:
-    """Density, temperature and (optionally) the along-track wind at ascending altitudes, SI."""
+    """Density, temperature and (optionally) the along-track wind at ascending altitudes, SI.
+    (Compared by identity: two readings of one file are two profiles.)"""
 
     source: str                     # where it came from: a file name, or "NRLMSIS 2.1 at ..."
     altitude_m: np.ndarray
@@ -156,6 +160,13 @@ def _check_range(name: str, value: float, low: float, high: float) -> None:
         raise ProfileError(f"{name} = {value!r} is outside the allowed range [{low:g}, {high:g}]")
 
 
+def _check_msis_inputs(latitude_deg: float, longitude_deg: float, f107: float, f107a: float, ap: float) -> None:
+    for name, value, bounds in (("latitude", latitude_deg, LATITUDE_RANGE_DEG),
+                                ("longitude", longitude_deg, LONGITUDE_RANGE_DEG), ("F10.7", f107, F107_RANGE),
+                                ("F10.7 81-day mean", f107a, F107_RANGE), ("Ap", ap, AP_RANGE)):
+        _check_range(name, value, *bounds)
+
+
 def msis_profile(latitude_deg: float, longitude_deg: float, time_utc: datetime.datetime,
                  altitude_m=DEFAULT_ALTITUDES_M, f107: float = DEFAULT_F107, f107a: float = DEFAULT_F107A,
                  ap: float = DEFAULT_AP) -> AirProfile:
@@ -163,11 +174,7 @@ def msis_profile(latitude_deg: float, longitude_deg: float, time_utc: datetime.d
 
     ``f107`` is the previous day's F10.7, ``f107a`` its 81-day mean, ``ap`` the daily Ap (used for
     every Ap slot), all explicit so that nothing is looked up. Altitudes are geodetic (WGS84)."""
-    _check_range("latitude", latitude_deg, -90.0, 90.0)
-    _check_range("longitude", longitude_deg, -180.0, 360.0)
-    _check_range("F10.7", f107, *F107_RANGE)
-    _check_range("F10.7 81-day mean", f107a, *F107_RANGE)
-    _check_range("Ap", ap, *AP_RANGE)
+    _check_msis_inputs(latitude_deg, longitude_deg, f107, f107a, ap)
     if not isinstance(time_utc, datetime.datetime) or not MSIS_YEARS[0] <= time_utc.year <= MSIS_YEARS[1]:
         raise ProfileError(f"time = {time_utc!r} is not allowed: a UTC date and time in the years "
                            f"{MSIS_YEARS[0]}-{MSIS_YEARS[1]}")
@@ -184,3 +191,64 @@ def msis_profile(latitude_deg: float, longitude_deg: float, time_utc: datetime.d
               f"(F10.7 {f107:g}, mean {f107a:g}, Ap {ap:g})")
     return AirProfile(source, h, output[:, pymsis.Variable.MASS_DENSITY].astype(float),
                       output[:, pymsis.Variable.TEMPERATURE].astype(float))
+
+
+THESIS, FILE, MSIS = "thesis", "file", "msis"
+ATMOSPHERE_KINDS = (THESIS, FILE, MSIS)
+
+
+def parse_time_utc(text: str) -> datetime.datetime:
+    """An ISO 8601 date and time (2026-07-15T12:00; no zone: UTC); ProfileError saying what is allowed."""
+    try:
+        return datetime.datetime.fromisoformat(text)
+    except (TypeError, ValueError):
+        raise ProfileError(f"time {text!r} is not an ISO date and time (e.g. 2026-07-15T12:00), UTC") from None
+
+
+@dataclass(frozen=True)
+class Atmosphere:
+    """Which mean atmosphere a flight flies, as parameters and dispersion files name it.
+
+    ``kind`` is ``thesis`` (atmos.m's layers), ``file`` (the profile file ``file``) or ``msis``
+    (NRLMSIS 2.1 above ``latitude_deg``, ``longitude_deg`` at ``time_utc``, ISO text, with
+    ``f107``, ``f107a`` and ``ap``). A choice that cannot be made is refused at once (ProfileError);
+    ``profile`` reads the file or runs NRLMSIS, once per process for each choice.
+    """
+
+    kind: str = THESIS
+    file: str = ""
+    latitude_deg: float = 0.0
+    longitude_deg: float = 0.0
+    time_utc: str = ""
+    f107: float = DEFAULT_F107
+    f107a: float = DEFAULT_F107A
+    ap: float = DEFAULT_AP
+
+    def __post_init__(self) -> None:
+        if self.kind not in ATMOSPHERE_KINDS:
+            raise ProfileError(f"atmosphere {self.kind!r} is not allowed; choose one of {', '.join(ATMOSPHERE_KINDS)}")
+        if self.kind == FILE and not self.file:
+            raise ProfileError("atmosphere file needs the profile file's name")
+        if self.kind == MSIS:
+            parse_time_utc(self.time_utc)
+            _check_msis_inputs(self.latitude_deg, self.longitude_deg, self.f107, self.f107a, self.ap)
+
+    def describe(self) -> str:
+        if self.kind == FILE:
+            return f"the profile file {self.file}"
+        if self.kind == MSIS:
+            return (f"NRLMSIS 2.1 at {self.latitude_deg:g} deg N {self.longitude_deg:g} deg E, {self.time_utc} UTC "
+                    f"(F10.7 {self.f107:g}, mean {self.f107a:g}, Ap {self.ap:g})")
+        return "the thesis atmosphere (atmos.m)"
+
+    def profile(self) -> AirProfile | None:
+        """The profile (None: the thesis atmosphere); ProfileError if the file is not a profile file."""
+        return None if self.kind == THESIS else _profile_of(self)
+
+
+@functools.lru_cache(maxsize=64)
+def _profile_of(atmosphere: Atmosphere) -> AirProfile:
+    if atmosphere.kind == FILE:
+        return read_profile(Path(atmosphere.file))
+    return msis_profile(atmosphere.latitude_deg, atmosphere.longitude_deg, parse_time_utc(atmosphere.time_utc),
+                        f107=atmosphere.f107, f107a=atmosphere.f107a, ap=atmosphere.ap)

@@ -118,6 +118,53 @@ def thesis_si(altitude_m):
     atmos.m's layers before its conversion of density to slug/ft^3 (``piecewise_thermal`` is this in
     the flight model's units). For comparing other atmospheres with it, and for writing it as a
     profile (``taem_sim.air_profile``)."""
-    density_slug_ft3, sound_speed_fps, _ = piecewise_thermal(np.asarray(altitude_m, dtype=float) * M_TO_FT)
-    temperature_k = (sound_speed_fps * FT_TO_M) ** 2 / (_HEAT_CAPACITY_RATIO * _GAS_CONSTANT_J_KG_K)
-    return density_slug_ft3 / _DENSITY_SI_TO_SLUG_FT3, temperature_k
+    density, sound_speed, _ = piecewise_thermal(np.asarray(altitude_m, dtype=float) * M_TO_FT)
+    return density / _DENSITY_SI_TO_SLUG_FT3, temperature_k(sound_speed)
+
+
+def temperature_k(sound_speed_fps):
+    """The temperature (K) whose speed of sound is ``sound_speed_fps``, by the same gas constants."""
+    sound_speed_mps = sound_speed_fps * FT_TO_M
+    return sound_speed_mps * sound_speed_mps / (_HEAT_CAPACITY_RATIO * _GAS_CONSTANT_J_KG_K)
+
+
+def density_slug_ft3(density_kg_m3):
+    """A density in kg/m^3 in the flight model's slug/ft^3, by atmos.m's factor (vectorized): a
+    profile of the thesis atmosphere's own values then flies the thesis atmosphere."""
+    return density_kg_m3 * _DENSITY_SI_TO_SLUG_FT3
+
+
+@njit(cache=True)
+def tabulated(altitude_ft, air):
+    """Density (slug/ft^3), speed of sound (ft/s), tailwind (ft/s) and its gradient dW/dh (1/s) of a
+    tabulated atmosphere at one altitude (ft): what the truth vehicle flies (``taem_sim.air_table``).
+
+    ``air`` is (altitude_ft, ln_density_slug_ft3, temperature_k, tailwind_fps, edges): rows in
+    ascending altitude, log-linear in density and linear in temperature and wind between them.
+    Below the first row and above the last, the thesis atmosphere continues with the end row's
+    density ratio and temperature difference (``edges``: ln ratio and K below, then above) and the
+    end row's wind: a vehicle leaving the table meets no step. With no rows it is the thesis
+    atmosphere itself, ``piecewise_thermal`` to the bit, and no wind.
+    """
+    altitudes, ln_density, temperature, tailwind, edges = air
+    last = altitudes.size - 1
+    if last < 0:
+        density, sound_speed, _ = piecewise_thermal(altitude_ft)
+        return density, sound_speed, 0.0, 0.0
+    if altitude_ft <= altitudes[0] or altitude_ft >= altitudes[last]:
+        side = 0 if altitude_ft <= altitudes[0] else 2
+        density, sound_speed, _ = piecewise_thermal(altitude_ft)
+        sound_speed_mps = sound_speed * FT_TO_M
+        # The thesis's temperature there, a^2 / (k R), plus the end row's difference.
+        kelvin = sound_speed_mps * sound_speed_mps / (_HEAT_CAPACITY_RATIO * _GAS_CONSTANT_J_KG_K) + edges[side + 1]
+        wind_fps = tailwind[0] if side == 0 else tailwind[last]
+        return (density * math.exp(edges[side]),
+                math.sqrt(_HEAT_CAPACITY_RATIO * _GAS_CONSTANT_J_KG_K * kelvin) * M_TO_FT, wind_fps, 0.0)
+    k = np.searchsorted(altitudes, altitude_ft, side="right") - 1
+    span = altitudes[k + 1] - altitudes[k]
+    weight = (altitude_ft - altitudes[k]) / span
+    density = math.exp(ln_density[k] + weight * (ln_density[k + 1] - ln_density[k]))
+    kelvin = temperature[k] + weight * (temperature[k + 1] - temperature[k])
+    wind_rise = tailwind[k + 1] - tailwind[k]
+    return (density, math.sqrt(_HEAT_CAPACITY_RATIO * _GAS_CONSTANT_J_KG_K * kelvin) * M_TO_FT,
+            tailwind[k] + weight * wind_rise, wind_rise / span)

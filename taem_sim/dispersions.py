@@ -13,7 +13,10 @@ flies with a ``Dispersions``:
   profile, same flight.
 * scale factors on lift, drag and air density;
 * the angle-of-attack response: a first-order lag (time constant, s) with a rate limit (deg/s)
-  between the commanded and the flown alpha (``alpha_response_deg``).
+  between the commanded and the flown alpha (``alpha_response_deg``);
+* the atmosphere: the thesis's, a profile file or NRLMSIS (``taem_sim.air_profile.Atmosphere``),
+  with Earth-GRAM-style perturbations and a jet stream (``taem_sim.air_perturbations``) drawn from
+  ``seed``; ``air_table`` is what the truth then flies (``taem_sim.air_table``).
 
 Units are those of the flight model: ft, ft/s, deg for alpha, s.
 """
@@ -24,7 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from taem_sim.case import ALTITUDE_RANGE_FT
+from taem_sim.air_perturbations import Perturbations, gauss_markov
+from taem_sim.air_profile import Atmosphere
+from taem_sim.air_table import AirTable, truth_air
+from taem_sim.case import ALTITUDE_RANGE_FT, FlightCase
 
 # Resolution of the random wind-profile error; the correlation length may not be shorter.
 WIND_NOISE_NODE_SPACING_FT = 100.0
@@ -109,7 +115,12 @@ class Dispersions:
     density_scale             factor on the air density (> 0)
     alpha_time_constant_s     first-order lag of the flown alpha behind the command, s (0: none)
     alpha_rate_limit_deg_s    largest |dalpha/dt| flown, deg/s (inf: none)
-    seed                      seed of the random wind-profile error (integer >= 0)
+    seed                      seed of the random wind-profile error and the atmosphere's perturbations
+                              (integer >= 0)
+    atmosphere                the mean atmosphere (``Atmosphere``: the thesis's, a profile file or NRLMSIS)
+    density_perturbation_sigma, temperature_perturbation_sigma_k, perturbation_correlation_ft,
+    jet_peak_tailwind_fps, jet_altitude_ft, jet_thickness_ft
+                              its perturbations (``Perturbations``: 0 sigma and no jet, none)
     """
 
     tailwind_fps: float = 0.0
@@ -122,6 +133,13 @@ class Dispersions:
     alpha_time_constant_s: float = 0.0
     alpha_rate_limit_deg_s: float = math.inf
     seed: int = 0
+    atmosphere: Atmosphere = Atmosphere()
+    density_perturbation_sigma: float = 0.0
+    temperature_perturbation_sigma_k: float = 0.0
+    perturbation_correlation_ft: float = Perturbations.correlation_ft
+    jet_peak_tailwind_fps: float = 0.0
+    jet_altitude_ft: float = Perturbations.jet_altitude_ft
+    jet_thickness_ft: float = Perturbations.jet_thickness_ft
 
     def __post_init__(self) -> None:
         for name in ("tailwind_fps", "tailwind_shear_per_s", "wind_noise_sigma_fps", "wind_noise_correlation_ft",
@@ -144,17 +162,24 @@ class Dispersions:
                  f"alpha_rate_limit_deg_s must be > 0 (inf = no limit), got {rate!r}")
         _require(isinstance(self.seed, int) and not isinstance(self.seed, bool) and self.seed >= 0,
                  f"seed must be an integer >= 0, got {self.seed!r}")
+        _require(isinstance(self.atmosphere, Atmosphere), f"atmosphere must be an Atmosphere, got {self.atmosphere!r}")
+        problems = self.perturbations.problems()
+        _require(not problems, "; ".join(problems))
+
+    @property
+    def perturbations(self) -> Perturbations:
+        return Perturbations(self.density_perturbation_sigma, self.temperature_perturbation_sigma_k,
+                             self.perturbation_correlation_ft, self.jet_peak_tailwind_fps, self.jet_altitude_ft,
+                             self.jet_thickness_ft)
+
+    def air_table(self, case: FlightCase | None = None) -> AirTable:
+        """The air the truth flies: the atmosphere with its perturbations drawn from ``seed``; with ``case``,
+        an atmosphere that does not cover the flight's altitudes is refused (ProfileError)."""
+        return truth_air(self.atmosphere.profile(), self.perturbations, self.seed, case)
 
     def wind_profile(self) -> WindProfile:
         """Draw the wind profile: the same seed always gives the same profile."""
         count = int(math.ceil(ALTITUDE_RANGE_FT[1] / WIND_NOISE_NODE_SPACING_FT)) + 1
-        correlation = math.exp(-WIND_NOISE_NODE_SPACING_FT / self.wind_noise_correlation_ft)
-        draws = np.random.default_rng(self.seed).standard_normal(count)
-        noise = np.empty(count)
-        noise[0] = draws[0]
-        # Stationary AR(1): every node has variance 1 before scaling by sigma.
-        innovation = math.sqrt(1.0 - correlation * correlation)
-        for k in range(1, count):
-            noise[k] = correlation * noise[k - 1] + innovation * draws[k]
+        noise = gauss_markov(self.seed, count, WIND_NOISE_NODE_SPACING_FT / self.wind_noise_correlation_ft)
         return WindProfile(float(self.tailwind_fps), float(self.tailwind_shear_per_s), WIND_NOISE_NODE_SPACING_FT,
                            noise * self.wind_noise_sigma_fps)

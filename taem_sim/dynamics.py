@@ -63,12 +63,36 @@ def flight_condition_point(velocity_fps, altitude_ft):
 
 
 @njit(cache=True)
-def aerodynamic_forces(velocity_fps, altitude_ft, alpha_deg, lift_scale=1.0, drag_scale=1.0, density_scale=1.0):
-    """Lift and drag (lbf) of the polynomial model, with optional truth scale factors."""
-    mach, dynamic_pressure_psf, _, _ = flight_condition(velocity_fps, altitude_ft, density_scale)
+def forces_in_air(velocity_fps, alpha_deg, density_slug_ft3, sound_speed_fps, lift_scale=1.0, drag_scale=1.0):
+    """Lift and drag (lbf) of the polynomial model in air of the given density and speed of sound."""
+    mach = velocity_fps / sound_speed_fps
+    dynamic_pressure_psf = 0.5 * density_slug_ft3 * velocity_fps * velocity_fps
     lift_coefficient, drag_coefficient = polynomial_coefficients(alpha_deg, mach)
     force_scale = dynamic_pressure_psf * WING_AREA_FT2
     return force_scale * lift_coefficient * lift_scale, force_scale * drag_coefficient * drag_scale
+
+
+@njit(cache=True)
+def aerodynamic_forces(velocity_fps, altitude_ft, alpha_deg, lift_scale=1.0, drag_scale=1.0, density_scale=1.0):
+    """Lift and drag (lbf) of the polynomial model in the thesis atmosphere, with optional truth scale factors."""
+    density, sound_speed_fps, _ = piecewise_thermal(altitude_ft)
+    return forces_in_air(velocity_fps, alpha_deg, density * density_scale, sound_speed_fps, lift_scale, drag_scale)
+
+
+@njit(cache=True)
+def time_rates_in_air(velocity_fps, flight_path_angle_rad, alpha_deg, density_slug_ft3, sound_speed_fps,
+                      tailwind_fps=0.0, tailwind_gradient_per_s=0.0, lift_scale=1.0, drag_scale=1.0):
+    """``time_rates`` in air of the given density (slug/ft^3) and speed of sound (ft/s) at the
+    vehicle, whatever atmosphere they come from (the truth's tabulated ones: ``taem_sim.truth``)."""
+    lift, drag = forces_in_air(velocity_fps, alpha_deg, density_slug_ft3, sound_speed_fps, lift_scale, drag_scale)
+    sin_gamma = np.sin(flight_path_angle_rad)
+    cos_gamma = np.cos(flight_path_angle_rad)
+    altitude_rate = velocity_fps * sin_gamma
+    wind_rate = tailwind_gradient_per_s * altitude_rate
+    velocity_rate = -drag / MASS_SLUG - GRAVITY_FPS2 * sin_gamma - wind_rate * cos_gamma
+    gamma_rate = (lift / MASS_SLUG - GRAVITY_FPS2 * cos_gamma + wind_rate * sin_gamma) / velocity_fps
+    range_rate = velocity_fps * cos_gamma + tailwind_fps
+    return velocity_rate, gamma_rate, altitude_rate, range_rate
 
 
 @njit(cache=True)
@@ -79,17 +103,12 @@ def time_rates(velocity_fps, flight_path_angle_rad, altitude_ft, alpha_deg, tail
     V and gamma are relative to the air mass. A horizontal wind W(h) (``tailwind_fps`` positive
     along the track, ``tailwind_gradient_per_s`` = dW/dh) adds W to the ground speed and, through
     its shear, the inertial terms -dW/dt cos(gamma) and +dW/dt sin(gamma)/V (Miele's
-    formulation); with no wind the equations are exactly those of EOM.m.
+    formulation); with no wind the equations are exactly those of EOM.m. The thesis atmosphere,
+    its density times ``density_scale``.
     """
-    lift, drag = aerodynamic_forces(velocity_fps, altitude_ft, alpha_deg, lift_scale, drag_scale, density_scale)
-    sin_gamma = np.sin(flight_path_angle_rad)
-    cos_gamma = np.cos(flight_path_angle_rad)
-    altitude_rate = velocity_fps * sin_gamma
-    wind_rate = tailwind_gradient_per_s * altitude_rate
-    velocity_rate = -drag / MASS_SLUG - GRAVITY_FPS2 * sin_gamma - wind_rate * cos_gamma
-    gamma_rate = (lift / MASS_SLUG - GRAVITY_FPS2 * cos_gamma + wind_rate * sin_gamma) / velocity_fps
-    range_rate = velocity_fps * cos_gamma + tailwind_fps
-    return velocity_rate, gamma_rate, altitude_rate, range_rate
+    density, sound_speed_fps, _ = piecewise_thermal(altitude_ft)
+    return time_rates_in_air(velocity_fps, flight_path_angle_rad, alpha_deg, density * density_scale,
+                             sound_speed_fps, tailwind_fps, tailwind_gradient_per_s, lift_scale, drag_scale)
 
 
 @njit(cache=True, inline="always")

@@ -78,6 +78,7 @@ class FlightEnd:
     command_timeouts: int      # steps flown on the backup or after a missed lockstep answer
     lockstep_timeouts: int     # states whose answer did not come within lockstep_timeout_s
     invalid_commands: int      # non-finite commands ignored
+    atmosphere: str = ""       # the truth's atmosphere in words (AirTable.source)
 
 
 @dataclass(frozen=True)
@@ -348,7 +349,8 @@ class SimCore:
         counters = self._counters
         self._pacing.finished_at_s = now_wall_s
         self._flight_end = FlightEnd(self.vehicle.end_reason, state, self._settings.case, self.vehicle.steps,
-                                     counters.command_timeouts, counters.lockstep_timeouts, counters.invalid_commands)
+                                     counters.command_timeouts, counters.lockstep_timeouts, counters.invalid_commands,
+                                     self.vehicle.air.source)
         return self._flight_end
 
     @staticmethod

@@ -11,6 +11,11 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from taem_sim import air_perturbations as perturbations
+from taem_sim.air_profile import (
+    AP_RANGE, ATMOSPHERE_KINDS, DEFAULT_AP, DEFAULT_F107, DEFAULT_F107A, F107_RANGE, LATITUDE_RANGE_DEG,
+    LONGITUDE_RANGE_DEG, Atmosphere,
+)
 from taem_sim.case import ALTITUDE_RANGE_FT, FLIGHT_PATH_ANGLE_RANGE_DEG, VELOCITY_RANGE_FPS, FlightCase
 from taem_sim.constants import (
     INTERFACE_ALTITUDE_FT, INTERFACE_VELOCITY_FPS, NOMINAL_ALTITUDE_FT, NOMINAL_FLIGHT_PATH_ANGLE_DEG,
@@ -41,6 +46,18 @@ DISPERSION_FIELDS: tuple[tuple[str, str, CoreUnit | None], ...] = (
     ("alpha_time_constant_s", "alpha_time_constant_s", None),
     ("alpha_rate_limit_rad_s", "alpha_rate_limit_deg_s", DEGREES_PER_S),
     ("random_seed", "seed", None),
+    ("density_perturbation_sigma", "density_perturbation_sigma", None),
+    ("temperature_perturbation_sigma_k", "temperature_perturbation_sigma_k", None),
+    ("perturbation_correlation_m", "perturbation_correlation_ft", FEET),
+    ("jet_peak_tailwind_mps", "jet_peak_tailwind_fps", FEET_PER_S),
+    ("jet_altitude_m", "jet_altitude_ft", FEET),
+    ("jet_thickness_m", "jet_thickness_ft", FEET),
+)
+# (parameter, field of Atmosphere): the truth's mean atmosphere, in the same units.
+ATMOSPHERE_FIELDS: tuple[tuple[str, str], ...] = (
+    ("atmosphere", "kind"), ("atmosphere_file", "file"), ("msis_latitude_deg", "latitude_deg"),
+    ("msis_longitude_deg", "longitude_deg"), ("msis_time_utc", "time_utc"), ("msis_f107", "f107"),
+    ("msis_f107a", "f107a"), ("msis_ap", "ap"),
 )
 CORE_UNITS: dict[str, CoreUnit] = {name: unit for name, _, unit in CASE_FIELDS + DISPERSION_FIELDS if unit}
 
@@ -50,6 +67,7 @@ def _si_range(bounds: tuple[float, float], unit: CoreUnit) -> dict:
 
 
 _POSITIVE = {"low": 0.0, "low_open": True}
+_DEFAULT_PERTURBATIONS = perturbations.Perturbations()
 
 PARAMETERS: tuple[ParameterSpec, ...] = (
     # Flight case (thesis Table 3.1 by default): where TAEM starts and the A&L interface to reach.
@@ -106,8 +124,43 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   low=0.0, high=10.0, read_only=True),
     ParameterSpec("alpha_rate_limit_rad_s", math.inf, "rad/s", "largest |d alpha/dt| flown (inf: none)",
                   high=math.inf, **_POSITIVE, read_only=True),
-    ParameterSpec("random_seed", 0, "", "seed of the random wind-profile error (same seed, same flight)",
-                  low=0, high=2**31 - 1, read_only=True),
+    ParameterSpec("random_seed", 0, "", "seed of the random wind-profile error and the atmosphere's perturbations "
+                  "(same seed, same flight)", low=0, high=2**31 - 1, read_only=True),
+    # Truth atmosphere (taem_sim.air_profile): the mean, then Earth-GRAM-style perturbations of it.
+    ParameterSpec("atmosphere", "thesis", "", "the truth's mean atmosphere: thesis (atmos.m), file (atmosphere_file) "
+                  "or msis (NRLMSIS 2.1 at msis_latitude_deg, msis_longitude_deg, msis_time_utc)",
+                  choices=ATMOSPHERE_KINDS, read_only=True),
+    ParameterSpec("atmosphere_file", "", "", "with atmosphere file: the profile file, CSV with the header "
+                  "altitude_m,density_kg_m3,temperature_k[,tailwind_m_s], covering the flight's altitudes",
+                  any_text=True, read_only=True),
+    ParameterSpec("msis_latitude_deg", 0.0, "deg", "with atmosphere msis: the site's geodetic latitude",
+                  low=LATITUDE_RANGE_DEG[0], high=LATITUDE_RANGE_DEG[1], read_only=True),
+    ParameterSpec("msis_longitude_deg", 0.0, "deg", "with atmosphere msis: the site's longitude, east",
+                  low=LONGITUDE_RANGE_DEG[0], high=LONGITUDE_RANGE_DEG[1], read_only=True),
+    ParameterSpec("msis_time_utc", "", "", "with atmosphere msis: the UTC date and time, ISO 8601 "
+                  "(2026-07-15T12:00)", any_text=True, read_only=True),
+    ParameterSpec("msis_f107", DEFAULT_F107, "sfu", "with atmosphere msis: the previous day's F10.7 solar flux "
+                  "(never looked up)", low=F107_RANGE[0], high=F107_RANGE[1], read_only=True),
+    ParameterSpec("msis_f107a", DEFAULT_F107A, "sfu", "with atmosphere msis: F10.7's 81-day mean",
+                  low=F107_RANGE[0], high=F107_RANGE[1], read_only=True),
+    ParameterSpec("msis_ap", DEFAULT_AP, "", "with atmosphere msis: the daily geomagnetic Ap index",
+                  low=AP_RANGE[0], high=AP_RANGE[1], read_only=True),
+    ParameterSpec("density_perturbation_sigma", 0.0, "", "1-sigma relative density perturbation, correlated in "
+                  "altitude (0.02: 2 %; drawn from random_seed)", low=perturbations.DENSITY_SIGMA_RANGE[0],
+                  high=perturbations.DENSITY_SIGMA_RANGE[1], read_only=True),
+    ParameterSpec("temperature_perturbation_sigma_k", 0.0, "K", "1-sigma temperature perturbation, correlated in "
+                  "altitude", low=perturbations.TEMPERATURE_SIGMA_RANGE_K[0],
+                  high=perturbations.TEMPERATURE_SIGMA_RANGE_K[1], read_only=True),
+    ParameterSpec("perturbation_correlation_m", _DEFAULT_PERTURBATIONS.correlation_ft * FEET.to_si, "m",
+                  "correlation length in altitude of both perturbations",
+                  **_si_range(perturbations.CORRELATION_RANGE_FT, FEET), read_only=True),
+    ParameterSpec("jet_peak_tailwind_mps", 0.0, "m/s", "a jet stream's peak along-track wind (negative: headwind; "
+                  "0: none)", **_si_range(perturbations.JET_PEAK_RANGE_FPS, FEET_PER_S), read_only=True),
+    ParameterSpec("jet_altitude_m", _DEFAULT_PERTURBATIONS.jet_altitude_ft * FEET.to_si, "m",
+                  "the jet stream's altitude", **_si_range(ALTITUDE_RANGE_FT, FEET), read_only=True),
+    ParameterSpec("jet_thickness_m", _DEFAULT_PERTURBATIONS.jet_thickness_ft * FEET.to_si, "m",
+                  "the jet stream's full width at half its peak",
+                  **_si_range(perturbations.JET_THICKNESS_RANGE_FT, FEET), read_only=True),
 )
 PARAMETER_DEFAULTS: dict[str, ParameterValue] = {spec.name: spec.default for spec in PARAMETERS}
 
@@ -128,6 +181,15 @@ class SimSettings:
     start_subscribers: int
     max_flight_time_s: float
     exit_on_finish: bool
+
+
+def parameters_of(case: FlightCase, dispersions: Dispersions) -> dict[str, ParameterValue]:
+    """sim_node's parameter values that fly ``case`` with ``dispersions`` (``settings_from``'s inverse)."""
+    def si(values, fields) -> dict:
+        return {name: getattr(values, field) * (unit.to_si if unit else 1) for name, field, unit in fields}
+
+    return {**si(case, CASE_FIELDS), **si(dispersions, DISPERSION_FIELDS),
+            **{name: getattr(dispersions.atmosphere, field) for name, field in ATMOSPHERE_FIELDS}}
 
 
 def to_core(name: str, value: ParameterValue) -> ParameterValue:
@@ -152,7 +214,13 @@ def settings_from(values: Mapping[str, object]) -> SimSettings:
     fields = {field: to_core(name, values[name]) for name, field, _ in DISPERSION_FIELDS}
     # max(): the smallest allowed value, 30.48 m, must not fall below 100 ft by rounding.
     fields["wind_noise_correlation_ft"] = max(fields["wind_noise_correlation_ft"], WIND_NOISE_NODE_SPACING_FT)
-    dispersions = Dispersions(**fields)
+    for name, (low, _) in (("perturbation_correlation_ft", perturbations.CORRELATION_RANGE_FT),
+                           ("jet_thickness_ft", perturbations.JET_THICKNESS_RANGE_FT)):
+        fields[name] = max(fields[name], low)
+    atmosphere = Atmosphere(**{field: values[name] for name, field in ATMOSPHERE_FIELDS})
+    dispersions = Dispersions(**fields, atmosphere=atmosphere)
+    # The profile is read (or NRLMSIS run) now: a bad file or short coverage is refused before the flight.
+    dispersions.air_table(case)
     return SimSettings(case, dispersions, values["step_s"], 1.0 / values["state_rate_hz"],
                        values["real_time_factor"], values["lockstep"], values["lockstep_timeout_s"],
                        values["command_timeout_s"], values["paused"], values["start_subscribers"],

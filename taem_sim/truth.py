@@ -3,8 +3,9 @@
 Fixed-step classical Runge-Kutta in time on ``dynamics.time_rates``, with the command held over
 each step (zero-order hold, like a flight computer's output) and the flown alpha following it
 through the lag and rate limit of ``Dispersions`` (solved exactly over the step, so a short time
-constant never makes the step unstable). Winds, scale factors and density enter through
-``time_rates``' explicit arguments.
+constant never makes the step unstable). The air is the flight's ``AirTable``
+(``Dispersions.air_table``: the thesis atmosphere unless a profile or perturbations are flown), with
+the density factor on top; winds and scale factors enter ``time_rates_in_air`` as arguments.
 
 The flight ends at the A&L-interface energy height or on ground contact, whichever comes first;
 the last step is shortened to land exactly on it (a root of the step length, found with Brent's
@@ -25,9 +26,10 @@ from numba import njit
 from scipy.optimize import brentq
 
 from taem_sim.aero import alpha_star_deg, limit_alpha_deg, max_ld_alpha_deg
+from taem_sim.atmosphere import tabulated
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions, alpha_response_deg, wind_at
-from taem_sim.dynamics import energy_height_ft, flight_condition, time_rates
+from taem_sim.dynamics import energy_height_ft, time_rates_in_air
 
 DEFAULT_STEP_S = 0.05
 # A flight that neither reaches the interface nor the ground in this time is stopped: only
@@ -60,38 +62,49 @@ class TruthState:
     dynamic_pressure_psf: float  # with the dispersed density
 
 
+@njit(cache=True)
+def air_data(velocity_fps, altitude_ft, air, density_scale):
+    """Mach and dynamic pressure (psf) of the truth at one state, in its air (``AirTable.kernel_args``)."""
+    density, sound_speed_fps, _, _ = tabulated(altitude_ft, air)
+    density = density * density_scale
+    return velocity_fps / sound_speed_fps, 0.5 * density * velocity_fps * velocity_fps
+
+
 def _truth_state(time_s: float, velocity_fps: float, flight_path_angle_rad: float, altitude_ft: float,
-                 range_ft: float, alpha_deg: float, density_scale: float) -> TruthState:
-    mach, dynamic_pressure_psf, _, _ = flight_condition(velocity_fps, altitude_ft, density_scale)
+                 range_ft: float, alpha_deg: float, air: tuple, density_scale: float) -> TruthState:
+    mach, dynamic_pressure_psf = air_data(velocity_fps, altitude_ft, air, density_scale)
     return TruthState(float(time_s), float(velocity_fps), float(flight_path_angle_rad), float(altitude_ft),
                       float(range_ft), float(alpha_deg), float(energy_height_ft(velocity_fps, altitude_ft)),
                       float(mach), float(dynamic_pressure_psf))
 
 
 @njit(cache=True)
-def _stage(v, g, h, alpha_deg, surface_fps, shear_per_s, spacing_ft, noise_fps, lift_scale, drag_scale,
+def _stage(v, g, h, alpha_deg, surface_fps, shear_per_s, spacing_ft, noise_fps, air, lift_scale, drag_scale,
            density_scale):
+    density, sound_speed_fps, air_wind_fps, air_wind_gradient_per_s = tabulated(h, air)
     tailwind_fps, tailwind_gradient_per_s = wind_at(h, surface_fps, shear_per_s, spacing_ft, noise_fps)
-    return time_rates(v, g, h, alpha_deg, tailwind_fps, tailwind_gradient_per_s, lift_scale, drag_scale,
-                      density_scale)
+    return time_rates_in_air(v, g, alpha_deg, density * density_scale, sound_speed_fps, tailwind_fps + air_wind_fps,
+                             tailwind_gradient_per_s + air_wind_gradient_per_s, lift_scale, drag_scale)
 
 
 @njit(cache=True)
 def rk4_step(v, g, h, r, alpha_start_deg, alpha_command_deg, dt, time_constant_s, rate_limit_deg_s,
-             surface_fps, shear_per_s, spacing_ft, noise_fps, lift_scale, drag_scale, density_scale):
-    """One RK4 step of length ``dt`` (s) with the command held; returns (V, gamma, h, R, alpha flown at the end)."""
+             surface_fps, shear_per_s, spacing_ft, noise_fps, air, lift_scale, drag_scale, density_scale):
+    """One RK4 step of length ``dt`` (s) with the command held; returns (V, gamma, h, R, alpha flown at the end).
+
+    ``air`` is the flight's ``AirTable.kernel_args``; the wind is the dispersions' profile plus the table's."""
     a1 = alpha_response_deg(alpha_start_deg, alpha_command_deg, 0.0, time_constant_s, rate_limit_deg_s)
     a2 = alpha_response_deg(alpha_start_deg, alpha_command_deg, 0.5 * dt, time_constant_s, rate_limit_deg_s)
     a4 = alpha_response_deg(alpha_start_deg, alpha_command_deg, dt, time_constant_s, rate_limit_deg_s)
     half = 0.5 * dt
-    k1v, k1g, k1h, k1r = _stage(v, g, h, a1, surface_fps, shear_per_s, spacing_ft, noise_fps, lift_scale,
+    k1v, k1g, k1h, k1r = _stage(v, g, h, a1, surface_fps, shear_per_s, spacing_ft, noise_fps, air, lift_scale,
                                 drag_scale, density_scale)
     k2v, k2g, k2h, k2r = _stage(v + half * k1v, g + half * k1g, h + half * k1h, a2, surface_fps, shear_per_s,
-                                spacing_ft, noise_fps, lift_scale, drag_scale, density_scale)
+                                spacing_ft, noise_fps, air, lift_scale, drag_scale, density_scale)
     k3v, k3g, k3h, k3r = _stage(v + half * k2v, g + half * k2g, h + half * k2h, a2, surface_fps, shear_per_s,
-                                spacing_ft, noise_fps, lift_scale, drag_scale, density_scale)
+                                spacing_ft, noise_fps, air, lift_scale, drag_scale, density_scale)
     k4v, k4g, k4h, k4r = _stage(v + dt * k3v, g + dt * k3g, h + dt * k3h, a4, surface_fps, shear_per_s,
-                                spacing_ft, noise_fps, lift_scale, drag_scale, density_scale)
+                                spacing_ft, noise_fps, air, lift_scale, drag_scale, density_scale)
     sixth = dt / 6.0
     return (v + sixth * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
             g + sixth * (k1g + 2.0 * k2g + 2.0 * k3g + k4g),
@@ -119,13 +132,15 @@ class TruthVehicle:
         self.step_s = float(step_s)
         self.max_flight_time_s = float(max_flight_time_s)
         self.wind = dispersions.wind_profile()
+        self.air = dispersions.air_table(case)
+        self._air = self.air.kernel_args
         self.final_energy_ft = case.final_energy_ft
         self.steps = 0
         self.end_reason: EndReason | None = None
-        mach, _, _, _ = flight_condition(case.velocity_fps, case.altitude_ft, dispersions.density_scale)
+        mach, _ = air_data(case.velocity_fps, case.altitude_ft, self._air, dispersions.density_scale)
         alpha_deg = limit_alpha_deg(alpha_star_deg(mach))
         self.state = _truth_state(0.0, case.velocity_fps, case.flight_path_angle_rad, case.altitude_ft, 0.0,
-                                  alpha_deg, dispersions.density_scale)
+                                  alpha_deg, self._air, dispersions.density_scale)
         self.alpha_command_deg = alpha_deg
 
     def command(self, alpha_deg: float) -> bool:
@@ -140,10 +155,10 @@ class TruthVehicle:
         v, g, h, r, alpha = rk4_step(
             s.velocity_fps, s.flight_path_angle_rad, s.altitude_ft, s.range_ft, s.alpha_deg, self.alpha_command_deg,
             dt, float(d.alpha_time_constant_s), float(d.alpha_rate_limit_deg_s), w.surface_tailwind_fps,
-            w.tailwind_shear_per_s, w.node_spacing_ft, w.noise_fps, float(d.lift_scale), float(d.drag_scale),
-            float(d.density_scale))
+            w.tailwind_shear_per_s, w.node_spacing_ft, w.noise_fps, self._air, float(d.lift_scale),
+            float(d.drag_scale), float(d.density_scale))
         # Time from the step count, not accumulated: the steps stay on an exact grid.
-        return _truth_state(self.steps * self.step_s + dt, v, g, h, r, alpha, d.density_scale)
+        return _truth_state(self.steps * self.step_s + dt, v, g, h, r, alpha, self._air, d.density_scale)
 
     def _shortened(self, margin: Callable[[TruthState], float]) -> TruthState:
         """The state after the part of the step at which ``margin`` (positive at its start) reaches zero."""

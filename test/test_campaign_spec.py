@@ -7,22 +7,66 @@ import pytest
 import yaml
 
 from conftest import REPO
-from taem_guidance.campaign.spec import QUANTITY_KEYS, DispersionSpec, Fixed, Normal, Uniform
+from taem_guidance.campaign.spec import QUANTITY_KEYS, Atmospheres, DispersionSpec, Fixed, Normal, Uniform
+from taem_sim.air_profile import Atmosphere, thesis_profile
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
 
 EXAMPLE = REPO / "config" / "dispersions.yaml"
+REAL_AIR = REPO / "config" / "dispersions_real_air.yaml"
+# Flight 0 of config/dispersions.yaml, seed 2027, as drawn before the air's quantities were added.
+PINNED_WIND_SEED, PINNED_LIFT_SCALE = 1048996363, 1.0419037537581795
+AIR_KEYS = {"density_perturbation_sigma", "temperature_perturbation_sigma_k", "perturbation_correlation_ft",
+            "jet_peak_tailwind_fps", "jet_altitude_ft", "jet_thickness_ft"}
 
 
-def test_example_file_parses_with_every_quantity_documented():
+def test_example_files_parse_with_every_quantity_documented():
     spec = DispersionSpec.load(EXAMPLE)
     assert spec.case == FlightCase()
-    assert set(spec.dispersed_keys()) == set(QUANTITY_KEYS) - {"wind_noise_correlation_ft"}
+    assert set(spec.dispersed_keys()) == set(QUANTITY_KEYS) - {"wind_noise_correlation_ft"} - AIR_KEYS
     assert spec.distributions["lift_scale"] == Normal(1.0, 0.10, 3.0)
     assert spec.distributions["tailwind_fps"] == Normal(0.0, 60.0, 3.0)
     assert spec.distributions["alpha_rate_limit_deg_s"] == Uniform(5.0, 10.0)
-    text = EXAMPLE.read_text()
-    assert all(key in text for key in QUANTITY_KEYS)
+    assert spec.atmospheres == Atmospheres()
+    real_air = DispersionSpec.load(REAL_AIR)
+    assert set(real_air.dispersed_keys()) == set(spec.dispersed_keys()) - {"density_scale"} | AIR_KEYS
+    assert len(real_air.atmospheres.choices) == 48
+    assert real_air.atmospheres.choices[0] == Atmosphere("msis", latitude_deg=34.9, longitude_deg=-117.9,
+                                                          time_utc="2026-01-15T12:00")
+    assert all(key in EXAMPLE.read_text() + REAL_AIR.read_text() for key in QUANTITY_KEYS)
+
+
+def test_a_campaign_draws_its_atmosphere_per_flight_and_keeps_the_older_draws(tmp_path):
+    """Flight i's atmosphere depends on (seed, i) alone; adding the air's quantities left the wind
+    seed and every older quantity's draw as it was (the README's campaigns stay reproducible)."""
+    real_air = DispersionSpec.load(REAL_AIR)
+    draws = [real_air.draw(2027, i) for i in range(60)]
+    assert len({draw.dispersions.atmosphere for draw in draws}) > 25
+    assert draws[3] == real_air.draw(2027, 3)
+    # Pinned before the air's quantities existed (seed 2027, flight 0 of config/dispersions.yaml).
+    old = DispersionSpec.load(EXAMPLE).draw(2027, 0)
+    assert old.dispersions.seed == PINNED_WIND_SEED
+    assert old.values["lift_scale"] == pytest.approx(PINNED_LIFT_SCALE, rel=1e-15)
+    profile = tmp_path / "p.csv"
+    thesis_profile().write_csv(profile)
+    (tmp_path / "d.yaml").write_text("atmosphere: {files: [p.csv]}\n")
+    assert DispersionSpec.load(tmp_path / "d.yaml").draw(0, 0).dispersions.atmosphere == Atmosphere(
+        "file", file=str(profile.resolve()))
+
+
+@pytest.mark.parametrize("text, message", [
+    ("atmosphere: mars\n", "atmosphere: must be thesis, or a mapping with one of msis, files or choices"),
+    ("atmosphere: {files: [missing.csv]}\n", r"missing.csv: cannot be read"),
+    ("atmosphere: {msis: {sites: [{name: X, latitude_deg: 95, longitude_deg: 0}], months: [1]}}\n",
+     r"latitude = 95.0 is outside the allowed range \[-90, 90\]"),
+    ("atmosphere: {msis: {sites: [{name: X, latitude_deg: 30, longitude_deg: 0}], months: [13]}}\n",
+     "atmosphere.msis.months: must be a non-empty list of months 1-12"),
+    ("jet_thickness_ft: 10\n", "jet_thickness_ft: the distribution reaches 10, which the truth model refuses"),
+])
+def test_bad_atmospheres_are_refused_with_the_key(tmp_path, text, message):
+    (tmp_path / "d.yaml").write_text(text)
+    with pytest.raises(ValueError, match=message):
+        DispersionSpec.load(tmp_path / "d.yaml")
 
 
 def test_empty_file_is_the_nominal_flight():

@@ -72,9 +72,11 @@ def test_nominal_lockstep_flight_nearly_reaches_the_optimum_and_beats_max_ld(ros
     assert optimum.converged and optimum.range_ft > 524_000.0
     assert summary.range >= 0.995 * optimum.range_ft * FT_TO_M
     assert summary.range >= 1.025 * max_ld.range
-    # One plan per replan period of flight (the first at t = 0), give or take a few.
+    # One plan per replan period of flight (the first at t = 0), give or take a few; fewer when the
+    # machine is loaded: in lockstep sim time runs ~40x the wall clock, so a solve that takes 2 s of
+    # wall time (CI once, beside other work) spans more than one replan period of flight.
     expected_plans = summary.flight_time / REPLAN_PERIOD_S + 1
-    assert abs(len(probe.plans) - expected_plans) <= 3, (len(probe.plans), expected_plans)
+    assert expected_plans / 2 <= len(probe.plans) <= expected_plans + 3, (len(probe.plans), expected_plans)
     assert [p.plan_id for p in probe.plans] == list(range(1, len(probe.plans) + 1))
     assert unsafe_commands(probe.commands) == []
     assert sources[AlphaCommand.SOURCE_OPTIMAL_PLAN] > 0.9 * len(probe.commands)

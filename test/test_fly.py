@@ -10,6 +10,7 @@ import signal
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
@@ -96,6 +97,30 @@ def test_fly_json_summary_matches_the_recording(ros_env, tmp_path):
     assert processes_in_domain(ros_env.domain_id) == []
 
 
+def test_fly_in_a_profile_file_atmosphere_records_the_air_it_flew(ros_env, tmp_path):
+    """The truth flies the file's air: every recorded state's density (2 qbar / V^2) is the file's,
+    interpolated log-linearly by numpy from the CSV rows; the bag, the JSON and the report say so."""
+    profile = tmp_path / "cape_july.csv"
+    written = subprocess.run([ros_env.bin("taem"), "atmosphere", "--msis", "28.5", "-80.6", "2026-07-15T12:00",
+                              "--out", str(profile)], env=ros_env, capture_output=True, text=True, timeout=60)
+    assert written.returncode == 0, written.stderr
+    out = tmp_path / "flight"
+    result = subprocess.run([ros_env.bin("taem"), "fly", "--json", "--out", str(out), *SHORT_FLIGHT,
+                             "--atmosphere-file", str(profile)],
+                            env=ros_env, capture_output=True, text=True, timeout=FLY_TIMEOUT_S)
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["atmosphere"] == str(profile)
+    recorded = decoded_by_topic(Path(summary["mcap"]))
+    assert recorded["/taem/flight_summary"][-1].atmosphere == str(profile)
+    rows = np.loadtxt(profile, delimiter=",", skiprows=1)
+    states = recorded["/taem/state"]
+    altitude_m = np.array([state.altitude for state in states])
+    met = np.array([2.0 * state.dynamic_pressure / state.velocity**2 for state in states])
+    assert met == pytest.approx(np.exp(np.interp(altitude_m, rows[:, 0], np.log(rows[:, 1]))), rel=1e-4)
+    assert str(out / "report" / "atmosphere.png") in summary["figures"]
+
+
 def test_fly_refuses_bad_input_before_starting_anything(ros_env, tmp_path):
     result = subprocess.run([ros_env.bin("taem"), "fly", "--out", str(tmp_path / "x"), "--lift-scale", "-1"],
                             env=ros_env, capture_output=True, text=True, timeout=60)
@@ -103,6 +128,13 @@ def test_fly_refuses_bad_input_before_starting_anything(ros_env, tmp_path):
     assert result.stderr == ("taem fly: error: --lift-scale -1 is not allowed: it must be > 0 and <= 10 "
                              "(sim_node parameter lift_scale)\n")
     assert "Traceback" not in result.stderr
+    assert not (tmp_path / "x").exists()
+    bad = tmp_path / "bad.csv"
+    bad.write_text("altitude_m,density_kg_m3,temperature_k\n0,1.2,288\n1000,-1,280\n")
+    result = subprocess.run([ros_env.bin("taem"), "fly", "--out", str(tmp_path / "x"), "--atmosphere-file", str(bad)],
+                            env=ros_env, capture_output=True, text=True, timeout=60)
+    assert (result.returncode, result.stderr) == (2, f"taem fly: error: {bad} line 3: density_kg_m3 = -1 is not "
+                                                     "allowed: it must be > 0\n")
     assert not (tmp_path / "x").exists()
 
 

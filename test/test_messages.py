@@ -44,7 +44,7 @@ FIELDS = {
     'FlightSummary': ['header', 'end_reason', 'range', 'flight_time',
                       'final_velocity', 'final_altitude', 'final_flight_path_angle',
                       'final_energy_height', 'target_velocity', 'target_altitude',
-                      'target_energy_height', 'steps', 'command_timeouts'],
+                      'target_energy_height', 'steps', 'command_timeouts', 'atmosphere'],
 }
 
 

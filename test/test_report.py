@@ -9,7 +9,7 @@ from PIL import Image
 
 from taem_guidance.cli.main import main as taem
 from taem_guidance.recording.mcap_io import RecordingWriter
-from taem_guidance.recording.report import FIGURE_DPI, PROFILE_FIGSIZE_IN, TIMELINE_FIGSIZE_IN
+from taem_guidance.recording.report import ATMOSPHERE_FIGSIZE_IN, FIGURE_DPI, PROFILE_FIGSIZE_IN, TIMELINE_FIGSIZE_IN
 from taem_sim.constants import M_TO_FT, RAD_TO_DEG
 from test_recording import encoder, topic_info
 
@@ -96,7 +96,7 @@ def run_report(tmp_path, capsys, **flight) -> dict:
     printed = capsys.readouterr().out.split()
     assert printed == [str(out / name) for name in ("energy_profiles.png", "time_histories.png",
                                                     "guidance_timeline.png", "diagnostics.png",
-                                                    "foxglove_views.png", "summary.json",
+                                                    "atmosphere.png", "foxglove_views.png", "summary.json",
                                                     "summary.md")]
     return json.loads((out / "summary.json").read_text())
 
@@ -104,7 +104,7 @@ def run_report(tmp_path, capsys, **flight) -> dict:
 def test_figures_are_real_images_of_the_right_size(tmp_path, capsys):
     run_report(tmp_path, capsys)
     for name, figsize in (("energy_profiles.png", PROFILE_FIGSIZE_IN), ("time_histories.png", PROFILE_FIGSIZE_IN),
-                          ("guidance_timeline.png", TIMELINE_FIGSIZE_IN)):
+                          ("guidance_timeline.png", TIMELINE_FIGSIZE_IN), ("atmosphere.png", ATMOSPHERE_FIGSIZE_IN)):
         with Image.open(tmp_path / "report" / name) as image:
             assert image.format == "PNG"
             assert image.size == (round(figsize[0] * FIGURE_DPI), round(figsize[1] * FIGURE_DPI))

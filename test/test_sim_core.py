@@ -15,8 +15,9 @@ from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
 from taem_sim.parameters import ParameterSpec
 from taem_sim.sim_core import LINGER_S, MAX_CATCH_UP_WALL_S, CommandOutcome, EventKind, SimCore
+from taem_sim.air_profile import Atmosphere
 from taem_sim.sim_settings import (
-    CASE_FIELDS, CORE_UNITS, DISPERSION_FIELDS, PARAMETER_DEFAULTS, PARAMETERS, settings_from, to_core,
+    CORE_UNITS, PARAMETER_DEFAULTS, PARAMETERS, parameters_of, settings_from, to_core,
 )
 from taem_sim.stamps import stamp_ns
 from taem_sim.truth import EndReason, TruthVehicle, max_ld_law
@@ -182,15 +183,19 @@ def test_the_core_units_convert_both_ways():
     case = FlightCase(1400.0, 65000.0, -5.0, 520.0, 11000.0)
     dispersions = Dispersions(tailwind_fps=-50.0, tailwind_shear_per_s=0.001, wind_noise_sigma_fps=20.0,
                               wind_noise_correlation_ft=3000.0, lift_scale=0.95, drag_scale=1.05,
-                              density_scale=0.98, alpha_time_constant_s=0.3, alpha_rate_limit_deg_s=5.0, seed=7)
-    values = dict(PARAMETER_DEFAULTS)
-    for fields, source in ((CASE_FIELDS, case), (DISPERSION_FIELDS, dispersions)):
-        for name, field_name, unit in fields:
-            value = getattr(source, field_name)
-            values[name] = value * unit.to_si if unit else value
+                              density_scale=0.98, alpha_time_constant_s=0.3, alpha_rate_limit_deg_s=5.0, seed=7,
+                              atmosphere=Atmosphere("msis", latitude_deg=34.9, longitude_deg=-117.9,
+                                                    time_utc="2026-01-15T12:00"),
+                              density_perturbation_sigma=0.02, temperature_perturbation_sigma_k=3.0,
+                              perturbation_correlation_ft=12_000.0, jet_peak_tailwind_fps=-140.0,
+                              jet_altitude_ft=33_000.0, jet_thickness_ft=5_000.0)
+    values = {**PARAMETER_DEFAULTS, **parameters_of(case, dispersions)}
+    assert set(values) == set(PARAMETER_DEFAULTS)
     back = settings_from(values)
     assert vars(back.case) == pytest.approx(vars(case), rel=1e-14)
-    assert vars(back.dispersions) == pytest.approx(vars(dispersions), rel=1e-14)
+    assert back.dispersions.atmosphere == dispersions.atmosphere
+    numbers = {name: value for name, value in vars(dispersions).items() if name != "atmosphere"}
+    assert {name: getattr(back.dispersions, name) for name in numbers} == pytest.approx(numbers, rel=1e-14)
     assert values["tailwind_mps"] == -50.0 * 0.3048 and values["random_seed"] == 7
     assert vars(settings_from(PARAMETER_DEFAULTS).case) == pytest.approx(vars(FlightCase()), rel=1e-15)
     assert "lift_scale" not in CORE_UNITS and to_core("lift_scale", 2) == 2

@@ -189,7 +189,10 @@ def test_config_file_lists_every_parameter_with_its_default():
     assert sorted(configured) == sorted(spec.name for spec in PARAMETERS)
     for spec in PARAMETERS:
         assert type(configured[spec.name]) is type(spec.default), spec.name
-        assert configured[spec.name] == pytest.approx(spec.default, rel=1e-12), spec.name
+        if spec.is_number:
+            assert configured[spec.name] == pytest.approx(spec.default, rel=1e-12), spec.name
+        else:
+            assert configured[spec.name] == spec.default, spec.name
 
 
 def test_without_guidance_the_backup_flies_to_the_interface_with_si_states_and_sim_time(ros_env, rclpy_context,

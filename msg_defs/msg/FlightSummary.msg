@@ -21,3 +21,5 @@ float64 target_energy_height   # m, energy height of the A&L interface
 
 uint32 steps                   # 1 (count), integration steps flown
 uint32 command_timeouts        # 1 (count), steps without a timely AlphaCommand
+
+string atmosphere              # the truth's atmosphere, in words: its source and perturbations

@@ -312,19 +312,25 @@ def final_errors(result: FlightResult, case: FlightCase) -> dict[str, float]:
 
 
 def estimate_errors(result: FlightResult, dispersions: Dispersions) -> dict[str, float]:
-    """The guidance's final estimates and their errors from the truth: lift, drag and density factors,
-    and the tailwind (ft/s) at the final altitude (the truth's wind there includes its profile noise);
-    and the wind's scatter about its line (ft/s; the truth's profile noise is ``wind_noise_sigma_fps``)."""
+    """The guidance's final estimates and their errors from the truth at the final estimate's altitude: lift
+    and drag factors, the density factor (the truth's: its density over the thesis atmosphere's, so a profile's
+    ratio there times the density scale), and the tailwind (ft/s; the truth's includes its profile noise, the
+    profile's own wind and a jet stream); and the wind's scatter about its line (ft/s; the truth's profile
+    noise is ``wind_noise_sigma_fps``)."""
     estimate = result.final_estimate
-    truth_wind_fps, _ = dispersions.wind_profile().at(estimate.altitude_ft)
+    altitude_ft = estimate.altitude_ft
+    truth_wind_fps, _ = dispersions.wind_profile().at(altitude_ft)
+    air = dispersions.air_table()
+    _, _, air_wind_fps = air.at(altitude_ft)
+    density_ratio = float(air.against_thesis(altitude_ft)[0][0]) * dispersions.density_scale
     return {"lift_scale_estimate": estimate.lift_scale,
             "lift_scale_estimate_error": estimate.lift_scale - dispersions.lift_scale,
             "drag_scale_estimate": estimate.drag_scale,
             "drag_scale_estimate_error": estimate.drag_scale - dispersions.drag_scale,
             "density_scale_estimate": estimate.density_scale,
-            "density_scale_estimate_error": estimate.density_scale - dispersions.density_scale,
+            "density_scale_estimate_error": estimate.density_scale - density_ratio,
             "tailwind_estimate_fps": estimate.tailwind_fps,
-            "tailwind_estimate_error_fps": estimate.tailwind_fps - float(truth_wind_fps),
+            "tailwind_estimate_error_fps": estimate.tailwind_fps - float(truth_wind_fps) - float(air_wind_fps[0]),
             "wind_scatter_estimate_fps": estimate.wind_scatter_fps}
 
 

@@ -60,7 +60,7 @@ _TIME_ON_COLUMNS = {source.name: f"time_on_{source.name.lower()}_s" for source i
 ROW_SCHEMA = pa.schema(
     [("flight", pa.int64())]
     + [(key, pa.float64()) for key in QUANTITY_KEYS]
-    + [("wind_noise_seed", pa.int64()),
+    + [("wind_noise_seed", pa.int64()), ("atmosphere", pa.string()),
        ("initial_velocity_fps", pa.float64()), ("initial_altitude_ft", pa.float64()),
        ("initial_flight_path_angle_deg", pa.float64()),
        ("success", pa.bool_()), ("end_reason", pa.string()), ("error", pa.string()),
@@ -175,7 +175,8 @@ def fly_flight(spec: DispersionSpec, settings: CampaignSettings, flight: int) ->
     try:
         draw = spec.draw(settings.seed, flight)
         row.update(draw.values)
-        row.update(wind_noise_seed=draw.dispersions.seed, initial_velocity_fps=draw.case.velocity_fps,
+        row.update(wind_noise_seed=draw.dispersions.seed, atmosphere=draw.dispersions.atmosphere.describe(),
+                   initial_velocity_fps=draw.case.velocity_fps,
                    initial_altitude_ft=draw.case.altitude_ft,
                    initial_flight_path_angle_deg=draw.case.flight_path_angle_deg)
         on_state = None

@@ -39,6 +39,8 @@ import numpy as np
 import yaml
 from scipy.special import ndtr, ndtri
 
+from taem_sim.air_profile import FILE, MSIS, THESIS, Atmosphere
+from taem_sim.air_table import truth_air
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
 
@@ -48,6 +50,7 @@ UNTRUNCATED_CHECK_SIGMAS = 6.0
 # Largest wind-profile seed: sim_node's random_seed parameter takes 0 .. 2**31 - 1.
 MAX_WIND_SEED = 2**31 - 1
 CASE_KEY = "case"
+ATMOSPHERE_KEY = "atmosphere"
 
 
 @dataclass(frozen=True)
@@ -76,8 +79,20 @@ QUANTITIES: tuple[Quantity, ...] = (
     Quantity("density_scale", 1.0, "", "factor on the air density"),
     Quantity("alpha_time_constant_s", 0.0, "s", "first-order lag of the flown alpha behind the command"),
     Quantity("alpha_rate_limit_deg_s", math.inf, "deg/s", "largest |d alpha/dt| flown (.inf: none)"),
+    # Earth-GRAM-style perturbations of the atmosphere (taem_sim.air_perturbations), from the wind seed.
+    Quantity("density_perturbation_sigma", 0.0, "", "1-sigma relative density perturbation, correlated in altitude"),
+    Quantity("temperature_perturbation_sigma_k", 0.0, "K", "1-sigma temperature perturbation"),
+    Quantity("perturbation_correlation_ft", Dispersions().perturbation_correlation_ft, "ft",
+             "correlation length in altitude of both perturbations"),
+    Quantity("jet_peak_tailwind_fps", 0.0, "ft/s", "a jet stream's peak along-track wind (negative: headwind)"),
+    Quantity("jet_altitude_ft", Dispersions().jet_altitude_ft, "ft", "the jet stream's altitude"),
+    Quantity("jet_thickness_ft", Dispersions().jet_thickness_ft, "ft", "its full width at half the peak"),
 )
 QUANTITY_KEYS: tuple[str, ...] = tuple(q.key for q in QUANTITIES)
+# Spawn-key streams: quantity k draws from (flight, k), except that the wind seed keeps the stream
+# it had before the quantities after it were appended, and the atmosphere's choice has its own.
+_WIND_SEED_STREAM = 12
+_ATMOSPHERE_STREAM = 1000
 _NOMINAL = {q.key: q.nominal for q in QUANTITIES}
 _OFFSETS = {"initial_velocity_offset_fps": "velocity_fps", "initial_altitude_offset_ft": "altitude_ft",
             "initial_flight_path_angle_offset_deg": "flight_path_angle_deg"}
@@ -212,6 +227,90 @@ def parse_distribution(key: str, value: object, nominal: float) -> Distribution:
     return Normal(mean, three_sigma, truncate)
 
 
+# -- the atmosphere ------------------------------------------------------------------------------
+
+_MSIS_KEYS = ("sites", "months", "year", "day", "hour_utc", "f107", "f107a", "ap")
+_SITE_KEYS = ("name", "latitude_deg", "longitude_deg")
+_CHOICE_KEYS = tuple(f.name for f in fields(Atmosphere))
+
+
+@dataclass(frozen=True)
+class Atmospheres:
+    """The mean atmosphere of each flight: one of ``choices``, drawn uniformly (one choice: always it).
+
+    In a file, ``atmosphere:`` is ``thesis`` (the default), or a mapping with one of
+
+    * ``msis``: ``sites`` (a list of ``{name, latitude_deg, longitude_deg}``) and ``months`` (1-12),
+      every site in every month on ``day`` (15) at ``hour_utc`` (12) of ``year`` (2026), with
+      ``f107``, ``f107a`` and ``ap`` (150, 150, 4);
+    * ``files``: a list of profile files, relative to the dispersion file's folder;
+    * ``choices``: a list of ``Atmosphere`` fields (what ``to_mapping`` writes).
+    """
+
+    choices: tuple[Atmosphere, ...] = (Atmosphere(),)
+
+    def draw(self, rng: np.random.Generator) -> Atmosphere:
+        if len(self.choices) == 1:
+            return self.choices[0]
+        return self.choices[int(rng.integers(len(self.choices)))]
+
+    def to_mapping(self) -> dict | str:
+        if self.choices == (Atmosphere(),):
+            return THESIS
+        return {"choices": [{name: getattr(choice, name) for name in _CHOICE_KEYS} for choice in self.choices]}
+
+    def check(self, case: FlightCase) -> None:
+        """Read every profile file (or run NRLMSIS) and check it covers ``case``'s altitudes; ValueError."""
+        for choice in self.choices:
+            truth_air(choice.profile(), case=case)
+
+    @classmethod
+    def from_mapping(cls, data: object, folder: Path) -> "Atmospheres":
+        key = ATMOSPHERE_KEY
+        if data is None or data == THESIS:
+            return cls()
+        if not isinstance(data, Mapping) or len(data) != 1 or next(iter(data)) not in (MSIS, "files", "choices"):
+            raise ValueError(f"{key}: must be thesis, or a mapping with one of msis, files or choices")
+        kind, value = next(iter(data.items()))
+        if kind == "files":
+            if not isinstance(value, list) or not value or not all(isinstance(item, str) for item in value):
+                raise ValueError(f"{key}.files: must be a non-empty list of profile files")
+            return cls(tuple(Atmosphere(FILE, file=str((folder / item).resolve())) for item in value))
+        if kind == "choices":
+            if not isinstance(value, list) or not value or not all(isinstance(item, Mapping) for item in value):
+                raise ValueError(f"{key}.choices: must be a non-empty list of mappings of {', '.join(_CHOICE_KEYS)}")
+            for item in value:
+                for name in item:
+                    if name not in _CHOICE_KEYS:
+                        raise ValueError(f"{key}.choices.{name}: unknown key (allowed: {', '.join(_CHOICE_KEYS)})")
+            return cls(tuple(Atmosphere(**item) for item in value))
+        return cls(_msis_choices(value))
+
+
+def _msis_choices(value: object) -> tuple[Atmosphere, ...]:
+    key = f"{ATMOSPHERE_KEY}.{MSIS}"
+    if not isinstance(value, Mapping):
+        raise ValueError(f"{key}: must be a mapping of {', '.join(_MSIS_KEYS)}")
+    for name in value:
+        if name not in _MSIS_KEYS:
+            raise ValueError(f"{key}.{name}: unknown key (allowed: {', '.join(_MSIS_KEYS)})")
+    sites, months = value.get("sites"), value.get("months")
+    if not isinstance(sites, list) or not sites or not all(isinstance(site, Mapping) for site in sites):
+        raise ValueError(f"{key}.sites: must be a non-empty list of {{{', '.join(_SITE_KEYS)}}}")
+    for site in sites:
+        if set(site) != set(_SITE_KEYS):
+            raise ValueError(f"{key}.sites: each site needs exactly {', '.join(_SITE_KEYS)}, got {', '.join(site)}")
+    if not isinstance(months, list) or not months or not all(
+            isinstance(month, int) and not isinstance(month, bool) and 1 <= month <= 12 for month in months):
+        raise ValueError(f"{key}.months: must be a non-empty list of months 1-12")
+    year, day, hour = (value.get(name, default) for name, default in (("year", 2026), ("day", 15), ("hour_utc", 12)))
+    solar = {name: _number(f"{key}.{name}", value[name]) for name in ("f107", "f107a", "ap") if name in value}
+    return tuple(Atmosphere(MSIS, latitude_deg=_number(f"{key}.sites.latitude_deg", site["latitude_deg"]),
+                            longitude_deg=_number(f"{key}.sites.longitude_deg", site["longitude_deg"]),
+                            time_utc=f"{year}-{month:02d}-{day:02d}T{hour:02d}:00", **solar)
+                 for site in sites for month in months)
+
+
 # -- the file and the draws -----------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -224,11 +323,13 @@ class FlightDraw:
     values: Mapping[str, float]  # every key of QUANTITY_KEYS
 
 
-def _build(case: FlightCase, values: Mapping[str, float], wind_seed: int) -> tuple[FlightCase, Dispersions]:
+def _build(case: FlightCase, values: Mapping[str, float], wind_seed: int,
+           atmosphere: Atmosphere = Atmosphere()) -> tuple[FlightCase, Dispersions]:
     """The case and dispersions of drawn ``values``; ValueError (from the model's own checks) if impossible."""
     offsets = {name: getattr(case, name) + values[key] for key, name in _OFFSETS.items()}
     drawn_case = replace(case, **offsets)
-    dispersions = Dispersions(**{key: values[key] for key in QUANTITY_KEYS if key not in _OFFSETS}, seed=wind_seed)
+    dispersions = Dispersions(**{key: values[key] for key in QUANTITY_KEYS if key not in _OFFSETS}, seed=wind_seed,
+                              atmosphere=atmosphere)
     return drawn_case, dispersions
 
 
@@ -239,17 +340,20 @@ class DispersionSpec:
     case: FlightCase = FlightCase()
     distributions: Mapping[str, Distribution] = field(
         default_factory=lambda: {q.key: Fixed(q.nominal) for q in QUANTITIES})
+    atmospheres: Atmospheres = Atmospheres()
 
     @classmethod
-    def from_mapping(cls, data: object) -> "DispersionSpec":
-        """The spec of a file's parsed YAML; ValueError names the first bad key."""
+    def from_mapping(cls, data: object, folder: Path = Path(".")) -> "DispersionSpec":
+        """The spec of a file's parsed YAML (profile files relative to ``folder``); ValueError names the
+        first bad key."""
         if data is None:
             data = {}
         if not isinstance(data, Mapping):
             raise ValueError(f"the file must be a mapping of quantity: distribution, got {type(data).__name__}")
         for key in data:
-            if key != CASE_KEY and key not in _NOMINAL:
-                raise ValueError(f"{key}: unknown key (allowed: {CASE_KEY}, {', '.join(QUANTITY_KEYS)})")
+            if key not in (CASE_KEY, ATMOSPHERE_KEY) and key not in _NOMINAL:
+                raise ValueError(f"{key}: unknown key (allowed: {CASE_KEY}, {ATMOSPHERE_KEY}, "
+                                 f"{', '.join(QUANTITY_KEYS)})")
         case = FlightCase()
         if CASE_KEY in data:
             case_data = data[CASE_KEY]
@@ -264,7 +368,12 @@ class DispersionSpec:
                 raise ValueError(f"{CASE_KEY}: {error}") from None
         distributions = {q.key: parse_distribution(q.key, data[q.key], q.nominal) if q.key in data
                          else Fixed(q.nominal) for q in QUANTITIES}
-        spec = cls(case, distributions)
+        try:
+            atmospheres = Atmospheres.from_mapping(data.get(ATMOSPHERE_KEY), folder)
+            atmospheres.check(case)
+        except ValueError as error:
+            raise ValueError(f"{ATMOSPHERE_KEY}: {error}") from None
+        spec = cls(case, distributions, atmospheres)
         spec._check_support()
         return spec
 
@@ -274,17 +383,19 @@ class DispersionSpec:
         path = Path(path)
         data = parsed_file(path, yaml.safe_load, yaml.YAMLError, "YAML")
         try:
-            return cls.from_mapping(data)
+            return cls.from_mapping(data, path.parent)
         except ValueError as error:
             raise ValueError(f"{path}: {error}") from None
 
     def to_mapping(self) -> dict:
         """The spec as a file's mapping (``from_mapping`` of it gives the same spec)."""
         return {CASE_KEY: {name: getattr(self.case, name) for name in _CASE_KEYS},
+                ATMOSPHERE_KEY: self.atmospheres.to_mapping(),
                 **{key: dist.to_mapping() for key, dist in self.distributions.items()}}
 
     def dispersed_keys(self) -> tuple[str, ...]:
-        """The quantities that vary (a support wider than one value), in ``QUANTITIES`` order."""
+        """The quantities that vary (a support wider than one value), in ``QUANTITIES`` order (the
+        atmosphere's choice is not a quantity: ``atmospheres``)."""
         return tuple(key for key in QUANTITY_KEYS
                      if self.distributions[key].support()[0] != self.distributions[key].support()[1])
 
@@ -322,9 +433,12 @@ class DispersionSpec:
             raise ValueError(f"flight must be an integer >= 0, got {flight!r}")
         values = {}
         for k, key in enumerate(QUANTITY_KEYS):
-            rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(flight), k)))
+            stream = k if k < _WIND_SEED_STREAM else k + 1
+            rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(flight), stream)))
             values[key] = self.distributions[key].draw(rng)
-        wind_stream = np.random.SeedSequence(int(seed), spawn_key=(int(flight), len(QUANTITY_KEYS)))
+        wind_stream = np.random.SeedSequence(int(seed), spawn_key=(int(flight), _WIND_SEED_STREAM))
         wind_seed = int(wind_stream.generate_state(1)[0]) & MAX_WIND_SEED
-        case, dispersions = _build(self.case, values, wind_seed)
+        atmosphere = self.atmospheres.draw(np.random.default_rng(
+            np.random.SeedSequence(int(seed), spawn_key=(int(flight), _ATMOSPHERE_STREAM))))
+        case, dispersions = _build(self.case, values, wind_seed, atmosphere)
         return FlightDraw(int(flight), case, dispersions, values)

@@ -25,6 +25,7 @@ from taem_guidance.cli.live_args import add_live_options, live_endpoint
 from taem_guidance.recording import settings as recorder_settings
 from taem_guidance.recording.live import live_url
 from taem_sim import sim_settings
+from taem_sim.air_profile import DEFAULT_AP, DEFAULT_F107, DEFAULT_F107A, FILE, MSIS
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
 from taem_sim.ros import qos
@@ -61,7 +62,15 @@ _TRUTH_OPTIONS = (
     (_sim("--alpha-lag-s", "alpha_time_constant_s"), "first-order lag of the flown alpha"),
     (_sim("--alpha-rate-limit-dps", "alpha_rate_limit_rad_s"), "alpha rate limit"),
     (_sim("--wind-noise-fps", "wind_noise_sigma_mps"), "random wind-profile error (1 sigma)"),
-    (_sim("--seed", "random_seed"), "seed of the random wind-profile error"),
+    (_sim("--seed", "random_seed"), "seed of the random wind-profile error and the atmosphere's perturbations"),
+    (_sim("--atmosphere-file", "atmosphere_file"), "the truth's atmosphere: a profile file (CSV altitude_m,"
+     "density_kg_m3,temperature_k[,tailwind_m_s]; default: the thesis atmosphere)"),
+    (_sim("--density-perturbation", "density_perturbation_sigma"), "1-sigma relative density perturbation, "
+     "correlated in altitude"),
+    (_sim("--temperature-perturbation-k", "temperature_perturbation_sigma_k"), "1-sigma temperature perturbation"),
+    (_sim("--jet-fps", "jet_peak_tailwind_mps"), "a jet stream's peak tailwind (negative: headwind)"),
+    (_sim("--jet-altitude-ft", "jet_altitude_m"), "the jet stream's altitude"),
+    (_sim("--jet-thickness-ft", "jet_thickness_m"), "the jet stream's full width at half its peak"),
 )
 _REAL_TIME = _sim("--real-time-factor", "real_time_factor")
 SIM_OPTIONS = (*_CASE_OPTIONS, *(option for option, _ in _TRUTH_OPTIONS), _REAL_TIME)
@@ -72,8 +81,11 @@ def add_parser(subparsers) -> None:
     parser = subparsers.add_parser("fly", help="fly a closed-loop glide with the ROS 2 nodes, record and report it",
                                    description=__doc__)
     add_case_arguments(parser)
-    add_node_options(parser.add_argument_group("truth dispersions (default: none)"), sim_settings.PARAMETERS,
-                     _TRUTH_OPTIONS)
+    truth = parser.add_argument_group("truth dispersions and atmosphere (default: none, the thesis atmosphere)")
+    add_node_options(truth, sim_settings.PARAMETERS, _TRUTH_OPTIONS)
+    truth.add_argument("--atmosphere-msis", nargs=3, metavar=("LAT", "LON", "TIME"),
+                       help="the truth's atmosphere: NRLMSIS 2.1 at latitude and longitude (deg) and a UTC time "
+                            f"(2026-07-15T12:00), F10.7 {DEFAULT_F107:g}, mean {DEFAULT_F107A:g}, Ap {DEFAULT_AP:g}")
     guidance_args.add_guidance_options(parser.add_argument_group("guidance"))
     parser.add_argument("--real-time-factor", type=float,
                         help="pace sim time at this many sim seconds per wall second; default: lockstep, each state "
@@ -97,6 +109,23 @@ def _out_dir(requested: Path | None) -> Path:
     return out.resolve()
 
 
+def _atmosphere_parameters(args: argparse.Namespace) -> dict:
+    """sim_node's atmosphere choice of --atmosphere-file or --atmosphere-msis (none: the thesis atmosphere)."""
+    if args.atmosphere_file is not None and args.atmosphere_msis is not None:
+        raise UsageError("--atmosphere-file and --atmosphere-msis both name the truth's atmosphere; give one")
+    if args.atmosphere_file is not None:
+        return {"atmosphere": FILE}
+    if args.atmosphere_msis is None:
+        return {}
+    try:
+        latitude_deg, longitude_deg = (float(text) for text in args.atmosphere_msis[:2])
+    except ValueError:
+        raise UsageError(f"--atmosphere-msis LAT LON TIME: latitude and longitude must be numbers (deg), got "
+                         f"{' '.join(args.atmosphere_msis[:2])}") from None
+    return {"atmosphere": MSIS, "msis_latitude_deg": latitude_deg, "msis_longitude_deg": longitude_deg,
+            "msis_time_utc": args.atmosphere_msis[2]}
+
+
 def _campaign_parameters(args: argparse.Namespace) -> tuple[dict, dict]:
     """sim_node and guidance_node parameters of flight --flight of the campaign --from-campaign."""
     from taem_guidance.campaign.runner import campaign_flight
@@ -108,13 +137,9 @@ def _campaign_parameters(args: argparse.Namespace) -> tuple[dict, dict]:
     except ValueError as error:
         raise UsageError(f"--from-campaign {error}") from None
 
-    def si(values, fields) -> dict:  # the sim_node parameters of a FlightCase's or Dispersions' fields
-        return {name: getattr(values, field) * (unit.to_si if unit else 1) for name, field, unit in fields}
-
-    case = si(draw.case, sim_settings.CASE_FIELDS)
-    interface = {name: value for name, value in case.items() if name.startswith("interface_")}
-    return ({**case, **si(draw.dispersions, sim_settings.DISPERSION_FIELDS)},
-            {**settings.guidance_parameters, **interface})
+    sim = sim_settings.parameters_of(draw.case, draw.dispersions)
+    interface = {name: value for name, value in sim.items() if name.startswith("interface_")}
+    return sim, {**settings.guidance_parameters, **interface}
 
 
 def node_processes(args: argparse.Namespace, out: Path) -> tuple[list[NodeProcess], sim_settings.SimSettings]:
@@ -122,6 +147,7 @@ def node_processes(args: argparse.Namespace, out: Path) -> tuple[list[NodeProces
     names a bad option), and the simulator's settings (the flight case and truth it will fly)."""
     sim = {**node_parameters(args, "sim_node", sim_settings.PARAMETERS, SIM_OPTIONS),
            "lockstep": args.real_time_factor is None, "start_subscribers": START_SUBSCRIBERS, "exit_on_finish": True}
+    sim |= _atmosphere_parameters(args)
     guidance_parameters = node_parameters(args, "guidance_node", guidance.PARAMETERS, GUIDANCE_OPTIONS)
     if args.from_campaign is not None:
         campaign_sim, campaign_guidance = _campaign_parameters(args)
@@ -324,9 +350,11 @@ def flight_report(out: Path, case: FlightCase, dispersions: Dispersions, wall_ti
 
     bag = out / BAG_FOLDER
     paths, report = report_from_recording(bag, out / "report", title=out.name)
-    max_ld_range_ft = fly(TruthVehicle(case, dispersions)).range_ft
+    truth = TruthVehicle(case, dispersions)
+    max_ld_range_ft = fly(truth).range_ft
     range_ft = report["range"]["ft"]
     return {
+        "atmosphere": truth.air.source,
         "range_ft": range_ft,
         "range_m": report["range"]["m"],
         "time_s": report["flight_time_s"],
@@ -364,6 +392,7 @@ def summary_text(summary: dict) -> str:
         f"plans          {summary['plans']:12d}     ({summary['replans']} replans)",
         f"time on laws   {laws}",
         f"end            {summary['end_reason']}",
+        f"atmosphere     {summary['atmosphere']}",
         f"final state    V {final['velocity_fps']:.1f} ft/s, h {final['altitude_ft']:,.0f} ft, "
         f"gamma {final['flight_path_angle_deg']:.2f} deg, e {final['energy_height_ft']:,.1f} ft",
     ]

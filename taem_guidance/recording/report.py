@@ -38,6 +38,7 @@ from taem_guidance.recording.definitions import message_constants
 from taem_guidance.recording.layout import draw_views
 from taem_guidance.recording.mcap_io import decoded_messages, load_recording
 from taem_sim.aero import alpha_star_deg  # noqa: E402
+from taem_sim.atmosphere import piecewise_thermal, temperature_k  # noqa: E402
 from taem_sim.constants import FT_TO_M, M_TO_FT, PSF_TO_PA, RAD_TO_DEG  # noqa: E402
 from taem_sim.diagnostics import Level  # noqa: E402
 from taem_sim.stamps import joined, seconds  # noqa: E402
@@ -56,6 +57,8 @@ TIMELINE_FIGSIZE_IN = (12.0, 7.0)
 ESTIMATES_FIGSIZE_IN = (12.0, 12.0)
 FIGURE_NAMES = ("energy_profiles.png", "time_histories.png", "guidance_timeline.png", "diagnostics.png")
 ESTIMATES_FIGURE_NAME = "estimates.png"
+ATMOSPHERE_FIGURE_NAME = "atmosphere.png"
+ATMOSPHERE_FIGSIZE_IN = (11.0, 5.5)
 VIEWS_FIGURE_NAME = "foxglove_views.png"
 LEVEL_COLORS = {Level.OK: "tab:green", Level.WARN: "tab:orange", Level.ERROR: "tab:red", Level.STALE: "tab:gray"}
 # Distinct reasons listed per diagnostic status in the summary.
@@ -166,6 +169,7 @@ class FlightEnd:
     target_energy_height_ft: float
     steps: int
     command_timeouts: int
+    atmosphere: str = ""   # the truth's atmosphere in words ("" in recordings made before it was recorded)
 
 
 @dataclass(frozen=True)
@@ -269,7 +273,7 @@ def flight_data(messages: Iterable[tuple[str, object]], definitions: dict[str, s
             final_energy_height_ft=last.final_energy_height * M_TO_FT,
             target_velocity_fps=last.target_velocity * M_TO_FT, target_altitude_ft=last.target_altitude * M_TO_FT,
             target_energy_height_ft=last.target_energy_height * M_TO_FT, steps=last.steps,
-            command_timeouts=last.command_timeouts)
+            command_timeouts=last.command_timeouts, atmosphere=getattr(last, "atmosphere", ""))
     diagnostics = sorted((DiagnosticSample(_stamp_s(array.header.stamp) - start_s, status.name,
                                            Level(_level_value(status.level)), status.message)
                           for array in by_type[DIAGNOSTICS_TYPE] for status in array.status),
@@ -378,6 +382,7 @@ def flight_summary(data: FlightData) -> dict:
     return {
         "end_state_from": "FlightSummary" if end else "last VehicleState (no FlightSummary recorded)",
         "end_reason": end.end_reason if end else None,
+        "atmosphere": end.atmosphere if end and end.atmosphere else None,
         "range": _length(range_ft),
         "flight_time_s": _end_time_s(data),
         "final": si(final),
@@ -404,6 +409,7 @@ def summary_markdown(summary: dict, title: str) -> str:
              f"- Range: **{summary['range']['ft']:,.1f} ft** ({summary['range']['m']:,.1f} m)",
              f"- Flight time: {summary['flight_time_s']:.2f} s; end: {summary['end_reason'] or 'not recorded'} "
              f"(end state from {summary['end_state_from']})",
+             f"- Truth atmosphere: {summary['atmosphere'] or 'not recorded'}",
              f"- Plans: {summary['plans']['count']} ({summary['plans']['replans']} replans) "
              + ", ".join(f"{k} {v}" for k, v in summary["plans"]["by_status"].items())]
     if summary["solve_time_s"]:
@@ -578,6 +584,43 @@ def _estimates_figure(estimates: EstimateHistory, target_velocity_fps: float, ti
     plt.close(figure)
 
 
+def air_met(states: StateHistory) -> tuple[np.ndarray, np.ndarray]:
+    """The air the vehicle met, from its states alone: (density ratio to the thesis atmosphere, temperature
+    minus the thesis's, K) at each state, by rho = 2 qbar / V^2 and a = V / Mach (V relative to the air)."""
+    density = 2.0 * states.dynamic_pressure_psf / states.velocity_fps**2
+    thesis_density, thesis_sound_speed, _ = piecewise_thermal(states.altitude_ft)
+    return (density / thesis_density,
+            temperature_k(states.velocity_fps / states.mach) - temperature_k(thesis_sound_speed))
+
+
+def _atmosphere_figure(data: FlightData, title: str, path: Path) -> None:
+    """The truth's air against the guidance's model (the thesis atmosphere) and what guidance learnt, by altitude."""
+    states = data.states
+    ratio, difference = air_met(states)
+    figure, (density_axis, temperature_axis) = plt.subplots(1, 2, figsize=ATMOSPHERE_FIGSIZE_IN, sharey=True,
+                                                            layout="constrained")
+    altitude_kft = states.altitude_ft / 1000.0
+    density_axis.plot(ratio, altitude_kft, label="truth (met by the vehicle)", **_FLOWN)
+    temperature_axis.plot(difference, altitude_kft, label="truth (met by the vehicle)", **_FLOWN)
+    density_axis.axvline(1.0, label="guidance model (thesis atmosphere)", **_REFERENCE)
+    temperature_axis.axvline(0.0, label="guidance model (thesis atmosphere)", **_REFERENCE)
+    estimates = data.estimates
+    if estimates is not None and estimates.time_s.size:
+        learnt_altitude_kft = np.interp(estimates.time_s, states.time_s, altitude_kft)
+        density_axis.plot(estimates.density_scale, learnt_altitude_kft, label="learnt density factor",
+                          **_SCATTER)
+    density_axis.set_xlabel("Density / thesis atmosphere")
+    temperature_axis.set_xlabel("Temperature − thesis atmosphere (K)")
+    density_axis.set_ylabel("Altitude, h (1,000 ft)")
+    for axis in (density_axis, temperature_axis):
+        axis.grid(True, alpha=0.3)
+        axis.legend(loc="best", fontsize=9)
+    figure.suptitle(f"{title}: {data.end.atmosphere if data.end and data.end.atmosphere else 'the air met'}",
+                    fontsize=10)
+    figure.savefig(path, dpi=FIGURE_DPI)
+    plt.close(figure)
+
+
 def report_from_recording(recording_path: Path, out_dir: Path, title: str) -> tuple[list[Path], dict]:
     """Read a flight recording and write its report into ``out_dir``; returns the written paths and
     the summary. Raises RecordingError or ReportError on a file that cannot be reported."""
@@ -610,6 +653,9 @@ def write_report(data: FlightData, out_dir: Path, title: str) -> list[Path]:
         paths.append(out_dir / ESTIMATES_FIGURE_NAME)
         _estimates_figure(data.estimates, data.end.target_velocity_fps if data.end else math.nan,
                           f"{title}: what guidance learnt, its tracking and terminal correction", paths[-1])
+    if data.states.time_s.size:
+        paths.append(out_dir / ATMOSPHERE_FIGURE_NAME)
+        _atmosphere_figure(data, title, paths[-1])
     summary = flight_summary(data)
     summary_path, markdown_path = out_dir / "summary.json", out_dir / "summary.md"
     summary_path.write_text(json.dumps(summary, indent=2) + "\n")

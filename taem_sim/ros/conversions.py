@@ -139,4 +139,5 @@ def flight_summary_message(end: FlightEnd) -> FlightSummary:
     summary.target_energy_height = case.final_energy_ft * FT_TO_M
     summary.steps = end.steps
     summary.command_timeouts = end.command_timeouts
+    summary.atmosphere = end.atmosphere
     return summary
