@@ -122,10 +122,15 @@ def thesis_si(altitude_m):
     return density / _DENSITY_SI_TO_SLUG_FT3, temperature_k(sound_speed)
 
 
-def temperature_k(sound_speed_fps):
-    """The temperature (K) whose speed of sound is ``sound_speed_fps``, by the same gas constants."""
-    sound_speed_mps = sound_speed_fps * FT_TO_M
-    return sound_speed_mps * sound_speed_mps / (_HEAT_CAPACITY_RATIO * _GAS_CONSTANT_J_KG_K)
+def sound_speed_fps(kelvin):
+    """The speed of sound (ft/s) at a temperature (K), by the thesis's gas constants (vectorized)."""
+    return np.sqrt(_HEAT_CAPACITY_RATIO * _GAS_CONSTANT_J_KG_K * kelvin) * M_TO_FT
+
+
+def temperature_k(speed_fps):
+    """The temperature (K) whose speed of sound is ``speed_fps``, by the same gas constants (vectorized)."""
+    speed_mps = speed_fps * FT_TO_M
+    return speed_mps * speed_mps / (_HEAT_CAPACITY_RATIO * _GAS_CONSTANT_J_KG_K)
 
 
 def density_slug_ft3(density_kg_m3):

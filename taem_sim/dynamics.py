@@ -112,16 +112,24 @@ def time_rates(velocity_fps, flight_path_angle_rad, altitude_ft, alpha_deg, tail
 
 
 @njit(cache=True, inline="always")
-def air_data_point(energy_height_ft, velocity_fps, density_scale=1.0):
+def air_data_point(energy_height_ft, velocity_fps, density_scale=1.0, density_factor=1.0, density_factor_slope=0.0,
+                   sound_speed_factor=1.0, sound_speed_factor_slope=0.0):
     """At one (e, V) (floats): altitude (ft), Mach, dynamic pressure (psf), and the derivatives of
     Mach and dynamic pressure with respect to V at fixed e (through V and through h = e - V^2/2g).
+
+    The atmosphere is the thesis's with its density times ``density_scale`` x f(h) and its speed of
+    sound times s(h): a model atmosphere given as factors on the thesis's (a forecast, or what the
+    guidance learnt), f and s and their slopes df/dh, ds/dh (1/ft) taken at this altitude by the
+    caller. With the defaults it is the thesis atmosphere times ``density_scale``, to the bit.
 
     Returns (altitude_ft, mach, dmach_dv, dynamic_pressure_psf, ddynamic_pressure_dv).
     """
     altitude_ft = altitude_from_energy_ft(energy_height_ft, velocity_fps)
     density, sound_speed_fps, density_gradient, sound_speed_gradient = piecewise_thermal_point(altitude_ft)
-    density *= density_scale
-    density_gradient *= density_scale
+    density_gradient = (density_gradient * density_factor + density * density_factor_slope) * density_scale
+    density = density * density_factor * density_scale
+    sound_speed_gradient = sound_speed_gradient * sound_speed_factor + sound_speed_fps * sound_speed_factor_slope
+    sound_speed_fps = sound_speed_fps * sound_speed_factor
     daltitude_dv = -velocity_fps / GRAVITY_FPS2
     mach = velocity_fps / sound_speed_fps
     dmach_dv = (1.0 - mach * sound_speed_gradient * daltitude_dv) / sound_speed_fps

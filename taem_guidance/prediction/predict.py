@@ -23,6 +23,7 @@ from numba import njit
 
 from taem_guidance.laws.qeg import QegMode, qeg_alpha_command_kernel
 from taem_guidance.laws.trained_law import trained_alpha_point
+from taem_guidance.prediction.model_air import ARRAY_HEADER, ModelAir, air_factors
 from taem_guidance.prediction.profile import interpolated_deviation, node_interval
 from taem_sim.aero import alpha_star_point, polynomial_point
 from taem_sim.constants import WING_AREA_FT2
@@ -60,10 +61,13 @@ class ControlLaw(IntEnum):
 @dataclass(frozen=True)
 class PredictionModel:
     """What the prediction assumes about the vehicle and the air: factors on C_L, C_D and density,
-    and an along-track wind W(h) = tailwind_fps + tailwind_shear_per_s h (positive: tailwind).
+    an along-track wind W(h) = tailwind_fps + tailwind_shear_per_s h (positive: tailwind), and the
+    model atmosphere (``air``: factors on the thesis atmosphere and a tailwind against altitude,
+    ``taem_guidance.prediction.model_air``; None: the thesis atmosphere).
 
-    The defaults are the nominal model of the thesis. Guidance may feed on-line estimates here;
-    never the truth's dispersions (those are the simulator's).
+    The defaults are the nominal model of the thesis. Guidance may feed on-line estimates and a
+    forecast atmosphere here; never the truth's dispersions (those are the simulator's, and the
+    campaigns' perfect-knowledge references alone hand them over, labelled so).
     """
 
     lift_scale: float = 1.0
@@ -71,6 +75,7 @@ class PredictionModel:
     density_scale: float = 1.0
     tailwind_fps: float = 0.0
     tailwind_shear_per_s: float = 0.0
+    air: ModelAir | None = None
 
     def __post_init__(self) -> None:
         for name in ("lift_scale", "drag_scale", "density_scale", "tailwind_fps", "tailwind_shear_per_s"):
@@ -82,9 +87,11 @@ class PredictionModel:
                 raise ValueError(f"{name} must be > 0 (1 = nominal), got {getattr(self, name):g}")
 
     def as_array(self) -> np.ndarray:
-        """The kernel's ``model`` argument: [lift, drag, density scale, W0 ft/s, shear 1/s]."""
-        return np.array([self.lift_scale, self.drag_scale, self.density_scale, self.tailwind_fps,
+        """The kernel's ``model`` argument: [lift, drag, density scale, W0 ft/s, shear 1/s], then the
+        model atmosphere's grid if any (``ModelAir.kernel_tail``)."""
+        head = np.array([self.lift_scale, self.drag_scale, self.density_scale, self.tailwind_fps,
                          self.tailwind_shear_per_s], dtype=float)
+        return head if self.air is None else np.concatenate((head, self.air.kernel_tail()))
 
 
 NOMINAL_MODEL = PredictionModel()
@@ -149,12 +156,29 @@ def _alpha_point(law, energy_ft, velocity_fps, flight_path_angle_rad, altitude_f
 @njit(cache=True, inline="always")
 def _stage(law, energy_ft, velocity_fps, gamma_rad, params, shared_params, j, w, model):
     """Rates and partials of one Runge-Kutta stage (``energy_rates_point``), and d alpha/dV."""
-    altitude, mach, dmach_dv, qbar, dqbar_dv = air_data_point(energy_ft, velocity_fps, model[2])
-    alpha, alpha_v = _alpha_point(law, energy_ft, velocity_fps, gamma_rad, altitude, mach, dmach_dv, qbar / model[2],
+    altitude, mach, dmach_dv, qbar, dqbar_dv, nominal_qbar, tailwind, shear = _model_air_data(energy_ft, velocity_fps,
+                                                                                             model)
+    alpha, alpha_v = _alpha_point(law, energy_ft, velocity_fps, gamma_rad, altitude, mach, dmach_dv, nominal_qbar,
                                   params, shared_params, j, w)
     rates = energy_rates_point(velocity_fps, gamma_rad, alpha, altitude, mach, dmach_dv, qbar, dqbar_dv, model[0],
-                               model[1], model[3], model[4])
+                               model[1], tailwind, shear)
     return rates, alpha_v
+
+
+@njit(cache=True, inline="always")
+def _model_air_data(energy_ft, velocity_fps, model):
+    """``air_data_point`` in the model's atmosphere, the thesis atmosphere's dynamic pressure (what the
+    trained law's features read), and the wind line (W0, shear) that gives the model's local wind
+    and its gradient at this altitude: the line's, plus the model atmosphere's w(h)."""
+    f, f_slope, s, s_slope, w, w_slope = air_factors(altitude_from_energy_ft(energy_ft, velocity_fps), model)
+    altitude, mach, dmach_dv, qbar, dqbar_dv = air_data_point(energy_ft, velocity_fps, model[2], f, f_slope, s,
+                                                              s_slope)
+    if model.size <= ARRAY_HEADER:
+        return altitude, mach, dmach_dv, qbar, dqbar_dv, qbar / model[2], model[3], model[4]
+    # energy_rates_point takes W = W0 + shear h: the local w(h) + slope (h' - h) folded into the line.
+    shear = model[4] + w_slope
+    return (altitude, mach, dmach_dv, qbar, dqbar_dv, qbar / (model[2] * f), model[3] + w - w_slope * altitude,
+            shear)
 
 
 @njit(cache=True, inline="always")
@@ -289,7 +313,7 @@ def profile_quantities(energy_ft, velocity_fps, deviation_deg, model):
     alpha), dlift/dalpha; a (9, P) array. ``model`` as in ``_integrate``."""
     out = np.empty((9, energy_ft.size))
     for p in range(energy_ft.size):
-        _, mach, dmach_dv, qbar, dqbar_dv = air_data_point(energy_ft[p], velocity_fps[p], model[2])
+        _, mach, dmach_dv, qbar, dqbar_dv, _, _, _ = _model_air_data(energy_ft[p], velocity_fps[p], model)
         alpha_star, slope = alpha_star_point(mach)
         alpha = alpha_star + deviation_deg[p]
         lift_c, _, lift_c_alpha, _, lift_c_mach, _ = polynomial_point(alpha, mach)
