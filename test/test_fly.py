@@ -99,18 +99,21 @@ def test_fly_json_summary_matches_the_recording(ros_env, tmp_path):
 
 def test_fly_in_a_profile_file_atmosphere_records_the_air_it_flew(ros_env, tmp_path):
     """The truth flies the file's air: every recorded state's density (2 qbar / V^2) is the file's,
-    interpolated log-linearly by numpy from the CSV rows; the bag, the JSON and the report say so."""
+    interpolated log-linearly by numpy from the CSV rows; the bag, the JSON and the report say so.
+    The guidance is handed the same file as its forecast, so the density factor it learns against
+    it is 1."""
     profile = tmp_path / "cape_july.csv"
     written = subprocess.run([ros_env.bin("taem"), "atmosphere", "--msis", "28.5", "-80.6", "2026-07-15T12:00",
                               "--out", str(profile)], env=ros_env, capture_output=True, text=True, timeout=60)
     assert written.returncode == 0, written.stderr
     out = tmp_path / "flight"
     result = subprocess.run([ros_env.bin("taem"), "fly", "--json", "--out", str(out), *SHORT_FLIGHT,
-                             "--atmosphere-file", str(profile)],
+                             "--atmosphere-file", str(profile), "--guidance-atmosphere-file", str(profile)],
                             env=ros_env, capture_output=True, text=True, timeout=FLY_TIMEOUT_S)
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
-    assert summary["atmosphere"] == str(profile)
+    assert summary["atmosphere"] == summary["guidance_atmosphere"] == str(profile)
+    assert summary["final_estimate"]["density_scale"] == pytest.approx(1.0, abs=0.005)
     recorded = decoded_by_topic(Path(summary["mcap"]))
     assert recorded["/taem/flight_summary"][-1].atmosphere == str(profile)
     rows = np.loadtxt(profile, delimiter=",", skiprows=1)

@@ -39,7 +39,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from taem_guidance.estimation.estimate import ModelEstimate
+from taem_guidance.estimation.estimate import Estimator, ModelEstimate
 from taem_guidance.guidance import (
     WATCHDOG_GRACE_S, CommandSource, FallbackLaw, GuidanceCore, GuidanceSettings, OutcomeKind, PlanCheck,
     SolveOutcome, SolveRequest, Solver, Update, VehicleSample, check_plan, default_settings, run_solver, state_problem,
@@ -245,20 +245,22 @@ def sim_settings(case: FlightCase, dispersions: Dispersions, settings: LoopSetti
 
 def fly_closed_loop(case: FlightCase, dispersions: Dispersions = Dispersions(), settings: LoopSettings = LoopSettings(),
                     solver: Solver = optimize_range,
-                    on_state: Callable[[TruthState], None] | None = None) -> FlightResult:
+                    on_state: Callable[[TruthState], None] | None = None,
+                    estimator: Estimator | None = None) -> FlightResult:
     """Fly ``case`` on the dispersed truth with the guidance core, to the end of the flight.
 
     The simulator is sim_node's ``SimCore`` in lockstep, driven state by state; both cores' clocks
     are sim time. The guidance's interface (energy and, in state mode, altitude) is the case's, as
     `taem fly` gives both nodes the same interface; ``settings.controller`` says whether the guidance
-    or a fallback law alone flies. ``on_state`` sees each state.
+    or a fallback law alone flies. ``on_state`` sees each state. ``estimator`` replaces the guidance's
+    own (the PERFECT-KNOWLEDGE oracle of ``campaign.reference`` only).
     """
     guidance = replace(settings.guidance, final_energy_ft=case.final_energy_ft,
                        final_altitude_ft=case.final_altitude_ft)
     worker = DelayedSolveWorker(lambda request, cancel: run_solver(request, cancel, solver), settings.plan_latency_s,
                                 settings.check_latency_s)
     if settings.controller == GUIDANCE_CONTROLLER:
-        core = GuidanceCore(guidance, solver, worker=worker)
+        core = GuidanceCore(guidance, solver, worker=worker, estimator=estimator)
     else:
         guidance = replace(guidance, fallback_law=FallbackLaw(settings.controller))
         core = LawAlone(GuidanceCore(guidance, solver, worker=worker))

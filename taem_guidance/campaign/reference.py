@@ -1,22 +1,35 @@
-"""PERFECT KNOWLEDGE: the upper reference of a dispersed flight, never reachable by the guidance.
+"""PERFECT KNOWLEDGE: the upper references of a dispersed flight, never reachable by the guidance.
 
-What the range would be if the guidance knew the truth: the node deviations optimized on the
-dispersed vehicle itself and flown open loop on the truth simulator. It measures how much of the
-attainable gain the closed loop keeps (the campaign's ``gain_share_of_perfect``); it is a
-separate computation from the truth's ``Dispersions``, which the guidance never sees (its only
-knowledge of the vehicle is the state stream). Only the campaign's runner and offline studies
-import this module; ``test/test_reference.py`` checks that no guidance module does.
+What the range would be if the guidance knew the truth. Two references, both separate
+computations from the truth's ``Dispersions``, which the guidance never sees (its only knowledge
+of the vehicle is the state stream):
 
-How the truth enters the prediction (``truth_model``): ``predict.PredictionModel`` takes the
-lift, drag and density factors exactly, and a linear along-track wind W(h) = W0 + shear h, the
-least-squares line of the drawn wind profile (surface value, shear and the wind-profile error)
-over the altitudes of the glide. What it cannot represent, so the reference does not know it
-either:
+* the **oracle guidance** (``oracle_guidance``): the same receding-horizon guidance, flown closed
+  loop on the same truth, with the truth's factors, winds and atmosphere handed to its predictor
+  and no estimation (``PerfectKnowledgeEstimator``). Its range is what this guidance could do if
+  it knew everything; the campaign's ``regret_pct`` (the oracle's range minus the guidance's, in %
+  of the oracle's) and ``gain_share_of_oracle`` measure the cost of not knowing;
+* the **open-loop optimum** (``perfect_knowledge``): the node deviations optimized on the
+  dispersed vehicle itself and flown open loop on the truth simulator (``gain_share_of_perfect``).
+  Its coarse last node interval handicaps it, so it is no upper bound (issue 24).
+
+Only the campaign's runner and offline studies import this module; ``test/test_reference.py``
+checks that no guidance module does.
+
+How the truth enters both references' prediction (``truth_model``): ``predict.PredictionModel``
+takes the lift, drag and density factors exactly, the truth's atmosphere's density and speed of
+sound (``model_air.from_air_table``), and a linear along-track wind W(h) = W0 + shear h, the
+least-squares line of the truth's whole wind (surface value, shear, the wind-profile error, the
+profile's wind and a jet stream) over the altitudes of the glide. What it cannot represent, so
+the references do not know it either:
 
 * the alpha lag and rate limit (the prediction flies alpha at once; the open-loop flight on the
   truth does lag, so the reference pays for them as a real open-loop flight would);
-* the wind-profile error's departure from its line (the drawn profile is piecewise linear with
-  a correlation length of a few thousand feet; only its mean and trend are modelled).
+* the wind's departure from its line: the wind-profile error (piecewise linear, a correlation
+  length of a few thousand feet) and a jet stream's layer. The energy-height predictor cannot fly
+  a jet's shear: descending through a tailwind jet's lower flank (0.03 (ft/s)/ft) the vehicle's
+  air-relative energy stops falling, and energy no longer serves as the independent variable
+  (an oracle handed the jet exactly did worse than max L/D on 4 of 20 flights, -1.2 % at worst).
 
 The reference solves once, from the dispersed initial state, with the terminal conditions of
 the guidance's interface mode (``GuidanceSettings.optimizer_options``: the interface energy, and
@@ -30,10 +43,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from taem_guidance.campaign.flight import max_ld_range_ft
+from taem_guidance.campaign.flight import FlightResult, LoopSettings, fly_closed_loop, max_ld_range_ft
+from taem_guidance.estimation.estimate import ModelEstimate, StateMeasurement
 from taem_guidance.guidance import GuidanceSettings, default_settings
+from taem_guidance.prediction import model_air
 from taem_guidance.prediction.optimize import OptimizationResult, optimize_case
-from taem_guidance.prediction.predict import PredictionModel, profile_alpha_point
+from taem_guidance.prediction.predict import NOMINAL_MODEL, PredictionModel, profile_alpha_point
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
 from taem_sim.truth import DEFAULT_STEP_S, EndReason, TruthState, TruthVehicle, fly
@@ -76,11 +91,51 @@ def truth_model(case: FlightCase, dispersions: Dispersions) -> PredictionModel:
     top_ft = max(case.altitude_ft, case.final_altitude_ft) + WIND_FIT_MARGIN_FT
     altitudes_ft = np.arange(case.final_altitude_ft, top_ft + WIND_FIT_SPACING_FT, WIND_FIT_SPACING_FT)
     wind = dispersions.wind_profile()
-    tailwind_fps = np.array([wind.at(float(h))[0] for h in altitudes_ft])
+    table = dispersions.air_table(case)
+    # The truth's whole wind: the dispersions' profile and the atmosphere's own (a profile's, a jet stream).
+    tailwind_fps = np.array([wind.at(float(h))[0] for h in altitudes_ft]) + table.at(altitudes_ft)[2]
     shear_per_s, surface_fps = np.polyfit(altitudes_ft, tailwind_fps, 1)
+    air = None
+    if not table.is_thesis:
+        air = model_air.from_air_table(table)
+        air = replace(air, tailwind_fps=tuple(np.zeros(model_air.GRID_FT.size)))  # the wind is the line's
     return PredictionModel(lift_scale=float(dispersions.lift_scale), drag_scale=float(dispersions.drag_scale),
                            density_scale=float(dispersions.density_scale), tailwind_fps=float(surface_fps),
-                           tailwind_shear_per_s=float(shear_per_s))
+                           tailwind_shear_per_s=float(shear_per_s), air=air)
+
+
+@dataclass(frozen=True)
+class _KnownEstimate(ModelEstimate):
+    """PERFECT KNOWLEDGE: an estimate whose model is the truth's."""
+
+    known: PredictionModel = NOMINAL_MODEL
+
+    @property
+    def model(self) -> PredictionModel:
+        return self.known
+
+
+class PerfectKnowledgeEstimator:
+    """PERFECT KNOWLEDGE: the oracle guidance's 'estimator', which knows the truth from the first
+    state and learns nothing (its wind scatter is 0: the oracle needs no reserve against the wind)."""
+
+    def __init__(self, model: PredictionModel) -> None:
+        self._estimate = _KnownEstimate(model.lift_scale, 0.0, model.drag_scale, 0.0, model.density_scale, 0.0,
+                                        model.tailwind_fps, model.tailwind_shear_per_s, 0.0, model.tailwind_fps,
+                                        0.0, 0, 0.0, known=model)
+
+    def update(self, state: StateMeasurement) -> None:
+        pass
+
+    def estimate(self) -> ModelEstimate:
+        return self._estimate
+
+
+def oracle_guidance(case: FlightCase, dispersions: Dispersions, settings: LoopSettings) -> FlightResult:
+    """PERFECT KNOWLEDGE: the guidance flown closed loop on the truth, its predictor knowing the truth
+    (``truth_model``)."""
+    return fly_closed_loop(case, dispersions, settings, estimator=PerfectKnowledgeEstimator(
+        truth_model(case, dispersions)))
 
 
 def perfect_knowledge(case: FlightCase, dispersions: Dispersions, guidance: GuidanceSettings | None = None,

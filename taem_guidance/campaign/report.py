@@ -117,6 +117,11 @@ def summarize(table: pa.Table, wall_time_s: float | None, requested: int, interr
         "perfect_knowledge_flights": int(referenced.sum()),
         "perfect_knowledge_gain_pct": _percentiles(column_values(table, "perfect_knowledge_gain_pct", success & referenced)),
         "gain_share_of_perfect": _percentiles(column_values(table, "gain_share_of_perfect", success & referenced), (5, 50)),
+        "oracle_flights": int(np.isfinite(column_values(table, "oracle_range_ft")).sum()),
+        # NaN outside the oracle's sample and where the flight or the oracle missed the interface.
+        "oracle_gain_pct": _percentiles(column_values(table, "oracle_gain_pct", success)),
+        "regret_pct": _percentiles(column_values(table, "regret_pct", success), (50, 95, 99)),
+        "gain_share_of_oracle": _percentiles(column_values(table, "gain_share_of_oracle", success), (5, 50)),
         "within_interface_window": _window_share(table, success),
         "final_velocity_error_fps": _percentiles(column_values(table, "final_velocity_error_fps", success)),
         "final_altitude_error_ft": _percentiles(column_values(table, "final_altitude_error_ft", success)),
@@ -154,6 +159,8 @@ def summary_markdown(summary: dict, title: str) -> str:
                                                         for p in PERCENTILES) + " |",
         "| PERFECT KNOWLEDGE gain over max-L/D, same truth (%) | " + " | ".join(
             _fmt(summary["perfect_knowledge_gain_pct"][f"p{p}"], "+.2f") for p in PERCENTILES) + " |",
+        "| PERFECT KNOWLEDGE oracle guidance's gain over max-L/D (%) | " + " | ".join(
+            _fmt(summary["oracle_gain_pct"][f"p{p}"], "+.2f") for p in PERCENTILES) + " |",
         "| final velocity - interface (ft/s) | " + " | ".join(
             _fmt(summary["final_velocity_error_fps"][f"p{p}"], "+.1f") for p in PERCENTILES) + " |",
         "| final altitude - interface (ft) | " + " | ".join(
@@ -161,6 +168,7 @@ def summary_markdown(summary: dict, title: str) -> str:
     ]
     rate = summary["success_rate"]
     share = summary["gain_share_of_perfect"]
+    regret, oracle_share = summary["regret_pct"], summary["gain_share_of_oracle"]
     window = summary["within_interface_window"]
     claim = summary["three_sigma_claim"]
     lines = [
@@ -187,6 +195,10 @@ def summary_markdown(summary: dict, title: str) -> str:
         f"- share of the perfect-knowledge gain (closed-loop gain / gain of the optimum on the truth itself, flown "
         f"open loop; {summary['perfect_knowledge_flights']} flights with the reference): p5 "
         f"{_fmt(share['p5'], '.1%')}, p50 {_fmt(share['p50'], '.1%')}",
+        f"- regret against the oracle guidance (PERFECT KNOWLEDGE: the same guidance knowing the truth, flown on it; "
+        f"oracle range - range, % of the oracle's; {summary['oracle_flights']} flights with the oracle): p50 "
+        f"{_fmt(regret['p50'], '.3f')} %, p95 {_fmt(regret['p95'], '.3f')} %, p99 {_fmt(regret['p99'], '.3f')} %; "
+        f"share of the oracle's gain kept: p5 {_fmt(oracle_share['p5'], '.1%')}, p50 {_fmt(oracle_share['p50'], '.1%')}",
         f"- wall time: {_fmt(summary['wall_time_s'], '.0f')} s ({_fmt(summary['flights_per_minute'], '.1f')} flights/min)",
         "", "Percentiles over the flights that succeeded:", "", *rows, "",
     ]

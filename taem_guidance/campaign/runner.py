@@ -30,9 +30,10 @@ import pyarrow.parquet as pq
 import yaml
 
 from taem_guidance.campaign.flight import (
-    LoopSettings, PlanLatency, estimate_errors, final_errors, fly_closed_loop, max_ld_range_ft, solve_time_stats,
+    GUIDANCE_CONTROLLER, FlightResult, LoopSettings, PlanLatency, estimate_errors, final_errors, fly_closed_loop,
+    max_ld_range_ft, solve_time_stats,
 )
-from taem_guidance.campaign.reference import perfect_knowledge
+from taem_guidance.campaign.reference import oracle_guidance, perfect_knowledge
 from taem_guidance.campaign.spec import QUANTITY_KEYS, DispersionSpec, FlightDraw, parsed_file
 from taem_guidance.guidance import PARAMETER_DEFAULTS, CommandSource, GuidanceCore, GuidanceSettings
 from taem_sim.constants import FT_TO_M, RAD_TO_DEG
@@ -78,7 +79,10 @@ ROW_SCHEMA = pa.schema(
        ("wind_scatter_estimate_fps", pa.float64()),
        # PERFECT KNOWLEDGE reference (campaign.reference), not the guidance's: null outside the sample.
        ("perfect_knowledge_range_ft", pa.float64()), ("perfect_knowledge_gain_pct", pa.float64()),
-       ("gain_share_of_perfect", pa.float64()), ("perfect_knowledge_status", pa.string())]
+       ("gain_share_of_perfect", pa.float64()), ("perfect_knowledge_status", pa.string()),
+       # PERFECT KNOWLEDGE oracle guidance (campaign.reference), on the same sample.
+       ("oracle_range_ft", pa.float64()), ("oracle_gain_pct", pa.float64()), ("regret_pct", pa.float64()),
+       ("gain_share_of_oracle", pa.float64()), ("oracle_end_reason", pa.string())]
     + [(column, pa.float64()) for column in _TIME_ON_COLUMNS.values()]
     + [("time_on_plan_fraction", pa.float64()),
        ("plans_accepted", pa.int64()), ("plans_rejected", pa.int64()), ("plans_dropped", pa.int64()),
@@ -95,9 +99,10 @@ class CampaignSettings:
 
     ``guidance_parameters`` are guidance_node parameter values (SI, ``guidance.PARAMETERS``
     names) over the node's defaults; the interface comes from the spec's case.
-    ``reference_sample``: the perfect-knowledge reference (``campaign.reference``) is computed for
+    ``reference_sample``: the perfect-knowledge references (``campaign.reference``: the oracle guidance
+    when the guidance flies, and the open-loop optimum) are computed for
     flights 0 .. K-1 only (flight i's draw depends on i alone, so they are a random sample of the
-    campaign); None: for every flight.
+    campaign); None: for every flight. ``open_loop_reference`` False: the oracle guidance alone.
     ``fault_flights``: FAULT INJECTION FOR TESTS ONLY, these flights raise ``InjectedFlightFault``.
     """
 
@@ -110,6 +115,7 @@ class CampaignSettings:
     check_latency_s: PlanLatency = LoopSettings.check_latency_s
     guidance_parameters: Mapping[str, object] = field(default_factory=dict)
     reference_sample: int | None = None
+    open_loop_reference: bool = True
     fault_flights: tuple[int, ...] = ()
     controller: str = LoopSettings.controller
 
@@ -201,12 +207,18 @@ def fly_flight(spec: DispersionSpec, settings: CampaignSettings, flight: int) ->
             plans_dropped=result.plans_dropped, solve_failures=result.solve_failures,
             solve_timeouts=result.solve_timeouts, solve_exceptions=result.solve_exceptions,
             command_timeouts=result.command_timeouts, **solve_time_stats(result.solve_times_s))
-        if settings.has_reference(flight):
+        if settings.has_reference(flight) and settings.open_loop_reference:
             try:
                 row.update(_reference_columns(perfect_knowledge(draw.case, draw.dispersions, loop.guidance,
                                                                 loop.step_s, max_ld_ft), row))
             except Exception as error:  # noqa: BLE001 -- the reference failing is no failure of the flight
                 row["perfect_knowledge_status"] = f"EXCEPTION: {type(error).__name__}: {error}"
+        if settings.has_reference(flight):
+            try:
+                if loop.controller == GUIDANCE_CONTROLLER:  # the oracle of a law flown alone is that law
+                    row.update(_oracle_columns(oracle_guidance(draw.case, draw.dispersions, loop), max_ld_ft, row))
+            except Exception as error:  # noqa: BLE001 -- as the reference above
+                row["oracle_end_reason"] = f"{EXCEPTION_END}: {type(error).__name__}: {error}"
     except Exception as error:  # noqa: BLE001 -- a failed flight is a row with its reason, never the end
         row.update(success=False, end_reason=EXCEPTION_END, error=f"{type(error).__name__}: {error}")
     row["wall_time_s"] = time.perf_counter() - started
@@ -219,6 +231,18 @@ def _reference_columns(reference, row: dict) -> dict:
     share = row["gain_pct"] / gain_pct if row["success"] and math.isfinite(gain_pct) and gain_pct > 0.0 else math.nan
     return {"perfect_knowledge_range_ft": reference.range_ft, "perfect_knowledge_gain_pct": gain_pct,
             "gain_share_of_perfect": share, "perfect_knowledge_status": reference.status}
+
+
+def _oracle_columns(oracle: FlightResult, max_ld_ft: float, row: dict) -> dict:
+    """The row's PERFECT KNOWLEDGE oracle columns; the regret and the share only where both the flight and
+    the oracle reached the interface (the share against an oracle gain > 0)."""
+    reached = oracle.end_reason is EndReason.INTERFACE_ENERGY
+    range_ft = oracle.range_ft if reached else math.nan
+    gain_pct = 100.0 * (range_ft / max_ld_ft - 1.0)
+    both = reached and row["success"]
+    return {"oracle_range_ft": range_ft, "oracle_gain_pct": gain_pct, "oracle_end_reason": oracle.end_reason.name,
+            "regret_pct": 100.0 * (range_ft - row["range_ft"]) / range_ft if both else math.nan,
+            "gain_share_of_oracle": row["gain_pct"] / gain_pct if both and gain_pct > 0.0 else math.nan}
 
 
 def rows_table(rows: Iterable[dict]) -> pa.Table:

@@ -57,8 +57,12 @@ def add_parser(subparsers) -> None:
                                  "solve's wall time, as at real-time factor 1); default: fixed "
                                  "DEFAULT_PLAN_LATENCY_S (0.5 s), reproducible on any machine")
     run_parser.add_argument("--reference-sample", type=int, default=None, metavar="K",
-                            help="compute the PERFECT KNOWLEDGE reference (optimum on the truth, flown open loop) for "
+                            help="compute the PERFECT KNOWLEDGE references (the oracle guidance: the same guidance "
+                                 "knowing the truth, flown on it; and the optimum on the truth, flown open loop) for "
                                  "flights 0 .. K-1 only (default: every flight)")
+    run_parser.add_argument("--no-open-loop-reference", dest="open_loop_reference", action="store_false",
+                            help="compute the oracle guidance alone, not the open-loop optimum (its solve on the "
+                                 "truth costs several seconds a flight)")
     run_parser.add_argument("--max-flight-time-s", type=float, default=None, help="sim time limit of a flight, s")
     run_parser.add_argument("--controller", choices=CONTROLLERS, default=GUIDANCE_CONTROLLER,
                             help="what flies: the guidance (receding horizon and its --fallback law) or a fallback "
@@ -134,7 +138,8 @@ def _settings(args: argparse.Namespace):
     try:
         return CampaignSettings(flights=args.flights, seed=args.seed, guidance_parameters=_guidance_parameters(args),
                                 fault_flights=_fault_flights(args.inject_fault_flights), controller=args.controller,
-                                reference_sample=args.reference_sample, **options)
+                                reference_sample=args.reference_sample,
+                                open_loop_reference=args.open_loop_reference, **options)
     except ValueError as error:
         message = str(error)
         for name, flag in (("flights", "--flights"), ("seed", "--seed"), ("max_flight_time_s", "--max-flight-time-s"),

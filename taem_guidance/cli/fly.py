@@ -26,6 +26,7 @@ from taem_guidance.recording import settings as recorder_settings
 from taem_guidance.recording.live import live_url
 from taem_sim import sim_settings
 from taem_sim.air_profile import DEFAULT_AP, DEFAULT_F107, DEFAULT_F107A, FILE, MSIS
+from taem_sim.air_table import THESIS_SOURCE
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
 from taem_sim.ros import qos
@@ -329,6 +330,9 @@ def run(args: argparse.Namespace) -> int:
             rclpy.shutdown(context=context)
     summary = flight_report(out, settings.case, settings.dispersions, time.monotonic() - started,
                             interface_mode(nodes))
+    # The guidance's model atmosphere: its parameter as the node was given it (the truth's is "atmosphere").
+    model_file = next(node.parameters.get("atmosphere_file", "") for node in nodes if node.executable == "guidance_node")
+    summary["guidance_atmosphere"] = model_file or THESIS_SOURCE
     summary["live_url"] = flight_live_url(nodes)
     if args.json:
         print(json.dumps(summary))
@@ -392,7 +396,7 @@ def summary_text(summary: dict) -> str:
         f"plans          {summary['plans']:12d}     ({summary['replans']} replans)",
         f"time on laws   {laws}",
         f"end            {summary['end_reason']}",
-        f"atmosphere     {summary['atmosphere']}",
+        f"atmosphere     truth: {summary['atmosphere']}; guidance model: {summary['guidance_atmosphere']}",
         f"final state    V {final['velocity_fps']:.1f} ft/s, h {final['altitude_ft']:,.0f} ft, "
         f"gamma {final['flight_path_angle_deg']:.2f} deg, e {final['energy_height_ft']:,.1f} ft",
     ]

@@ -32,6 +32,10 @@ GUIDANCE_OPTIONS = (
     (NodeOption("--terminal-span-ft", "terminal_span_m", FEET),
      "energy height above the interface flown, in state mode, with the terminal correction toward the interface "
      "velocity instead of the tracking feedback; 0: none"),
+    (NodeOption("--guidance-atmosphere-file", "atmosphere_file"), "the guidance's model atmosphere, a profile "
+     "file (a forecast: CSV altitude_m,density_kg_m3,temperature_k[,tailwind_m_s]); none: the thesis atmosphere"),
+    (NodeOption("--density-memory-ft", "density_memory_m", FEET), "depth below the vehicle over which the density "
+     "factor learnt at the vehicle relaxes to the model atmosphere's; inf: held all the way down"),
     (NodeOption("--interface-reserve", "interface_reserve_per_wind_scatter"),
      "in state mode, how many times the wind's estimated scatter about its fitted line each plan aims faster (and "
      "lower) at the interface energy than the interface state, a reserve the terminal correction flares away; 0: "

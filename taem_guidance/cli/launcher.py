@@ -110,6 +110,9 @@ def parameter_argument(name: str, value: ParameterValue) -> str:
         text = ".nan"
     elif isinstance(value, float):
         text = (".inf" if value > 0 else "-.inf") if math.isinf(value) else repr(value)
+    elif isinstance(value, str):
+        # Quoted: rcl cannot parse an empty value, and YAML would read some texts as other types.
+        text = "'" + value.replace("'", "''") + "'"
     else:
         text = str(value)
     return f"{name}:={text}"

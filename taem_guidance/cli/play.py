@@ -21,6 +21,7 @@ from taem_guidance.recording.definitions import RecordingError
 from taem_guidance.recording.mcap_io import RecordedMessage, TopicInfo, load_recording
 from taem_sim.stamps import seconds
 
+SUBSCRIPTIONS_SETTLE_S = 1.0   # --live: quiet after a client's last subscription before playing
 ACK_TIMEOUT_S = 2.0   # how long to wait at the end for reliable subscribers to acknowledge
 MAX_SLEEP_S = 0.1     # sleep in slices so Ctrl-C is handled promptly
 REPUBLISH_DEPTH = 10  # keep-last depth of the topics that are not the stack's own
@@ -38,7 +39,7 @@ def add_parser(subparsers) -> None:
                              "(default 0.5)")
     parser.add_argument("--wait-for-subscribers", type=float, metavar="TIMEOUT",
                         help="first wait (at most TIMEOUT s) until every republished topic has a subscriber "
-                             "(with --live: until a client has subscribed)")
+                             "(with --live: until a client has subscribed, and 1 s has passed since its last subscription)")
     add_live_options(parser, "the recording, instead of republishing it on ROS,")
     parser.set_defaults(func=run)
 
@@ -167,7 +168,8 @@ def _play_live(args: argparse.Namespace, recording, selected: set[str], messages
         print(f"streaming live on {stream.url} (Foxglove: open connection > Foxglove WebSocket)", flush=True)
         if args.wait_for_subscribers is not None:
             deadline = time.monotonic() + args.wait_for_subscribers
-            while not stream.health.clients:
+            # Until a client has subscribed, and its burst of subscriptions (one per panel's topic) is over.
+            while not (stream.health.clients and stream.subscribed_for_s() >= SUBSCRIPTIONS_SETTLE_S):
                 if time.monotonic() >= deadline:
                     raise UsageError(f"no client subscribed on {stream.url} after {args.wait_for_subscribers:g} s")
                 time.sleep(MAX_SLEEP_S)

@@ -40,9 +40,12 @@ Units: ft, ft/s, s, rad; scale factors are dimensionless (1 = the model).
 
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
+from taem_guidance.prediction import model_air
+from taem_guidance.prediction.model_air import ModelAir, air_factors
 from taem_guidance.prediction.predict import PredictionModel
 from taem_sim.aero import polynomial_coefficients
 from taem_sim.atmosphere import piecewise_thermal
@@ -102,6 +105,10 @@ class ModelEstimate:
     # RMS of the wind measurements about the fitted line over its memory: the wind-profile error the
     # line cannot follow, and so what the wind may still do unforeseen (0 until MIN_SAMPLES).
     wind_scatter_fps: float = 0.0
+    # The model atmosphere the density factor is relative to (a forecast; None: the thesis atmosphere),
+    # and the depth below the vehicle over which the factor relaxes to it (inf: held all the way down).
+    prior_air: ModelAir | None = None
+    density_memory_ft: float = math.inf
 
     @property
     def model(self) -> PredictionModel:
@@ -128,11 +135,16 @@ class ModelEstimate:
         # sigma is of), so that the shear never outgrows the wind it was fitted with.
         wind_weight = combined(1.0, self.tailwind_sigma_fps, 0.0, WIND_PRIOR_SIGMA_FPS)
         wind_ok = math.isfinite(self.surface_tailwind_fps) and math.isfinite(self.tailwind_shear_per_s)
+        density = factor(self.density_scale, self.density_scale_sigma)
+        air = self.prior_air
+        if math.isfinite(self.density_memory_ft):
+            # The factor learnt here, relaxing to the prior below: the air's error changes with altitude.
+            air = model_air.blended(air, self.altitude_ft, density, 1.0, self.density_memory_ft)
+            density = 1.0
         return PredictionModel(factor(self.lift_scale, self.lift_scale_sigma),
-                               factor(self.drag_scale, self.drag_scale_sigma),
-                               factor(self.density_scale, self.density_scale_sigma),
+                               factor(self.drag_scale, self.drag_scale_sigma), density,
                                wind_weight * self.surface_tailwind_fps if wind_ok else 0.0,
-                               wind_weight * self.tailwind_shear_per_s if wind_ok else 0.0)
+                               wind_weight * self.tailwind_shear_per_s if wind_ok else 0.0, air)
 
 
 PRIOR_ESTIMATE = ModelEstimate(1.0, FACTOR_PRIOR_SIGMA, 1.0, FACTOR_PRIOR_SIGMA, 1.0, FACTOR_PRIOR_SIGMA, 0.0, 0.0,
@@ -218,13 +230,24 @@ class FadingLine:
 
 
 def _model_forces_per_mass(velocity_fps: float, altitude_ft: float, alpha_deg: float,
-                           dynamic_pressure_psf: float) -> tuple[float, float]:
-    """Model lift and drag per unit mass (ft/s^2) at the flown alpha and the measured dynamic pressure."""
+                           dynamic_pressure_psf: float, sound_speed_factor: float = 1.0) -> tuple[float, float]:
+    """Model lift and drag per unit mass (ft/s^2) at the flown alpha and the measured dynamic pressure,
+    at the Mach number of the model atmosphere (the thesis's speed of sound times ``sound_speed_factor``)."""
     _, sound_speed_fps, _ = piecewise_thermal(np.array([altitude_ft]))
+    if sound_speed_factor != 1.0:
+        sound_speed_fps = sound_speed_fps * sound_speed_factor
     lift_coefficient, drag_coefficient = polynomial_coefficients(np.array([alpha_deg]),
                                                                  np.array([velocity_fps]) / sound_speed_fps)
     force_per_coefficient = dynamic_pressure_psf * WING_AREA_FT2 / MASS_SLUG
     return force_per_coefficient * float(lift_coefficient[0]), force_per_coefficient * float(drag_coefficient[0])
+
+
+class Estimator(Protocol):
+    """What the guidance core learns from: every valid state in, the current estimate out."""
+
+    def update(self, state: StateMeasurement) -> None: ...
+
+    def estimate(self) -> ModelEstimate: ...
 
 
 class ModelEstimator:
@@ -235,7 +258,12 @@ class ModelEstimator:
     MAX_SAMPLE_INTERVAL_S restarts the differences but keeps what was learnt.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, prior_air: ModelAir | None = None, density_memory_ft: float = math.inf) -> None:
+        """``prior_air``: the model atmosphere (a forecast) the density factor is learnt against (None:
+        the thesis atmosphere); ``density_memory_ft``: see ``ModelEstimate``."""
+        self._prior_air = prior_air
+        self._prior_array = None if prior_air is None else PredictionModel(air=prior_air).as_array()
+        self._density_memory_ft = density_memory_ft
         self._lift = FadingRatio(FACTOR_TIME_CONSTANT_S)
         self._drag = FadingRatio(FACTOR_TIME_CONSTANT_S)
         self._density = FadingRatio(FACTOR_TIME_CONSTANT_S)
@@ -280,8 +308,11 @@ class ModelEstimator:
         if not (math.isfinite(state.dynamic_pressure_psf) and state.dynamic_pressure_psf > 0.0):
             return
         model_density, _, _ = piecewise_thermal(np.array([state.altitude_ft]))
+        model_density = float(model_density[0])
+        if self._prior_array is not None:
+            model_density *= air_factors(state.altitude_ft, self._prior_array)[0]
         measured_density = 2.0 * state.dynamic_pressure_psf / state.velocity_fps ** 2
-        self._density.update(1.0, measured_density / float(model_density[0]), dt_s)
+        self._density.update(1.0, measured_density / model_density, dt_s)
 
     def _update_wind(self, previous: StateMeasurement, state: StateMeasurement, dt_s: float) -> None:
         ground_speed_fps = (state.range_ft - previous.range_ft) / dt_s
@@ -304,8 +335,10 @@ class ModelEstimator:
         sin_gamma, cos_gamma = math.sin(centre.flight_path_angle_rad), math.cos(centre.flight_path_angle_rad)
         drag = -velocity_rate - GRAVITY_FPS2 * sin_gamma - wind_rate * cos_gamma
         lift = centre.velocity_fps * gamma_rate + GRAVITY_FPS2 * cos_gamma - wind_rate * sin_gamma
+        sound_speed_factor = 1.0 if self._prior_array is None else air_factors(centre.altitude_ft,
+                                                                               self._prior_array)[2]
         model_lift, model_drag = _model_forces_per_mass(centre.velocity_fps, centre.altitude_ft, centre.alpha_deg,
-                                                        centre.dynamic_pressure_psf)
+                                                        centre.dynamic_pressure_psf, sound_speed_factor)
         self._lift.update(model_lift, lift, dt_s)
         self._drag.update(model_drag, drag, dt_s)
 
@@ -317,4 +350,4 @@ class ModelEstimator:
         a, shear, tailwind, tailwind_sigma, scatter = self._wind.estimate(self._altitude_ft)
         return ModelEstimate(lift, lift_sigma, drag, drag_sigma, density, density_sigma,
                              a - shear * WIND_REFERENCE_ALTITUDE_FT, shear, self._altitude_ft, tailwind,
-                             tailwind_sigma, self._lift.count, scatter)
+                             tailwind_sigma, self._lift.count, scatter, self._prior_air, self._density_memory_ft)

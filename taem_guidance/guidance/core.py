@@ -4,7 +4,7 @@ import math
 import threading
 from dataclasses import dataclass, field, replace
 
-from taem_guidance.estimation.estimate import ModelEstimate, ModelEstimator
+from taem_guidance.estimation.estimate import Estimator, ModelEstimate, ModelEstimator
 from taem_guidance.estimation.terminal import TerminalCorrection, terminal_correction
 from taem_guidance.estimation.tracking import (
     DEFAULT_TRACKING_FREQUENCY_RAD_S, tracking_gains,
@@ -104,8 +104,10 @@ class GuidanceCore:
     """The guidance node's state machine; call it from one thread (the node's executor)."""
 
     def __init__(self, settings: GuidanceSettings, solver: Solver = optimize_range,
-                 worker: Worker | None = None) -> None:
-        """``solver`` runs in a ``SolveWorker`` thread, unless a ``worker`` (which has its own) is given."""
+                 worker: Worker | None = None, estimator: Estimator | None = None) -> None:
+        """``solver`` runs in a ``SolveWorker`` thread, unless a ``worker`` (which has its own) is given;
+        ``estimator`` learns the model from the state stream (a ``ModelEstimator`` unless given: only the
+        campaigns' perfect-knowledge oracle hands another in, ``taem_guidance.campaign.reference``)."""
         self._settings = settings
         self._worker = worker or SolveWorker(lambda request, cancel: run_solver(request, cancel, solver))
         self._plan: Plan | None = None
@@ -124,7 +126,7 @@ class GuidanceCore:
         self._last_solve_time_s = 0.0
         self._active_source = settings.fallback_law.source
         self._last_event = "guidance started, no plan yet"
-        self._estimator = ModelEstimator()
+        self._estimator = estimator or ModelEstimator(settings.model_air, settings.density_memory_ft)
         self._tracking: TrackedCommand | None = None
         self._saturated_since_s: float | None = None
         self._drift_replanned = False

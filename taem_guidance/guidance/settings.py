@@ -7,6 +7,7 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from enum import Enum, IntEnum
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from taem_guidance.estimation.estimate import ModelEstimate
@@ -16,6 +17,8 @@ from taem_guidance.estimation.tracking import (
 )
 from taem_guidance.laws.qeg import DEFAULT_LAMBDA_CL_PER_S, QegMode
 from taem_guidance.laws.trained_law import TrainedLaw, load_law, shipped_law_path
+from taem_guidance.prediction import model_air
+from taem_guidance.prediction.model_air import ModelAir
 from taem_guidance.prediction.optimize import (
     OptimizerOptions, TerminalConstraints,
 )
@@ -23,8 +26,12 @@ from taem_sim.case import ALTITUDE_RANGE_FT, VELOCITY_RANGE_FPS
 from taem_sim.constants import (
     DEG_TO_RAD, FT_TO_M, GRAVITY_FPS2, INTERFACE_ALTITUDE_FT, INTERFACE_VELOCITY_FPS, M_TO_FT, RAD_TO_DEG,
 )
+from taem_sim.air_profile import read_profile
 from taem_sim.dynamics import energy_height_ft
 from taem_sim.parameters import ParameterSpec, parameter_problems
+
+# A learnt density factor relaxes to the model atmosphere over no less than this depth below the vehicle.
+DENSITY_MEMORY_MIN_FT = 1000.0
 
 if TYPE_CHECKING:  # sample.py imports this module
     from taem_guidance.guidance.sample import VehicleSample
@@ -159,6 +166,12 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("trained_law_file", "", "", "JSON file of the trained fallback law (taem law train); empty: the "
                   "shipped law, config/trained_law.json as installed in share/taem_guidance/config/",
                   any_text=True),
+    ParameterSpec("atmosphere_file", "", "", "the guidance's model atmosphere: a profile file (a forecast or balloon "
+                  "profile, CSV altitude_m,density_kg_m3,temperature_k[,tailwind_m_s]); empty: the thesis atmosphere. "
+                  "What the guidance learns in flight corrects it; it never sees the truth's", any_text=True),
+    ParameterSpec("density_memory_m", math.inf, "m", "below the vehicle, the depth over which the density factor "
+                  "learnt at the vehicle relaxes to the model atmosphere's (inf: the factor is held all the way down)",
+                  low=DENSITY_MEMORY_MIN_FT * FT_TO_M, high=math.inf),
     ParameterSpec("lambda_cl_per_s", DEFAULT_LAMBDA_CL_PER_S, "1/s", "closed-loop pole of the CDPQEG fallback's "
                   "flight-path-angle feedback (must be negative: stable)", -10.0, -1e-4),
     ParameterSpec("state_timeout_s", 1.0, "s", "wall time without a valid state after which the state is stale "
@@ -249,6 +262,8 @@ class GuidanceSettings:
     solve_worker: SolveWorkerKind = SolveWorkerKind.PROCESS
     solve_cpu: int = -1  # -1: any
     solve_priority: SolvePriority = SolvePriority.IDLE
+    model_air: ModelAir | None = None   # from atmosphere_file: the model atmosphere (None: the thesis's)
+    density_memory_ft: float = math.inf
 
     @classmethod
     def from_parameters(cls, values: Mapping[str, object]) -> "GuidanceSettings":
@@ -269,6 +284,12 @@ class GuidanceSettings:
                 trained_law = load_law(str(values["trained_law_file"]) or shipped_law_path())
             except ValueError as error:
                 raise SettingsError(f"trained_law_file: {error}") from None
+        model_atmosphere = None
+        if values["atmosphere_file"]:
+            try:
+                model_atmosphere = model_air.from_profile(read_profile(Path(str(values["atmosphere_file"]))))
+            except ValueError as error:
+                raise SettingsError(f"atmosphere_file: {error}") from None
         return cls(
             replan_period_s=float(values["replan_period_s"]),
             control_rate_hz=float(values["control_rate_hz"]),
@@ -294,6 +315,8 @@ class GuidanceSettings:
             solve_worker=SolveWorkerKind(values["solve_worker"]),
             solve_cpu=int(values["solve_cpu"]),
             solve_priority=SolvePriority(values["solve_priority"]),
+            model_air=model_atmosphere,
+            density_memory_ft=float(values["density_memory_m"]) * M_TO_FT,
         )
 
     @property

@@ -17,7 +17,9 @@ for the recorder's /diagnostics.
 
 import ipaddress
 import logging
+import math
 import threading
+import time
 from dataclasses import dataclass
 
 import foxglove
@@ -85,10 +87,12 @@ class _Subscriptions:
     def __init__(self):
         self._lock = threading.Lock()
         self._channels_by_client: dict[int, set[int]] = {}
+        self.last_subscribe_s = -math.inf   # time.monotonic() of the last subscription
 
     def on_subscribe(self, client, channel) -> None:
         with self._lock:
             self._channels_by_client.setdefault(client.id, set()).add(channel.id)
+            self.last_subscribe_s = time.monotonic()
 
     def on_unsubscribe(self, client, channel) -> None:
         with self._lock:
@@ -147,6 +151,11 @@ class LiveStream:
     def set_time(self, time_ns: int) -> None:
         """Tell the clients the flight's current time (their playhead)."""
         self._server.broadcast_time(time_ns)
+
+    def subscribed_for_s(self) -> float:
+        """Seconds since the last subscription of any client (inf: none yet): a client subscribes to
+        the topics of its panels in one burst, so a second of quiet means it has them all."""
+        return time.monotonic() - self._subscriptions.last_subscribe_s
 
     @property
     def health(self) -> LiveHealth:
