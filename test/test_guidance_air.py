@@ -50,7 +50,7 @@ def _learnt(dispersions: Dispersions, estimator: ModelEstimator) -> float:
         if vehicle.steps % 2 == 0:  # 10 Hz
             estimator.update(StateMeasurement(state.time_s, state.velocity_fps, state.flight_path_angle_rad,
                                               state.altitude_ft, state.range_ft, state.dynamic_pressure_psf,
-                                              state.alpha_deg))
+                                              state.alpha_deg, state.mach))
     return estimator.estimate().density_scale
 
 
@@ -81,7 +81,8 @@ def test_with_a_density_memory_the_model_relaxes_the_learnt_factor_below_the_veh
     held = ModelEstimator(prior)
     _learnt(Dispersions(density_scale=1.06), held)
     assert held.estimate().model.density_scale == pytest.approx(estimate.density_scale, rel=0.02)
-    assert held.estimate().model.air is prior
+    # (the speed of sound met, the thesis's, differs from the forecast's: that factor is learnt too)
+    assert held.estimate().model.air.density_factor == prior.density_factor
 
 
 def test_the_oracle_knows_the_truth_and_learns_nothing():
@@ -103,3 +104,25 @@ def test_the_oracle_knows_the_truth_and_learns_nothing():
     assert oracle.range_ft > max_ld and blind.range_ft > max_ld
     assert abs(oracle.range_ft - blind.range_ft) < 0.01 * oracle.range_ft
     assert blind.final_estimate.lift_scale != 0.93
+
+
+def test_the_speed_of_sound_met_is_learnt_and_flown():
+    """In NRLMSIS air the estimator learns the speed of sound met over the model's (V / Mach against
+    a(h)) and the predictor flies it; in the thesis atmosphere it learns 1 and the model has no air."""
+    msis = Dispersions(atmosphere=Atmosphere("msis", latitude_deg=28.5, longitude_deg=-80.6,
+                                             time_utc="2026-07-15T12:00"))
+    estimator = ModelEstimator()
+    _learnt(msis, estimator)
+    estimate = estimator.estimate()
+    true_ratio = msis.air_table().at(estimate.altitude_ft)[1][0] / TruthVehicle(SHORT_CASE).air.at(
+        estimate.altitude_ft)[1][0]
+    # A 30 s fading memory of a ratio that changes along the glide: 0.9721 learnt against 0.9740 at the end.
+    assert estimate.sound_speed_scale == pytest.approx(true_ratio, abs=3e-3)
+    assert abs(true_ratio - 1.0) > 0.01
+    model = estimate.model
+    at_vehicle = int(round(estimate.altitude_ft / model_air.GRID_STEP_FT))
+    assert model.air.sound_speed_factor[at_vehicle] == pytest.approx(estimate.sound_speed_scale, rel=1e-3)
+    thesis = ModelEstimator()
+    _learnt(Dispersions(), thesis)
+    assert thesis.estimate().sound_speed_scale == pytest.approx(1.0, abs=1e-12)
+    assert thesis.estimate().model.air is None

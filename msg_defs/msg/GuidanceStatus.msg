@@ -20,7 +20,7 @@ bool state_stale            # 1 (flag), true while no fresh VehicleState arrives
 string last_event           # human-readable description of the last notable event
 
 # What the guidance has learnt about the vehicle from the state stream (taem_guidance.estimate):
-# factors on the model's lift, drag and air density (1 = the model) and the along-track wind,
+# factors on the model's lift, drag, air density and speed of sound (1 = the model) and the along-track wind,
 # each with its 1-sigma uncertainty. NaN-free: before any measurement they are the prior.
 float64 lift_scale          # 1, estimated C_L factor
 float64 lift_scale_sigma    # 1, its 1-sigma uncertainty
@@ -28,6 +28,8 @@ float64 drag_scale          # 1, estimated C_D factor
 float64 drag_scale_sigma    # 1
 float64 density_scale       # 1, estimated air-density factor
 float64 density_scale_sigma # 1
+float64 sound_speed_scale   # 1, speed of sound met over the model atmosphere's (V / Mach against a(h))
+float64 sound_speed_scale_sigma  # 1
 float64 tailwind            # m/s, along-track wind at the vehicle's altitude (negative: headwind)
 float64 tailwind_sigma      # m/s
 float64 tailwind_shear      # 1/s, dW/dh of the fitted wind line W = W0 + shear h

@@ -67,6 +67,8 @@ SHEAR_PRIOR_SIGMA_PER_S = 5e-4
 WIND_MEASUREMENT_SIGMA_FPS = 5.0
 # Factors outside this range are not a vehicle this model can describe: not used.
 FACTOR_RANGE = (0.3, 3.0)
+# A speed-of-sound factor this close to 1 is 1 (the thesis atmosphere's, to round-off): no model air.
+UNIT_FACTOR_TOLERANCE = 1e-9
 # Consecutive states further apart than this (a gap, a restart) are not differentiated.
 MAX_SAMPLE_INTERVAL_S = 1.0
 # Altitudes about which the wind is fitted, for conditioning (the middle of the glide).
@@ -84,6 +86,7 @@ class StateMeasurement:
     range_ft: float
     dynamic_pressure_psf: float
     alpha_deg: float
+    mach: float = math.nan   # NaN: unknown (then no speed-of-sound factor is learnt)
 
 
 @dataclass(frozen=True)
@@ -109,6 +112,9 @@ class ModelEstimate:
     # and the depth below the vehicle over which the factor relaxes to it (inf: held all the way down).
     prior_air: ModelAir | None = None
     density_memory_ft: float = math.inf
+    # The speed of sound met (V / Mach) over the model atmosphere's: a temperature error (1 until learnt).
+    sound_speed_scale: float = 1.0
+    sound_speed_scale_sigma: float = FACTOR_PRIOR_SIGMA
 
     @property
     def model(self) -> PredictionModel:
@@ -136,11 +142,16 @@ class ModelEstimate:
         wind_weight = combined(1.0, self.tailwind_sigma_fps, 0.0, WIND_PRIOR_SIGMA_FPS)
         wind_ok = math.isfinite(self.surface_tailwind_fps) and math.isfinite(self.tailwind_shear_per_s)
         density = factor(self.density_scale, self.density_scale_sigma)
+        sound_speed = factor(self.sound_speed_scale, self.sound_speed_scale_sigma)
         air = self.prior_air
-        if math.isfinite(self.density_memory_ft):
-            # The factor learnt here, relaxing to the prior below: the air's error changes with altitude.
-            air = model_air.blended(air, self.altitude_ft, density, 1.0, self.density_memory_ft)
-            density = 1.0
+        memory_ft = self.density_memory_ft
+        if math.isfinite(memory_ft) or abs(sound_speed - 1.0) > UNIT_FACTOR_TOLERANCE:
+            # The factors learnt here, relaxing to the prior below when a memory is set (the air's error
+            # changes with altitude); without one the density factor stays the model's density scale.
+            air = model_air.blended(air, self.altitude_ft, density if math.isfinite(memory_ft) else 1.0,
+                                    sound_speed, memory_ft)
+            if math.isfinite(memory_ft):
+                density = 1.0
         return PredictionModel(factor(self.lift_scale, self.lift_scale_sigma),
                                factor(self.drag_scale, self.drag_scale_sigma), density,
                                wind_weight * self.surface_tailwind_fps if wind_ok else 0.0,
@@ -229,15 +240,9 @@ class FadingLine:
         return a, b, a + b * (z - self.reference), sigma, math.sqrt(residual)
 
 
-def _model_forces_per_mass(velocity_fps: float, altitude_ft: float, alpha_deg: float,
-                           dynamic_pressure_psf: float, sound_speed_factor: float = 1.0) -> tuple[float, float]:
-    """Model lift and drag per unit mass (ft/s^2) at the flown alpha and the measured dynamic pressure,
-    at the Mach number of the model atmosphere (the thesis's speed of sound times ``sound_speed_factor``)."""
-    _, sound_speed_fps, _ = piecewise_thermal(np.array([altitude_ft]))
-    if sound_speed_factor != 1.0:
-        sound_speed_fps = sound_speed_fps * sound_speed_factor
-    lift_coefficient, drag_coefficient = polynomial_coefficients(np.array([alpha_deg]),
-                                                                 np.array([velocity_fps]) / sound_speed_fps)
+def _model_forces_per_mass(alpha_deg: float, mach: float, dynamic_pressure_psf: float) -> tuple[float, float]:
+    """Model lift and drag per unit mass (ft/s^2) at the flown alpha, a Mach number and the measured dynamic pressure."""
+    lift_coefficient, drag_coefficient = polynomial_coefficients(np.array([alpha_deg]), np.array([mach]))
     force_per_coefficient = dynamic_pressure_psf * WING_AREA_FT2 / MASS_SLUG
     return force_per_coefficient * float(lift_coefficient[0]), force_per_coefficient * float(drag_coefficient[0])
 
@@ -267,13 +272,14 @@ class ModelEstimator:
         self._lift = FadingRatio(FACTOR_TIME_CONSTANT_S)
         self._drag = FadingRatio(FACTOR_TIME_CONSTANT_S)
         self._density = FadingRatio(FACTOR_TIME_CONSTANT_S)
+        self._sound_speed = FadingRatio(FACTOR_TIME_CONSTANT_S)
         self._wind = FadingLine(WIND_TIME_CONSTANT_S, WIND_REFERENCE_ALTITUDE_FT, WIND_MEASUREMENT_SIGMA_FPS,
                                 SHEAR_PRIOR_SIGMA_PER_S, WIND_PRIOR_SIGMA_FPS)
         self.reset()
 
     def reset(self) -> None:
         """Forget everything: back to the prior."""
-        for fit in (self._lift, self._drag, self._density, self._wind):
+        for fit in (self._lift, self._drag, self._density, self._sound_speed, self._wind):
             fit.reset()
         self._states: list[StateMeasurement] = []
         self._winds: list[tuple[float, float]] = []   # (time s, W ft/s) at the last two interval midpoints
@@ -296,23 +302,30 @@ class ModelEstimator:
         previous = self._states[-1] if self._states else None
         self._states = (self._states + [state])[-3:]
         if previous is None:
-            self._update_density(state, 0.0)
+            self._update_air(state, 0.0)
             return
         dt_s = state.time_s - previous.time_s
-        self._update_density(state, dt_s)
+        self._update_air(state, dt_s)
         self._update_wind(previous, state, dt_s)
         if len(self._states) == 3 and len(self._winds) == 2:
             self._update_forces(dt_s)
 
-    def _update_density(self, state: StateMeasurement, dt_s: float) -> None:
-        if not (math.isfinite(state.dynamic_pressure_psf) and state.dynamic_pressure_psf > 0.0):
-            return
-        model_density, _, _ = piecewise_thermal(np.array([state.altitude_ft]))
-        model_density = float(model_density[0])
+    def _model_air(self, altitude_ft: float) -> tuple[float, float]:
+        """The model atmosphere's density (slug/ft^3) and speed of sound (ft/s): the thesis's times the prior's factors."""
+        density, sound_speed, _ = piecewise_thermal(np.array([altitude_ft]))
+        density, sound_speed = float(density[0]), float(sound_speed[0])
         if self._prior_array is not None:
-            model_density *= air_factors(state.altitude_ft, self._prior_array)[0]
-        measured_density = 2.0 * state.dynamic_pressure_psf / state.velocity_fps ** 2
-        self._density.update(1.0, measured_density / model_density, dt_s)
+            factors = air_factors(altitude_ft, self._prior_array)
+            density, sound_speed = density * factors[0], sound_speed * factors[2]
+        return density, sound_speed
+
+    def _update_air(self, state: StateMeasurement, dt_s: float) -> None:
+        model_density, model_sound_speed = self._model_air(state.altitude_ft)
+        if math.isfinite(state.dynamic_pressure_psf) and state.dynamic_pressure_psf > 0.0:
+            measured_density = 2.0 * state.dynamic_pressure_psf / state.velocity_fps ** 2
+            self._density.update(1.0, measured_density / model_density, dt_s)
+        if math.isfinite(state.mach) and state.mach > 0.0:
+            self._sound_speed.update(1.0, state.velocity_fps / state.mach / model_sound_speed, dt_s)
 
     def _update_wind(self, previous: StateMeasurement, state: StateMeasurement, dt_s: float) -> None:
         ground_speed_fps = (state.range_ft - previous.range_ft) / dt_s
@@ -335,10 +348,10 @@ class ModelEstimator:
         sin_gamma, cos_gamma = math.sin(centre.flight_path_angle_rad), math.cos(centre.flight_path_angle_rad)
         drag = -velocity_rate - GRAVITY_FPS2 * sin_gamma - wind_rate * cos_gamma
         lift = centre.velocity_fps * gamma_rate + GRAVITY_FPS2 * cos_gamma - wind_rate * sin_gamma
-        sound_speed_factor = 1.0 if self._prior_array is None else air_factors(centre.altitude_ft,
-                                                                               self._prior_array)[2]
-        model_lift, model_drag = _model_forces_per_mass(centre.velocity_fps, centre.altitude_ft, centre.alpha_deg,
-                                                        centre.dynamic_pressure_psf, sound_speed_factor)
+        # The coefficients at the Mach number met (the state's), else the model atmosphere's.
+        mach = centre.mach if math.isfinite(centre.mach) and centre.mach > 0.0 else \
+            centre.velocity_fps / self._model_air(centre.altitude_ft)[1]
+        model_lift, model_drag = _model_forces_per_mass(centre.alpha_deg, mach, centre.dynamic_pressure_psf)
         self._lift.update(model_lift, lift, dt_s)
         self._drag.update(model_drag, drag, dt_s)
 
@@ -347,7 +360,9 @@ class ModelEstimator:
         lift, lift_sigma = self._lift.estimate(1.0, FACTOR_PRIOR_SIGMA)
         drag, drag_sigma = self._drag.estimate(1.0, FACTOR_PRIOR_SIGMA)
         density, density_sigma = self._density.estimate(1.0, FACTOR_PRIOR_SIGMA)
+        sound_speed, sound_speed_sigma = self._sound_speed.estimate(1.0, FACTOR_PRIOR_SIGMA)
         a, shear, tailwind, tailwind_sigma, scatter = self._wind.estimate(self._altitude_ft)
         return ModelEstimate(lift, lift_sigma, drag, drag_sigma, density, density_sigma,
                              a - shear * WIND_REFERENCE_ALTITUDE_FT, shear, self._altitude_ft, tailwind,
-                             tailwind_sigma, self._lift.count, scatter, self._prior_air, self._density_memory_ft)
+                             tailwind_sigma, self._lift.count, scatter, self._prior_air, self._density_memory_ft,
+                             sound_speed, sound_speed_sigma)

@@ -31,11 +31,12 @@ class VehicleSample:
     # What the estimator needs besides (NaN when unknown: then only the wind is learnt).
     dynamic_pressure_psf: float = math.nan
     alpha_deg: float = math.nan   # flown
+    measured_mach: float = math.nan   # the state's Mach number: with V, the speed of sound met
 
     @property
     def measurement(self) -> StateMeasurement:
         return StateMeasurement(self.stamp_s, self.velocity_fps, self.flight_path_angle_rad, self.altitude_ft,
-                                self.range_ft, self.dynamic_pressure_psf, self.alpha_deg)
+                                self.range_ft, self.dynamic_pressure_psf, self.alpha_deg, self.measured_mach)
 
     @property
     def stamp_s(self) -> float:
@@ -48,6 +49,9 @@ class VehicleSample:
 
     @property
     def mach(self) -> float:
+        """The Mach number the laws fly by: the state's, else the thesis atmosphere's at this V and h."""
+        if math.isfinite(self.measured_mach) and self.measured_mach > 0.0:
+            return self.measured_mach
         return flight_condition_point(self.velocity_fps, self.altitude_ft)[0]
 
     @property

@@ -131,6 +131,7 @@ class EstimateHistory:
     drag_scale_sigma: np.ndarray
     density_scale: np.ndarray
     density_scale_sigma: np.ndarray
+    sound_speed_scale: np.ndarray   # NaN in recordings made before it was learnt
     tailwind_fps: np.ndarray
     tailwind_sigma_fps: np.ndarray
     # The wind's scatter about its line and the interface reserve it buys (NaN in older recordings).
@@ -148,7 +149,7 @@ class EstimateHistory:
             return None
         last = int(np.argmax(self.time_s))
         names = ("lift_scale", "lift_scale_sigma", "drag_scale", "drag_scale_sigma", "density_scale",
-                 "density_scale_sigma", "tailwind_fps", "tailwind_sigma_fps", "wind_scatter_fps",
+                 "density_scale_sigma", "sound_speed_scale", "tailwind_fps", "tailwind_sigma_fps", "wind_scatter_fps",
                  "interface_reserve_fps")
         return {name: float(getattr(self, name)[last]) for name in names}
 
@@ -250,6 +251,7 @@ def flight_data(messages: Iterable[tuple[str, object]], definitions: dict[str, s
             drag_scale_sigma=column(statuses, lambda m: m.drag_scale_sigma),
             density_scale=column(statuses, lambda m: m.density_scale),
             density_scale_sigma=column(statuses, lambda m: m.density_scale_sigma),
+            sound_speed_scale=column(statuses, lambda m: getattr(m, "sound_speed_scale", math.nan)),
             tailwind_fps=column(statuses, lambda m: m.tailwind, M_TO_FT),
             tailwind_sigma_fps=column(statuses, lambda m: m.tailwind_sigma, M_TO_FT),
             wind_scatter_fps=column(statuses, lambda m: getattr(m, "wind_scatter", math.nan), M_TO_FT),
@@ -609,6 +611,11 @@ def _atmosphere_figure(data: FlightData, title: str, path: Path) -> None:
         learnt_altitude_kft = np.interp(estimates.time_s, states.time_s, altitude_kft)
         density_axis.plot(estimates.density_scale, learnt_altitude_kft, label="learnt density factor",
                           **_SCATTER)
+        # The speed of sound learnt, as a temperature: T is proportional to a^2.
+        thesis_k = temperature_k(piecewise_thermal(np.interp(estimates.time_s, states.time_s,
+                                                             states.altitude_ft))[1])
+        temperature_axis.plot(thesis_k * (estimates.sound_speed_scale ** 2 - 1.0), learnt_altitude_kft,
+                              label="learnt (speed of sound factor)", **_SCATTER)
     density_axis.set_xlabel("Density / thesis atmosphere")
     temperature_axis.set_xlabel("Temperature − thesis atmosphere (K)")
     density_axis.set_ylabel("Altitude, h (1,000 ft)")

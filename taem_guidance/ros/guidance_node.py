@@ -107,7 +107,7 @@ class GuidanceNode(ManagedNode):
         state = vehicle_state(msg)
         sample = VehicleSample(stamp_of(msg.header.stamp), state.velocity_fps, state.flight_path_angle_rad,
                                state.altitude_ft, state.range_ft, state.time_s, state.dynamic_pressure_psf,
-                               state.alpha_deg)
+                               state.alpha_deg, state.mach)
         self._publish(self._core.on_state(sample, time.monotonic()))
 
     def _on_control_timer(self) -> None:
@@ -148,6 +148,7 @@ class GuidanceNode(ManagedNode):
             lift_scale=estimate.lift_scale, lift_scale_sigma=estimate.lift_scale_sigma,
             drag_scale=estimate.drag_scale, drag_scale_sigma=estimate.drag_scale_sigma,
             density_scale=estimate.density_scale, density_scale_sigma=estimate.density_scale_sigma,
+            sound_speed_scale=estimate.sound_speed_scale, sound_speed_scale_sigma=estimate.sound_speed_scale_sigma,
             tailwind=estimate.tailwind_fps * FT_TO_M, tailwind_sigma=estimate.tailwind_sigma_fps * FT_TO_M,
             tailwind_shear=estimate.tailwind_shear_per_s, estimate_samples=estimate.samples,
             wind_scatter=estimate.wind_scatter_fps * FT_TO_M,
