@@ -92,9 +92,9 @@ def test_the_oracle_knows_the_truth_and_learns_nothing():
     model = truth_model(SHORT_CASE, dispersions)
     assert (model.lift_scale, model.drag_scale, model.density_scale) == (0.93, 1.05, 1.04)
     assert model.tailwind_fps == pytest.approx(-30.0, abs=1e-9) and model.air is not None
-    estimator = PerfectKnowledgeEstimator(model)
+    estimator = PerfectKnowledgeEstimator(model, 4.0)
     estimator.update(None)
-    assert estimator.estimate().model is model and estimator.estimate().wind_scatter_fps == 0.0
+    assert estimator.estimate().model is model and estimator.estimate().wind_scatter_fps == 4.0
     settings = LoopSettings(guidance=_settings(node_count=5))
     oracle = oracle_guidance(SHORT_CASE, dispersions, settings)
     assert oracle.end_reason is EndReason.INTERFACE_ENERGY

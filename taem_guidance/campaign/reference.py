@@ -86,22 +86,30 @@ class PerfectKnowledge:
         return f"{self.plan.status.name}, {self.end_reason.name}"
 
 
-def truth_model(case: FlightCase, dispersions: Dispersions) -> PredictionModel:
-    """The dispersed truth as a ``PredictionModel`` (see the module docstring for what it leaves out)."""
+def _wind_line(case: FlightCase, dispersions: Dispersions) -> tuple[float, float, float]:
+    """(W0 ft/s, shear 1/s, RMS departure ft/s) of the least-squares line of the truth's whole wind (the
+    dispersions' profile and the atmosphere's own: a profile's, a jet stream) over the glide's altitudes."""
     top_ft = max(case.altitude_ft, case.final_altitude_ft) + WIND_FIT_MARGIN_FT
     altitudes_ft = np.arange(case.final_altitude_ft, top_ft + WIND_FIT_SPACING_FT, WIND_FIT_SPACING_FT)
     wind = dispersions.wind_profile()
-    table = dispersions.air_table(case)
-    # The truth's whole wind: the dispersions' profile and the atmosphere's own (a profile's, a jet stream).
-    tailwind_fps = np.array([wind.at(float(h))[0] for h in altitudes_ft]) + table.at(altitudes_ft)[2]
+    tailwind_fps = (np.array([wind.at(float(h))[0] for h in altitudes_ft])
+                    + dispersions.air_table(case).at(altitudes_ft)[2])
     shear_per_s, surface_fps = np.polyfit(altitudes_ft, tailwind_fps, 1)
+    departure_fps = tailwind_fps - (surface_fps + shear_per_s * altitudes_ft)
+    return float(surface_fps), float(shear_per_s), float(np.sqrt(np.mean(departure_fps ** 2)))
+
+
+def truth_model(case: FlightCase, dispersions: Dispersions) -> PredictionModel:
+    """The dispersed truth as a ``PredictionModel`` (see the module docstring for what it leaves out)."""
+    surface_fps, shear_per_s, _ = _wind_line(case, dispersions)
+    table = dispersions.air_table(case)
     air = None
     if not table.is_thesis:
         air = model_air.from_air_table(table)
         air = replace(air, tailwind_fps=tuple(np.zeros(model_air.GRID_FT.size)))  # the wind is the line's
     return PredictionModel(lift_scale=float(dispersions.lift_scale), drag_scale=float(dispersions.drag_scale),
-                           density_scale=float(dispersions.density_scale), tailwind_fps=float(surface_fps),
-                           tailwind_shear_per_s=float(shear_per_s), air=air)
+                           density_scale=float(dispersions.density_scale), tailwind_fps=surface_fps,
+                           tailwind_shear_per_s=shear_per_s, air=air)
 
 
 @dataclass(frozen=True)
@@ -117,12 +125,13 @@ class _KnownEstimate(ModelEstimate):
 
 class PerfectKnowledgeEstimator:
     """PERFECT KNOWLEDGE: the oracle guidance's 'estimator', which knows the truth from the first
-    state and learns nothing (its wind scatter is 0: the oracle needs no reserve against the wind)."""
+    state and learns nothing. ``wind_scatter_fps``, the truth's wind departure from its line (which
+    the oracle's predictor cannot fly either), sizes the same interface reserve as the guidance's."""
 
-    def __init__(self, model: PredictionModel) -> None:
+    def __init__(self, model: PredictionModel, wind_scatter_fps: float = 0.0) -> None:
         self._estimate = _KnownEstimate(model.lift_scale, 0.0, model.drag_scale, 0.0, model.density_scale, 0.0,
                                         model.tailwind_fps, model.tailwind_shear_per_s, 0.0, model.tailwind_fps,
-                                        0.0, 0, 0.0, known=model)
+                                        0.0, 0, wind_scatter_fps, known=model)
 
     def update(self, state: StateMeasurement) -> None:
         pass
@@ -133,9 +142,9 @@ class PerfectKnowledgeEstimator:
 
 def oracle_guidance(case: FlightCase, dispersions: Dispersions, settings: LoopSettings) -> FlightResult:
     """PERFECT KNOWLEDGE: the guidance flown closed loop on the truth, its predictor knowing the truth
-    (``truth_model``)."""
+    (``truth_model``), with the interface reserve of the truth's wind departure from that line."""
     return fly_closed_loop(case, dispersions, settings, estimator=PerfectKnowledgeEstimator(
-        truth_model(case, dispersions)))
+        truth_model(case, dispersions), _wind_line(case, dispersions)[2]))
 
 
 def perfect_knowledge(case: FlightCase, dispersions: Dispersions, guidance: GuidanceSettings | None = None,
