@@ -2,7 +2,8 @@
 atmosphere against altitude, flown by the predictor with exact sensitivities.
 
 Independent values: the truth vehicle flying the same air in time (RK4 in time against RK4 in
-energy height), central differences of the predictor itself, and the thesis atmosphere.
+energy height) and the thesis atmosphere; the sensitivities in a model air are checked against
+central differences with the others' (test_predict.py).
 """
 
 import numpy as np
@@ -10,9 +11,8 @@ import pytest
 
 from taem_guidance.prediction import model_air
 from taem_guidance.prediction.predict import (
-    DEFAULT_MAX_STEP_FT, ControlLaw, PredictionModel, integrate, predict_profile, predict_sensitivities,
+    DEFAULT_MAX_STEP_FT, ControlLaw, PredictionModel, integrate,
 )
-from taem_guidance.prediction.profile import node_energies_ft
 from taem_sim.air_profile import Atmosphere, thesis_profile
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
@@ -58,32 +58,6 @@ def test_the_predictor_in_the_truths_air_flies_what_the_truth_flies():
     assert truth.range_ft == pytest.approx(fine["range_ft"], abs=20.0)
     assert truth.time_s == pytest.approx(fine["time_s"], abs=0.2)
     assert abs(truth.range_ft - _max_ld(PredictionModel())["range_ft"]) > 1000.0
-
-
-@pytest.mark.parametrize("dispersions", [
-    Dispersions(atmosphere=CAPE_JULY),
-    Dispersions(density_perturbation_sigma=0.02, temperature_perturbation_sigma_k=3.0, seed=4),
-    Dispersions(jet_peak_tailwind_fps=-120.0)], ids=["NRLMSIS", "perturbations", "jet stream"])
-def test_sensitivities_in_a_model_air_are_the_central_differences_of_the_predictor(dispersions):
-    """The forward tangent against central differences of 1e-4 deg. Measured: 5e-10 relative. The
-    tables are piecewise linear: a difference whose two trajectories straddle a node of a steep
-    table differs from the tangent (a 1e-3 deg step through the jet: 9 %), which is exact for the
-    discrete map everywhere else."""
-    node_count = 9
-    nodes = node_energies_ft(CASE.initial_energy_ft, CASE.final_energy_ft, node_count)
-    deviations = 1.5 * np.sin(np.linspace(0.0, 3.0 * np.pi, node_count))
-    model = PredictionModel(air=model_air.from_air_table(dispersions.air_table(CASE)))
-    _, sensitivities = predict_sensitivities(CASE.initial_energy_ft, CASE.final_energy_ft, INITIAL_STATE, nodes,
-                                             deviations, model=model)
-    step_deg = 1e-4
-    steps = step_deg * np.eye(node_count)
-    batch = predict_profile(CASE.initial_energy_ft, CASE.final_energy_ft, INITIAL_STATE, nodes,
-                            np.vstack([deviations + steps, deviations - steps]), model=model)
-    for name in ("range_ft", "velocity_fps", "flight_path_angle_rad", "time_s"):
-        values = getattr(batch, name)
-        central = (values[:, :node_count] - values[:, node_count:]) / (2.0 * step_deg)
-        exact = getattr(sensitivities, name)
-        assert np.max(np.abs(exact[-1] - central[-1])) <= 1e-6 * np.max(np.abs(exact[-1])), name
 
 
 def test_a_learnt_factor_relaxes_to_the_prior_below_the_vehicle():

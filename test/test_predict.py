@@ -12,7 +12,9 @@ from taem_guidance.prediction.predict import (
     DEFAULT_MAX_STEP_FT, BreakdownReason, ControlLaw, PredictionModel, integrate, predict_profile,
     predict_sensitivities,
 )
+from taem_guidance.prediction import model_air
 from taem_guidance.prediction.profile import node_energies_ft
+from taem_sim.air_profile import Atmosphere
 from taem_sim.aero import alpha_star_deg
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
@@ -207,12 +209,26 @@ def test_predictor_with_the_true_dispersions_flies_what_the_truth_flies(model):
     assert truth.altitude_ft == pytest.approx(predicted["altitude_ft"], abs=0.2)
 
 
-@pytest.mark.parametrize("node_count, model", [(17, {}), (5, DISPERSED)], ids=["17 nodes", "5 nodes, dispersed"])
+def _air(dispersions: Dispersions) -> dict:
+    """A model atmosphere: the truth's air of ``dispersions`` as factors on the thesis's (model_air)."""
+    return {"air": model_air.from_air_table(dispersions.air_table(CASE))}
+
+
+@pytest.mark.parametrize("node_count, model", [
+    (17, {}), (5, DISPERSED),
+    (9, _air(Dispersions(atmosphere=Atmosphere("msis", latitude_deg=28.5, longitude_deg=-80.6,
+                                                time_utc="2026-07-15T12:00")))),
+    (9, _air(Dispersions(density_perturbation_sigma=0.02, temperature_perturbation_sigma_k=3.0, seed=4))),
+    (9, _air(Dispersions(jet_peak_tailwind_fps=-120.0)))],
+    ids=["17 nodes", "5 nodes, dispersed", "NRLMSIS air", "perturbed air", "jet stream"])
 def test_sensitivities_are_the_central_differences_of_the_predictor(node_count, model):
     """The forward tangent of the RK4 (``predict_sensitivities``) against central differences of
     the predictor itself (1e-4 deg steps): final range, velocity, flight-path angle and time, and
     the velocity and flight-path angle at every point. Measured relative error at most 3.3e-9
-    (the differences' own truncation error); pinned at 1e-6."""
+    (the differences' own truncation error); pinned at 1e-6. In a model atmosphere (piecewise-linear
+    tables, model_air) too: a difference whose two trajectories straddle a node of a steep table
+    would differ from the tangent (a 1e-3 deg step through the jet: 9 %), which is exact for the
+    discrete map everywhere else."""
     nodes = node_energies_ft(CASE.initial_energy_ft, CASE.final_energy_ft, node_count)
     deviations = 1.5 * np.sin(np.linspace(0.0, 3.0 * np.pi, node_count))
     prediction_model = PredictionModel(**model)
