@@ -108,3 +108,30 @@ def test_simulate_rejects_a_malformed_number_without_traceback():
     assert "Traceback" not in result.stderr
     assert result.stderr.strip().splitlines()[-1] == ("taem simulate: error: argument --v0-fps: invalid float value: 'fast' "
                                                       "(see taem simulate --help)")
+
+
+def test_simulate_flies_a_profile_files_air(nominal, tmp_path):
+    """A profile of the thesis atmosphere flies the thesis's glide (within feet: log-linear rows
+    250 m apart); NRLMSIS air another, the one the library computes with that model air."""
+    from taem_guidance.prediction import model_air
+    from taem_guidance.prediction.predict import PredictionModel
+    from taem_sim.air_profile import msis_profile, parse_time_utc, read_profile, thesis_profile
+
+    thesis_file, cape_file = tmp_path / "thesis.csv", tmp_path / "cape.csv"
+    thesis_profile().write_csv(thesis_file)
+    msis_profile(28.5, -80.6, parse_time_utc("2026-07-15T12:00")).write_csv(cape_file)
+    thesis = _taem("simulate", "--json", "--atmosphere-file", str(thesis_file))
+    assert thesis.returncode == 0, thesis.stderr
+    report = json.loads(thesis.stdout)
+    assert report["atmosphere"] == str(thesis_file)
+    assert report["range_ft"] == pytest.approx(nominal.final()["range_ft"], abs=5.0)
+    cape = json.loads(_taem("simulate", "--json", "--atmosphere-file", str(cape_file)).stdout)
+    expected = fly(FlightCase(), "max-ld", model=PredictionModel(air=model_air.from_profile(read_profile(cape_file))))
+    assert cape["range_ft"] == expected.final()["range_ft"]
+    assert abs(cape["range_ft"] - nominal.final()["range_ft"]) > 1000.0
+    bad = tmp_path / "bad.csv"
+    bad.write_text("altitude_m,density_kg_m3,temperature_k\n0,1.2,288\n0,1.1,280\n")
+    refused = _taem("simulate", "--atmosphere-file", str(bad))
+    assert (refused.returncode, refused.stderr) == (2, f"taem simulate: error: {bad} line 3: altitude_m = 0 does not "
+                                                       "ascend (the row before has 0); rows must be in strictly "
+                                                       "ascending altitude\n")

@@ -4,7 +4,8 @@ cvqeg and cdpqeg start at their own quasi-equilibrium flight-path angle at (V0, 
 does, unless --gamma0-deg is given; the other controllers start at -7.56 deg (Table 3.1) unless
 it is given. optimal first solves for the maximum-range profile over --nodes nodes from max L/D
 (``taem_guidance.prediction.optimize``), then flies it; it refuses to fly a solve that did not converge.
-trained flies the feedback law of --law (a file of ``taem law train``).
+trained flies the feedback law of --law (a file of ``taem law train``). --atmosphere-file flies
+the glide in a profile file's air (docs/atmospheres.md) instead of the thesis atmosphere.
 """
 
 import argparse
@@ -17,8 +18,11 @@ from taem_guidance.cli.case_args import add_case_arguments, case_from_args
 from taem_guidance.laws.offline import CONTROLLERS, QEG_LAWS, fly
 from taem_guidance.laws.qeg import DEFAULT_LAMBDA_CL_PER_S, QegMode, qeg_initial_case
 from taem_guidance.laws.trained_law import TrainedLaw, load_law
+from taem_guidance.prediction import model_air
 from taem_guidance.prediction.optimize import OptimizerOptions
-from taem_guidance.prediction.predict import Trajectory
+from taem_guidance.prediction.predict import NOMINAL_MODEL, PredictionModel, Trajectory
+from taem_sim.air_profile import read_profile
+from taem_sim.air_table import THESIS_SOURCE
 from taem_sim.case import FlightCase
 from taem_sim.constants import NOMINAL_FLIGHT_PATH_ANGLE_DEG, RAD_TO_DEG
 
@@ -42,6 +46,9 @@ def add_parser(subparsers) -> None:
                          help=f"control nodes of the optimized profile (default {OptimizerOptions().node_count})")
     trained = parser.add_argument_group("trained (taem law train)")
     trained.add_argument("--law", type=Path, default=None, metavar="LAW", help="JSON file of the trained law")
+    parser.add_argument("--atmosphere-file", type=Path, metavar="FILE",
+                        help="fly in this profile file's air (CSV altitude_m,density_kg_m3,temperature_k"
+                             "[,tailwind_m_s]); default: the thesis atmosphere")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     parser.set_defaults(func=run)
 
@@ -125,22 +132,36 @@ def trained_law_setting(args: argparse.Namespace) -> TrainedLaw | None:
         raise UsageError(str(error)) from None
 
 
+def model_setting(args: argparse.Namespace) -> tuple[PredictionModel, str]:
+    """The model of --atmosphere-file (the thesis atmosphere without it), and the atmosphere in words."""
+    if args.atmosphere_file is None:
+        return NOMINAL_MODEL, THESIS_SOURCE
+    try:
+        profile = read_profile(args.atmosphere_file)
+    except ValueError as error:
+        raise UsageError(str(error)) from None
+    return PredictionModel(air=model_air.from_profile(profile)), profile.source
+
+
 def run(args: argparse.Namespace) -> int:
     lambda_cl_per_s, feedback = qeg_settings(args)
     node_count = node_count_setting(args)
     law = trained_law_setting(args)
+    model, atmosphere = model_setting(args)
     case = case_for(args)
     try:
-        trajectory = fly(case, args.controller, lambda_cl_per_s, feedback, node_count, law)
+        trajectory = fly(case, args.controller, lambda_cl_per_s, feedback, node_count, law, model)
     except ValueError as error:
         raise UsageError(str(error)) from None
     check_flight(trajectory)
     result = summary(case, args.controller, trajectory)
+    result["atmosphere"] = atmosphere
     if args.json:
         print(json.dumps(result))
         return 0
     final = result["final"]
     print(f"controller        {result['controller']}")
+    print(f"atmosphere        {result['atmosphere']}")
     print(f"range             {result['range_ft']:12.1f} ft")
     print(f"flight time       {result['time_s']:12.1f} s")
     print(f"initial gamma     {result['initial']['flight_path_angle_deg']:12.2f} deg")
