@@ -1,5 +1,6 @@
 """Where one campaign flight's time goes: the closed loop (its solves apart), max L/D on the same truth,
-and the PERFECT KNOWLEDGE reference (its solve and its open-loop flight on the truth).
+and the PERFECT KNOWLEDGE references (the oracle guidance; the open-loop optimum's solve and its
+flight on the truth).
 
 In process, after a warm-up and one discarded flight, the parts of ``runner.fly_flight`` timed
 one by one on flights 1 .. K of the documented dispersion set (config/dispersions.yaml), seed
@@ -18,7 +19,7 @@ from pathlib import Path  # noqa: E402
 
 from _common import publish  # noqa: E402
 from taem_guidance.campaign.flight import fly_closed_loop, max_ld_range_ft  # noqa: E402
-from taem_guidance.campaign.reference import perfect_knowledge  # noqa: E402
+from taem_guidance.campaign.reference import oracle_guidance, perfect_knowledge  # noqa: E402
 from taem_guidance.campaign.runner import CampaignSettings, warm_up  # noqa: E402
 from taem_guidance.campaign.spec import DispersionSpec  # noqa: E402
 
@@ -46,13 +47,17 @@ def main() -> int:
         started = time.perf_counter()
         max_ld_ft = max_ld_range_ft(draw.case, draw.dispersions, loop.step_s)
         max_ld_s = time.perf_counter() - started
+        started = time.perf_counter()
+        oracle_guidance(draw.case, draw.dispersions, loop)
+        oracle_s = time.perf_counter() - started
         reference = perfect_knowledge(draw.case, draw.dispersions, loop.guidance, loop.step_s, max_ld_ft)
         if flight == 0:
             continue  # the first flight of a process loads the rest of numba's cache
         solves_s = sum(result.solve_times_s)
         for name, seconds in (("closed loop: guidance (less its solves) and truth simulator", closed_s - solves_s),
                               ("closed loop: solves", solves_s),
-                              ("max L/D on the same truth (truth simulator)", max_ld_s),
+                              ("max L/D on the same truth (truth simulator, one compiled loop)", max_ld_s),
+                              ("PERFECT KNOWLEDGE oracle guidance (closed loop)", oracle_s),
                               ("PERFECT KNOWLEDGE reference: solve", reference.solve_time_s),
                               ("PERFECT KNOWLEDGE reference: open-loop flight on the truth", reference.flight_time_s)):
             parts[name] = parts.get(name, 0.0) + seconds / args.flights

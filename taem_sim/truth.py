@@ -25,9 +25,12 @@ from enum import IntEnum
 from numba import njit
 from scipy.optimize import brentq
 
+import numpy as np
+
 from taem_sim.aero import alpha_star_deg, limit_alpha_deg, max_ld_alpha_deg
 from taem_sim.atmosphere import tabulated
 from taem_sim.case import FlightCase
+from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG
 from taem_sim.dispersions import Dispersions, alpha_response_deg, wind_at
 from taem_sim.dynamics import energy_height_ft, time_rates_in_air
 
@@ -113,6 +116,28 @@ def rk4_step(v, g, h, r, alpha_start_deg, alpha_command_deg, dt, time_constant_s
             a4)
 
 
+@njit(cache=True)
+def _max_ld_steps(v, g, h, r, alpha, steps, step_s, max_flight_time_s, final_energy_ft, time_constant_s,
+                  rate_limit_deg_s, surface_fps, shear_per_s, spacing_ft, noise_fps, air, lift_scale, drag_scale,
+                  density_scale):
+    """Max L/D flown step after step, as ``fly(vehicle, max_ld_law)`` does in Python, while the next
+    step reaches neither the interface energy, the ground nor the time limit: returns the state
+    before that step (V, gamma, h, R, alpha flown) and the steps flown. The same arithmetic as
+    ``TruthVehicle`` (``air_data``, ``alpha_star_deg``, the limits, ``rk4_step``), so the flight is
+    the same to the bit; the step that ends it is left to ``TruthVehicle.step``."""
+    while True:
+        mach, _ = air_data(v, h, air, density_scale)
+        command = min(max(alpha_star_deg(np.array([mach]))[0], ALPHA_MIN_DEG), ALPHA_MAX_DEG)
+        nv, ng, nh, nr, na = rk4_step(v, g, h, r, alpha, command, step_s, time_constant_s, rate_limit_deg_s,
+                                      surface_fps, shear_per_s, spacing_ft, noise_fps, air, lift_scale, drag_scale,
+                                      density_scale)
+        if (energy_height_ft(nv, nh) <= final_energy_ft or nh <= 0.0
+                or steps * step_s + step_s >= max_flight_time_s):
+            return v, g, h, r, alpha, steps
+        v, g, h, r, alpha = nv, ng, nh, nr, na
+        steps += 1
+
+
 class TruthVehicle:
     """The dispersed vehicle flown step by step from a ``FlightCase`` to its A&L interface.
 
@@ -160,6 +185,24 @@ class TruthVehicle:
         # Time from the step count, not accumulated: the steps stay on an exact grid.
         return _truth_state(self.steps * self.step_s + dt, v, g, h, r, alpha, self._air, d.density_scale)
 
+    def fly_max_ld_until_the_last_step(self) -> None:
+        """Fly max L/D in one compiled loop up to the step that ends the flight (``_max_ld_steps``):
+        what ``step`` with ``command(max_ld_law(state))`` before each would do, 45,000 steps in
+        milliseconds instead of a Python call each."""
+        if self.end_reason is not None:
+            return
+        s, d, w = self.state, self.dispersions, self.wind
+        v, g, h, r, alpha, steps = _max_ld_steps(
+            s.velocity_fps, s.flight_path_angle_rad, s.altitude_ft, s.range_ft, s.alpha_deg, self.steps, self.step_s,
+            self.max_flight_time_s, self.final_energy_ft, float(d.alpha_time_constant_s),
+            float(d.alpha_rate_limit_deg_s), w.surface_tailwind_fps, w.tailwind_shear_per_s, w.node_spacing_ft,
+            w.noise_fps, self._air, float(d.lift_scale), float(d.drag_scale), float(d.density_scale))
+        if steps > self.steps:
+            # The time of the state after step k, as _advance computed it: (k - 1) step + step.
+            self.state = _truth_state((steps - 1) * self.step_s + self.step_s, v, g, h, r, alpha, self._air,
+                                      d.density_scale)
+            self.steps = steps
+
     def _shortened(self, margin: Callable[[TruthState], float]) -> TruthState:
         """The state after the part of the step at which ``margin`` (positive at its start) reaches zero."""
         dt = brentq(lambda t: margin(self._advance(t)), 0.0, self.step_s, xtol=_END_TOLERANCE_S)
@@ -191,7 +234,10 @@ def max_ld_law(state: TruthState) -> float:
 
 
 def fly(vehicle: TruthVehicle, law: Callable[[TruthState], float] = max_ld_law) -> TruthState:
-    """Fly ``vehicle`` to the end of its flight, commanding ``law(state)`` before every step."""
+    """Fly ``vehicle`` to the end of its flight, commanding ``law(state)`` before every step (max L/D in
+    one compiled loop: the same flight, to the bit)."""
+    if law is max_ld_law:
+        vehicle.fly_max_ld_until_the_last_step()
     while vehicle.end_reason is None:
         vehicle.command(law(vehicle.state))
         vehicle.step()
