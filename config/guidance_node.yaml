@@ -11,6 +11,8 @@ guidance_node:
     max_iterations: 200              # SLSQP iterations per solve
     fallback_law: trained            # trained (the law of trained_law_file) | max_ld | cdpqeg
     trained_law_file: ""             # JSON of a trained law (taem law train); "": the shipped config/trained_law.json
+    atmosphere_file: ""              # the model atmosphere: a forecast profile file (CSV); "": the thesis atmosphere
+    density_memory_m: .inf           # m below the vehicle over which learnt air factors relax to the model's (.inf: held)
     lambda_cl_per_s: -0.05           # 1/s, CDPQEG fallback's closed-loop pole
     state_timeout_s: 1.0             # s of wall time without a valid state -> stale
     interface_velocity_mps: 164.2872 # m/s (539 ft/s), A&L interface
