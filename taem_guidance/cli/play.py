@@ -39,7 +39,8 @@ def add_parser(subparsers) -> None:
                              "(default 0.5)")
     parser.add_argument("--wait-for-subscribers", type=float, metavar="TIMEOUT",
                         help="first wait (at most TIMEOUT s) until every republished topic has a subscriber "
-                             "(with --live: until a client has subscribed, and 1 s has passed since its last subscription)")
+                             "(with --live: until a client has subscribed, and 1 s has passed since its last "
+                             "subscription)")
     add_live_options(parser, "the recording, instead of republishing it on ROS,")
     parser.set_defaults(func=run)
 

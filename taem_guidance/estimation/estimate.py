@@ -241,7 +241,8 @@ class FadingLine:
 
 
 def _model_forces_per_mass(alpha_deg: float, mach: float, dynamic_pressure_psf: float) -> tuple[float, float]:
-    """Model lift and drag per unit mass (ft/s^2) at the flown alpha, a Mach number and the measured dynamic pressure."""
+    """Model lift and drag per unit mass (ft/s^2) at the flown alpha, a Mach number and the measured
+    dynamic pressure."""
     lift_coefficient, drag_coefficient = polynomial_coefficients(np.array([alpha_deg]), np.array([mach]))
     force_per_coefficient = dynamic_pressure_psf * WING_AREA_FT2 / MASS_SLUG
     return force_per_coefficient * float(lift_coefficient[0]), force_per_coefficient * float(drag_coefficient[0])
@@ -311,7 +312,8 @@ class ModelEstimator:
             self._update_forces(dt_s)
 
     def _model_air(self, altitude_ft: float) -> tuple[float, float]:
-        """The model atmosphere's density (slug/ft^3) and speed of sound (ft/s): the thesis's times the prior's factors."""
+        """The model atmosphere's density (slug/ft^3) and speed of sound (ft/s): the thesis's times the
+        prior's factors."""
         density, sound_speed, _ = piecewise_thermal(np.array([altitude_ft]))
         density, sound_speed = float(density[0]), float(sound_speed[0])
         if self._prior_array is not None:
