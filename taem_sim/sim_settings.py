@@ -212,11 +212,11 @@ def settings_from(values: Mapping[str, object]) -> SimSettings:
     except ValueError as error:
         raise ValueError(f"initial_* / interface_* parameters: {error}") from None
     fields = {field: to_core(name, values[name]) for name, field, _ in DISPERSION_FIELDS}
-    # max(): the smallest allowed value, 30.48 m, must not fall below 100 ft by rounding.
-    fields["wind_noise_correlation_ft"] = max(fields["wind_noise_correlation_ft"], WIND_NOISE_NODE_SPACING_FT)
-    for name, (low, _) in (("perturbation_correlation_ft", perturbations.CORRELATION_RANGE_FT),
-                           ("jet_thickness_ft", perturbations.JET_THICKNESS_RANGE_FT)):
-        fields[name] = max(fields[name], low)
+    # max(): a smallest allowed value in m (30.48 m) must not fall below its bound in ft (100 ft) by rounding.
+    for name, low_ft in (("wind_noise_correlation_ft", WIND_NOISE_NODE_SPACING_FT),
+                         ("perturbation_correlation_ft", perturbations.CORRELATION_RANGE_FT[0]),
+                         ("jet_thickness_ft", perturbations.JET_THICKNESS_RANGE_FT[0])):
+        fields[name] = max(fields[name], low_ft)
     atmosphere = Atmosphere(**{field: values[name] for name, field in ATMOSPHERE_FIELDS})
     dispersions = Dispersions(**fields, atmosphere=atmosphere)
     # The profile is read (or NRLMSIS run) now: a bad file or short coverage is refused before the flight.

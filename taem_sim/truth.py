@@ -159,6 +159,11 @@ class TruthVehicle:
         self.wind = dispersions.wind_profile()
         self.air = dispersions.air_table(case)
         self._air = self.air.kernel_args
+        d, w = dispersions, self.wind
+        # rk4_step's arguments after the commanded alpha and the step: the vehicle's and its air's, fixed.
+        self._vehicle = (float(d.alpha_time_constant_s), float(d.alpha_rate_limit_deg_s), w.surface_tailwind_fps,
+                         w.tailwind_shear_per_s, w.node_spacing_ft, w.noise_fps, self._air, float(d.lift_scale),
+                         float(d.drag_scale), float(d.density_scale))
         self.final_energy_ft = case.final_energy_ft
         self.steps = 0
         self.end_reason: EndReason | None = None
@@ -176,14 +181,12 @@ class TruthVehicle:
         return True
 
     def _advance(self, dt: float) -> TruthState:
-        s, d, w = self.state, self.dispersions, self.wind
-        v, g, h, r, alpha = rk4_step(
-            s.velocity_fps, s.flight_path_angle_rad, s.altitude_ft, s.range_ft, s.alpha_deg, self.alpha_command_deg,
-            dt, float(d.alpha_time_constant_s), float(d.alpha_rate_limit_deg_s), w.surface_tailwind_fps,
-            w.tailwind_shear_per_s, w.node_spacing_ft, w.noise_fps, self._air, float(d.lift_scale),
-            float(d.drag_scale), float(d.density_scale))
+        s = self.state
+        v, g, h, r, alpha = rk4_step(s.velocity_fps, s.flight_path_angle_rad, s.altitude_ft, s.range_ft, s.alpha_deg,
+                                     self.alpha_command_deg, dt, *self._vehicle)
         # Time from the step count, not accumulated: the steps stay on an exact grid.
-        return _truth_state(self.steps * self.step_s + dt, v, g, h, r, alpha, self._air, d.density_scale)
+        return _truth_state(self.steps * self.step_s + dt, v, g, h, r, alpha, self._air,
+                            self.dispersions.density_scale)
 
     def fly_max_ld_until_the_last_step(self) -> None:
         """Fly max L/D in one compiled loop up to the step that ends the flight (``_max_ld_steps``):
@@ -191,16 +194,14 @@ class TruthVehicle:
         milliseconds instead of a Python call each."""
         if self.end_reason is not None:
             return
-        s, d, w = self.state, self.dispersions, self.wind
+        s = self.state
         v, g, h, r, alpha, steps = _max_ld_steps(
             s.velocity_fps, s.flight_path_angle_rad, s.altitude_ft, s.range_ft, s.alpha_deg, self.steps, self.step_s,
-            self.max_flight_time_s, self.final_energy_ft, float(d.alpha_time_constant_s),
-            float(d.alpha_rate_limit_deg_s), w.surface_tailwind_fps, w.tailwind_shear_per_s, w.node_spacing_ft,
-            w.noise_fps, self._air, float(d.lift_scale), float(d.drag_scale), float(d.density_scale))
+            self.max_flight_time_s, self.final_energy_ft, *self._vehicle)
         if steps > self.steps:
             # The time of the state after step k, as _advance computed it: (k - 1) step + step.
             self.state = _truth_state((steps - 1) * self.step_s + self.step_s, v, g, h, r, alpha, self._air,
-                                      d.density_scale)
+                                      self.dispersions.density_scale)
             self.steps = steps
 
     def _shortened(self, margin: Callable[[TruthState], float]) -> TruthState:
