@@ -25,6 +25,13 @@ SHELL := /bin/bash
 # Interpreter that creates the venv; the ROS wheels are built for CPython 3.11.
 PYTHON ?= python3
 PYTEST_ARGS ?=
+# pytest-xdist workers (0: one process, the default). Each worker takes whole test files (a file's
+# module fixtures, such as a test Dask cluster, start once); the ROS tests reserve domain ids across
+# processes (test/conftest.py), so two workers never share one. `make test-fast TEST_WORKERS=2` halves
+# the core tests' time; the ROS tests' timing (lockstep answers, live clients) is not made for a
+# second worker's load on 2 cores (docs/development.md), so make test stays on one.
+TEST_WORKERS ?= 0
+XDIST := -n $(TEST_WORKERS) --dist loadfile
 FLY_ARGS ?=
 VERBOSE ?= 0
 export VERBOSE
@@ -143,11 +150,11 @@ $(NODE_CLIENT_STAMP): $(NODE_CLIENT)/package.json $(NODE_CLIENT)/package-lock.js
 	@touch $@
 
 test: $(TEST_DEPS)
-	$(VPY) -m pytest test/ $(PYTEST_ARGS)
+	$(VPY) -m pytest test/ $(XDIST) $(PYTEST_ARGS)
 
 # The numerical core's tests: no ROS process, no campaign (the markers of pytest.ini).
 test-fast: $(TEST_DEPS)
-	$(VPY) -m pytest test/ -m "not ros and not campaign" $(PYTEST_ARGS)
+	$(VPY) -m pytest test/ -m "not ros and not campaign" $(XDIST) $(PYTEST_ARGS)
 
 docs: build
 	$(VPY) tools/reference_docs.py

@@ -36,6 +36,11 @@ tailwind_shear_per_s: {distribution: normal, three_sigma: 0.001, truncate_at_sig
 # seed per flight): its 1-sigma size, itself dispersed, and its correlation length.
 wind_noise_sigma_fps: {distribution: uniform, low: 0.0, high: 20.0}
 wind_noise_correlation_ft: 2000.0
+# Wind across the track (positive: blowing to its left), surface value and shear: none in this set,
+# whose campaigns fly the vertical plane (a crosswind drifts the glide sideways; its guidance to a
+# runway is to come).
+crosswind_fps: 0.0
+crosswind_shear_per_s: 0.0
 
 # Aerodynamic and atmosphere errors: factors on C_L, C_D and the air density.
 lift_scale: {distribution: normal, three_sigma: 0.10, truncate_at_sigma: 3.0}

@@ -26,6 +26,8 @@ sim_node:
     # Truth dispersions; these values are the guidance model itself.
     tailwind_mps: 0.0            # m/s at h = 0, negative = headwind
     tailwind_shear_per_s: 0.0    # (m/s)/m: W(h) = tailwind_mps + tailwind_shear_per_s * h
+    crosswind_mps: 0.0           # m/s at h = 0 across the initial track, positive = blowing to its left
+    crosswind_shear_per_s: 0.0   # (m/s)/m, the crosswind's gradient with altitude
     wind_noise_sigma_mps: 0.0    # m/s, random wind-profile error (0: none)
     wind_noise_correlation_m: 609.6  # m (2000 ft), its correlation length in altitude
     lift_scale: 1.0              # factor on C_L

@@ -20,6 +20,10 @@ WING_AREA_FT2 = 357.5
 ALPHA_MIN_DEG = -6.0
 ALPHA_MAX_DEG = 21.0
 
+# Largest bank angle commanded (deg, either side): the Shuttle's TAEM banked up to about 50-60 deg on
+# its heading alignment cylinder; beyond it the lift left for the glide falls as cos(bank).
+BANK_MAX_DEG = 60.0
+
 # Mach range of the aerodynamic fits; outside it the coefficients are those of the nearest end.
 MACH_MIN = 0.3
 MACH_MAX = 2.5

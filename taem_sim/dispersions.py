@@ -85,12 +85,15 @@ def alpha_response_deg(alpha_start_deg, alpha_command_deg, elapsed_s, time_const
 
 @dataclass(frozen=True)
 class WindProfile:
-    """A drawn wind profile W(h): surface tailwind, linear shear and the wind-profile error nodes."""
+    """A drawn wind profile W(h): surface tailwind, linear shear and the wind-profile error nodes along
+    the initial track, and a crosswind (to its left) with a linear shear."""
 
     surface_tailwind_fps: float
     tailwind_shear_per_s: float
     node_spacing_ft: float
     noise_fps: np.ndarray
+    crosswind_fps: float = 0.0
+    crosswind_shear_per_s: float = 0.0
 
     def at(self, altitude_ft: float) -> tuple[float, float]:
         """(W ft/s, dW/dh 1/s) at ``altitude_ft``."""
@@ -109,6 +112,8 @@ class Dispersions:
 
     tailwind_fps              W at h = 0, ft/s (negative: headwind)
     tailwind_shear_per_s      dW/dh, (ft/s)/ft
+    crosswind_fps             wind across the initial track at h = 0, ft/s (positive: blowing to its left)
+    crosswind_shear_per_s     its gradient with altitude, (ft/s)/ft
     wind_noise_sigma_fps      standard deviation of the random wind-profile error, ft/s (0: none)
     wind_noise_correlation_ft its correlation length in altitude, ft
     lift_scale, drag_scale    factors on C_L and C_D (> 0)
@@ -125,6 +130,8 @@ class Dispersions:
 
     tailwind_fps: float = 0.0
     tailwind_shear_per_s: float = 0.0
+    crosswind_fps: float = 0.0
+    crosswind_shear_per_s: float = 0.0
     wind_noise_sigma_fps: float = 0.0
     wind_noise_correlation_ft: float = 2000.0
     lift_scale: float = 1.0
@@ -142,7 +149,8 @@ class Dispersions:
     jet_thickness_ft: float = Perturbations.jet_thickness_ft
 
     def __post_init__(self) -> None:
-        for name in ("tailwind_fps", "tailwind_shear_per_s", "wind_noise_sigma_fps", "wind_noise_correlation_ft",
+        for name in ("tailwind_fps", "tailwind_shear_per_s", "crosswind_fps", "crosswind_shear_per_s",
+                     "wind_noise_sigma_fps", "wind_noise_correlation_ft",
                      "lift_scale", "drag_scale", "density_scale", "alpha_time_constant_s"):
             value = getattr(self, name)
             _require(isinstance(value, (int, float)) and math.isfinite(value),
@@ -182,4 +190,5 @@ class Dispersions:
         count = int(math.ceil(ALTITUDE_RANGE_FT[1] / WIND_NOISE_NODE_SPACING_FT)) + 1
         noise = gauss_markov(self.seed, count, WIND_NOISE_NODE_SPACING_FT / self.wind_noise_correlation_ft)
         return WindProfile(float(self.tailwind_fps), float(self.tailwind_shear_per_s), WIND_NOISE_NODE_SPACING_FT,
-                           noise * self.wind_noise_sigma_fps)
+                           noise * self.wind_noise_sigma_fps, float(self.crosswind_fps),
+                           float(self.crosswind_shear_per_s))

@@ -1,9 +1,11 @@
-"""Point-mass equations of motion of the X-34 in the vertical plane (App. B.5, EOM.m).
+"""Point-mass equations of motion of the X-34 (App. B.5, EOM.m), and their extension with bank.
 
 Flat earth, constant gravity, angle of attack as the control. Two forms:
 
 * in time, ``time_rates``: dV/dt, dgamma/dt, dh/dt, dR/dt, used by the simulator, with the truth
-  dispersions (winds, aerodynamic and density scale factors) as explicit arguments;
+  dispersions (winds, aerodynamic and density scale factors) as explicit arguments; its
+  vertical plane is the special case of ``banked_time_rates_in_air``, the 3-DOF point mass with
+  the bank angle as a second control, heading and crossrange as states and a crosswind;
 * in energy height, ``energy_rates``: dV/de, dgamma/de, dR/de, dt/de, the thesis's formulation,
   used by prediction and optimization, with the same scale factors and a linear wind as explicit
   inputs (the model's estimates of them). Energy height e = h + V^2/(2g) (air-relative V)
@@ -80,18 +82,46 @@ def aerodynamic_forces(velocity_fps, altitude_ft, alpha_deg, lift_scale=1.0, dra
 
 
 @njit(cache=True)
-def time_rates_in_air(velocity_fps, flight_path_angle_rad, alpha_deg, density_slug_ft3, sound_speed_fps,
-                      tailwind_fps=0.0, tailwind_gradient_per_s=0.0, lift_scale=1.0, drag_scale=1.0):
-    """``time_rates`` in air of the given density (slug/ft^3) and speed of sound (ft/s) at the
-    vehicle, whatever atmosphere they come from (the truth's tabulated ones: ``taem_sim.truth``)."""
+def banked_time_rates_in_air(velocity_fps, flight_path_angle_rad, heading_rad, alpha_deg, bank_rad, density_slug_ft3,
+                             sound_speed_fps, tailwind_fps=0.0, crosswind_fps=0.0, tailwind_gradient_per_s=0.0,
+                             crosswind_gradient_per_s=0.0, lift_scale=1.0, drag_scale=1.0):
+    """Time derivatives of the 3-DOF point mass with bank: (dV/dt, dgamma/dt, dh/dt, dx/dt, dpsi/dt, dy/dt).
+
+    Frame (the TAEM frame): origin below the TAEM start on the runway plane, x along the initial
+    ground track, y to its left, z up (REP 103). The heading psi of the air-relative velocity is
+    counted from x towards y; a positive bank sigma lowers the right wing and turns right (psi
+    falls): dgamma/dt = (L cos(sigma)/m - g cos(gamma) + ...)/V, dpsi/dt = (-L sin(sigma)/m + ...)/(V
+    cos(gamma)). The wind (W_x along x, W_y along y, functions of h) adds to the ground speed, and its
+    rate dW/dt = dW/dh dh/dt enters as an inertial force (Miele's formulation). With sigma = psi = 0
+    and no crosswind the first four are ``time_rates_in_air``'s, to the bit (x is the range).
+    """
     lift, drag = forces_in_air(velocity_fps, alpha_deg, density_slug_ft3, sound_speed_fps, lift_scale, drag_scale)
     sin_gamma = np.sin(flight_path_angle_rad)
     cos_gamma = np.cos(flight_path_angle_rad)
+    sin_psi = np.sin(heading_rad)
+    cos_psi = np.cos(heading_rad)
     altitude_rate = velocity_fps * sin_gamma
-    wind_rate = tailwind_gradient_per_s * altitude_rate
-    velocity_rate = -drag / MASS_SLUG - GRAVITY_FPS2 * sin_gamma - wind_rate * cos_gamma
-    gamma_rate = (lift / MASS_SLUG - GRAVITY_FPS2 * cos_gamma + wind_rate * sin_gamma) / velocity_fps
-    range_rate = velocity_fps * cos_gamma + tailwind_fps
+    tailwind_rate = tailwind_gradient_per_s * altitude_rate
+    crosswind_rate = crosswind_gradient_per_s * altitude_rate
+    along_rate = tailwind_rate * cos_psi + crosswind_rate * sin_psi   # dW/dt along the horizontal velocity
+    velocity_rate = -drag / MASS_SLUG - GRAVITY_FPS2 * sin_gamma - along_rate * cos_gamma
+    gamma_rate = ((lift * np.cos(bank_rad) / MASS_SLUG - GRAVITY_FPS2 * cos_gamma + along_rate * sin_gamma)
+                  / velocity_fps)
+    heading_rate = ((-lift * np.sin(bank_rad) / MASS_SLUG + tailwind_rate * sin_psi - crosswind_rate * cos_psi)
+                    / (velocity_fps * cos_gamma))
+    horizontal_fps = velocity_fps * cos_gamma
+    return (velocity_rate, gamma_rate, altitude_rate, horizontal_fps * cos_psi + tailwind_fps, heading_rate,
+            horizontal_fps * sin_psi + crosswind_fps)
+
+
+@njit(cache=True)
+def time_rates_in_air(velocity_fps, flight_path_angle_rad, alpha_deg, density_slug_ft3, sound_speed_fps,
+                      tailwind_fps=0.0, tailwind_gradient_per_s=0.0, lift_scale=1.0, drag_scale=1.0):
+    """``time_rates`` in air of the given density (slug/ft^3) and speed of sound (ft/s) at the
+    vehicle, whatever atmosphere they come from: the vertical plane of ``banked_time_rates_in_air``."""
+    velocity_rate, gamma_rate, altitude_rate, range_rate, _, _ = banked_time_rates_in_air(
+        velocity_fps, flight_path_angle_rad, 0.0, alpha_deg, 0.0, density_slug_ft3, sound_speed_fps, tailwind_fps, 0.0,
+        tailwind_gradient_per_s, 0.0, lift_scale, drag_scale)
     return velocity_rate, gamma_rate, altitude_rate, range_rate
 
 

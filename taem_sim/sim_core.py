@@ -269,17 +269,17 @@ class SimCore:
                       f"{settings.lockstep_timeout_s:g} s: stepping on with the held command "
                       f"({self._counters.lockstep_timeouts} so far)"),)
 
-    def command(self, alpha_deg: float, state_stamp_ns: int) -> CommandResult:
-        """A command (deg) answering the state stamped ``state_stamp_ns``."""
+    def command(self, alpha_deg: float, state_stamp_ns: int, bank_deg: float = 0.0) -> CommandResult:
+        """A command (alpha and bank, deg) answering the state stamped ``state_stamp_ns``."""
         held = self._command
         if state_stamp_ns < held.last_state_stamp_ns:
             return CommandResult(CommandOutcome.OUT_OF_ORDER)
         vehicle = self.vehicle
-        if not vehicle.command(alpha_deg):
+        if not vehicle.command(alpha_deg, bank_deg):
             self._counters.invalid_commands += 1
             return CommandResult(CommandOutcome.INVALID, (Event(
                 EventKind.INVALID_COMMAND, f"ignored non-finite AlphaCommand alpha={alpha_deg!r} deg "
-                f"({self._counters.invalid_commands} so far)"),))
+                f"bank={bank_deg!r} deg ({self._counters.invalid_commands} so far)"),))
         held.last_state_stamp_ns = state_stamp_ns
         held.last_time_s = vehicle.state.time_s
         events = ()
@@ -307,7 +307,7 @@ class SimCore:
                 held.on_backup = True
                 events = (Event(EventKind.BACKUP_ON,
                                 f"no valid AlphaCommand for {settings.command_timeout_s:g} s of sim time at "
-                                f"t={state.time_s:.2f} s: flying the max-L/D backup alpha*(Mach)"),)
+                                f"t={state.time_s:.2f} s: flying the max-L/D backup alpha*(Mach), wings level"),)
             vehicle.command(max_ld_law(state))
         if held.on_backup or self._pacing.lockstep.answer_missed:
             self._counters.command_timeouts += 1

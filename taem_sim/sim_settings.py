@@ -38,6 +38,8 @@ CASE_FIELDS: tuple[tuple[str, str, CoreUnit], ...] = (
 DISPERSION_FIELDS: tuple[tuple[str, str, CoreUnit | None], ...] = (
     ("tailwind_mps", "tailwind_fps", FEET_PER_S),
     ("tailwind_shear_per_s", "tailwind_shear_per_s", None),   # (m/s)/m = (ft/s)/ft
+    ("crosswind_mps", "crosswind_fps", FEET_PER_S),
+    ("crosswind_shear_per_s", "crosswind_shear_per_s", None),
     ("wind_noise_sigma_mps", "wind_noise_sigma_fps", FEET_PER_S),
     ("wind_noise_correlation_m", "wind_noise_correlation_ft", FEET),
     ("lift_scale", "lift_scale", None),
@@ -111,6 +113,10 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("tailwind_mps", 0.0, "m/s", "horizontal wind along the track at h = 0 (negative: headwind)",
                   low=-150.0, high=150.0, read_only=True),
     ParameterSpec("tailwind_shear_per_s", 0.0, "1/s", "wind gradient dW/dh, (m/s)/m: W(h) = tailwind_mps + shear h",
+                  low=-0.05, high=0.05, read_only=True),
+    ParameterSpec("crosswind_mps", 0.0, "m/s", "horizontal wind across the initial track at h = 0 (positive: "
+                  "blowing to its left, the TAEM frame's +y)", low=-150.0, high=150.0, read_only=True),
+    ParameterSpec("crosswind_shear_per_s", 0.0, "1/s", "crosswind gradient with altitude, (m/s)/m",
                   low=-0.05, high=0.05, read_only=True),
     ParameterSpec("wind_noise_sigma_mps", 0.0, "m/s", "standard deviation of the random wind-profile error "
                   "(Gauss-Markov in altitude, drawn from random_seed; 0: none)", low=0.0, high=50.0, read_only=True),

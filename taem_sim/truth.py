@@ -1,9 +1,12 @@
 """The truth vehicle: the X-34 flown in time, as a flight test (or the simulator node) sees it.
 
-Fixed-step classical Runge-Kutta in time on ``dynamics.time_rates``, with the command held over
-each step (zero-order hold, like a flight computer's output) and the flown alpha following it
-through the lag and rate limit of ``Dispersions`` (solved exactly over the step, so a short time
-constant never makes the step unstable). The air is the flight's ``AirTable``
+Fixed-step classical Runge-Kutta in time on ``dynamics.banked_time_rates_in_air`` (the 3-DOF point
+mass: V, gamma, h, downrange x, heading psi, crossrange y in the TAEM frame), with the commands
+(alpha and bank) held over each step (zero-order hold, like a flight computer's output) and the
+flown alpha following its command through the lag and rate limit of ``Dispersions`` (solved
+exactly over the step, so a short time constant never makes the step unstable); the bank is
+flown as commanded. Wings level in calm crosswind, the flight stays in the vertical plane of the
+initial track, to the bit the thesis's. The air is the flight's ``AirTable``
 (``Dispersions.air_table``: the thesis atmosphere unless a profile or perturbations are flown), with
 the density factor on top; winds and scale factors enter ``time_rates_in_air`` as arguments.
 
@@ -11,10 +14,10 @@ The flight ends at the A&L-interface energy height or on ground contact, whichev
 the last step is shortened to land exactly on it (a root of the step length, found with Brent's
 method on the RK4 step itself), which is how a flight test would report the interface state.
 
-Commands are limited to [ALPHA_MIN_DEG, ALPHA_MAX_DEG]; a non-finite command is refused and the
-previous one held, so the vehicle is never without a sane command.
+Commands are limited to [ALPHA_MIN_DEG, ALPHA_MAX_DEG] and |bank| <= BANK_MAX_DEG; a non-finite
+command is refused and the previous one held, so the vehicle is never without a sane command.
 
-Units: ft, ft/s, rad for gamma, deg for alpha, s (the flight model's).
+Units: ft, ft/s, rad for gamma and psi, deg for alpha and bank, s (the flight model's).
 """
 
 import math
@@ -30,9 +33,9 @@ import numpy as np
 from taem_sim.aero import alpha_star_deg, limit_alpha_deg, max_ld_alpha_deg
 from taem_sim.atmosphere import tabulated
 from taem_sim.case import FlightCase
-from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG
+from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, BANK_MAX_DEG, DEG_TO_RAD
 from taem_sim.dispersions import Dispersions, alpha_response_deg, wind_at
-from taem_sim.dynamics import energy_height_ft, time_rates_in_air
+from taem_sim.dynamics import banked_time_rates_in_air, energy_height_ft
 
 DEFAULT_STEP_S = 0.05
 # A flight that neither reaches the interface nor the ground in this time is stopped: only
@@ -52,7 +55,8 @@ class EndReason(IntEnum):
 
 @dataclass(frozen=True)
 class TruthState:
-    """State of the truth vehicle; V and gamma relative to the air, range over the ground."""
+    """State of the truth vehicle; V, gamma and psi relative to the air, range (downrange, along the
+    initial track) and crossrange (to its left) over the ground, in the TAEM frame."""
 
     time_s: float
     velocity_fps: float
@@ -63,6 +67,9 @@ class TruthState:
     energy_height_ft: float
     mach: float
     dynamic_pressure_psf: float  # with the dispersed density
+    heading_rad: float = 0.0     # from the initial track, positive to the left
+    crossrange_ft: float = 0.0   # positive to the left of the initial track
+    bank_deg: float = 0.0        # flown; positive right wing down (turning right)
 
 
 @njit(cache=True)
@@ -74,67 +81,79 @@ def air_data(velocity_fps, altitude_ft, air, density_scale):
 
 
 def _truth_state(time_s: float, velocity_fps: float, flight_path_angle_rad: float, altitude_ft: float,
-                 range_ft: float, alpha_deg: float, air: tuple, density_scale: float) -> TruthState:
+                 range_ft: float, alpha_deg: float, air: tuple, density_scale: float, heading_rad: float,
+                 crossrange_ft: float, bank_deg: float) -> TruthState:
     mach, dynamic_pressure_psf = air_data(velocity_fps, altitude_ft, air, density_scale)
     return TruthState(float(time_s), float(velocity_fps), float(flight_path_angle_rad), float(altitude_ft),
                       float(range_ft), float(alpha_deg), float(energy_height_ft(velocity_fps, altitude_ft)),
-                      float(mach), float(dynamic_pressure_psf))
+                      float(mach), float(dynamic_pressure_psf), float(heading_rad), float(crossrange_ft),
+                      float(bank_deg))
 
 
 @njit(cache=True)
-def _stage(v, g, h, alpha_deg, surface_fps, shear_per_s, spacing_ft, noise_fps, air, lift_scale, drag_scale,
-           density_scale):
+def _stage(v, g, h, psi, alpha_deg, bank_rad, surface_fps, shear_per_s, spacing_ft, noise_fps, crosswind_fps,
+           crosswind_shear_per_s, air, lift_scale, drag_scale, density_scale):
     density, sound_speed_fps, air_wind_fps, air_wind_gradient_per_s = tabulated(h, air)
     tailwind_fps, tailwind_gradient_per_s = wind_at(h, surface_fps, shear_per_s, spacing_ft, noise_fps)
-    return time_rates_in_air(v, g, alpha_deg, density * density_scale, sound_speed_fps, tailwind_fps + air_wind_fps,
-                             tailwind_gradient_per_s + air_wind_gradient_per_s, lift_scale, drag_scale)
+    return banked_time_rates_in_air(v, g, psi, alpha_deg, bank_rad, density * density_scale, sound_speed_fps,
+                                    tailwind_fps + air_wind_fps, crosswind_fps + crosswind_shear_per_s * h,
+                                    tailwind_gradient_per_s + air_wind_gradient_per_s, crosswind_shear_per_s,
+                                    lift_scale, drag_scale)
 
 
 @njit(cache=True)
-def rk4_step(v, g, h, r, alpha_start_deg, alpha_command_deg, dt, time_constant_s, rate_limit_deg_s,
-             surface_fps, shear_per_s, spacing_ft, noise_fps, air, lift_scale, drag_scale, density_scale):
-    """One RK4 step of length ``dt`` (s) with the command held; returns (V, gamma, h, R, alpha flown at the end).
+def rk4_step(v, g, h, r, psi, y, alpha_start_deg, alpha_command_deg, bank_deg, dt, time_constant_s, rate_limit_deg_s,
+             surface_fps, shear_per_s, spacing_ft, noise_fps, crosswind_fps, crosswind_shear_per_s, air, lift_scale,
+             drag_scale, density_scale):
+    """One RK4 step of length ``dt`` (s) with the commands held; returns (V, gamma, h, x, psi, y, alpha flown at
+    the end).
 
-    ``air`` is the flight's ``AirTable.kernel_args``; the wind is the dispersions' profile plus the table's."""
+    ``air`` is the flight's ``AirTable.kernel_args``; the wind along the initial track is the dispersions'
+    profile plus the table's, across it the crosswind and its shear."""
     a1 = alpha_response_deg(alpha_start_deg, alpha_command_deg, 0.0, time_constant_s, rate_limit_deg_s)
     a2 = alpha_response_deg(alpha_start_deg, alpha_command_deg, 0.5 * dt, time_constant_s, rate_limit_deg_s)
     a4 = alpha_response_deg(alpha_start_deg, alpha_command_deg, dt, time_constant_s, rate_limit_deg_s)
+    sigma = bank_deg * DEG_TO_RAD
     half = 0.5 * dt
-    k1v, k1g, k1h, k1r = _stage(v, g, h, a1, surface_fps, shear_per_s, spacing_ft, noise_fps, air, lift_scale,
-                                drag_scale, density_scale)
-    k2v, k2g, k2h, k2r = _stage(v + half * k1v, g + half * k1g, h + half * k1h, a2, surface_fps, shear_per_s,
-                                spacing_ft, noise_fps, air, lift_scale, drag_scale, density_scale)
-    k3v, k3g, k3h, k3r = _stage(v + half * k2v, g + half * k2g, h + half * k2h, a2, surface_fps, shear_per_s,
-                                spacing_ft, noise_fps, air, lift_scale, drag_scale, density_scale)
-    k4v, k4g, k4h, k4r = _stage(v + dt * k3v, g + dt * k3g, h + dt * k3h, a4, surface_fps, shear_per_s,
-                                spacing_ft, noise_fps, air, lift_scale, drag_scale, density_scale)
+    wind = (surface_fps, shear_per_s, spacing_ft, noise_fps, crosswind_fps, crosswind_shear_per_s)
+    vehicle = (air, lift_scale, drag_scale, density_scale)
+    k1v, k1g, k1h, k1r, k1p, k1y = _stage(v, g, h, psi, a1, sigma, *wind, *vehicle)
+    k2v, k2g, k2h, k2r, k2p, k2y = _stage(v + half * k1v, g + half * k1g, h + half * k1h, psi + half * k1p, a2, sigma,
+                                          *wind, *vehicle)
+    k3v, k3g, k3h, k3r, k3p, k3y = _stage(v + half * k2v, g + half * k2g, h + half * k2h, psi + half * k2p, a2, sigma,
+                                          *wind, *vehicle)
+    k4v, k4g, k4h, k4r, k4p, k4y = _stage(v + dt * k3v, g + dt * k3g, h + dt * k3h, psi + dt * k3p, a4, sigma,
+                                          *wind, *vehicle)
     sixth = dt / 6.0
     return (v + sixth * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
             g + sixth * (k1g + 2.0 * k2g + 2.0 * k3g + k4g),
             h + sixth * (k1h + 2.0 * k2h + 2.0 * k3h + k4h),
             r + sixth * (k1r + 2.0 * k2r + 2.0 * k3r + k4r),
+            psi + sixth * (k1p + 2.0 * k2p + 2.0 * k3p + k4p),
+            y + sixth * (k1y + 2.0 * k2y + 2.0 * k3y + k4y),
             a4)
 
 
 @njit(cache=True)
-def _max_ld_steps(v, g, h, r, alpha, steps, step_s, max_flight_time_s, final_energy_ft, time_constant_s,
-                  rate_limit_deg_s, surface_fps, shear_per_s, spacing_ft, noise_fps, air, lift_scale, drag_scale,
-                  density_scale):
-    """Max L/D flown step after step, as ``fly(vehicle, max_ld_law)`` does in Python, while the next
-    step reaches neither the interface energy, the ground nor the time limit: returns the state
-    before that step (V, gamma, h, R, alpha flown) and the steps flown. The same arithmetic as
-    ``TruthVehicle`` (``air_data``, ``alpha_star_deg``, the limits, ``rk4_step``), so the flight is
-    the same to the bit; the step that ends it is left to ``TruthVehicle.step``."""
+def _max_ld_steps(v, g, h, r, psi, y, alpha, bank_deg, steps, step_s, max_flight_time_s, final_energy_ft,
+                  time_constant_s, rate_limit_deg_s, surface_fps, shear_per_s, spacing_ft, noise_fps, crosswind_fps,
+                  crosswind_shear_per_s, air, lift_scale, drag_scale, density_scale):
+    """Max L/D flown step after step at the held bank, as ``fly(vehicle, max_ld_law)`` does in Python,
+    while the next step reaches neither the interface energy, the ground nor the time limit: returns
+    the state before that step (V, gamma, h, x, psi, y, alpha flown) and the steps flown. The same
+    arithmetic as ``TruthVehicle`` (``air_data``, ``alpha_star_deg``, the limits, ``rk4_step``), so
+    the flight is the same to the bit; the step that ends it is left to ``TruthVehicle.step``."""
     while True:
         mach, _ = air_data(v, h, air, density_scale)
         command = min(max(alpha_star_deg(np.array([mach]))[0], ALPHA_MIN_DEG), ALPHA_MAX_DEG)
-        nv, ng, nh, nr, na = rk4_step(v, g, h, r, alpha, command, step_s, time_constant_s, rate_limit_deg_s,
-                                      surface_fps, shear_per_s, spacing_ft, noise_fps, air, lift_scale, drag_scale,
-                                      density_scale)
+        nv, ng, nh, nr, npsi, ny, na = rk4_step(v, g, h, r, psi, y, alpha, command, bank_deg, step_s, time_constant_s,
+                                                rate_limit_deg_s, surface_fps, shear_per_s, spacing_ft, noise_fps,
+                                                crosswind_fps, crosswind_shear_per_s, air, lift_scale, drag_scale,
+                                                density_scale)
         if (energy_height_ft(nv, nh) <= final_energy_ft or nh <= 0.0
                 or steps * step_s + step_s >= max_flight_time_s):
-            return v, g, h, r, alpha, steps
-        v, g, h, r, alpha = nv, ng, nh, nr, na
+            return v, g, h, r, psi, y, alpha, steps
+        v, g, h, r, psi, y, alpha = nv, ng, nh, nr, npsi, ny, na
         steps += 1
 
 
@@ -160,33 +179,40 @@ class TruthVehicle:
         self.air = dispersions.air_table(case)
         self._air = self.air.kernel_args
         d, w = dispersions, self.wind
-        # rk4_step's arguments after the commanded alpha and the step: the vehicle's and its air's, fixed.
+        # rk4_step's arguments after the commands and the step: the vehicle's and its air's, fixed.
         self._vehicle = (float(d.alpha_time_constant_s), float(d.alpha_rate_limit_deg_s), w.surface_tailwind_fps,
-                         w.tailwind_shear_per_s, w.node_spacing_ft, w.noise_fps, self._air, float(d.lift_scale),
-                         float(d.drag_scale), float(d.density_scale))
+                         w.tailwind_shear_per_s, w.node_spacing_ft, w.noise_fps, w.crosswind_fps,
+                         w.crosswind_shear_per_s, self._air, float(d.lift_scale), float(d.drag_scale),
+                         float(d.density_scale))
         self.final_energy_ft = case.final_energy_ft
         self.steps = 0
         self.end_reason: EndReason | None = None
         mach, _ = air_data(case.velocity_fps, case.altitude_ft, self._air, dispersions.density_scale)
         alpha_deg = limit_alpha_deg(alpha_star_deg(mach))
+        # The TAEM frame's x is the initial heading: psi = 0 at the start, wings level.
         self.state = _truth_state(0.0, case.velocity_fps, case.flight_path_angle_rad, case.altitude_ft, 0.0,
-                                  alpha_deg, self._air, dispersions.density_scale)
+                                  alpha_deg, self._air, dispersions.density_scale, 0.0, 0.0, 0.0)
         self.alpha_command_deg = alpha_deg
+        self.bank_command_deg = 0.0
 
-    def command(self, alpha_deg: float) -> bool:
-        """Hold ``alpha_deg`` (limited to the alpha range) from now on; a non-finite value is refused (False)."""
-        if not math.isfinite(alpha_deg):
+    def command(self, alpha_deg: float, bank_deg: float = 0.0) -> bool:
+        """Hold ``alpha_deg`` (limited to the alpha range) and ``bank_deg`` (to +-BANK_MAX_DEG; default wings
+        level) from now on; a command with a non-finite value is refused whole (False)."""
+        if not (math.isfinite(alpha_deg) and math.isfinite(bank_deg)):
             return False
         self.alpha_command_deg = limit_alpha_deg(alpha_deg)
+        self.bank_command_deg = min(max(float(bank_deg), -BANK_MAX_DEG), BANK_MAX_DEG)
         return True
 
     def _advance(self, dt: float) -> TruthState:
         s = self.state
-        v, g, h, r, alpha = rk4_step(s.velocity_fps, s.flight_path_angle_rad, s.altitude_ft, s.range_ft, s.alpha_deg,
-                                     self.alpha_command_deg, dt, *self._vehicle)
+        bank_deg = self.bank_command_deg
+        v, g, h, r, psi, y, alpha = rk4_step(s.velocity_fps, s.flight_path_angle_rad, s.altitude_ft, s.range_ft,
+                                             s.heading_rad, s.crossrange_ft, s.alpha_deg, self.alpha_command_deg,
+                                             bank_deg, dt, *self._vehicle)
         # Time from the step count, not accumulated: the steps stay on an exact grid.
         return _truth_state(self.steps * self.step_s + dt, v, g, h, r, alpha, self._air,
-                            self.dispersions.density_scale)
+                            self.dispersions.density_scale, psi, y, bank_deg)
 
     def fly_max_ld_until_the_last_step(self) -> None:
         """Fly max L/D in one compiled loop up to the step that ends the flight (``_max_ld_steps``):
@@ -195,13 +221,15 @@ class TruthVehicle:
         if self.end_reason is not None:
             return
         s = self.state
-        v, g, h, r, alpha, steps = _max_ld_steps(
-            s.velocity_fps, s.flight_path_angle_rad, s.altitude_ft, s.range_ft, s.alpha_deg, self.steps, self.step_s,
-            self.max_flight_time_s, self.final_energy_ft, *self._vehicle)
+        bank_deg = self.bank_command_deg
+        v, g, h, r, psi, y, alpha, steps = _max_ld_steps(
+            s.velocity_fps, s.flight_path_angle_rad, s.altitude_ft, s.range_ft, s.heading_rad, s.crossrange_ft,
+            s.alpha_deg, bank_deg, self.steps, self.step_s, self.max_flight_time_s, self.final_energy_ft,
+            *self._vehicle)
         if steps > self.steps:
             # The time of the state after step k, as _advance computed it: (k - 1) step + step.
             self.state = _truth_state((steps - 1) * self.step_s + self.step_s, v, g, h, r, alpha, self._air,
-                                      self.dispersions.density_scale)
+                                      self.dispersions.density_scale, psi, y, bank_deg)
             self.steps = steps
 
     def _shortened(self, margin: Callable[[TruthState], float]) -> TruthState:
@@ -234,12 +262,13 @@ def max_ld_law(state: TruthState) -> float:
     return float(max_ld_alpha_deg(state.mach))
 
 
-def fly(vehicle: TruthVehicle, law: Callable[[TruthState], float] = max_ld_law) -> TruthState:
-    """Fly ``vehicle`` to the end of its flight, commanding ``law(state)`` before every step (max L/D in
-    one compiled loop: the same flight, to the bit)."""
+def fly(vehicle: TruthVehicle, law: Callable[[TruthState], float] = max_ld_law, bank_deg: float = 0.0) -> TruthState:
+    """Fly ``vehicle`` to the end of its flight, commanding alpha ``law(state)`` before every step at the constant
+    bank ``bank_deg`` (max L/D in one compiled loop: the same flight, to the bit)."""
+    vehicle.command(vehicle.alpha_command_deg, bank_deg)
     if law is max_ld_law:
         vehicle.fly_max_ld_until_the_last_step()
     while vehicle.end_reason is None:
-        vehicle.command(law(vehicle.state))
+        vehicle.command(law(vehicle.state), bank_deg)
         vehicle.step()
     return vehicle.state

@@ -26,6 +26,7 @@ import contextlib
 import fcntl
 import itertools
 import os
+import re
 import signal
 import subprocess
 import tempfile
@@ -177,6 +178,29 @@ def child_pids(pid):
         if int(fields[1]) == pid and fields[0] != 'Z':
             children.append(int(stat.parent.name))
     return children
+
+
+# rclpy 7.1's Future.__del__ reads an attribute that a Task whose __init__ failed never set; Python prints that
+# as "Exception ignored in: <function Future.__del__ ...>" with its traceback (seen once at a node's SIGTERM on a
+# busy CI machine): rclpy's, not the node's.
+_RCLPY_FUTURE_DEL = re.compile(r"Exception ignored in: <function Future\.__del__ at 0x[0-9a-f]+>\n"
+                               r"Traceback \(most recent call last\):\n(?:  .*\n)+"
+                               r"AttributeError: 'Task' object has no attribute '_exception'\n")
+
+
+def has_traceback(log: str) -> bool:
+    """Whether a node's log shows a Python traceback (other than rclpy's own in Future.__del__, above)."""
+    return 'Traceback' in _RCLPY_FUTURE_DEL.sub('', log)
+
+
+def solve_process_pids(pid):
+    """The pids of the living solve processes of guidance node ``pid`` (its other child computes footprints)."""
+    def command_line(child):
+        try:
+            return (Path('/proc') / str(child) / 'cmdline').read_bytes()
+        except OSError:
+            return b''
+    return [child for child in child_pids(pid) if b'taem_guidance.guidance.solve_process' in command_line(child)]
 
 
 def spin_until(executor, predicate, timeout=10.0, step=0.05):

@@ -18,12 +18,14 @@ REAL_AIR = REPO / "config" / "dispersions_real_air.yaml"
 PINNED_WIND_SEED, PINNED_LIFT_SCALE = 1048996363, 1.0419037537581795
 AIR_KEYS = {"density_perturbation_sigma", "temperature_perturbation_sigma_k", "perturbation_correlation_ft",
             "jet_peak_tailwind_fps", "jet_altitude_ft", "jet_thickness_ft"}
+# Added with the bank angle; the documented set keeps them at 0, so that its campaigns stay what they were.
+CROSSWIND_KEYS = {"crosswind_fps", "crosswind_shear_per_s"}
 
 
 def test_example_files_parse_with_every_quantity_documented():
     spec = DispersionSpec.load(EXAMPLE)
     assert spec.case == FlightCase()
-    assert set(spec.dispersed_keys()) == set(QUANTITY_KEYS) - {"wind_noise_correlation_ft"} - AIR_KEYS
+    assert set(spec.dispersed_keys()) == set(QUANTITY_KEYS) - {"wind_noise_correlation_ft"} - AIR_KEYS - CROSSWIND_KEYS
     assert spec.distributions["lift_scale"] == Normal(1.0, 0.10, 3.0)
     assert spec.distributions["tailwind_fps"] == Normal(0.0, 60.0, 3.0)
     assert spec.distributions["alpha_rate_limit_deg_s"] == Uniform(5.0, 10.0)

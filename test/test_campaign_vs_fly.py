@@ -18,12 +18,19 @@ RANGE_AGREEMENT; a campaign flight in the interface-state mode, re-planning clos
 interface, to CAMPAIGN_AGREEMENT, and what makes it *that* flight is pinned exactly: its truth (the
 max-L/D range under its dispersions) and its guidance settings (the node count of every recorded
 plan). What the recording does not show is not replayed: the timing of solves whose plan was
-rejected.
+rejected, nor a replan that waited for a solve still running (the guidance logs "the previous solve
+has not ended yet": on a loaded machine a solve's wall time, times the lockstep's speed-up, can reach
+past the next replan's state; the in-process loop then starts that solve earlier). Such a flight is
+flown again, up to REPLAYABLE_ATTEMPTS times (CI runs saw both: 75 m apart through the first plan after
+a wait; 1.4 % apart in range after a late solve failed over the middleware and not in process). If
+none of the attempts is replayable, the ranges are not compared (the machine could not fly the
+lockstep contract's timing), and with a wait, not the first plan's track either.
 """
 
 import json
 import math
 import subprocess
+from pathlib import Path
 from dataclasses import replace
 
 import pytest
@@ -46,6 +53,9 @@ RANGE_AGREEMENT = 0.005
 CAMPAIGN_AGREEMENT = 0.01
 LATENCY_MARGIN_S = 1e-6  # a latency a hair short of its stamps' difference: due at that state despite rounding
 FLY_TIMEOUT_S = 300
+REPLAYABLE_ATTEMPTS = 3
+BUSY_WORKER = "the previous solve has not ended yet"   # guidance_node's log lines of what is not replayed
+REJECTED_PLAN = "rejected: "
 SHORT_CASE = FlightCase(final_altitude_ft=60000.0)
 DISPERSED = Dispersions(tailwind_fps=-50.0, lift_scale=0.95, drag_scale=1.05, density_scale=0.95,
                         alpha_time_constant_s=0.3, alpha_rate_limit_deg_s=8.0, wind_noise_sigma_fps=10.0, seed=3)
@@ -58,6 +68,18 @@ def _taem_fly(ros_env, out, options: list[str]) -> dict:
                             capture_output=True, text=True, timeout=FLY_TIMEOUT_S)
     assert result.returncode == 0, result.stderr[-3000:]
     return json.loads(result.stdout)
+
+
+def _replayable_taem_fly(ros_env, out, options: list[str]) -> tuple[dict, set[str]]:
+    """``_taem_fly`` until a flight with nothing the in-process loop cannot replay (the module docstring):
+    the flight and what of that its guidance logged (empty: replayable)."""
+    for attempt in range(REPLAYABLE_ATTEMPTS):
+        flown = _taem_fly(ros_env, out / f"attempt{attempt}", options)
+        log = (Path(flown["logs"]) / "guidance_node.log").read_text()
+        unreplayable = {marker for marker in (BUSY_WORKER, REJECTED_PLAN) if marker in log}
+        if not unreplayable:
+            break
+    return flown, unreplayable
 
 
 def _recorded(summary: dict, topic: str) -> list:
@@ -101,17 +123,22 @@ def _first_plan_track_error_m(summary: dict, states_ft: dict) -> float:
 @pytest.mark.parametrize("dispersions, flags", [(Dispersions(), []), (DISPERSED, DISPERSED_FLAGS)],
                          ids=["nominal", "dispersed"])
 def test_in_process_flight_agrees_with_taem_fly(ros_env, tmp_path, dispersions, flags):
-    flown = _taem_fly(ros_env, tmp_path / "fly", ["--hf-ft", "60000", *flags])
+    flown, unreplayable = _replayable_taem_fly(ros_env, tmp_path / "fly", ["--hf-ft", "60000", *flags])
     altitudes_ft = {}  # by stamp (ns), as sim_node stamps its states
 
     def keep(state):
         altitudes_ft[stamp_ns(state.time_s)] = state.altitude_ft
 
     in_process = fly_closed_loop(SHORT_CASE, dispersions, LoopSettings(**_latencies_s(flown)), on_state=keep)
-    assert flown["end_reason"] == in_process.end_reason.name == "INTERFACE_ENERGY"
-    assert _first_plan_track_error_m(flown, altitudes_ft) < TRACK_AGREEMENT_M
-    assert in_process.range_ft == pytest.approx(flown["range_ft"], rel=RANGE_AGREEMENT)
-    assert in_process.plans_accepted >= 2 and flown["plans"] >= 2
+    seen = (f"taem fly: {flown['end_reason']}, {flown['plans']} plans, {flown['range_ft']:.1f} ft, not replayable: "
+            f"{sorted(unreplayable)}; in process: {in_process.end_reason.name}, {in_process.plans_accepted} plans, "
+            f"{in_process.plans_rejected} rejected, {in_process.range_ft:.1f} ft")
+    assert flown["end_reason"] == in_process.end_reason.name == "INTERFACE_ENERGY", seen
+    if BUSY_WORKER not in unreplayable:
+        assert _first_plan_track_error_m(flown, altitudes_ft) < TRACK_AGREEMENT_M, seen
+    if not unreplayable and in_process.plans_rejected == 0:
+        assert in_process.range_ft == pytest.approx(flown["range_ft"], rel=RANGE_AGREEMENT), seen
+    assert in_process.plans_accepted >= 2 and flown["plans"] >= 2, seen
 
 
 @pytest.mark.timeout(400)
@@ -131,14 +158,16 @@ def test_a_campaign_flight_flown_by_taem_fly_from_campaign_agrees(ros_env, tmp_p
     campaign = tmp_path / "campaign"
     campaign.mkdir()
     write_campaign_files(campaign, spec, settings)
-    flown = _taem_fly(ros_env, tmp_path / "fly", ["--from-campaign", str(campaign), "--flight", "4"])
+    flown, unreplayable = _replayable_taem_fly(ros_env, tmp_path / "fly",
+                                               ["--from-campaign", str(campaign), "--flight", "4"])
     plans = _recorded(flown, "/taem/plan")
     assert {len(plan.energy_nodes) for plan in plans} == {9}  # the campaign's guidance settings
     row = fly_flight(spec, replace(settings, **_latencies_s(flown)), 4)
     assert row["success"], row["error"]
     assert row["tailwind_shear_per_s"] != 0.0 and row["wind_noise_correlation_ft"] == 3000.0
     assert flown["max_ld_range_ft"] == pytest.approx(row["max_ld_range_ft"], abs=1.0)  # the same truth
-    assert row["range_ft"] == pytest.approx(flown["range_ft"], rel=CAMPAIGN_AGREEMENT)
+    if not unreplayable:
+        assert row["range_ft"] == pytest.approx(flown["range_ft"], rel=CAMPAIGN_AGREEMENT)
 
 
 def test_from_campaign_refuses_a_missing_flight_with_one_line(ros_env, tmp_path):

@@ -13,7 +13,7 @@ import time
 import pytest
 from taem_msgs.msg import AlphaCommand, FlightSummary
 
-from conftest import alive, child_pids
+from conftest import alive, solve_process_pids
 from guidance_probe import stamp_ns, start_guidance, start_sim, stop, unsafe_commands
 from taem_sim.constants import DEG_TO_RAD
 
@@ -117,8 +117,8 @@ def test_guidance_killed_and_restarted_mid_flight(ros_env, probe, tmp_path):
     guidance, sim = start_flight(ros_env, probe, tmp_path)
     assert probe.wait_for_sim_time(FAULT_TIME_S)
     # The solve process may be between a restart's exit and its successor (a loaded machine).
-    assert probe.spin_until(lambda: len(child_pids(guidance.pid)) == 1, 30.0), "no solve process"
-    (solve_process,) = child_pids(guidance.pid)
+    assert probe.spin_until(lambda: len(solve_process_pids(guidance.pid)) == 1, 30.0), "no solve process"
+    (solve_process,) = solve_process_pids(guidance.pid)
     guidance.send_signal(signal.SIGKILL)
     guidance.wait()
     killed_at = probe.latest_state_time_s()

@@ -5,6 +5,7 @@ sim time, about 10 s of wall time in lockstep.
 """
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -87,6 +88,14 @@ def test_fly_json_summary_matches_the_recording(ros_env, tmp_path):
     assert end.range - last_state.downrange < 0.1 * last_state.velocity + 1.0
     assert summary["plans"] == len(recorded["/taem/plan"]) >= 2
     assert summary["replans"] == summary["plans"] - 1
+    # Each accepted plan's footprint (geometry_msgs/PolygonStamped, m, TAEM frame), stamped with the plan's
+    # anchor; straight ahead (wings level, so the far point on the x axis) its far edge is the plan's range.
+    plans, footprints = recorded["/taem/plan"], recorded["/taem/footprint"]
+    assert [(f.header.stamp.sec, f.header.stamp.nanosec) for f in footprints] == \
+        [(p.anchor_stamp.sec, p.anchor_stamp.nanosec) for p in plans]
+    assert all(f.header.frame_id == "taem" for f in footprints) and len(footprints[0].polygon.points) >= 24
+    ahead = max(footprints[0].polygon.points, key=lambda point: point.x)
+    assert (ahead.x, ahead.y) == (pytest.approx(plans[0].predicted_range, rel=1e-6), pytest.approx(0.0, abs=1e-3))
     assert summary["range_ft"] > summary["max_ld_range_ft"]
     assert sum(summary["time_on_law_s"].values()) == pytest.approx(summary["time_s"], abs=2.0)
     for figure in summary["figures"]:
@@ -95,6 +104,30 @@ def test_fly_json_summary_matches_the_recording(ros_env, tmp_path):
     names = {status.name for array in recorded["/diagnostics"] for status in array.status}
     assert names == {"sim_node: simulator", "guidance_node: guidance", "recorder_node: recorder"}
     assert processes_in_domain(ros_env.domain_id) == []
+
+
+def test_fly_to_a_runway_target_reports_its_miss_heading_error_and_reachability(ros_env, tmp_path):
+    """The heading-to-target bank law (the baseline of a runway guidance): the glide banks towards the
+    target, and the summary says how far from it, at what heading, and whether it was reachable."""
+    result = subprocess.run([ros_env.bin("taem"), "fly", "--json", "--out", str(tmp_path / "flight"), *SHORT_FLIGHT,
+                             "--interface-mode", "energy", "--target-downrange-ft", "140000",
+                             "--target-crossrange-ft", "20000", "--target-heading-deg", "10",
+                             "--bank-law", "heading_to_target"],
+                            env=ros_env, capture_output=True, text=True, timeout=FLY_TIMEOUT_S)
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    final = summary["final"]
+    assert summary["runway_target"] == {"downrange_ft": pytest.approx(140000.0), "crossrange_ft": pytest.approx(20000.0),
+                                        "heading_deg": pytest.approx(10.0)}
+    assert final["crossrange_ft"] > 15000.0   # banked left, towards the target
+    assert summary["target_miss_ft"] == pytest.approx(math.hypot(summary["range_ft"] - 140000.0,
+                                                                 final["crossrange_ft"] - 20000.0))
+    assert summary["heading_error_deg"] == pytest.approx(final["heading_deg"] - 10.0)
+    assert summary["target_reachable"] is True
+    assert math.isfinite(final["flight_path_angle_rate_deg_s"])
+    recorded = decoded_by_topic(Path(summary["mcap"]))
+    banks = [command.bank for command in recorded["/taem/alpha_command"]]
+    assert min(banks) < -0.1 and max(banks) <= 30.0 * math.pi / 180.0 + 1e-12
 
 
 def test_fly_in_a_profile_file_atmosphere_records_the_air_it_flew(ros_env, tmp_path):

@@ -55,7 +55,7 @@ def test_the_parameters_are_the_options_in_si_and_the_nodes_defaults_otherwise(t
     assert "trained_law_file" not in guidance_node.parameters
     assert "--ros-args" in sim.command() and "tailwind_mps:=-15.24" in sim.command()
     assert "topics:=[/clock, /taem/state, /taem/alpha_command, /taem/plan, /taem/guidance_status, " \
-           "/taem/flight_summary, /diagnostics]" in recorder.command()
+           "/taem/flight_summary, /diagnostics, /taem/footprint]" in recorder.command()
     assert all(node.parameters["autostart"] is False for node in (recorder, guidance_node, sim))  # fly drives them
 
 

@@ -12,7 +12,7 @@ import pytest
 import yaml
 from taem_msgs.msg import AlphaCommand, GuidancePlan
 
-from conftest import REPO, alive, child_pids
+from conftest import REPO, alive, child_pids, solve_process_pids
 from guidance_probe import stamp_ns, start_node, stop, unsafe_commands
 from taem_guidance.guidance import (
     PARAMETER_DEFAULTS, CommandSource, VehicleSample, default_settings, fallback_alpha_deg,
@@ -176,13 +176,13 @@ def test_parameters_are_validated_at_run_time(ros_env, probe, tmp_path):
 def test_a_killed_solve_process_is_restarted_and_none_outlives_the_node(ros_env, probe, tmp_path):
     guidance = start_node(ros_env, tmp_path, "guidance_node", "state_timeout_s:=30.0", "replan_period_s:=1.0")
     assert probe.wait_for_guidance()
-    (first,) = probe.spin_until(lambda: child_pids(guidance.pid), 30.0)
+    (first,) = probe.spin_until(lambda: solve_process_pids(guidance.pid), 30.0)
     first_state = probe.publish_state(1.0, V0_MPS, GAMMA0_RAD, H0_M)
     os.kill(first, signal.SIGKILL)  # mid-solve or just before it
     (answer,) = probe.spin_until(lambda: probe.commands_answering(first_state)[:1])
     assert answer.source == AlphaCommand.SOURCE_TRAINED
     # A new solve process; a state a replan period later gets its solve, and the plan is flown.
-    (second,) = probe.spin_until(lambda: [pid for pid in child_pids(guidance.pid) if pid != first], 30.0)
+    (second,) = probe.spin_until(lambda: [pid for pid in solve_process_pids(guidance.pid) if pid != first], 30.0)
     deadline = time.monotonic() + 240.0
     time_s = 2.0
     while not probe.plans and time.monotonic() < deadline:
@@ -191,6 +191,8 @@ def test_a_killed_solve_process_is_restarted_and_none_outlives_the_node(ros_env,
         time_s += 1.0
     assert probe.plans, "no plan after the restart"
     assert not alive(first)
+    children = child_pids(guidance.pid)   # the solve process, the footprint process and its resource tracker
+    assert second in children, children
     stop(guidance)
-    assert guidance.returncode == 0 and not alive(second)
+    assert guidance.returncode == 0 and not any(alive(child) for child in children)
     assert "Traceback" not in (tmp_path / "guidance_node.log").read_text()

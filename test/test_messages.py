@@ -24,8 +24,8 @@ CONSTANTS = {
 FIELDS = {
     'VehicleState': ['header', 'velocity', 'flight_path_angle', 'altitude',
                      'downrange', 'energy_height', 'mach', 'dynamic_pressure',
-                     'alpha', 'time_since_start'],
-    'AlphaCommand': ['header', 'alpha', 'source', 'plan_id', 'state_stamp'],
+                     'alpha', 'time_since_start', 'heading', 'crossrange', 'bank'],
+    'AlphaCommand': ['header', 'alpha', 'bank', 'source', 'plan_id', 'state_stamp'],
     'GuidancePlan': ['header', 'plan_id', 'status', 'message', 'state_stamp', 'anchor_stamp',
                      'energy_nodes', 'alpha_deviation_nodes', 'predicted_energy_height',
                      'predicted_velocity', 'predicted_flight_path_angle', 'predicted_range',
@@ -44,7 +44,8 @@ FIELDS = {
                        'plan_flight_path_angle_error', 'terminal_offset', 'terminal_predicted_velocity'],
     'FlightSummary': ['header', 'end_reason', 'range', 'flight_time',
                       'final_velocity', 'final_altitude', 'final_flight_path_angle',
-                      'final_energy_height', 'target_velocity', 'target_altitude',
+                      'final_energy_height', 'final_crossrange', 'final_heading', 'target_velocity',
+                      'target_altitude',
                       'target_energy_height', 'steps', 'command_timeouts', 'atmosphere'],
 }
 
@@ -82,9 +83,10 @@ PUBLISHER = textwrap.dedent('''
     cmd_pub = node.create_publisher(AlphaCommand, 'alpha_command', 10)
     state = VehicleState(velocity=250.5, flight_path_angle=-0.1, altitude=15000.0,
                          downrange=1234.0, energy_height=18200.0, mach=0.8,
-                         dynamic_pressure=9000.0, alpha=0.12, time_since_start=3.5)
+                         dynamic_pressure=9000.0, alpha=0.12, time_since_start=3.5, heading=-0.25,
+                         crossrange=-420.0, bank=0.35)
     state.header.stamp = Time(sec=3, nanosec=500000000)
-    cmd = AlphaCommand(alpha=0.15, source=AlphaCommand.SOURCE_CDPQEG, plan_id=7,
+    cmd = AlphaCommand(alpha=0.15, bank=-0.5, source=AlphaCommand.SOURCE_CDPQEG, plan_id=7,
                        state_stamp=state.header.stamp)
     print('publisher up', flush=True)
     deadline = time.monotonic() + 60   # the test stops us long before that
@@ -128,8 +130,9 @@ def test_vehicle_state_and_alpha_command_cross_processes(ros_env, rclpy_context)
     assert state.velocity == 250.5
     assert state.altitude == 15000.0
     assert state.mach == 0.8
+    assert (state.heading, state.crossrange, state.bank) == (-0.25, -420.0, 0.35)
     assert (state.header.stamp.sec, state.header.stamp.nanosec) == (3, 500000000)
-    assert cmd.alpha == 0.15
+    assert (cmd.alpha, cmd.bank) == (0.15, -0.5)
     assert cmd.source == AlphaCommand.SOURCE_CDPQEG
     assert cmd.plan_id == 7
     assert cmd.state_stamp == state.header.stamp

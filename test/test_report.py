@@ -9,13 +9,16 @@ from PIL import Image
 
 from taem_guidance.cli.main import main as taem
 from taem_guidance.recording.mcap_io import RecordingWriter
-from taem_guidance.recording.report import ATMOSPHERE_FIGSIZE_IN, FIGURE_DPI, PROFILE_FIGSIZE_IN, TIMELINE_FIGSIZE_IN
+from taem_guidance.recording.ground_track import GROUND_TRACK_FIGSIZE_IN
+from taem_guidance.recording.air_figure import ATMOSPHERE_FIGSIZE_IN
+from taem_guidance.recording.report import FIGURE_DPI, PROFILE_FIGSIZE_IN, TIMELINE_FIGSIZE_IN
 from taem_sim.constants import M_TO_FT, RAD_TO_DEG
 from test_recording import encoder, topic_info
 
 STATE, COMMAND = "taem_msgs/msg/VehicleState", "taem_msgs/msg/AlphaCommand"
 PLAN, SUMMARY = "taem_msgs/msg/GuidancePlan", "taem_msgs/msg/FlightSummary"
 DIAGNOSTICS = "diagnostic_msgs/msg/DiagnosticArray"
+FOOTPRINT = "geometry_msgs/msg/PolygonStamped"
 START_S = 50.0          # sim time at TAEM start: report times are relative to it
 FLIGHT_TIME_S = 199.0
 MAX_LD, OPTIMAL, CVQEG = 1, 0, 3
@@ -49,11 +52,11 @@ def diagnostics(t_s: float) -> dict:
 
 
 def write_synthetic_flight(path, with_summary=True, with_states=True) -> None:
-    encode = {name: encoder(name) for name in (STATE, COMMAND, PLAN, SUMMARY, DIAGNOSTICS)}
+    encode = {name: encoder(name) for name in (STATE, COMMAND, PLAN, SUMMARY, DIAGNOSTICS, FOOTPRINT)}
     with RecordingWriter(path) as writer:
         channels = {name: writer.add_topic(topic_info(topic, name)) for topic, name in (
             ("/taem/state", STATE), ("/taem/alpha_command", COMMAND), ("/taem/plan", PLAN),
-            ("/taem/flight_summary", SUMMARY), ("/diagnostics", DIAGNOSTICS))}
+            ("/taem/flight_summary", SUMMARY), ("/diagnostics", DIAGNOSTICS), ("/taem/footprint", FOOTPRINT))}
 
         def write(name: str, t_s: float, message: dict) -> None:
             ns = round((START_S + t_s) * 1e9)
@@ -67,12 +70,16 @@ def write_synthetic_flight(path, with_summary=True, with_states=True) -> None:
                                  "flight_path_angle": -0.13 + 0.03 * fraction, "altitude": 21336.0 - 18336.0 * fraction,
                                  "downrange": 150000.0 * fraction, "energy_height": 32000.0 - 27576.0 * fraction,
                                  "mach": 1.5 - 1.1 * fraction, "dynamic_pressure": 7000.0 - 900.0 * fraction,
-                                 "alpha": 0.1 + 0.02 * np.sin(t / 20.0), "time_since_start": t})
+                                 "alpha": 0.1 + 0.02 * np.sin(t / 20.0), "time_since_start": t,
+                                 "crossrange": -2000.0 * fraction**2, "heading": -0.2 * fraction, "bank": 0.1})
             if step % 2 == 0 or guidance_level_at(t) != guidance_level_at(t - 0.5):  # 1 Hz and on change
                 write(DIAGNOSTICS, t, diagnostics(t))
             if t < FLIGHT_TIME_S:
                 write(COMMAND, t, {"header": header(t), "alpha": 0.1, "source": law_at(t), "plan_id": 0,
                                    "state_stamp": stamp(t)})
+        write(FOOTPRINT, 8.0, {"header": header(7.0), "polygon": {"points": [
+            {"x": 0.0, "y": 0.0, "z": 0.0}, {"x": 160000.0, "y": -20000.0, "z": 0.0},
+            {"x": 160000.0, "y": 20000.0, "z": 0.0}]}})
         for plan_id, (t, status, solve) in enumerate(PLANS, start=1):
             write(PLAN, t, {"header": header(t), "plan_id": plan_id, "status": status, "message": "",
                             "state_stamp": stamp(t - 1), "energy_nodes": [4424.0, 32000.0],
@@ -84,7 +91,8 @@ def write_synthetic_flight(path, with_summary=True, with_states=True) -> None:
             write(SUMMARY, FLIGHT_TIME_S, {
                 "header": header(FLIGHT_TIME_S), "end_reason": 0, "range": 150000.0, "flight_time": FLIGHT_TIME_S,
                 "final_velocity": 160.0, "final_altitude": 3000.0, "final_flight_path_angle": -0.1,
-                "final_energy_height": 4424.12, "target_velocity": 164.2872, "target_altitude": 3048.0,
+                "final_energy_height": 4424.12, "final_crossrange": -2000.0, "final_heading": -0.2,
+                "target_velocity": 164.2872, "target_altitude": 3048.0,
                 "target_energy_height": 4424.12, "steps": 3980, "command_timeouts": 3})
 
 
@@ -96,7 +104,8 @@ def run_report(tmp_path, capsys, **flight) -> dict:
     printed = capsys.readouterr().out.split()
     assert printed == [str(out / name) for name in ("energy_profiles.png", "time_histories.png",
                                                     "guidance_timeline.png", "diagnostics.png",
-                                                    "atmosphere.png", "foxglove_views.png", "summary.json",
+                                                    "atmosphere.png", "ground_track.png", "foxglove_views.png",
+                                                    "summary.json",
                                                     "summary.md")]
     return json.loads((out / "summary.json").read_text())
 
@@ -104,7 +113,8 @@ def run_report(tmp_path, capsys, **flight) -> dict:
 def test_figures_are_real_images_of_the_right_size(tmp_path, capsys):
     run_report(tmp_path, capsys)
     for name, figsize in (("energy_profiles.png", PROFILE_FIGSIZE_IN), ("time_histories.png", PROFILE_FIGSIZE_IN),
-                          ("guidance_timeline.png", TIMELINE_FIGSIZE_IN), ("atmosphere.png", ATMOSPHERE_FIGSIZE_IN)):
+                          ("guidance_timeline.png", TIMELINE_FIGSIZE_IN), ("atmosphere.png", ATMOSPHERE_FIGSIZE_IN),
+                          ("ground_track.png", GROUND_TRACK_FIGSIZE_IN)):
         with Image.open(tmp_path / "report" / name) as image:
             assert image.format == "PNG"
             assert image.size == (round(figsize[0] * FIGURE_DPI), round(figsize[1] * FIGURE_DPI))
@@ -124,10 +134,12 @@ def test_summary_numbers_come_from_the_messages(tmp_path, capsys):
     assert summary["final"]["velocity_fps"] == pytest.approx(160.0 * M_TO_FT)
     assert summary["final"]["velocity_mps"] == pytest.approx(160.0)
     assert summary["final"]["flight_path_angle_deg"] == pytest.approx(-0.1 * RAD_TO_DEG)
+    assert summary["final"]["crossrange_m"] == pytest.approx(-2000.0)
+    assert summary["final"]["heading_deg"] == pytest.approx(-0.2 * RAD_TO_DEG)
     assert summary["target"]["altitude_m"] == pytest.approx(3048.0)
     assert summary["final_minus_target"]["velocity_mps"] == pytest.approx(160.0 - 164.2872)
     assert summary["final_minus_target"]["altitude_ft"] == pytest.approx(-48.0 * M_TO_FT)
-    assert summary["states"] == 200
+    assert summary["states"] == 200 and summary["footprints"] == 1
     assert summary["plans"] == {"count": 3, "replans": 2, "by_status": {"CONVERGED": 2, "ITERATION_LIMIT": 1}}
     assert summary["solve_time_s"] == {"min": 0.1, "median": 0.25, "max": 0.4}
     # Each command holds until the next; the last (t = 198.5 s) until the flight ends at 199 s.

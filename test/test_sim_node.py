@@ -22,7 +22,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from taem_msgs.msg import AlphaCommand, FlightSummary, VehicleState
 
-from conftest import spin_until
+from conftest import has_traceback, spin_until
 from taem_sim.aero import alpha_star_deg
 from taem_sim.constants import DEG_TO_RAD, FT_TO_M, GRAVITY_FPS2, PSF_TO_PA
 from taem_sim.dynamics import flight_condition
@@ -78,8 +78,8 @@ def ros_args(overrides: dict) -> list[str]:
 def offline_flight(overrides: dict, law=None) -> tuple[TruthVehicle, int]:
     """The node's flight, flown with taem_sim.truth: (the vehicle at the end, steps without a timely command).
 
-    ``law`` (state -> alpha deg) is applied at every published state, as an answering guidance
-    would; without it the held initial command, then after command_timeout_s the backup.
+    ``law`` (state -> alpha deg, or (alpha, bank) deg) is applied at every published state, as an answering
+    guidance would; without it the held initial command, then after command_timeout_s the backup.
     """
     settings = settings_from(parameter_values(overrides))
     vehicle = TruthVehicle(settings.case, settings.dispersions, settings.step_s, settings.max_flight_time_s)
@@ -87,7 +87,8 @@ def offline_flight(overrides: dict, law=None) -> tuple[TruthVehicle, int]:
     untimely = 0
     while vehicle.end_reason is None:
         if law is not None and vehicle.steps % steps_per_state == 0:
-            vehicle.command(law(vehicle.state))
+            answer = law(vehicle.state)
+            vehicle.command(*(answer if isinstance(answer, tuple) else (answer,)))
         elif law is None and vehicle.state.time_s > settings.command_timeout_s:
             vehicle.command(max_ld_law(vehicle.state))
             untimely += 1
@@ -98,7 +99,8 @@ def offline_flight(overrides: dict, law=None) -> tuple[TruthVehicle, int]:
 class SimProbe:
     """A node in the test process: records what sim_node publishes, answers states, sets its parameters.
 
-    ``answer(state) -> alpha rad`` makes it a guidance answering every state it receives.
+    ``answer(state) -> alpha rad`` (or a tuple (alpha, bank) rad) makes it a guidance answering every state
+    it receives.
     """
 
     def __init__(self, context, answer=None) -> None:
@@ -120,7 +122,9 @@ class SimProbe:
     def _on_state(self, state: VehicleState) -> None:
         self.states.append(state)
         if self.answer is not None:
-            command = AlphaCommand(alpha=self.answer(state), source=AlphaCommand.SOURCE_MAX_LD,
+            answer = self.answer(state)
+            alpha, bank = answer if isinstance(answer, tuple) else (answer, 0.0)
+            command = AlphaCommand(alpha=alpha, bank=bank, source=AlphaCommand.SOURCE_MAX_LD,
                                    state_stamp=state.header.stamp)
             command.header.stamp = state.header.stamp
             self.commands.publish(command)
@@ -257,6 +261,27 @@ def test_lockstep_flight_with_an_answering_guidance_is_deterministic(ros_env, rc
     assert middle.alpha == pytest.approx(max_ld_plus_offset_rad(middle), abs=0.01)
 
 
+def test_a_bank_command_turns_the_vehicle_and_the_messages_carry_heading_crossrange_and_bank(
+        ros_env, rclpy_context, tmp_path):
+    overrides = {**SHORT, 'lockstep': True, 'crosswind_mps': 5.0}
+    bank_deg = 20.0
+    flight = fly(ros_env, rclpy_context, tmp_path / 'sim.log', overrides,
+                 answer=lambda state: (max_ld_plus_offset_rad(state), bank_deg * DEG_TO_RAD))
+    final = offline_flight(overrides,
+                           law=lambda s: (float(alpha_star_deg(s.mach)) + PLAN_OFFSET_DEG, bank_deg))[0].state
+    assert flight.returncode == 0, flight.log
+    assert flight.summary.command_timeouts == 0, flight.log
+    # Turning right: heading falls and the track bends to the right (negative crossrange) despite a
+    # crosswind to the left; the node flies what the core flies.
+    assert final.heading_rad < -0.1 and final.crossrange_ft < 0.0
+    assert flight.summary.final_heading == pytest.approx(final.heading_rad, rel=1e-9)
+    assert flight.summary.final_crossrange == pytest.approx(final.crossrange_ft * FT_TO_M, rel=1e-9)
+    assert flight.states[0].bank == 0.0 and flight.states[0].header.frame_id == 'taem'
+    assert flight.states[-1].bank == pytest.approx(bank_deg * DEG_TO_RAD, rel=1e-12)
+    headings = [state.heading for state in flight.states]
+    assert all(later <= earlier for earlier, later in zip(headings, headings[1:]))
+
+
 def test_nan_commands_are_ignored(ros_env, rclpy_context, tmp_path):
     overrides = {**SHORT, 'real_time_factor': 200.0}
     flight = fly(ros_env, rclpy_context, tmp_path / 'sim.log', overrides, answer=lambda state: math.nan)
@@ -321,7 +346,7 @@ def test_run_time_parameters_are_validated_and_paused_stops_sim_time(ros_env, rc
 
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(10.0) == 0
-    assert 'Traceback' not in (tmp_path / 'sim.log').read_text()
+    assert not has_traceback((tmp_path / 'sim.log').read_text())
 
 
 def test_the_flight_starts_once_start_subscribers_have_matched_the_state(ros_env, rclpy_context, tmp_path):

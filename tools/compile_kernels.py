@@ -9,14 +9,15 @@ campaign flight runs at its start: the guidance core's warm-up (the command path
 law, the estimator, a solve and its plan check), a step of the simulator's core, and a step of a
 dispersed truth vehicle (its wind profile), and an offline flight of a QEG law (the batched
 predictor of a law other than a profile, which `taem simulate`, the tests and the thesis tables
-fly; a first call elsewhere compiles it for tens of seconds). Each kernel compiled is printed with
-the total time.
+fly; a first call elsewhere compiles it for tens of seconds), and a footprint (the array forms of the
+3-DOF rates that its batched glides call). Each kernel compiled is printed with the total time.
 """
 
 import sys
 import time
 
 from taem_guidance.campaign.runner import warm_up as warm_up_campaign_flight
+from taem_guidance.guidance.footprint_worker import warm_up_footprint
 from taem_guidance.laws import offline
 from taem_sim.case import FlightCase
 from taem_sim.dispersions import Dispersions
@@ -33,6 +34,7 @@ def main() -> int:
         SimCore(settings_from(PARAMETER_DEFAULTS)).step(time.monotonic())
         TruthVehicle(FlightCase(), Dispersions(tailwind_fps=10.0, wind_noise_sigma_fps=5.0, seed=1)).step()
         offline.fly(FlightCase(), "cdpqeg")  # every QEG law: the law is a run-time integer of one kernel
+        warm_up_footprint()  # the footprint's banked glides (guidance_node's footprint process, taem footprint)
     print(f"{len(report.kernels)} kernels compiled, the rest loaded from numba's cache, in "
           f"{time.perf_counter() - started:.1f} s")
     return 0

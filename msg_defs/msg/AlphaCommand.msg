@@ -1,4 +1,4 @@
-# Angle-of-attack command from guidance to the simulator.
+# Angle-of-attack and bank-angle command from guidance to the simulator.
 
 # Which law produced the command.
 uint8 SOURCE_OPTIMAL_PLAN=0   # alpha*(Mach) + deviation from the active optimal plan
@@ -11,6 +11,7 @@ uint8 SOURCE_TRAINED=4        # fallback: trained feedback law alpha*(Mach) + f(
 std_msgs/Header header
 
 float64 alpha                 # rad, commanded angle of attack
+float64 bank                  # rad, commanded bank angle, positive right wing down (0: wings level)
 uint8 source                  # 1 (enum), one of SOURCE_*
 uint32 plan_id                # 1 (id), plan the command comes from; 0 when no plan
 

@@ -15,6 +15,8 @@ float64 final_velocity         # m/s, airspeed at the end
 float64 final_altitude         # m, altitude at the end
 float64 final_flight_path_angle  # rad, gamma at the end, positive up
 float64 final_energy_height    # m, h + V^2 / (2 g) at the end
+float64 final_crossrange       # m, to the left of the initial track at the end (TAEM frame)
+float64 final_heading          # rad, heading of the airspeed at the end, from the initial one, positive left
 float64 target_velocity        # m/s, airspeed wanted at the A&L interface
 float64 target_altitude        # m, altitude wanted at the A&L interface
 float64 target_energy_height   # m, energy height of the A&L interface

@@ -232,7 +232,7 @@ def _sample(state: TruthState) -> VehicleSample:
     pressure, the flown alpha and the Mach number its estimator learns from, as guidance_node gets them."""
     return VehicleSample(stamp_ns(state.time_s), state.velocity_fps, state.flight_path_angle_rad,
                          state.altitude_ft, state.range_ft, state.time_s, state.dynamic_pressure_psf,
-                         state.alpha_deg, state.mach)
+                         state.alpha_deg, state.mach, state.heading_rad, state.crossrange_ft)
 
 
 def sim_settings(case: FlightCase, dispersions: Dispersions, settings: LoopSettings) -> SimSettings:
@@ -285,7 +285,7 @@ def fly_closed_loop(case: FlightCase, dispersions: Dispersions = Dispersions(), 
             if core.plan is None and (had_plan is not None or update.new_plan is not None):
                 plans_dropped += 1
             if update.command is not None:
-                sim.command(update.command.alpha_deg, update.command.state_stamp_ns)
+                sim.command(update.command.alpha_deg, update.command.state_stamp_ns, update.command.bank_deg)
                 source = update.command.source
             step = sim.step_to_next_state(now_wall_s=state.time_s)
     finally:

@@ -87,6 +87,8 @@ QUANTITIES: tuple[Quantity, ...] = (
     Quantity("jet_peak_tailwind_fps", 0.0, "ft/s", "a jet stream's peak along-track wind (negative: headwind)"),
     Quantity("jet_altitude_ft", Dispersions().jet_altitude_ft, "ft", "the jet stream's altitude"),
     Quantity("jet_thickness_ft", Dispersions().jet_thickness_ft, "ft", "its full width at half the peak"),
+    Quantity("crosswind_fps", 0.0, "ft/s", "wind across the initial track at h = 0 (positive: to its left)"),
+    Quantity("crosswind_shear_per_s", 0.0, "1/s", "crosswind gradient with altitude, (ft/s)/ft"),
 )
 QUANTITY_KEYS: tuple[str, ...] = tuple(q.key for q in QUANTITIES)
 # Spawn-key streams: quantity k draws from (flight, k), except that the wind seed keeps the stream

@@ -10,6 +10,7 @@ nodes the same way and keeps a readable recording.
 
 import argparse
 import json
+import math
 import sys
 import time
 from datetime import datetime
@@ -28,6 +29,7 @@ from taem_sim import sim_settings
 from taem_sim.air_profile import DEFAULT_AP, DEFAULT_F107, DEFAULT_F107A, FILE, MSIS
 from taem_sim.air_table import THESIS_SOURCE
 from taem_sim.case import FlightCase
+from taem_sim.constants import DEG_TO_RAD, M_TO_FT, RAD_TO_DEG
 from taem_sim.dispersions import Dispersions
 from taem_sim.ros import qos
 from taem_sim.sim_settings import CORE_UNITS
@@ -42,7 +44,7 @@ START_SUBSCRIBERS = 3
 DISCOVERY_SETTLE_S = 3.5
 BAG_FOLDER = "flight"  # the recording: <out>/flight/ (flight_0.mcap, metadata.yaml)
 RECORDED_TOPICS = (qos.CLOCK_TOPIC, qos.STATE_TOPIC, qos.COMMAND_TOPIC, qos.PLAN_TOPIC, qos.STATUS_TOPIC,
-                   qos.SUMMARY_TOPIC, qos.DIAGNOSTICS_TOPIC)
+                   qos.SUMMARY_TOPIC, qos.DIAGNOSTICS_TOPIC, qos.FOOTPRINT_TOPIC)
 
 
 def _sim(flag: str, parameter: str, sign: float = 1.0) -> NodeOption:
@@ -57,6 +59,7 @@ _CASE_OPTIONS = (_sim("--v0-fps", "initial_velocity_mps"), _sim("--h0-ft", "init
 # (option, help) of the options of fly alone; their defaults are the nodes'.
 _TRUTH_OPTIONS = (
     (_sim("--headwind-fps", "tailwind_mps", sign=-1.0), "headwind at h = 0 (negative: tailwind)"),
+    (_sim("--crosswind-fps", "crosswind_mps"), "wind across the initial track at h = 0 (positive: to its left)"),
     (_sim("--lift-scale", "lift_scale"), "factor on C_L"),
     (_sim("--drag-scale", "drag_scale"), "factor on C_D"),
     (_sim("--density-scale", "density_scale"), "factor on the air density"),
@@ -334,6 +337,7 @@ def run(args: argparse.Namespace) -> int:
     model_file = next(node.parameters.get("atmosphere_file", "") for node in nodes if node.executable == "guidance_node")
     summary["guidance_atmosphere"] = model_file or THESIS_SOURCE
     summary["live_url"] = flight_live_url(nodes)
+    summary.update(target_summary(nodes, settings.case, summary))
     if args.json:
         print(json.dumps(summary))
     else:
@@ -385,6 +389,28 @@ def flight_report(out: Path, case: FlightCase, dispersions: Dispersions, wall_ti
     }
 
 
+def target_summary(nodes: list[NodeProcess], case: FlightCase, summary: dict) -> dict:
+    """With a runway target (guidance's target_* parameters): the miss of the final point (ft), the heading
+    error at the interface (deg) and whether the target lies inside the footprint from TAEM start (the
+    guidance's nominal model: ``prediction.footprint``); nothing without one."""
+    from taem_guidance.guidance.bank import Target, wrapped_rad
+    from taem_guidance.prediction.footprint import footprint
+
+    parameters = next(node.parameters for node in nodes if node.executable == "guidance_node")
+    downrange_m = parameters.get("target_downrange_m", math.nan)
+    if not math.isfinite(downrange_m):
+        return {}
+    target = Target(downrange_m * M_TO_FT, parameters.get("target_crossrange_m", 0.0) * M_TO_FT,
+                    parameters.get("target_heading_rad", 0.0))
+    final = summary["final"]
+    reach = footprint(case.initial_energy_ft, case.velocity_fps, case.flight_path_angle_rad, case.final_energy_ft)
+    return {"runway_target": {"downrange_ft": target.downrange_ft, "crossrange_ft": target.crossrange_ft,
+                              "heading_deg": target.heading_rad * RAD_TO_DEG},
+            "target_miss_ft": target.miss_ft(summary["range_ft"], final["crossrange_ft"]),
+            "heading_error_deg": wrapped_rad(final["heading_deg"] * DEG_TO_RAD - target.heading_rad) * RAD_TO_DEG,
+            "target_reachable": reach.reaches(target.downrange_ft, target.crossrange_ft)}
+
+
 def summary_text(summary: dict) -> str:
     final, target = summary["final"], summary["target"] or {}
     laws = ", ".join(f"{name} {seconds:.0f} s" for name, seconds in summary["time_on_law_s"].items())
@@ -411,6 +437,10 @@ def summary_text(summary: dict) -> str:
     if estimate:
         lines.append(f"learnt         lift x{estimate['lift_scale']:.3f}, drag x{estimate['drag_scale']:.3f}, "
                      f"density x{estimate['density_scale']:.3f}, wind {estimate['tailwind_fps']:+.1f} ft/s")
+    if "target_miss_ft" in summary:
+        lines.append(f"runway target  miss {summary['target_miss_ft']:,.0f} ft, heading error "
+                     f"{summary['heading_error_deg']:+.1f} deg, "
+                     f"{'inside' if summary['target_reachable'] else 'outside'} the footprint from TAEM start")
     lines += [f"recording      {summary['bag']}  (rosbag2 bag folder)", f"report         {summary['report_dir']}"]
     lines += [f"  {figure}" for figure in summary["figures"]]
     return "\n".join(lines)

@@ -36,6 +36,14 @@ GUIDANCE_OPTIONS = (
      "file (a forecast: CSV altitude_m,density_kg_m3,temperature_k[,tailwind_m_s]); none: the thesis atmosphere"),
     (NodeOption("--density-memory-ft", "density_memory_m", FEET), "depth below the vehicle over which the density "
      "factor learnt at the vehicle relaxes to the model atmosphere's; inf: held all the way down"),
+    (NodeOption("--target-downrange-ft", "target_downrange_m", FEET), "a runway's A&L interface point, x in the "
+     "TAEM frame (along the initial heading); none: no target, maximum range"),
+    (NodeOption("--target-crossrange-ft", "target_crossrange_m", FEET), "the target point's y (left of the "
+     "initial track)"),
+    (NodeOption("--target-heading-deg", "target_heading_rad", DEGREES), "the runway heading at the target, from "
+     "the initial heading, positive left"),
+    (NodeOption("--bank-law", "bank_law"), "wings_level, or heading_to_target: bank towards the target's bearing "
+     "(docs/footprint.md)"),
     (NodeOption("--interface-reserve", "interface_reserve_per_wind_scatter"),
      "in state mode, how many times the wind's estimated scatter about its fitted line each plan aims faster (and "
      "lower) at the interface energy than the interface state, a reserve the terminal correction flares away; 0: "

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from taem_guidance.cli import UsageError
 from taem_sim.ros.signals import STOPPED, exit_status, stop_signals_raise
 
-_MODULE_NAMES = ("simulate", "optimize", "valley", "bounds", "atmosphere", "fly", "play", "topics", "mcap", "report", "law",
+_MODULE_NAMES = ("simulate", "optimize", "footprint", "valley", "bounds", "atmosphere", "fly", "play", "topics", "mcap", "report", "law",
                  "campaign", "lifecycle")
 
 COMMAND_MODULES = [importlib.import_module(f"taem_guidance.cli.{name}") for name in _MODULE_NAMES]

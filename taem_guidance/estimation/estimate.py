@@ -209,17 +209,21 @@ class FadingLine:
         self.reset()
 
     def reset(self) -> None:
-        self._normal = np.zeros((2, 2))
-        self._rhs = np.zeros(2)
+        # The normal matrix [[n00, n01], [n01, n11]] and right-hand side (r0, r1) as floats: an update on
+        # every state costs a few float operations, not numpy calls (the same arithmetic as with arrays).
+        self._n00 = self._n01 = self._n11 = self._r0 = self._r1 = 0.0
         self._yy = self._w = 0.0
         self.count = 0
 
     def update(self, z: float, y: float, dt_s: float) -> None:
-        """Fade the memory by ``dt_s`` and add the measurement y at z."""
+        """Fade the memory by ``dt_s`` and add the measurement y at z (the row (1, z - reference))."""
         fade = math.exp(-dt_s / self.time_constant_s)
-        row = np.array([1.0, z - self.reference])
-        self._normal = fade * self._normal + np.outer(row, row)
-        self._rhs = fade * self._rhs + row * y
+        dz = z - self.reference
+        self._n00 = fade * self._n00 + 1.0
+        self._n01 = fade * self._n01 + dz
+        self._n11 = fade * self._n11 + dz * dz
+        self._r0 = fade * self._r0 + y
+        self._r1 = fade * self._r1 + dz * y
         self._yy = fade * self._yy + y * y
         self._w = fade * self._w + 1.0
         self.count += 1
@@ -229,12 +233,13 @@ class FadingLine:
         and the prior sigma until MIN_SAMPLES measurements."""
         if self.count < MIN_SAMPLES:
             return 0.0, 0.0, 0.0, self.prior_sigma, 0.0
-        normal = self._normal + np.diag([0.0, self.ridge])
-        coefficients = np.linalg.solve(normal, self._rhs)
+        measured = np.array([[self._n00, self._n01], [self._n01, self._n11]])
+        rhs = np.array([self._r0, self._r1])
+        normal = measured + np.diag([0.0, self.ridge])
+        coefficients = np.linalg.solve(normal, rhs)
         a, b = float(coefficients[0]), float(coefficients[1])
         # Weighted mean square residual of the measurements (the ridge's own term left out).
-        residual = max(self._yy - 2.0 * coefficients @ self._rhs + coefficients @ self._normal @ coefficients,
-                       0.0) / self._w
+        residual = max(self._yy - 2.0 * coefficients @ rhs + coefficients @ measured @ coefficients, 0.0) / self._w
         row = np.array([1.0, z - self.reference])
         sigma = math.sqrt(residual * float(row @ np.linalg.solve(normal, row)))
         return a, b, a + b * (z - self.reference), sigma, math.sqrt(residual)

@@ -9,6 +9,7 @@ from taem_guidance.estimation.terminal import TerminalCorrection, terminal_corre
 from taem_guidance.estimation.tracking import (
     DEFAULT_TRACKING_FREQUENCY_RAD_S, tracking_gains,
 )
+from taem_guidance.guidance.bank import bank_deg
 from taem_guidance.guidance.plan import (
     Plan, TrackedCommand, in_terminal_correction, in_terminal_span, plan_drift, plan_problem, predict_from,
     profile_alpha_deg,
@@ -33,12 +34,14 @@ from taem_sim.constants import (
 
 @dataclass(frozen=True)
 class Command:
-    """An angle-of-attack command answering the state stamped ``state_stamp_ns``."""
+    """An angle-of-attack and bank command answering the state stamped ``state_stamp_ns``; the bank is the bank
+    law's (``guidance.bank``: wings level unless heading_to_target is chosen), whichever law made the alpha."""
 
     alpha_deg: float
     source: CommandSource
     plan_id: int
     state_stamp_ns: int
+    bank_deg: float = 0.0
 
 
 @dataclass
@@ -195,6 +198,7 @@ class GuidanceCore:
         plan = self._plan
         self._tracking = None
         self._terminal = None
+        bank = bank_deg(self._settings.bank_law, self._settings.target, sample)
         if use_plan and plan is not None and plan_problem(plan, sample, self._settings) is None:
             if in_terminal_correction(sample, self._settings):
                 tracked = self._terminal_command(plan, sample)
@@ -203,13 +207,13 @@ class GuidanceCore:
             if math.isfinite(tracked.alpha_deg):
                 self._tracking = tracked
                 return Command(limit_alpha_deg(tracked.alpha_deg), CommandSource.OPTIMAL_PLAN, plan.plan_id,
-                               state_stamp_ns)
+                               state_stamp_ns, bank)
         law = self._settings.fallback_law
         alpha = fallback_alpha_deg(law, sample, self._settings.lambda_cl_per_s, self._settings.trained_law)
         if not math.isfinite(alpha):
             law = FallbackLaw.MAX_LD
             alpha = fallback_alpha_deg(law, sample, self._settings.lambda_cl_per_s)
-        return Command(limit_alpha_deg(alpha), law.source, 0, state_stamp_ns)
+        return Command(limit_alpha_deg(alpha), law.source, 0, state_stamp_ns, bank)
 
     def _terminal_command(self, plan: Plan, sample: VehicleSample) -> TrackedCommand:
         """The plan's profile at ``sample`` with the terminal correction (``terminal``), its offset carried

@@ -32,6 +32,8 @@ class VehicleSample:
     dynamic_pressure_psf: float = math.nan
     alpha_deg: float = math.nan   # flown
     measured_mach: float = math.nan   # the state's Mach number: with V, the speed of sound met
+    heading_rad: float = 0.0      # TAEM frame (VehicleState.msg): from the initial heading, positive left
+    crossrange_ft: float = 0.0    # to the left of the initial track
 
     @property
     def measurement(self) -> StateMeasurement:

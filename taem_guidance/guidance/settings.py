@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from taem_guidance.estimation.estimate import ModelEstimate
+from taem_guidance.guidance.bank import BankLaw, Target
 from taem_guidance.estimation.terminal import DEFAULT_TERMINAL_SPAN_FT
 from taem_guidance.estimation.tracking import (
     DEFAULT_TRACKING_FREQUENCY_RAD_S,
@@ -190,6 +191,16 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   "terminal flight-path angle (inequality constraints); 0: an equality; NaN: the mode's, "
                   f"{STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG:g} deg about state mode's own angle, else 0", 0.0, 0.5,
                   read_only=True, nan_means="the mode's"),
+    ParameterSpec("target_downrange_m", math.nan, "m", "a runway's A&L interface point in the TAEM frame, x (along "
+                  "the initial heading; NaN: no target, maximum range)", -1e6, 1e6, read_only=True,
+                  nan_means="no target"),
+    ParameterSpec("target_crossrange_m", 0.0, "m", "the target point's y (to the left of the initial track)",
+                  -1e6, 1e6, read_only=True),
+    ParameterSpec("target_heading_rad", 0.0, "rad", "the runway heading at the target, from the initial heading, "
+                  "positive left", -math.pi, math.pi, read_only=True),
+    ParameterSpec("bank_law", "wings_level", "", "how the guidance banks: wings_level (the vertical plane, every "
+                  "law) or heading_to_target (towards the target's bearing, taem_guidance.guidance.bank; needs a "
+                  "target)", choices=("wings_level", "heading_to_target"), read_only=True),
     ParameterSpec("interface_mode", InterfaceMode.STATE.value, "", "what every plan meets at the A&L interface: "
                   "energy (its energy height only, the thesis's problem) or state (its altitude and velocity, met "
                   "at its energy)", choices=tuple(mode.value for mode in InterfaceMode), read_only=True),
@@ -264,6 +275,8 @@ class GuidanceSettings:
     solve_priority: SolvePriority = SolvePriority.IDLE
     model_air: ModelAir | None = None   # from atmosphere_file: the model atmosphere (None: the thesis's)
     density_memory_ft: float = math.inf
+    target: Target | None = None        # a runway's A&L interface point (None: maximum range)
+    bank_law: BankLaw = BankLaw.WINGS_LEVEL
 
     @classmethod
     def from_parameters(cls, values: Mapping[str, object]) -> "GuidanceSettings":
@@ -284,6 +297,14 @@ class GuidanceSettings:
                 trained_law = load_law(str(values["trained_law_file"]) or shipped_law_path())
             except ValueError as error:
                 raise SettingsError(f"trained_law_file: {error}") from None
+        target = None
+        if math.isfinite(float(values["target_downrange_m"])):
+            target = Target(float(values["target_downrange_m"]) * M_TO_FT, float(values["target_crossrange_m"]) * M_TO_FT,
+                            float(values["target_heading_rad"]))
+        bank_law = BankLaw(values["bank_law"])
+        if bank_law is BankLaw.HEADING_TO_TARGET and target is None:
+            raise SettingsError("bank_law = heading_to_target needs a target: set target_downrange_m (and "
+                                "target_crossrange_m, target_heading_rad)")
         model_atmosphere = None
         if values["atmosphere_file"]:
             try:
@@ -317,6 +338,8 @@ class GuidanceSettings:
             solve_priority=SolvePriority(values["solve_priority"]),
             model_air=model_atmosphere,
             density_memory_ft=float(values["density_memory_m"]) * M_TO_FT,
+            target=target,
+            bank_law=bank_law,
         )
 
     @property

@@ -273,15 +273,21 @@ def _warm_up(request: SolveRequest, cancel: threading.Event) -> OptimizationResu
 _JOBS = {"warm_up": _warm_up, "solve": run_solver, "check": lambda check, cancel: check_plan(check)}
 
 
-def serve(requests_fd: int, results_fd: int, cpu: int = -1, priority: SolvePriority = SolvePriority.IDLE) -> None:
-    """The child's main loop: run each job received (a solve or a plan check), one at a time, and send
-    back its answer; ``cpu`` (unless -1) pins it first, ``priority`` sets its scheduling policy."""
+def settle_worker_process(cpu: int = -1, priority: SolvePriority = SolvePriority.IDLE) -> None:
+    """What a guidance node's worker process (a solve's, a footprint's) does first: Ctrl-C is the node's to
+    handle, ``cpu`` (unless -1) pins it, ``priority`` sets its scheduling policy. Before any thread starts:
+    threads inherit them."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the node decides when its worker ends
-    # Both before its threads start: they inherit them.
     if cpu >= 0:
         os.sched_setaffinity(0, {cpu})
     if priority is SolvePriority.IDLE:
         os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+
+
+def serve(requests_fd: int, results_fd: int, cpu: int = -1, priority: SolvePriority = SolvePriority.IDLE) -> None:
+    """The child's main loop: run each job received (a solve or a plan check), one at a time, and send
+    back its answer; ``cpu`` (unless -1) pins it first, ``priority`` sets its scheduling policy."""
+    settle_worker_process(cpu, priority)
     requests = Connection(requests_fd, writable=False)
     results = Connection(results_fd, readable=False)
     jobs: queue.SimpleQueue = queue.SimpleQueue()

@@ -14,6 +14,8 @@ Input: decoded messages (any objects with the taem_msgs field names, e.g. from
 * ``estimates.png`` (when the recording has GuidanceStatus messages with estimates): what the
   guidance learnt from the state stream, the lift, drag and density factors and the wind, each
   with its 1-sigma band, and the active plan's tracking errors;
+* ``ground_track.png``: the flown ground track (downrange, crossrange) in the TAEM frame, with the
+  heading and bank against time (``recording.ground_track``);
 * ``foxglove_views.png``: the plots of the shipped Foxglove layout (``recording.layout``), drawn
   from the recording by their message paths, in SI as Foxglove shows them;
 * ``summary.json`` (ft and SI) and ``summary.md``.
@@ -34,11 +36,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 import numpy as np  # noqa: E402
 
+from taem_guidance.recording.air_figure import ATMOSPHERE_FIGURE_NAME, atmosphere_figure
 from taem_guidance.recording.definitions import message_constants
+from taem_guidance.recording.figure_style import FIGURE_DPI, FLOWN, REFERENCE, RESERVE, SCATTER, save_figure
+from taem_guidance.recording.ground_track import GROUND_TRACK_FIGURE_NAME, ground_track_figure
 from taem_guidance.recording.layout import draw_views
 from taem_guidance.recording.mcap_io import decoded_messages, load_recording
 from taem_sim.aero import alpha_star_deg  # noqa: E402
-from taem_sim.atmosphere import piecewise_thermal, temperature_k  # noqa: E402
 from taem_sim.constants import FT_TO_M, M_TO_FT, PSF_TO_PA, RAD_TO_DEG  # noqa: E402
 from taem_sim.diagnostics import Level  # noqa: E402
 from taem_sim.stamps import joined, seconds  # noqa: E402
@@ -49,16 +53,14 @@ PLAN_TYPE = "taem_msgs/msg/GuidancePlan"
 SUMMARY_TYPE = "taem_msgs/msg/FlightSummary"
 DIAGNOSTICS_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
 STATUS_TYPE = "taem_msgs/msg/GuidanceStatus"
-REPORT_TYPES = (STATE_TYPE, COMMAND_TYPE, PLAN_TYPE, SUMMARY_TYPE, STATUS_TYPE, DIAGNOSTICS_TYPE)
+FOOTPRINT_TYPE = "geometry_msgs/msg/PolygonStamped"
+REPORT_TYPES = (STATE_TYPE, COMMAND_TYPE, PLAN_TYPE, SUMMARY_TYPE, STATUS_TYPE, DIAGNOSTICS_TYPE, FOOTPRINT_TYPE)
 
-FIGURE_DPI = 100
 PROFILE_FIGSIZE_IN = (12.0, 14.0)
 TIMELINE_FIGSIZE_IN = (12.0, 7.0)
 ESTIMATES_FIGSIZE_IN = (12.0, 12.0)
 FIGURE_NAMES = ("energy_profiles.png", "time_histories.png", "guidance_timeline.png", "diagnostics.png")
 ESTIMATES_FIGURE_NAME = "estimates.png"
-ATMOSPHERE_FIGURE_NAME = "atmosphere.png"
-ATMOSPHERE_FIGSIZE_IN = (11.0, 5.5)
 VIEWS_FIGURE_NAME = "foxglove_views.png"
 LEVEL_COLORS = {Level.OK: "tab:green", Level.WARN: "tab:orange", Level.ERROR: "tab:red", Level.STALE: "tab:gray"}
 # Distinct reasons listed per diagnostic status in the summary.
@@ -93,6 +95,9 @@ class StateHistory:
     mach: np.ndarray
     dynamic_pressure_psf: np.ndarray
     alpha_deg: np.ndarray
+    crossrange_ft: np.ndarray    # TAEM frame; zeros in recordings from before the bank (the vertical plane)
+    heading_deg: np.ndarray
+    bank_deg: np.ndarray
 
     @property
     def alpha_star_deg(self) -> np.ndarray:
@@ -171,6 +176,8 @@ class FlightEnd:
     steps: int
     command_timeouts: int
     atmosphere: str = ""   # the truth's atmosphere in words ("" in recordings made before it was recorded)
+    final_crossrange_ft: float = 0.0   # TAEM frame (0 in recordings from before the bank: the vertical plane)
+    final_heading_deg: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -195,6 +202,8 @@ class FlightData:
     status_names: dict[int, str]
     diagnostics: tuple[DiagnosticSample, ...] = ()
     estimates: EstimateHistory | None = None   # None: the recording's statuses carry no estimates
+    # /taem/footprint: each plan's edge ring (x, y) in the TAEM frame, ft, in the order received
+    footprints_ft: tuple[tuple[tuple[float, float], ...], ...] = ()
 
 
 def flight_data(messages: Iterable[tuple[str, object]], definitions: dict[str, str]) -> FlightData:
@@ -225,7 +234,10 @@ def flight_data(messages: Iterable[tuple[str, object]], definitions: dict[str, s
         energy_height_ft=column(states, lambda s: s.energy_height, M_TO_FT),
         mach=column(states, lambda s: s.mach),
         dynamic_pressure_psf=column(states, lambda s: s.dynamic_pressure, 1.0 / PSF_TO_PA),
-        alpha_deg=column(states, lambda s: s.alpha, RAD_TO_DEG))
+        alpha_deg=column(states, lambda s: s.alpha, RAD_TO_DEG),
+        crossrange_ft=column(states, lambda s: getattr(s, "crossrange", 0.0), M_TO_FT),
+        heading_deg=column(states, lambda s: getattr(s, "heading", 0.0), RAD_TO_DEG),
+        bank_deg=column(states, lambda s: getattr(s, "bank", 0.0), RAD_TO_DEG))
     commands = by_type[COMMAND_TYPE]
     command_history = CommandHistory(
         time_s=column(commands, lambda c: _stamp_s(c.header.stamp) - start_s),
@@ -275,12 +287,16 @@ def flight_data(messages: Iterable[tuple[str, object]], definitions: dict[str, s
             final_energy_height_ft=last.final_energy_height * M_TO_FT,
             target_velocity_fps=last.target_velocity * M_TO_FT, target_altitude_ft=last.target_altitude * M_TO_FT,
             target_energy_height_ft=last.target_energy_height * M_TO_FT, steps=last.steps,
-            command_timeouts=last.command_timeouts, atmosphere=getattr(last, "atmosphere", ""))
+            command_timeouts=last.command_timeouts, atmosphere=getattr(last, "atmosphere", ""),
+            final_crossrange_ft=getattr(last, "final_crossrange", 0.0) * M_TO_FT,
+            final_heading_deg=getattr(last, "final_heading", 0.0) * RAD_TO_DEG)
     diagnostics = sorted((DiagnosticSample(_stamp_s(array.header.stamp) - start_s, status.name,
                                            Level(_level_value(status.level)), status.message)
                           for array in by_type[DIAGNOSTICS_TYPE] for status in array.status),
                          key=lambda sample: sample.time_s)
-    return FlightData(state_history, command_history, plan_history, end,
+    footprints = tuple(tuple((point.x * M_TO_FT, point.y * M_TO_FT) for point in message.polygon.points)
+                       for message in by_type[FOOTPRINT_TYPE])
+    return FlightData(state_history, command_history, plan_history, end, footprints_ft=footprints,
                       source_names=_constant_names(definitions.get(COMMAND_TYPE, ""), "SOURCE_"),
                       status_names=_constant_names(definitions.get(PLAN_TYPE, ""), "STATUS_"), estimates=estimates,
                       diagnostics=tuple(diagnostics))
@@ -343,6 +359,17 @@ def _length(feet: float) -> dict[str, float]:
     return {"ft": feet, "m": feet * FT_TO_M}
 
 
+def final_flight_path_angle_rate_deg_s(states: StateHistory, span_s: float = 1.0) -> float:
+    """dgamma/dt at the hand-over (deg/s): the least-squares slope of gamma over the last ``span_s`` of states
+    (NaN with fewer than two): what an approach-and-landing guidance must capture its glide slope from."""
+    if states.time_s.size < 2:
+        return math.nan
+    last = states.time_s >= states.time_s[-1] - span_s
+    if np.count_nonzero(last) < 2:
+        last = np.arange(states.time_s.size) >= states.time_s.size - 2
+    return float(np.polyfit(states.time_s[last], states.flight_path_angle_deg[last], 1)[0])
+
+
 def flight_summary(data: FlightData) -> dict:
     """The numbers of the report, in ft (thesis) and SI. ``source`` says where the end state comes
     from: the FlightSummary message, or the last VehicleState when the recording has none."""
@@ -350,15 +377,18 @@ def flight_summary(data: FlightData) -> dict:
     if end:
         final = {"velocity_fps": end.final_velocity_fps, "altitude_ft": end.final_altitude_ft,
                  "flight_path_angle_deg": end.final_flight_path_angle_deg,
-                 "energy_height_ft": end.final_energy_height_ft}
+                 "energy_height_ft": end.final_energy_height_ft, "crossrange_ft": end.final_crossrange_ft,
+                 "heading_deg": end.final_heading_deg}
         target = {"velocity_fps": end.target_velocity_fps, "altitude_ft": end.target_altitude_ft,
                   "energy_height_ft": end.target_energy_height_ft}
         miss = {key: final[key] - target[key] for key in target}
     else:
         final = {"velocity_fps": float(states.velocity_fps[-1]), "altitude_ft": float(states.altitude_ft[-1]),
                  "flight_path_angle_deg": float(states.flight_path_angle_deg[-1]),
-                 "energy_height_ft": float(states.energy_height_ft[-1])}
+                 "energy_height_ft": float(states.energy_height_ft[-1]),
+                 "crossrange_ft": float(states.crossrange_ft[-1]), "heading_deg": float(states.heading_deg[-1])}
         target = miss = None
+    final["flight_path_angle_rate_deg_s"] = final_flight_path_angle_rate_deg_s(states)
 
     def si(values: dict | None) -> dict | None:
         if values is None:
@@ -391,6 +421,7 @@ def flight_summary(data: FlightData) -> dict:
         "target": si(target),
         "final_minus_target": si(miss),
         "states": int(states.time_s.size),
+        "footprints": len(data.footprints_ft),
         "plans": {"count": int(plans.plan_id.size), "replans": max(int(plans.plan_id.size) - 1, 0),
                   "by_status": by_status},
         "solve_time_s": {"min": float(solve.min()), "median": float(np.median(solve)), "max": float(solve.max())}
@@ -441,25 +472,21 @@ def summary_markdown(summary: dict, title: str) -> str:
 # Figures
 # ---------------------------------------------------------------------------------------------
 
-_FLOWN = {"linewidth": 1.4}
-_REFERENCE = {"linewidth": 1.0, "linestyle": "--", "color": "k"}
-_SCATTER = {"linewidth": 1.0, "linestyle": ":"}
-_RESERVE = {"linewidth": 1.0, "linestyle": "-."}
 
 
 def _profile_panels(data: FlightData) -> list[tuple[str, list[tuple[np.ndarray, str, dict]]]]:
     """(y label, [(values, legend, line style)]) of each panel of the two history figures."""
     s = data.states
     return [
-        ("Velocity, V (ft/s)", [(s.velocity_fps, "", _FLOWN)]),
-        ("Altitude, h (ft)", [(s.altitude_ft, "", _FLOWN)]),
-        ("Flight-path angle, γ (deg)", [(s.flight_path_angle_deg, "", _FLOWN)]),
-        ("Angle of attack, α (deg)", [(s.alpha_deg, "α flown", _FLOWN),
-                                      (s.alpha_star_deg, "α*(Mach), max L/D", _REFERENCE)]),
-        ("α − α*(Mach) (deg)", [(s.alpha_deg - s.alpha_star_deg, "", _FLOWN)]),
-        ("Dynamic pressure, q̄ (psf)", [(s.dynamic_pressure_psf, "", _FLOWN)]),
-        ("Mach number, M", [(s.mach, "", _FLOWN)]),
-        ("Range, R (ft)", [(s.downrange_ft, "", _FLOWN)]),
+        ("Velocity, V (ft/s)", [(s.velocity_fps, "", FLOWN)]),
+        ("Altitude, h (ft)", [(s.altitude_ft, "", FLOWN)]),
+        ("Flight-path angle, γ (deg)", [(s.flight_path_angle_deg, "", FLOWN)]),
+        ("Angle of attack, α (deg)", [(s.alpha_deg, "α flown", FLOWN),
+                                      (s.alpha_star_deg, "α*(Mach), max L/D", REFERENCE)]),
+        ("α − α*(Mach) (deg)", [(s.alpha_deg - s.alpha_star_deg, "", FLOWN)]),
+        ("Dynamic pressure, q̄ (psf)", [(s.dynamic_pressure_psf, "", FLOWN)]),
+        ("Mach number, M", [(s.mach, "", FLOWN)]),
+        ("Range, R (ft)", [(s.downrange_ft, "", FLOWN)]),
     ]
 
 
@@ -474,9 +501,7 @@ def _history_figure(data: FlightData, x: np.ndarray, x_label: str, title: str, p
             axis.legend(loc="best", fontsize=9)
     for axis in axes[-1]:
         axis.set_xlabel(x_label)
-    figure.suptitle(title)
-    figure.savefig(path, dpi=FIGURE_DPI)
-    plt.close(figure)
+    save_figure(figure, title, path)
 
 
 def _timeline_figure(data: FlightData, title: str, path: Path) -> None:
@@ -498,7 +523,7 @@ def _timeline_figure(data: FlightData, title: str, path: Path) -> None:
         law_axis.set_ylim(min(levels) - 0.5, max(levels) + 0.5)
     law_axis.set_ylabel("Law flying")
     alpha_axis.plot(data.states.time_s, data.states.alpha_deg, label="α flown", linewidth=1.0, alpha=0.8)
-    alpha_axis.plot(data.states.time_s, data.states.alpha_star_deg, label="α*(Mach)", **_REFERENCE)
+    alpha_axis.plot(data.states.time_s, data.states.alpha_star_deg, label="α*(Mach)", **REFERENCE)
     alpha_axis.set_ylabel("Angle of attack (deg)")
     alpha_axis.legend(loc="best", fontsize=9)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -518,9 +543,7 @@ def _timeline_figure(data: FlightData, title: str, path: Path) -> None:
     solve_axis.set_xlabel("Time since TAEM start, t (s)")
     for axis in (law_axis, alpha_axis, solve_axis):
         axis.grid(True, alpha=0.3)
-    figure.suptitle(title)
-    figure.savefig(path, dpi=FIGURE_DPI)
-    plt.close(figure)
+    save_figure(figure, title, path)
 
 
 def _diagnostics_figure(data: FlightData, title: str, path: Path) -> None:
@@ -544,9 +567,7 @@ def _diagnostics_figure(data: FlightData, title: str, path: Path) -> None:
     axis.legend(handles=handles, loc="upper right", ncols=len(handles), fontsize=9)
     axis.set_xlabel("Time since TAEM start, t (s)")
     axis.grid(True, axis="x", alpha=0.3)
-    figure.suptitle(title)
-    figure.savefig(path, dpi=FIGURE_DPI)
-    plt.close(figure)
+    save_figure(figure, title, path)
 
 
 def _estimates_figure(estimates: EstimateHistory, target_velocity_fps: float, title: str, path: Path) -> None:
@@ -558,12 +579,12 @@ def _estimates_figure(estimates: EstimateHistory, target_velocity_fps: float, ti
               ("Density factor (ρ / model)", estimates.density_scale, estimates.density_scale_sigma),
               ("Tailwind at the vehicle, W (ft/s)", estimates.tailwind_fps, estimates.tailwind_sigma_fps)]
     for axis, (label, value, sigma) in zip(axes.flat, panels):
-        axis.plot(t, value[order], label="estimate", **_FLOWN)
+        axis.plot(t, value[order], label="estimate", **FLOWN)
         axis.fill_between(t, (value - sigma)[order], (value + sigma)[order], alpha=0.3, label="±1σ")
         axis.set_ylabel(label)
     wind_axis = axes.flat[3]
-    wind_axis.plot(t, estimates.wind_scatter_fps[order], label="scatter about the line", **_SCATTER)
-    wind_axis.plot(t, estimates.interface_reserve_fps[order], label="interface reserve", **_RESERVE)
+    wind_axis.plot(t, estimates.wind_scatter_fps[order], label="scatter about the line", **SCATTER)
+    wind_axis.plot(t, estimates.interface_reserve_fps[order], label="interface reserve", **RESERVE)
     for axis in axes.flat[:4]:
         axis.legend(loc="best", fontsize=9)
     lines = [("Tracking: V − V_plan(e) (ft/s)", estimates.plan_velocity_error_fps, 0.0),
@@ -572,60 +593,16 @@ def _estimates_figure(estimates: EstimateHistory, target_velocity_fps: float, ti
              ("Terminal correction: predicted V_f (ft/s)", estimates.terminal_predicted_velocity_fps,
               target_velocity_fps)]
     for axis, (label, value, reference) in zip(axes[2:].flat, lines):
-        axis.plot(t, value[order], **_FLOWN)   # NaN (no plan flying, outside the terminal span) leaves gaps
+        axis.plot(t, value[order], **FLOWN)   # NaN (no plan flying, outside the terminal span) leaves gaps
         axis.ticklabel_format(axis="y", useOffset=False)   # V_f in ft/s, not "+5.39e2" and small steps
         if math.isfinite(reference):
-            axis.axhline(reference, **_REFERENCE)
+            axis.axhline(reference, **REFERENCE)
         axis.set_ylabel(label)
     for axis in axes[3]:
         axis.set_xlabel("Time since TAEM start, t (s)")
     for axis in axes.flat:
         axis.grid(True, alpha=0.3)
-    figure.suptitle(title)
-    figure.savefig(path, dpi=FIGURE_DPI)
-    plt.close(figure)
-
-
-def air_met(states: StateHistory) -> tuple[np.ndarray, np.ndarray]:
-    """The air the vehicle met, from its states alone: (density ratio to the thesis atmosphere, temperature
-    minus the thesis's, K) at each state, by rho = 2 qbar / V^2 and a = V / Mach (V relative to the air)."""
-    density = 2.0 * states.dynamic_pressure_psf / states.velocity_fps**2
-    thesis_density, thesis_sound_speed, _ = piecewise_thermal(states.altitude_ft)
-    return (density / thesis_density,
-            temperature_k(states.velocity_fps / states.mach) - temperature_k(thesis_sound_speed))
-
-
-def _atmosphere_figure(data: FlightData, title: str, path: Path) -> None:
-    """The truth's air against the guidance's model (the thesis atmosphere) and what guidance learnt, by altitude."""
-    states = data.states
-    ratio, difference = air_met(states)
-    figure, (density_axis, temperature_axis) = plt.subplots(1, 2, figsize=ATMOSPHERE_FIGSIZE_IN, sharey=True,
-                                                            layout="constrained")
-    altitude_kft = states.altitude_ft / 1000.0
-    density_axis.plot(ratio, altitude_kft, label="truth (met by the vehicle)", **_FLOWN)
-    temperature_axis.plot(difference, altitude_kft, label="truth (met by the vehicle)", **_FLOWN)
-    density_axis.axvline(1.0, label="guidance model (thesis atmosphere)", **_REFERENCE)
-    temperature_axis.axvline(0.0, label="guidance model (thesis atmosphere)", **_REFERENCE)
-    estimates = data.estimates
-    if estimates is not None and estimates.time_s.size:
-        learnt_altitude_kft = np.interp(estimates.time_s, states.time_s, altitude_kft)
-        density_axis.plot(estimates.density_scale, learnt_altitude_kft, label="learnt density factor",
-                          **_SCATTER)
-        # The speed of sound learnt, as a temperature: T is proportional to a^2.
-        thesis_k = temperature_k(piecewise_thermal(np.interp(estimates.time_s, states.time_s,
-                                                             states.altitude_ft))[1])
-        temperature_axis.plot(thesis_k * (estimates.sound_speed_scale ** 2 - 1.0), learnt_altitude_kft,
-                              label="learnt (speed of sound factor)", **_SCATTER)
-    density_axis.set_xlabel("Density / thesis atmosphere")
-    temperature_axis.set_xlabel("Temperature − thesis atmosphere (K)")
-    density_axis.set_ylabel("Altitude, h (1,000 ft)")
-    for axis in (density_axis, temperature_axis):
-        axis.grid(True, alpha=0.3)
-        axis.legend(loc="best", fontsize=9)
-    figure.suptitle(f"{title}: {data.end.atmosphere if data.end and data.end.atmosphere else 'the air met'}",
-                    fontsize=10)
-    figure.savefig(path, dpi=FIGURE_DPI)
-    plt.close(figure)
+    save_figure(figure, title, path)
 
 
 def report_from_recording(recording_path: Path, out_dir: Path, title: str) -> tuple[list[Path], dict]:
@@ -662,7 +639,10 @@ def write_report(data: FlightData, out_dir: Path, title: str) -> list[Path]:
                           f"{title}: what guidance learnt, its tracking and terminal correction", paths[-1])
     if data.states.time_s.size:
         paths.append(out_dir / ATMOSPHERE_FIGURE_NAME)
-        _atmosphere_figure(data, title, paths[-1])
+        atmosphere_figure(data.states, data.estimates, data.end.atmosphere if data.end else "", title, paths[-1])
+        paths.append(out_dir / GROUND_TRACK_FIGURE_NAME)
+        ground_track_figure(data.states, f"{title}: ground track in the TAEM frame", paths[-1],
+                            data.footprints_ft[0] if data.footprints_ft else ())
     summary = flight_summary(data)
     summary_path, markdown_path = out_dir / "summary.json", out_dir / "summary.md"
     summary_path.write_text(json.dumps(summary, indent=2) + "\n")

@@ -14,8 +14,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from taem_guidance.recording.definitions import MessageType, RecordingError
 from taem_sim.ros.qos import (
-    CLOCK_QOS, CLOCK_TOPIC, COMMAND_QOS, COMMAND_TOPIC, DIAGNOSTICS_QOS, DIAGNOSTICS_TOPIC, PLAN_QOS, PLAN_TOPIC,
-    STATE_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC, SUMMARY_QOS, SUMMARY_TOPIC,
+    CLOCK_QOS, CLOCK_TOPIC, COMMAND_QOS, COMMAND_TOPIC, DIAGNOSTICS_QOS, DIAGNOSTICS_TOPIC, FOOTPRINT_QOS,
+    FOOTPRINT_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC, SUMMARY_QOS,
+    SUMMARY_TOPIC,
 )
 
 # The TAEM topics: type and the profile their publishers use (taem_sim.ros.qos). Known in advance, so
@@ -28,6 +29,7 @@ TAEM_TOPICS: dict[str, tuple[str, QoSProfile]] = {
     STATUS_TOPIC: ("taem_msgs/msg/GuidanceStatus", STATUS_QOS),
     SUMMARY_TOPIC: ("taem_msgs/msg/FlightSummary", SUMMARY_QOS),
     DIAGNOSTICS_TOPIC: ("diagnostic_msgs/msg/DiagnosticArray", DIAGNOSTICS_QOS),
+    FOOTPRINT_TOPIC: ("geometry_msgs/msg/PolygonStamped", FOOTPRINT_QOS),
 }
 
 

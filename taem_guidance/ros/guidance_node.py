@@ -5,6 +5,8 @@ Publishes   /taem/alpha_command    AlphaCommand: at once for every state receive
                                    lockstep waits for it) and at control_rate_hz on a steady (wall)
                                    clock, so commands keep flowing when sim time stops
             /taem/plan             GuidancePlan, each accepted plan (latched)
+            /taem/footprint        geometry_msgs/PolygonStamped, the footprint of each accepted plan
+                                   (latched; m, TAEM frame: taem_guidance.guidance.footprint_worker)
             /taem/guidance_status  GuidanceStatus, every STATUS_PERIOD_S of wall time and on events
             /diagnostics           DiagnosticArray (taem_guidance.guidance.diagnostics), 1 Hz and on change
 
@@ -20,20 +22,24 @@ import time
 
 from rclpy.clock import Clock, ClockType
 from rclpy.parameter import Parameter
+from geometry_msgs.msg import PolygonStamped
 from taem_msgs.msg import AlphaCommand, GuidancePlan, GuidanceStatus, VehicleState
 
 from taem_guidance.guidance import PARAMETERS, GuidanceCore, GuidanceSettings, SolveWorkerKind, Update, VehicleSample
 from taem_guidance.guidance.diagnostics import guidance_diagnosis
+from taem_guidance.guidance.footprint_worker import FootprintWorker
 from taem_guidance.guidance.solve_process import SolveProcess
 from taem_sim.constants import DEG_TO_RAD, FT_TO_M
 from taem_sim.kernels import CompileReport
-from taem_sim.ros.conversions import alpha_command_message, plan_message, stamp_of, vehicle_state
+from taem_sim.ros.conversions import (
+    alpha_command_message, footprint_message, plan_message, stamp_of, time_message, vehicle_state,
+)
 from taem_sim.ros.diagnostics import DiagnosticsPublisher
 from taem_sim.ros.lifecycle import ManagedNode
 from taem_sim.ros.parameters import change_validator, declare_parameters, parameter_values
 from taem_sim.ros.qos import (
-    COMMAND_PUBLISHER_QOS, COMMAND_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS, STATE_TOPIC, STATUS_PUBLISHER_QOS,
-    STATUS_TOPIC,
+    COMMAND_PUBLISHER_QOS, COMMAND_TOPIC, FOOTPRINT_QOS, FOOTPRINT_TOPIC, PLAN_QOS, PLAN_TOPIC, STATE_QOS,
+    STATE_TOPIC, STATUS_PUBLISHER_QOS, STATUS_TOPIC,
 )
 from taem_sim.ros.runner import run
 from taem_sim.stamps import NS_PER_S
@@ -60,11 +66,14 @@ class GuidanceNode(ManagedNode):
         worker = SolveProcess(settings.solve_cpu, settings.solve_priority) if settings.solve_worker is SolveWorkerKind.PROCESS else None
         self._core = GuidanceCore(settings, worker=worker)
         started = time.monotonic()
+        self._footprints = FootprintWorker()
         with CompileReport(self.get_logger().info):
             self._core.warm_up()  # before subscribing: no state waits for numba (nor a solve, in its process)
+            self._footprints.warm_up()
         self.get_logger().info(f"numerical code ready in {time.monotonic() - started:.2f} s")
         self._command_pub = self.create_lifecycle_publisher(AlphaCommand, COMMAND_TOPIC, COMMAND_PUBLISHER_QOS)
         self._plan_pub = self.create_lifecycle_publisher(GuidancePlan, PLAN_TOPIC, PLAN_QOS)
+        self._footprint_pub = self.create_lifecycle_publisher(PolygonStamped, FOOTPRINT_TOPIC, FOOTPRINT_QOS)
         self._status_pub = self.create_lifecycle_publisher(GuidanceStatus, STATUS_TOPIC, STATUS_PUBLISHER_QOS)
         self._state_subscription = self.create_subscription(VehicleState, STATE_TOPIC, self._on_state, STATE_QOS)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -81,7 +90,8 @@ class GuidanceNode(ManagedNode):
         if self._core is None:
             return
         self._core.shutdown()
-        for publisher in (self._command_pub, self._plan_pub, self._status_pub):
+        self._footprints.shutdown()
+        for publisher in (self._command_pub, self._plan_pub, self._footprint_pub, self._status_pub):
             self.destroy_lifecycle_publisher(publisher)
         self.destroy_subscription(self._state_subscription)
         for timer in self._timers:
@@ -107,13 +117,19 @@ class GuidanceNode(ManagedNode):
         state = vehicle_state(msg)
         sample = VehicleSample(stamp_of(msg.header.stamp), state.velocity_fps, state.flight_path_angle_rad,
                                state.altitude_ft, state.range_ft, state.time_s, state.dynamic_pressure_psf,
-                               state.alpha_deg, state.mach)
+                               state.alpha_deg, state.mach, state.heading_rad, state.crossrange_ft)
         self._publish(self._core.on_state(sample, time.monotonic()))
 
     def _on_control_timer(self) -> None:
         if not self.active:
             return
         self._publish(self._core.on_timer(time.monotonic()))
+        errors = self._footprints.errors
+        for footprint in self._footprints.poll():
+            self._footprint_pub.publish(footprint_message(footprint.points_ft, time_message(footprint.state_stamp_ns)))
+        if self._footprints.errors > errors:   # guidance flies on; the footprint is for the operator
+            self.get_logger().warning(f"footprint failed ({self._footprints.errors} so far): "
+                                      f"{self._footprints.last_error}")
 
     # -- publishing ---------------------------------------------------------------------------
 
@@ -124,6 +140,7 @@ class GuidanceNode(ManagedNode):
             self._command_pub.publish(alpha_command_message(command, now))
         if update.new_plan is not None:
             self._plan_pub.publish(plan_message(update.new_plan, now))
+            self._footprints.submit(update.new_plan, self._core.settings.final_energy_ft)
         logger = self.get_logger()
         for event in update.events:
             # Two call sites: an rclpy logging call site keeps the severity of its first call.

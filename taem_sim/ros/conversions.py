@@ -10,6 +10,7 @@ imports nothing of ``taem_guidance`` (the simulator must not load the guidance).
 from typing import TYPE_CHECKING
 
 from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point32, PolygonStamped
 from rosgraph_msgs.msg import Clock
 from taem_msgs.msg import AlphaCommand, FlightSummary, GuidancePlan, VehicleState
 
@@ -68,6 +69,9 @@ def vehicle_state_message(state: TruthState) -> VehicleState:
     message.dynamic_pressure = state.dynamic_pressure_psf * PSF_TO_PA
     message.alpha = state.alpha_deg * DEG_TO_RAD
     message.time_since_start = state.time_s
+    message.heading = state.heading_rad
+    message.crossrange = state.crossrange_ft * FT_TO_M
+    message.bank = state.bank_deg * DEG_TO_RAD
     return message
 
 
@@ -78,14 +82,16 @@ def vehicle_state(message: VehicleState) -> TruthState:
                       flight_path_angle_rad=message.flight_path_angle, altitude_ft=message.altitude * M_TO_FT,
                       range_ft=message.downrange * M_TO_FT, alpha_deg=message.alpha * RAD_TO_DEG,
                       energy_height_ft=message.energy_height * M_TO_FT, mach=message.mach,
-                      dynamic_pressure_psf=message.dynamic_pressure * PA_TO_PSF)
+                      dynamic_pressure_psf=message.dynamic_pressure * PA_TO_PSF, heading_rad=message.heading,
+                      crossrange_ft=message.crossrange * M_TO_FT, bank_deg=message.bank * RAD_TO_DEG)
 
 
 # -- command ------------------------------------------------------------------------------------
 
 def alpha_command_message(command: "Command", stamp: Time) -> AlphaCommand:
     """A guidance command (deg) as an AlphaCommand (rad) published at ``stamp``."""
-    message = AlphaCommand(alpha=command.alpha_deg * DEG_TO_RAD, source=int(command.source),
+    message = AlphaCommand(alpha=command.alpha_deg * DEG_TO_RAD, bank=command.bank_deg * DEG_TO_RAD,
+                           source=int(command.source),
                            plan_id=command.plan_id, state_stamp=time_message(command.state_stamp_ns))
     message.header.stamp = stamp
     return message
@@ -94,6 +100,11 @@ def alpha_command_message(command: "Command", stamp: Time) -> AlphaCommand:
 def command_alpha_deg(message: AlphaCommand) -> float:
     """The commanded angle of attack in degrees."""
     return message.alpha * RAD_TO_DEG
+
+
+def command_bank_deg(message: AlphaCommand) -> float:
+    """The commanded bank angle in degrees."""
+    return message.bank * RAD_TO_DEG
 
 
 # -- plan ---------------------------------------------------------------------------------------
@@ -119,6 +130,18 @@ def plan_message(plan: "Plan", stamp: Time) -> GuidancePlan:
     return message
 
 
+# -- footprint ----------------------------------------------------------------------------------
+
+def footprint_message(points_ft, stamp: Time) -> PolygonStamped:
+    """A footprint's edge ring ((x, y) ft in the TAEM frame) as a PolygonStamped in metres on the runway plane
+    (z = 0), frame_id "taem", stamped with the sim time of the state it was computed from."""
+    message = PolygonStamped()
+    message.header.stamp = stamp
+    message.header.frame_id = FRAME_ID
+    message.polygon.points = [Point32(x=x * FT_TO_M, y=y * FT_TO_M, z=0.0) for x, y in points_ft]
+    return message
+
+
 # -- flight summary -----------------------------------------------------------------------------
 
 def flight_summary_message(end: FlightEnd) -> FlightSummary:
@@ -134,6 +157,8 @@ def flight_summary_message(end: FlightEnd) -> FlightSummary:
     summary.final_altitude = final.altitude_ft * FT_TO_M
     summary.final_flight_path_angle = final.flight_path_angle_rad
     summary.final_energy_height = final.energy_height_ft * FT_TO_M
+    summary.final_crossrange = final.crossrange_ft * FT_TO_M
+    summary.final_heading = final.heading_rad
     summary.target_velocity = case.final_velocity_fps * FT_TO_M
     summary.target_altitude = case.final_altitude_ft * FT_TO_M
     summary.target_energy_height = case.final_energy_ft * FT_TO_M

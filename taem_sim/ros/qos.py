@@ -12,7 +12,8 @@ Why each profile looks the way it does:
   depth rather than keep-all.
 * PLAN_QOS: reliable + transient_local, depth 1. A plan is the guidance
   node's latest decision; a late joiner (the recorder, a test) must get the
-  active plan at once instead of waiting for the next solve.
+  active plan at once instead of waiting for the next solve. The footprint of
+  the latest plan (FOOTPRINT_QOS) likewise.
 * STATUS_QOS: reliable keep-last, periodic health; a late joiner waits one
   period.
 * SUMMARY_QOS: reliable + transient_local, depth 1. The flight summary is
@@ -42,6 +43,7 @@ PLAN_TOPIC = '/taem/plan'
 STATUS_TOPIC = '/taem/guidance_status'
 SUMMARY_TOPIC = '/taem/flight_summary'
 DIAGNOSTICS_TOPIC = '/diagnostics'
+FOOTPRINT_TOPIC = '/taem/footprint'
 
 
 def _reliable(depth: int, *, latched: bool = False) -> QoSProfile:
@@ -58,6 +60,7 @@ def _reliable(depth: int, *, latched: bool = False) -> QoSProfile:
 STATE_QOS = _reliable(10)
 COMMAND_QOS = _reliable(10)
 PLAN_QOS = _reliable(1, latched=True)
+FOOTPRINT_QOS = _reliable(1, latched=True)
 STATUS_QOS = _reliable(10)
 SUMMARY_QOS = _reliable(1, latched=True)
 CLOCK_QOS = _reliable(10)

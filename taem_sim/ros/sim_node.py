@@ -30,7 +30,8 @@ from taem_sim.diagnostics import sim_diagnosis
 from taem_sim.kernels import CompileReport
 from taem_sim.ros import qos
 from taem_sim.ros.conversions import (
-    clock_message, command_alpha_deg, flight_summary_message, sim_time_message, stamp_of, vehicle_state_message,
+    clock_message, command_alpha_deg, command_bank_deg, flight_summary_message, sim_time_message, stamp_of,
+    vehicle_state_message,
 )
 from taem_sim.ros.diagnostics import DiagnosticsPublisher
 from taem_sim.ros.lifecycle import ManagedNode
@@ -108,7 +109,8 @@ class SimNode(ManagedNode):
     def _on_command(self, message: AlphaCommand) -> None:
         if not self.active:
             return
-        result = self._core.command(command_alpha_deg(message), stamp_of(message.state_stamp))
+        result = self._core.command(command_alpha_deg(message), stamp_of(message.state_stamp),
+                                    command_bank_deg(message))
         self._log(result.events)
         if result.outcome is CommandOutcome.ANSWERED:
             self._run(time.monotonic() + TICK_WORK_LIMIT_S)
