@@ -22,7 +22,7 @@ guidance_node:
     target_downrange_m: .nan         # m, a runway's A&L interface point in the TAEM frame, x; .nan: no target (maximum range)
     target_crossrange_m: 0.0         # m, its y (left of the initial track)
     target_heading_rad: 0.0          # rad, the runway heading there, from the initial heading, positive left
-    bank_law: wings_level            # wings_level | heading_to_target (towards the target's bearing; needs a target)
+    bank_law: runway                 # runway (plans to a target; none: max range) | wings_level | heading_to_target
     interface_mode: state            # state (altitude and velocity at the interface energy) | energy (thesis)
     tracking_frequency_rad_s: 0.2    # rad/s, plan tracking feedback (damping 0.7); 0: open loop (thesis)
     terminal_span_m: 609.6           # m (2,000 ft) of energy height above the interface flown with the terminal correction (state mode); 0: none

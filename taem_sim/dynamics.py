@@ -230,6 +230,78 @@ def energy_rates_point(velocity_fps, flight_path_angle_rad, alpha_deg, altitude_
             tau_v, tau_g, tau_a)
 
 
+@njit(cache=True, inline="always")
+def banked_energy_rates_point(velocity_fps, flight_path_angle_rad, heading_rad, alpha_deg, bank_rad, altitude_ft,
+                              mach, dmach_dv, dynamic_pressure_psf, ddynamic_pressure_dv, lift_scale, drag_scale,
+                              tailwind_fps, tailwind_shear_per_s, rates, jacobian):
+    """``energy_rates_point`` of the 3-DOF point mass with bank (``banked_time_rates_in_air``'s equations, the
+    wind W(h) = W0 + shear h along x, no crosswind), in place: ``rates`` (6,) the derivatives with respect
+    to energy height of (V, gamma, psi, x, y, t), ``jacobian`` (6, 5) their partials with respect to V (at
+    fixed e and alpha), gamma, psi, alpha (deg) and sigma (rad). With sigma = psi = 0, rates (V, gamma, x, t)
+    and their partials in V, gamma and alpha are ``energy_rates_point``'s (test_banked.py).
+    """
+    v = velocity_fps
+    k = tailwind_shear_per_s
+    lift_c, drag_c, lift_c_alpha, drag_c_alpha, lift_c_mach, drag_c_mach = polynomial_point(alpha_deg, mach)
+    force_scale = dynamic_pressure_psf * WING_AREA_FT2
+    lift = force_scale * lift_c * lift_scale / MASS_SLUG            # per unit mass from here on
+    drag = force_scale * drag_c * drag_scale / MASS_SLUG
+    lift_v = WING_AREA_FT2 * lift_scale * (ddynamic_pressure_dv * lift_c + dynamic_pressure_psf * lift_c_mach
+                                           * dmach_dv) / MASS_SLUG
+    drag_v = WING_AREA_FT2 * drag_scale * (ddynamic_pressure_dv * drag_c + dynamic_pressure_psf * drag_c_mach
+                                           * dmach_dv) / MASS_SLUG
+    lift_a = force_scale * lift_scale * lift_c_alpha / MASS_SLUG
+    drag_a = force_scale * drag_scale * drag_c_alpha / MASS_SLUG
+    s, c = math.sin(flight_path_angle_rad), math.cos(flight_path_angle_rad)
+    sp, cp = math.sin(heading_rad), math.cos(heading_rad)
+    sb, cb = math.sin(bank_rad), math.cos(bank_rad)
+    g = GRAVITY_FPS2
+    # dW/dt along the horizontal velocity, a = shear V sin(gamma) cos(psi) (Miele's inertial term).
+    a = k * v * s * cp
+    a_v, a_g, a_p = k * s * cp, k * v * c * cp, -k * v * s * sp
+    vdot = -drag - g * s - a * c
+    vdot_v, vdot_g, vdot_p, vdot_a = -drag_v - a_v * c, -g * c - a_g * c + a * s, -a_p * c, -drag_a
+    numerator = lift * cb - g * c + a * s
+    gdot = numerator / v
+    gdot_v = (lift_v * cb + a_v * s - gdot) / v
+    gdot_g, gdot_p = (g * s + a_g * s + a * c) / v, a_p * s / v
+    gdot_a, gdot_b = lift_a * cb / v, -lift * sb / v
+    horizontal = v * c
+    turn = -lift * sb + k * v * s * sp
+    pdot = turn / horizontal
+    pdot_v = (-lift_v * sb + k * s * sp - pdot * c) / horizontal
+    pdot_g = (k * v * c * sp + pdot * v * s) / horizontal
+    pdot_p = k * v * s * cp / horizontal
+    pdot_a, pdot_b = -lift_a * sb / horizontal, -lift * cb / horizontal
+    xdot = horizontal * cp + tailwind_fps + k * altitude_ft
+    xdot_v, xdot_g, xdot_p = c * cp - k * v / g, -v * s * cp, -horizontal * sp
+    ydot = horizontal * sp
+    ydot_v, ydot_g, ydot_p = c * sp, -v * s * sp, horizontal * cp
+    edot = -v * (drag + a * c) / g
+    edot_v = -(drag + a * c) / g - v * (drag_v + a_v * c) / g
+    edot_g = -v * (a_g * c - a * s) / g
+    edot_p = -v * a_p * c / g
+    edot_a = -v * drag_a / g
+    tau = 1.0 / edot
+    tau2 = tau * tau
+    tau_v, tau_g, tau_p, tau_a = -edot_v * tau2, -edot_g * tau2, -edot_p * tau2, -edot_a * tau2
+    time_rates = (vdot, gdot, pdot, xdot, ydot)
+    partials = ((vdot_v, vdot_g, vdot_p, vdot_a, 0.0), (gdot_v, gdot_g, gdot_p, gdot_a, gdot_b),
+                (pdot_v, pdot_g, pdot_p, pdot_a, pdot_b), (xdot_v, xdot_g, xdot_p, 0.0, 0.0),
+                (ydot_v, ydot_g, ydot_p, 0.0, 0.0))
+    for i in range(5):
+        rate = time_rates[i]
+        rates[i] = rate * tau
+        d = partials[i]
+        jacobian[i, 0] = d[0] * tau + rate * tau_v
+        jacobian[i, 1] = d[1] * tau + rate * tau_g
+        jacobian[i, 2] = d[2] * tau + rate * tau_p
+        jacobian[i, 3] = d[3] * tau + rate * tau_a
+        jacobian[i, 4] = d[4] * tau
+    rates[5] = tau
+    jacobian[5, 0], jacobian[5, 1], jacobian[5, 2], jacobian[5, 3], jacobian[5, 4] = tau_v, tau_g, tau_p, tau_a, 0.0
+
+
 @njit(cache=True)
 def _energy_rates_array(energy_height_ft, velocity_fps, flight_path_angle_rad, alpha_deg, lift_scale, drag_scale,
                         density_scale, tailwind_fps, tailwind_shear_per_s):

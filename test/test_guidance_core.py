@@ -768,9 +768,12 @@ def test_solves_and_their_plans_predict_with_what_the_state_stream_taught():
     from taem_sim.truth import TruthVehicle
 
     solver = FakeSolver()
-    # Wide envelope, open loop: no drift or saturation replans, so the solves are at 0 and 20 s.
+    # Wide envelope, open loop: no drift or saturation replans, so the solves are at 0 and 20 s. The loop's
+    # wall clock is sim time, 20 s in well under a second: a solve limit of 600 s keeps a first solve slow on a
+    # loaded machine from being taken for a late one.
     core = GuidanceCore(settings(replan_period_s=20.0, state_timeout_s=60.0, tracking_frequency_rad_s=0.0,
-                                 plan_envelope_velocity_mps=300.0, plan_envelope_flight_path_angle_rad=1.0), solver)
+                                 plan_envelope_velocity_mps=300.0, plan_envelope_flight_path_angle_rad=1.0,
+                                 solve_time_limit_s=600.0), solver)
     vehicle = TruthVehicle(CASE, Dispersions(lift_scale=0.9, drag_scale=1.1))
     plans = []
     while vehicle.state.time_s < 20.05:

@@ -1,6 +1,6 @@
 """taem_sim.truth in three degrees of freedom: the bank angle as a second control, heading and
 crossrange as states, and a crosswind; wings level in calm crosswind it is the thesis's vertical
-plane to the bit."""
+plane, to round-off."""
 
 import math
 
@@ -16,15 +16,18 @@ from taem_sim.truth import TruthVehicle, fly
 DISPERSED = Dispersions(tailwind_fps=-50.0, tailwind_shear_per_s=0.001, lift_scale=0.95, drag_scale=1.05,
                         density_scale=0.95, alpha_time_constant_s=0.3, alpha_rate_limit_deg_s=8.0,
                         wind_noise_sigma_fps=10.0, seed=3, jet_peak_tailwind_fps=40.0, density_perturbation_sigma=0.02)
-# The same flights before the bank was added (taem_sim.truth at 05b7759): the vertical plane to the bit.
+# The same flights before the bank was added (taem_sim.truth at 05b7759): the vertical plane, to the bit
+# when the kernels compile in the order of tools/compile_kernels.py; a clean clone's CI compiled them
+# otherwise once and the dispersed flight came 1 ulp off (459,300.45704611274 ft), so to 1e-13.
 NOMINAL_MAX_LD_RANGE_FT = 508996.65196631645
 DISPERSED_MAX_LD_RANGE_FT = 459300.4570461127
 
 
-def test_wings_level_without_crosswind_is_the_vertical_plane_to_the_bit():
+def test_wings_level_without_crosswind_is_the_vertical_plane():
     nominal = fly(TruthVehicle(FlightCase()))
     dispersed = fly(TruthVehicle(FlightCase(), DISPERSED))
-    assert (nominal.range_ft, dispersed.range_ft) == (NOMINAL_MAX_LD_RANGE_FT, DISPERSED_MAX_LD_RANGE_FT)
+    assert (nominal.range_ft, dispersed.range_ft) == pytest.approx((NOMINAL_MAX_LD_RANGE_FT, DISPERSED_MAX_LD_RANGE_FT),
+                                                                   rel=1e-13, abs=0.0)
     for final in (nominal, dispersed):
         assert final.heading_rad == 0.0 and final.crossrange_ft == 0.0 and final.bank_deg == 0.0
 

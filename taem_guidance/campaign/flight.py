@@ -229,10 +229,11 @@ class FlightResult:
 
 def _sample(state: TruthState) -> VehicleSample:
     """The state guidance receives from ``sim_node`` (stamped with its sim time), with the dynamic
-    pressure, the flown alpha and the Mach number its estimator learns from, as guidance_node gets them."""
+    pressure, the flown alpha and bank and the Mach number its estimator learns from, as guidance_node gets
+    them."""
     return VehicleSample(stamp_ns(state.time_s), state.velocity_fps, state.flight_path_angle_rad,
                          state.altitude_ft, state.range_ft, state.time_s, state.dynamic_pressure_psf,
-                         state.alpha_deg, state.mach, state.heading_rad, state.crossrange_ft)
+                         state.alpha_deg, state.mach, state.heading_rad, state.crossrange_ft, state.bank_deg)
 
 
 def sim_settings(case: FlightCase, dispersions: Dispersions, settings: LoopSettings) -> SimSettings:

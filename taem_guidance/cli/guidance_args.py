@@ -42,8 +42,8 @@ GUIDANCE_OPTIONS = (
      "initial track)"),
     (NodeOption("--target-heading-deg", "target_heading_rad", DEGREES), "the runway heading at the target, from "
      "the initial heading, positive left"),
-    (NodeOption("--bank-law", "bank_law"), "wings_level, or heading_to_target: bank towards the target's bearing "
-     "(docs/footprint.md)"),
+    (NodeOption("--bank-law", "bank_law"), "runway: plans solved to the target with a bank profile (the default); "
+     "heading_to_target: bank towards the target's bearing, the baseline; wings_level (docs/footprint.md)"),
     (NodeOption("--interface-reserve", "interface_reserve_per_wind_scatter"),
      "in state mode, how many times the wind's estimated scatter about its fitted line each plan aims faster (and "
      "lower) at the interface energy than the interface state, a reserve the terminal correction flares away; 0: "

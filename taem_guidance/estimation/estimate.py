@@ -49,7 +49,7 @@ from taem_guidance.prediction.model_air import ModelAir, air_factors
 from taem_guidance.prediction.predict import PredictionModel
 from taem_sim.aero import polynomial_coefficients
 from taem_sim.atmosphere import piecewise_thermal
-from taem_sim.constants import GRAVITY_FPS2, MASS_SLUG, WING_AREA_FT2
+from taem_sim.constants import DEG_TO_RAD, GRAVITY_FPS2, MASS_SLUG, WING_AREA_FT2
 
 # Fading memory of the factor and wind fits: the truth's errors are slow (a vehicle's lift error
 # drifts with Mach over minutes), the flight lasts 10-15 minutes and a plan is solved every minute.
@@ -87,6 +87,8 @@ class StateMeasurement:
     dynamic_pressure_psf: float
     alpha_deg: float
     mach: float = math.nan   # NaN: unknown (then no speed-of-sound factor is learnt)
+    heading_rad: float = 0.0  # of the air-relative velocity, from the initial track (x), positive left
+    bank_deg: float = 0.0     # flown, positive right wing down
 
 
 @dataclass(frozen=True)
@@ -335,9 +337,12 @@ class ModelEstimator:
             self._sound_speed.update(1.0, state.velocity_fps / state.mach / model_sound_speed, dt_s)
 
     def _update_wind(self, previous: StateMeasurement, state: StateMeasurement, dt_s: float) -> None:
+        # The wind along x (the initial track), the predictor's: ground speed along x less the air's.
         ground_speed_fps = (state.range_ft - previous.range_ft) / dt_s
         air_speed_fps = 0.5 * (previous.velocity_fps * math.cos(previous.flight_path_angle_rad)
-                               + state.velocity_fps * math.cos(state.flight_path_angle_rad))
+                               * math.cos(previous.heading_rad)
+                               + state.velocity_fps * math.cos(state.flight_path_angle_rad)
+                               * math.cos(state.heading_rad))
         tailwind_fps = ground_speed_fps - air_speed_fps
         self._wind.update(0.5 * (previous.altitude_ft + state.altitude_ft), tailwind_fps, dt_s)
         self._winds = (self._winds + [(0.5 * (previous.time_s + state.time_s), tailwind_fps)])[-2:]
@@ -350,11 +355,20 @@ class ModelEstimator:
         span_s = after.time_s - before.time_s
         velocity_rate = (after.velocity_fps - before.velocity_fps) / span_s
         gamma_rate = (after.flight_path_angle_rad - before.flight_path_angle_rad) / span_s
+        heading_rate = (after.heading_rad - before.heading_rad) / span_s
         (t0, w0), (t1, w1) = self._winds
+        # The x wind's rate, and its share along the horizontal velocity (banked_time_rates_in_air).
         wind_rate = (w1 - w0) / (t1 - t0)
+        sin_psi, cos_psi = math.sin(centre.heading_rad), math.cos(centre.heading_rad)
+        along_rate = wind_rate * cos_psi
         sin_gamma, cos_gamma = math.sin(centre.flight_path_angle_rad), math.cos(centre.flight_path_angle_rad)
-        drag = -velocity_rate - GRAVITY_FPS2 * sin_gamma - wind_rate * cos_gamma
-        lift = centre.velocity_fps * gamma_rate + GRAVITY_FPS2 * cos_gamma - wind_rate * sin_gamma
+        drag = -velocity_rate - GRAVITY_FPS2 * sin_gamma - along_rate * cos_gamma
+        # The lift's vertical (L cos(sigma)) and horizontal (-L sin(sigma)) shares, projected on the lift:
+        # wings level, the vertical equation alone.
+        vertical = centre.velocity_fps * gamma_rate + GRAVITY_FPS2 * cos_gamma - along_rate * sin_gamma
+        across = centre.velocity_fps * cos_gamma * heading_rate - wind_rate * sin_psi
+        bank_rad = centre.bank_deg * DEG_TO_RAD
+        lift = vertical * math.cos(bank_rad) - across * math.sin(bank_rad)
         # The coefficients at the Mach number met (the state's), else the model atmosphere's.
         mach = centre.mach if math.isfinite(centre.mach) and centre.mach > 0.0 else \
             centre.velocity_fps / self._model_air(centre.altitude_ft)[1]

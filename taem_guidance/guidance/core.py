@@ -9,14 +9,15 @@ from taem_guidance.estimation.terminal import TerminalCorrection, terminal_corre
 from taem_guidance.estimation.tracking import (
     DEFAULT_TRACKING_FREQUENCY_RAD_S, tracking_gains,
 )
-from taem_guidance.guidance.bank import bank_deg
+from taem_guidance.guidance.bank import Target, bank_deg
 from taem_guidance.guidance.plan import (
     Plan, TrackedCommand, in_terminal_correction, in_terminal_span, plan_drift, plan_problem, predict_from,
     profile_alpha_deg,
 )
 from taem_guidance.guidance.sample import VehicleSample, fallback_alpha_deg, state_problem
 from taem_guidance.guidance.settings import (
-    CommandSource, ENERGY_TO_GO_REPLAN_FRACTION, FallbackLaw, GuidanceSettings, InterfaceMode, MAX_SATURATED_S,
+    TARGET_REACHED_MISS_FT, CommandSource, ENERGY_TO_GO_REPLAN_FRACTION, FallbackLaw, GuidanceSettings,
+    InterfaceMode, MAX_SATURATED_S,
     MIN_PLANNING_SPAN_FT, SolverFault, WARM_UP_FLIGHT_PATH_ANGLE_RAD, WARM_UP_SPAN_FT, WARM_UP_TIME_LIMIT_S,
     WARM_UP_VELOCITY_FPS,
 )
@@ -78,6 +79,10 @@ class StatusSnapshot:
     # How much faster than the interface velocity a plan solved now above the terminal span aims
     # (ft/s, ``GuidanceSettings.interface_reserve_fps``).
     interface_reserve_fps: float = 0.0
+    # A runway target's: how far from its point the last accepted plan ends (ft; NaN before one, or
+    # without a target), and whether that is within TARGET_REACHED_MISS_FT (the point is in reach).
+    target_plan_miss_ft: float = math.nan
+    target_reachable: bool = True
 
 
 @dataclass(frozen=True)
@@ -137,6 +142,7 @@ class GuidanceCore:
         self._terminal: TerminalCorrection | None = None
         self._terminal_plan_id = 0
         self._terminal_offset_deg = 0.0
+        self._target_plan_miss_ft = math.nan
 
     @property
     def settings(self) -> GuidanceSettings:
@@ -206,6 +212,8 @@ class GuidanceCore:
                 tracked = plan.tracked(sample, self._settings.tracking_frequency_rad_s)
             if math.isfinite(tracked.alpha_deg):
                 self._tracking = tracked
+                if plan.result.banks_deg is not None:
+                    bank = plan.bank_deg(sample)
                 return Command(limit_alpha_deg(tracked.alpha_deg), CommandSource.OPTIMAL_PLAN, plan.plan_id,
                                state_stamp_ns, bank)
         law = self._settings.fallback_law
@@ -244,7 +252,8 @@ class GuidanceCore:
                               tracking.flight_path_angle_error_rad if tracking else math.nan,
                               terminal.offset_deg if terminal else math.nan,
                               terminal.predicted_final_velocity_fps if terminal else math.nan,
-                              self._settings.interface_reserve_fps(estimate))
+                              self._settings.interface_reserve_fps(estimate), self._target_plan_miss_ft,
+                              not self._target_plan_miss_ft > TARGET_REACHED_MISS_FT)
 
     def estimate(self) -> ModelEstimate:
         """What the guidance has learnt about the vehicle and its air so far."""
@@ -276,6 +285,12 @@ class GuidanceCore:
                        DEFAULT_TRACKING_FREQUENCY_RAD_S)
         terminal_correction(sample.energy_ft, sample.predictor_state, settings.final_energy_ft,
                             settings.final_velocity_fps, result.node_energies_ft, result.deviations_deg, 0.0)
+        # A runway solve and its plan's prediction: the banked predictor, after every kernel above (its
+        # fast-math compile must not be the first of the callees they share).
+        runway = replace(request, options=replace(options, target=Target(sample.range_ft, 0.0, 0.0)))
+        result = run_solver(runway, threading.Event())
+        predict_from(sample, settings.final_energy_ft, result.node_energies_ft, result.deviations_deg,
+                     banks_deg=result.banks_deg)
         ModelEstimator().update(replace(sample, dynamic_pressure_psf=1.0, alpha_deg=0.0).measurement)
 
     def shutdown(self) -> None:
@@ -341,7 +356,8 @@ class GuidanceCore:
         estimate = self._estimator.estimate()
         request = SolveRequest(self._next_request_id, sample, settings.final_energy_ft,
                                settings.plan_options(estimate, sample),
-                               (good.result.node_energies_ft, good.result.deviations_deg) if good else None,
+                               (good.result.node_energies_ft, good.result.deviations_deg, good.result.banks_deg)
+                               if good else None,
                                settings.solver_fault, estimate)
         if not self._worker.start(request, wall_now_s):
             if not self._busy_reported:
@@ -404,7 +420,25 @@ class GuidanceCore:
         self._drift_replanned = False
         self._saturated_since_s = None
         pending.new_plan = plan
+        self._note_target_reach(pending, plan)
         self._emit(pending, f"plan {plan.plan_id} accepted: solved from t = {t0:.2f} s, flown from "
                             f"t = {plan.anchor.stamp_s:.2f} s, predicted range "
                             f"{plan.prediction.range_ft * FT_TO_M:.0f} m (max L/D {plan.max_ld_range_ft * FT_TO_M:.0f} "
                             f"m), {result.iterations} iterations in {outcome.elapsed_s:.2f} s")
+
+    def _note_target_reach(self, pending: _Pending, plan: Plan) -> None:
+        """A runway plan's miss of its point; a warning when the point goes out of reach (the plan then flies
+        to the nearest point it can reach) and a note when it comes back."""
+        target = self._settings.runway_target
+        if target is None or plan.result.banks_deg is None:
+            return
+        was_reachable = not self._target_plan_miss_ft > TARGET_REACHED_MISS_FT
+        prediction = plan.prediction
+        self._target_plan_miss_ft = target.miss_ft(prediction.range_ft, prediction.final_crossrange_ft)
+        reachable = not self._target_plan_miss_ft > TARGET_REACHED_MISS_FT
+        if was_reachable and not reachable:
+            self._emit(pending, f"target out of reach: plan {plan.plan_id} flies to the nearest point it can reach, "
+                                f"{self._target_plan_miss_ft * FT_TO_M:.0f} m from the target", warning=True)
+        elif reachable and not was_reachable:
+            self._emit(pending, f"target in reach again: plan {plan.plan_id} ends "
+                                f"{self._target_plan_miss_ft * FT_TO_M:.0f} m from it")

@@ -4,7 +4,8 @@ Guidance levels:
 
 * ERROR: the state is stale (no valid state for ``state_timeout_s``): the fallback law flies
   from the last valid state;
-* WARN: flying the fallback law after a plan had been flying (the reason is the last event);
+* WARN: flying the fallback law after a plan had been flying (the reason is the last event); a runway
+  target out of reach (the plans fly to the nearest point);
   invalid states, solve failures, time-outs, exceptions or rejected plans since the last diagnosis;
 * OK: flying the optimal plan, or the fallback law while the first plan is on its way.
 """
@@ -12,6 +13,7 @@ Guidance levels:
 from dataclasses import fields
 
 from taem_guidance.guidance import CommandSource, StatusSnapshot
+from taem_sim.constants import FT_TO_M
 from taem_sim.diagnostics import Diagnosis, Level, diagnose, increase
 
 # The laws' names as a reader of the diagnostics says them.
@@ -37,6 +39,9 @@ def guidance_diagnosis(now: StatusSnapshot, before: StatusSnapshot | None,
             problems.append((Level.WARN, f"{grown} {what}"))
     if now.active_source is not CommandSource.OPTIMAL_PLAN and counters.plans_accepted:
         problems.append((Level.WARN, f"flying the {law} fallback ({now.last_event})"))
+    if not now.target_reachable:
+        problems.append((Level.WARN, f"target out of reach: flying to the nearest point, "
+                                     f"{now.target_plan_miss_ft * FT_TO_M:.0f} m from it"))
     if now.active_source is CommandSource.OPTIMAL_PLAN:
         ok = f"flying plan {now.active_plan_id}"
     else:
@@ -45,6 +50,8 @@ def guidance_diagnosis(now: StatusSnapshot, before: StatusSnapshot | None,
         "active law": law, "active plan": now.active_plan_id, "plan age [s]": now.plan_age_s,
         "last solve time [s]": now.last_solve_time_s, "state stale": now.state_stale,
     }
+    if now.target_plan_miss_ft == now.target_plan_miss_ft:  # a runway target's plan
+        values["target plan miss [m]"] = now.target_plan_miss_ft * FT_TO_M
     values.update({field.name.replace("_", " "): getattr(counters, field.name) for field in fields(counters)})
     values["last event"] = now.last_event
     return diagnose(name, ok, problems, values)

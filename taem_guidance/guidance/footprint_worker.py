@@ -94,4 +94,6 @@ class FootprintWorker:
         return finished
 
     def shutdown(self) -> None:
-        self._pool.shutdown(wait=False, cancel_futures=True)
+        """End the process, waiting for a running footprint (a tenth of a second): with wait=False, CPython
+        3.11's exit handler can wake the pool's pipe as its thread closes it (OSError at exit)."""
+        self._pool.shutdown(wait=True, cancel_futures=True)

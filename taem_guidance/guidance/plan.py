@@ -9,11 +9,13 @@ import numpy as np
 from taem_guidance.estimation.tracking import (
     tracking_correction_deg, tracking_gains,
 )
+from taem_guidance.guidance.bank import limit_bank_deg, track_correction_deg
 from taem_guidance.guidance.sample import VehicleSample
 from taem_guidance.guidance.settings import (
     in_terminal_correction, GuidanceSettings, MIN_PLANNING_SPAN_FT, PLAN_TOP_MARGIN_FT, RANGE_MARGIN_FT,
     REPLAN_ENVELOPE_FRACTION,
 )
+from taem_guidance.prediction.banked import predict_banked
 from taem_guidance.prediction.optimize import (
     OptimizationResult, OptimizationStatus,
 )
@@ -38,6 +40,13 @@ class Prediction:
     final_altitude_ft: float
     final_flight_path_angle_rad: float
     flight_time_s: float
+    # A runway plan's (``banks_deg`` given): where it ends across the track and its heading there, and its
+    # ground track over the same ascending energies (None for a plan in the vertical plane).
+    final_crossrange_ft: float = 0.0
+    final_heading_rad: float = 0.0
+    track_downrange_ft: np.ndarray | None = None
+    track_crossrange_ft: np.ndarray | None = None
+    track_heading_rad: np.ndarray | None = None
 
     @property
     def finite(self) -> bool:
@@ -46,14 +55,26 @@ class Prediction:
 
 
 def predict_from(sample: VehicleSample, final_energy_ft: float, node_energies_ft: np.ndarray,
-                 deviations_deg: np.ndarray, model: PredictionModel = NOMINAL_MODEL) -> Prediction:
-    """Fly the profile (``predict.predict_profile``) from ``sample`` to ``final_energy_ft`` with ``model``."""
-    flown = predict_profile(sample.energy_ft, final_energy_ft, sample.predictor_state, node_energies_ft,
-                            deviations_deg, model=model)
+                 deviations_deg: np.ndarray, model: PredictionModel = NOMINAL_MODEL,
+                 banks_deg: np.ndarray | None = None) -> Prediction:
+    """Fly the profile (``predict.predict_profile``; with ``banks_deg``, a runway plan's bank profile too:
+    ``banked.predict_banked``) from ``sample`` to ``final_energy_ft`` with ``model``."""
+    if banks_deg is None:
+        flown = predict_profile(sample.energy_ft, final_energy_ft, sample.predictor_state, node_energies_ft,
+                                deviations_deg, model=model)
+    else:
+        flown = predict_banked(sample.energy_ft, final_energy_ft, sample.banked_state, node_energies_ft,
+                               deviations_deg, banks_deg, model=model)[0]
     final = flown.final()
-    return Prediction(flown.energy_height_ft[::-1].copy(), flown.velocity_fps[::-1, 0].copy(),
-                      flown.flight_path_angle_rad[::-1, 0].copy(), final["range_ft"], final["velocity_fps"],
-                      final["altitude_ft"], final["flight_path_angle_rad"], final["time_s"])
+    ascending = (flown.energy_height_ft[::-1].copy(), flown.velocity_fps[::-1, 0].copy(),
+                 flown.flight_path_angle_rad[::-1, 0].copy())
+    if banks_deg is None:
+        return Prediction(*ascending, final["range_ft"], final["velocity_fps"], final["altitude_ft"],
+                          final["flight_path_angle_rad"], final["time_s"])
+    return Prediction(*ascending, final["range_ft"], final["velocity_fps"], final["altitude_ft"],
+                      final["flight_path_angle_rad"], final["time_s"], final["crossrange_ft"], final["heading_rad"],
+                      flown.range_ft[::-1, 0].copy(), flown.crossrange_ft[::-1, 0].copy(),
+                      flown.heading_rad[::-1, 0].copy())
 
 
 def max_ld_range_ft(sample: VehicleSample, final_energy_ft: float, node_energies_ft: np.ndarray,
@@ -67,6 +88,11 @@ def max_ld_range_ft(sample: VehicleSample, final_energy_ft: float, node_energies
 def profile_alpha_deg(sample: VehicleSample, node_energies_ft: np.ndarray, deviations_deg: np.ndarray) -> float:
     """alpha*(Mach) + dalpha(e) (deg) of a profile at ``sample`` (``predict.profile_law``)."""
     return profile_alpha_point(sample.energy_ft, sample.mach, deviations_deg, node_energies_ft)
+
+
+# The ground track a runway plan's bank closes on is searched for the vehicle's nearest point within
+# this much energy of the vehicle's (a 500 ft predictor step is a few seconds of flight).
+TRACK_SEARCH_SPAN_FT = 3000.0
 
 
 class PlanRejected(ValueError):
@@ -92,6 +118,24 @@ class Plan:
     prediction: Prediction
     max_ld_range_ft: float
     model: PredictionModel = NOMINAL_MODEL
+
+    def bank_deg(self, sample: VehicleSample) -> float:
+        """A runway plan's bank at ``sample`` (deg; 0 for any other plan): its profile at the sample's energy
+        (held beyond its nodes), closed on its ground track (``bank.track_correction_deg``)."""
+        banks = self.result.banks_deg
+        if banks is None:
+            return 0.0
+        p = self.prediction
+        planned = float(np.interp(sample.energy_ft, self.result.node_energies_ft, banks))
+        nearby = np.abs(p.energy_ft - sample.energy_ft) <= TRACK_SEARCH_SPAN_FT
+        if not np.any(nearby):
+            return limit_bank_deg(planned)
+        # The track's point nearest the vehicle among those of nearby energy (a track may cross itself).
+        downrange, crossrange, heading = (a[nearby] for a in (p.track_downrange_ft, p.track_crossrange_ft,
+                                                               p.track_heading_rad))
+        i = int(np.argmin(np.hypot(downrange - sample.range_ft, crossrange - sample.crossrange_ft)))
+        return limit_bank_deg(planned + track_correction_deg(sample, float(downrange[i]), float(crossrange[i]),
+                                                             float(heading[i])))
 
     def alpha_deg(self, sample: VehicleSample) -> float:
         """alpha*(Mach) + dalpha(e) of the plan's profile at ``sample`` (open loop)."""
@@ -137,7 +181,8 @@ def make_plan(plan_id: int, state: VehicleSample, result: OptimizationResult, an
 
     A plan must have converged, be finite, still span the anchor's energy, and (``beat_max_ld``,
     the energy mode's test) predict from the anchor at least the range that max L/D would reach
-    from there. A plan meeting the interface state need not: max L/D does not meet it.
+    from there. A plan meeting the interface state need not: max L/D does not meet it; nor need a
+    runway plan, which flies to its point, not as far as it can.
     """
     if result.status != OptimizationStatus.CONVERGED:
         raise PlanRejected(f"solve ended {result.status.name}: {result.message}")
@@ -148,11 +193,11 @@ def make_plan(plan_id: int, state: VehicleSample, result: OptimizationResult, an
         raise PlanRejected(f"the vehicle's energy height {anchor.energy_ft * FT_TO_M:.1f} m is outside the plan's "
                            f"span ({final_energy_ft * FT_TO_M:.1f}, {nodes[-1] * FT_TO_M:.1f}] m (+ "
                            f"{PLAN_TOP_MARGIN_FT * FT_TO_M:.0f} m)")
-    prediction = predict_from(anchor, final_energy_ft, nodes, result.deviations_deg, model)
+    prediction = predict_from(anchor, final_energy_ft, nodes, result.deviations_deg, model, result.banks_deg)
     if not prediction.finite:
         raise PlanRejected("the plan's prediction from the current state is not finite")
     max_ld_ft = max_ld_range_ft(anchor, final_energy_ft, nodes, model)
-    if beat_max_ld and prediction.range_ft < max_ld_ft - RANGE_MARGIN_FT:
+    if beat_max_ld and result.banks_deg is None and prediction.range_ft < max_ld_ft - RANGE_MARGIN_FT:
         raise PlanRejected(f"from t = {anchor.stamp_s:.2f} s the plan predicts {prediction.range_ft * FT_TO_M:.0f} m, "
                            f"less than max L/D ({max_ld_ft * FT_TO_M:.0f} m)")
     return Plan(plan_id, state, result, anchor, prediction, max_ld_ft, model)

@@ -34,11 +34,13 @@ class VehicleSample:
     measured_mach: float = math.nan   # the state's Mach number: with V, the speed of sound met
     heading_rad: float = 0.0      # TAEM frame (VehicleState.msg): from the initial heading, positive left
     crossrange_ft: float = 0.0    # to the left of the initial track
+    bank_deg: float = 0.0         # flown, positive right wing down
 
     @property
     def measurement(self) -> StateMeasurement:
         return StateMeasurement(self.stamp_s, self.velocity_fps, self.flight_path_angle_rad, self.altitude_ft,
-                                self.range_ft, self.dynamic_pressure_psf, self.alpha_deg, self.measured_mach)
+                                self.range_ft, self.dynamic_pressure_psf, self.alpha_deg, self.measured_mach,
+                                self.heading_rad, self.bank_deg)
 
     @property
     def stamp_s(self) -> float:
@@ -60,6 +62,12 @@ class VehicleSample:
     def predictor_state(self) -> np.ndarray:
         """(V ft/s, gamma rad, range ft, time s), the state vector of ``predict``/``optimize``."""
         return np.array([self.velocity_fps, self.flight_path_angle_rad, self.range_ft, self.time_s])
+
+    @property
+    def banked_state(self) -> np.ndarray:
+        """(V ft/s, gamma rad, heading rad, downrange ft, crossrange ft, time s), ``banked``'s state vector."""
+        return np.array([self.velocity_fps, self.flight_path_angle_rad, self.heading_rad, self.range_ft,
+                         self.crossrange_ft, self.time_s])
 
 
 def state_problem(sample: VehicleSample) -> str | None:

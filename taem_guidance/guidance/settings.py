@@ -76,6 +76,13 @@ ENERGY_TO_GO_REPLAN_FRACTION = 0.5
 # (bench/results/terminal_correction.md, docs/robust-guidance.md), for 0.2 % of median range gain.
 STATE_FLIGHT_PATH_ANGLE_DEG = -8.0
 STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG = 3.0
+# A plan to a runway hands over on a steady glide: its flight-path angle's rate over the last energy step
+# within this (the approach guidance captures a glide slope, not a pull-up; the issue asks +-0.2 deg/s
+# of the flown hand-over, so the plan keeps half of that for the tracking).
+HANDOVER_MAX_FLIGHT_PATH_ANGLE_RATE_DEG_S = 0.1
+# A runway plan that ends farther than this from its point says the point is out of reach (the
+# interface box's 500 ft).
+TARGET_REACHED_MISS_FT = 500.0
 # The interface reserve (state mode): each plan aims at the interface energy faster, and so lower,
 # than the interface state by this many times the wind's scatter about its estimated line (the
 # wind-profile error the line cannot follow, ``ModelEstimate.wind_scatter_fps``). A tailwind
@@ -198,9 +205,11 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   -1e6, 1e6, read_only=True),
     ParameterSpec("target_heading_rad", 0.0, "rad", "the runway heading at the target, from the initial heading, "
                   "positive left", -math.pi, math.pi, read_only=True),
-    ParameterSpec("bank_law", "wings_level", "", "how the guidance banks: wings_level (the vertical plane, every "
-                  "law) or heading_to_target (towards the target's bearing, taem_guidance.guidance.bank; needs a "
-                  "target)", choices=("wings_level", "heading_to_target"), read_only=True),
+    ParameterSpec("bank_law", "runway", "", "how the guidance banks: runway (with a target, every plan is solved to "
+                  "it with a bank profile beside alpha's and the fallback laws fly wings level; without one, wings "
+                  "level: maximum range), wings_level (the vertical plane, every law) or heading_to_target (towards "
+                  "the target's bearing with the maximum-range alpha, the baseline; needs a target); "
+                  "taem_guidance.guidance.bank", choices=tuple(law.value for law in BankLaw), read_only=True),
     ParameterSpec("interface_mode", InterfaceMode.STATE.value, "", "what every plan meets at the A&L interface: "
                   "energy (its energy height only, the thesis's problem) or state (its altitude and velocity, met "
                   "at its energy)", choices=tuple(mode.value for mode in InterfaceMode), read_only=True),
@@ -276,7 +285,7 @@ class GuidanceSettings:
     model_air: ModelAir | None = None   # from atmosphere_file: the model atmosphere (None: the thesis's)
     density_memory_ft: float = math.inf
     target: Target | None = None        # a runway's A&L interface point (None: maximum range)
-    bank_law: BankLaw = BankLaw.WINGS_LEVEL
+    bank_law: BankLaw = BankLaw.RUNWAY
 
     @classmethod
     def from_parameters(cls, values: Mapping[str, object]) -> "GuidanceSettings":
@@ -303,7 +312,7 @@ class GuidanceSettings:
                             float(values["target_heading_rad"]))
         bank_law = BankLaw(values["bank_law"])
         if bank_law is BankLaw.HEADING_TO_TARGET and target is None:
-            raise SettingsError("bank_law = heading_to_target needs a target: set target_downrange_m (and "
+            raise SettingsError(f"bank_law = {bank_law.value} needs a target: set target_downrange_m (and "
                                 "target_crossrange_m, target_heading_rad)")
         model_atmosphere = None
         if values["atmosphere_file"]:
@@ -374,8 +383,19 @@ class GuidanceSettings:
         if gamma_deg is not None or altitude_ft is not None:
             terminal = TerminalConstraints(altitude_ft=altitude_ft, flight_path_angle_deg=gamma_deg,
                                            flight_path_angle_tolerance_deg=tolerance_rad * RAD_TO_DEG)
-        return OptimizerOptions(node_count=self.node_count, max_iterations=self.max_iterations,
-                                time_limit_s=self.solve_time_limit_s, terminal=terminal)
+        options = OptimizerOptions(node_count=self.node_count, max_iterations=self.max_iterations,
+                                   time_limit_s=self.solve_time_limit_s, terminal=terminal)
+        if self.runway_target is None:
+            return options
+        # To a runway: the bank profile beside alpha's, and a steady hand-over to the approach.
+        terminal = terminal or TerminalConstraints()
+        return replace(options, target=self.runway_target, terminal=replace(
+            terminal, max_flight_path_angle_rate_deg_s=HANDOVER_MAX_FLIGHT_PATH_ANGLE_RATE_DEG_S))
+
+    @property
+    def runway_target(self) -> Target | None:
+        """The target every plan flies to (bank law ``runway`` with a target), else None: maximum range."""
+        return self.target if self.bank_law is BankLaw.RUNWAY else None
 
     def interface_reserve_fps(self, estimate: ModelEstimate) -> float:
         """How much faster than the interface velocity a plan solved with ``estimate`` aims (ft/s): the

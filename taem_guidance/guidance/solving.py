@@ -29,13 +29,14 @@ Solver = Callable[..., OptimizationResult]
 
 @dataclass(frozen=True)
 class SolveRequest:
-    """What one solve needs; ``warm_start`` is the last good plan (the optimizer resamples it)."""
+    """What one solve needs; ``warm_start`` is the last good plan (node energies, alpha deviations and, of a
+    runway plan, banks; the optimizer resamples it)."""
 
     request_id: int
     state: VehicleSample
     final_energy_ft: float
     options: OptimizerOptions
-    warm_start: tuple[np.ndarray, np.ndarray] | None
+    warm_start: tuple[np.ndarray, ...] | None
     fault: SolverFault
     estimate: ModelEstimate | None = None   # what the guidance had learnt when the solve started
 
@@ -52,7 +53,8 @@ def run_solver(request: SolveRequest, cancel: threading.Event, solver: Solver = 
     if request.fault is SolverFault.HANG:
         time.sleep(HANG_FAULT_LIMITS * request.options.time_limit_s)  # deliberately deaf to ``cancel``
     state = request.state
-    return solver(state.energy_ft, state.predictor_state, request.final_energy_ft, request.options,
+    vector = state.predictor_state if request.options.target is None else state.banked_state
+    return solver(state.energy_ft, vector, request.final_energy_ft, request.options,
                   request.warm_start, cancel, model=request.model)
 
 

@@ -61,21 +61,35 @@ import math
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
-from enum import IntEnum
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import minimize
 
+from taem_guidance.prediction.banked import Target, predict_banked
+from taem_guidance.prediction.options import (
+    EXACT_GRADIENT, FINITE_DIFFERENCE_GRADIENT, GRADIENTS, TERMINAL_ENERGY_TOLERANCE_FT, OptimizationResult,
+    OptimizationStatus, OptimizerOptions, PathLimits, TerminalConstraints,
+)
 from taem_guidance.prediction.predict import (
-    DEFAULT_MAX_STEP_FT, NOMINAL_MODEL, Breakdown, PredictionModel, Sensitivities, Trajectory, energy_grid_ft,
-    predict_profile, predict_sensitivities, profile_quantities,
+    NOMINAL_MODEL, Breakdown, PredictionModel, Sensitivities, Trajectory, energy_grid_ft, predict_profile,
+    predict_sensitivities, profile_quantities,
 )
 from taem_guidance.prediction.profile import node_energies_ft, resample
+from taem_guidance.prediction.runway import (
+    FINAL_APPROACH_SPAN_FT, REACHED_MISS_FT, final_miss_ft, nearest_branch_rad, runway_objective, s_turn_starts,
+)
 from taem_sim.aero import MACH_NODES, alpha_star_deg
 from taem_sim.case import FlightCase
 from taem_sim.constants import ALPHA_MAX_DEG, ALPHA_MIN_DEG, GRAVITY_FPS2, RAD_TO_DEG, WEIGHT_LBF
-from taem_sim.dynamics import altitude_from_energy_ft, energy_height_ft, flight_condition
+from taem_sim.dynamics import altitude_from_energy_ft, flight_condition
+
+# The solve's options and outcome live in ``options``; this module is where callers take them from.
+__all__ = [
+    "DEVIATION_BOUNDS_DEG", "EXACT_GRADIENT", "FINITE_DIFFERENCE_GRADIENT", "GRADIENTS", "OptimizationResult",
+    "OptimizationStatus", "OptimizerOptions", "PathLimits", "TERMINAL_ENERGY_TOLERANCE_FT", "TerminalConstraints",
+    "optimize_case", "optimize_range",
+]
 
 # alpha* is piecewise linear in the clamped Mach number, so its extremes sit at the Mach nodes.
 _ALPHA_STAR_AT_NODES_DEG = alpha_star_deg(MACH_NODES)
@@ -96,154 +110,7 @@ FLIGHT_PATH_ANGLE_SCALE_DEG = 1.0
 DYNAMIC_PRESSURE_SCALE_PSF = 10.0
 LOAD_FACTOR_SCALE = 0.1
 
-# Both final altitude and final velocity may be given only if they agree with the final energy
-# height to this much (they are then one constraint, h_f = e_f - V_f^2 / 2g).
-TERMINAL_ENERGY_TOLERANCE_FT = 1.0
-
-
-class OptimizationStatus(IntEnum):
-    """Outcome of a solve; the values are GuidancePlan.STATUS_*."""
-
-    CONVERGED = 0
-    ITERATION_LIMIT = 1
-    TIME_LIMIT = 2
-    FAILED = 3
-
-
-def _require_finite(name: str, value: float | None) -> None:
-    if value is not None and not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-
-
-@dataclass(frozen=True)
-class TerminalConstraints:
-    """Final-state equality constraints at the A&L-interface energy (thesis Eqs. 3.2-3.4); None = free.
-
-    With ``flight_path_angle_tolerance_deg`` > 0 the flight-path angle is not an equality but a
-    window, flight_path_angle_deg +- tolerance (two inequality constraints).
-    """
-
-    altitude_ft: float | None = None
-    velocity_fps: float | None = None
-    flight_path_angle_deg: float | None = None
-    flight_path_angle_tolerance_deg: float = 0.0
-
-    def __post_init__(self) -> None:
-        for name in ("altitude_ft", "velocity_fps", "flight_path_angle_deg", "flight_path_angle_tolerance_deg"):
-            _require_finite(f"terminal {name}", getattr(self, name))
-        if self.flight_path_angle_tolerance_deg < 0.0:
-            raise ValueError("terminal flight_path_angle_tolerance_deg must be >= 0 deg (0: an equality), "
-                             f"got {self.flight_path_angle_tolerance_deg:g}")
-        if self.altitude_ft is not None and self.altitude_ft < 0.0:
-            raise ValueError(f"terminal altitude_ft must be >= 0 ft (the ground), got {self.altitude_ft:g}")
-        if self.velocity_fps is not None and self.velocity_fps <= 0.0:
-            raise ValueError(f"terminal velocity_fps must be > 0 ft/s, got {self.velocity_fps:g}")
-        if self.flight_path_angle_deg is not None and not -90.0 < self.flight_path_angle_deg < 90.0:
-            raise ValueError("terminal flight_path_angle_deg must be strictly between -90 and 90 deg, "
-                             f"got {self.flight_path_angle_deg:g}")
-
-    def check_against(self, final_energy_ft: float) -> None:
-        """Raise ValueError if the targets cannot lie on the final energy height e_f = h + V^2 / 2g."""
-        if self.altitude_ft is not None and self.altitude_ft >= final_energy_ft:
-            raise ValueError(f"terminal altitude {self.altitude_ft:g} ft must be below the final energy height "
-                             f"{final_energy_ft:.1f} ft (h = e_f - V^2/2g with V > 0)")
-        if self.velocity_fps is not None:
-            kinetic_ft = self.velocity_fps ** 2 / (2.0 * GRAVITY_FPS2)
-            if kinetic_ft > final_energy_ft:
-                raise ValueError(f"terminal velocity {self.velocity_fps:g} ft/s needs more than the final energy "
-                                 f"height {final_energy_ft:.1f} ft (V <= sqrt(2 g e_f) = "
-                                 f"{math.sqrt(2.0 * GRAVITY_FPS2 * final_energy_ft):.1f} ft/s)")
-        if self.altitude_ft is not None and self.velocity_fps is not None:
-            energy_ft = float(energy_height_ft(self.velocity_fps, self.altitude_ft))
-            if abs(energy_ft - final_energy_ft) > TERMINAL_ENERGY_TOLERANCE_FT:
-                raise ValueError(
-                    f"terminal altitude {self.altitude_ft:g} ft and velocity {self.velocity_fps:g} ft/s have energy "
-                    f"height {energy_ft:.1f} ft, not the final {final_energy_ft:.1f} ft: give one of them, or both "
-                    f"consistent within {TERMINAL_ENERGY_TOLERANCE_FT:g} ft")
-
-
-@dataclass(frozen=True)
-class PathLimits:
-    """Inequality limits along the whole predicted trajectory; None = unlimited."""
-
-    max_dynamic_pressure_psf: float | None = None
-    max_load_factor: float | None = None
-
-    def __post_init__(self) -> None:
-        _require_finite("max_dynamic_pressure_psf", self.max_dynamic_pressure_psf)
-        _require_finite("max_load_factor", self.max_load_factor)
-        if self.max_dynamic_pressure_psf is not None and self.max_dynamic_pressure_psf <= 0.0:
-            raise ValueError(f"max_dynamic_pressure_psf must be > 0 psf, got {self.max_dynamic_pressure_psf:g}")
-        if self.max_load_factor is not None and self.max_load_factor < 1.0:
-            raise ValueError("max_load_factor must be >= 1 (a glider needs about 1 g of lift to pull out), "
-                             f"got {self.max_load_factor:g}")
-
-
-# How the derivatives of the range and the constraints are computed (OptimizerOptions.gradient).
-EXACT_GRADIENT = "exact"                          # forward tangent of the predictor's RK4
-FINITE_DIFFERENCE_GRADIENT = "finite-difference"  # a batch of N + 1 trajectories (for checking)
-GRADIENTS = (EXACT_GRADIENT, FINITE_DIFFERENCE_GRADIENT)
-
-
-@dataclass(frozen=True)
-class OptimizerOptions:
-    """Settings of one solve: node count, SLSQP iteration and wall-time limits, predictor step, constraints,
-    and how the gradients are computed (``GRADIENTS``)."""
-
-    node_count: int = 17
-    max_iterations: int = 200
-    time_limit_s: float = 30.0
-    max_step_ft: float = DEFAULT_MAX_STEP_FT
-    terminal: TerminalConstraints | None = None
-    path: PathLimits | None = None
-    gradient: str = EXACT_GRADIENT
-
-    def __post_init__(self) -> None:
-        if isinstance(self.node_count, bool) or not isinstance(self.node_count, (int, np.integer)) \
-                or self.node_count < 1:
-            raise ValueError(f"node_count must be an integer >= 1, got {self.node_count!r}")
-        if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, (int, np.integer)) \
-                or self.max_iterations < 1:
-            raise ValueError(f"max_iterations must be an integer >= 1, got {self.max_iterations!r}")
-        _require_finite("time_limit_s", self.time_limit_s)
-        if self.time_limit_s <= 0.0:
-            raise ValueError(f"time_limit_s must be > 0 s, got {self.time_limit_s:g}")
-        _require_finite("max_step_ft", self.max_step_ft)
-        if self.max_step_ft <= 0.0:
-            raise ValueError(f"max_step_ft must be > 0 ft, got {self.max_step_ft:g}")
-        if self.terminal is not None and not isinstance(self.terminal, TerminalConstraints):
-            raise ValueError(f"terminal must be a TerminalConstraints or None, got {type(self.terminal).__name__}")
-        if self.path is not None and not isinstance(self.path, PathLimits):
-            raise ValueError(f"path must be a PathLimits or None, got {type(self.path).__name__}")
-        if self.gradient not in GRADIENTS:
-            raise ValueError(f"gradient must be one of {', '.join(GRADIENTS)}, got {self.gradient!r}")
-
-
-@dataclass(frozen=True)
-class OptimizationResult:
-    """A solve's outcome and the plan it found; only a CONVERGED plan is to be flown.
-
-    The predicted quantities are those of flying the returned plan (``predict_profile``) from the
-    initial state: range and time include the initial range and time.
-    """
-
-    status: OptimizationStatus
-    message: str
-    node_energies_ft: np.ndarray
-    deviations_deg: np.ndarray
-    range_ft: float
-    final_velocity_fps: float
-    final_altitude_ft: float
-    final_flight_path_angle_rad: float
-    flight_time_s: float
-    iterations: int
-    evaluations: int
-    solve_time_s: float
-
-    @property
-    def converged(self) -> bool:
-        return self.status == OptimizationStatus.CONVERGED
-
+FLIGHT_PATH_ANGLE_RATE_SCALE_DEG_S = 0.1
 
 class _Stop(Exception):
     """Ends the solve from inside SLSQP's callbacks with a status and a reason."""
@@ -307,6 +174,14 @@ class _RangeProblem:
         self.model_array = model.as_array()
         self.cancel = cancel
         self.deadline_s = deadline_s
+        self.target = options.target
+        # The runway heading on the branch nearest the vehicle's heading: a plan turns to it the short way,
+        # and a loop (the same heading 360 deg on) is an error of 360 deg, not none.
+        self.target_heading_rad = math.nan if self.target is None else nearest_branch_rad(self.target.heading_rad,
+                                                                                          float(state[2]))
+        self.max_bank_deg = options.max_bank_deg
+        self.count = nodes_ft.size
+        self.columns = 2 * self.count if self.target is not None else self.count
         self.trajectories = 0
         self._last: tuple[bytes, _Sample] | None = None
         # The points SLSQP asked for derivatives at: its iterates (x, sample), the last one and a count.
@@ -317,6 +192,11 @@ class _RangeProblem:
         self.node_index = np.array([int(np.argmin(np.abs(self.grid_ft - e))) for e in nodes_ft])
         # Deviation at every grid point = weights @ node deviations (linear between nodes, ends held).
         self.weights = np.column_stack([np.interp(self.grid_ft, nodes_ft, unit) for unit in np.eye(nodes_ft.size)])
+        # d dalpha_i / d x: the alpha nodes are the first N of the decision vector.
+        self.alpha_part = np.eye(nodes_ft.size, self.columns)
+        self.alpha_weights = self.weights @ self.alpha_part
+        # A runway solve's final approach: the grid points within FINAL_APPROACH_SPAN_FT of the interface energy.
+        self.final_approach = np.flatnonzero(self.grid_ft <= final_energy_ft + FINAL_APPROACH_SPAN_FT)
         self.equalities: list[_ConstraintFunction] = []
         self.inequalities: list[_ConstraintFunction] = [self._node_alpha_margins]
         terminal = options.terminal
@@ -330,6 +210,9 @@ class _RangeProblem:
                     terminal.flight_path_angle_deg, terminal.flight_path_angle_tolerance_deg))
             elif terminal.flight_path_angle_deg is not None:
                 self.equalities.append(self._final_flight_path_angle_error(terminal.flight_path_angle_deg))
+            if terminal.max_flight_path_angle_rate_deg_s is not None:
+                self.inequalities.append(self._final_flight_path_angle_rate_margins(
+                    terminal.max_flight_path_angle_rate_deg_s))
         path = options.path
         if path is not None:
             if path.max_dynamic_pressure_psf is not None:
@@ -356,7 +239,7 @@ class _RangeProblem:
         if flown.sensitivities is None:
             return values, None
         # alpha_i = alpha*(Mach(e_i, V_i)) + dalpha_i
-        dalpha = quantities[5] * flown.sensitivities.velocity_fps[self.node_index] + np.eye(self.nodes_ft.size)
+        dalpha = quantities[5] * flown.sensitivities.velocity_fps[self.node_index] + self.alpha_part
         return values, np.vstack([dalpha, -dalpha])
 
     @staticmethod
@@ -401,6 +284,27 @@ class _RangeProblem:
             return values, np.vstack([dgamma, -dgamma])
         return margins
 
+    @staticmethod
+    def _final_flight_path_angle_rate_margins(limit_deg_s: float) -> _ConstraintFunction:
+        def margins(flown: _Flown) -> tuple[np.ndarray, np.ndarray | None]:
+            gamma = flown.trajectory.flight_path_angle_rad[-2:, 0]
+            time_s = flown.trajectory.time_s[-2:, 0]
+            duration_s = time_s[1] - time_s[0]
+            if not duration_s > 0.0:  # a trajectory out of the envelope; its sample reads no values
+                sensitivities = flown.sensitivities
+                return np.zeros((2, 1)), None if sensitivities is None else np.zeros((2, sensitivities.time_s.shape[1]))
+            rate_deg_s = (gamma[1] - gamma[0]) / duration_s * RAD_TO_DEG
+            values = np.array([[rate_deg_s + limit_deg_s], [limit_deg_s - rate_deg_s]]) \
+                / FLIGHT_PATH_ANGLE_RATE_SCALE_DEG_S
+            if flown.sensitivities is None:
+                return values, None
+            sensitivities = flown.sensitivities
+            dgamma = sensitivities.flight_path_angle_rad[-1] - sensitivities.flight_path_angle_rad[-2]
+            dtime = sensitivities.time_s[-1] - sensitivities.time_s[-2]
+            drate = (dgamma * RAD_TO_DEG - rate_deg_s * dtime) / duration_s / FLIGHT_PATH_ANGLE_RATE_SCALE_DEG_S
+            return values, np.vstack([drate, -drate])
+        return margins
+
     def _dynamic_pressure_margins(self, limit_psf: float) -> _ConstraintFunction:
         def margins(flown: _Flown) -> tuple[np.ndarray, np.ndarray | None]:
             # The initial point is given, not decided: it is left out (see optimize_range).
@@ -420,7 +324,7 @@ class _RangeProblem:
                 return values, None
             # L(V, alpha(V, dalpha)): through V (and Mach in alpha*) and through the interpolated deviation.
             lift_v = quantities[7] + quantities[8] * quantities[5]
-            dlift = lift_v * flown.sensitivities.velocity_fps + quantities[8] * self.weights
+            dlift = lift_v * flown.sensitivities.velocity_fps + quantities[8] * self.alpha_weights
             return values, -dlift / (WEIGHT_LBF * LOAD_FACTOR_SCALE)
         return margins
 
@@ -428,6 +332,13 @@ class _RangeProblem:
 
     def _fly(self, x: np.ndarray) -> _Flown:
         """The profile at ``x`` with its sensitivities, or with its N forward-difference perturbations."""
+        if self.target is not None:
+            count = self.count
+            trajectory, sensitivities = predict_banked(self.energy_height_ft, self.final_energy_ft, self.state,
+                                                       self.nodes_ft, x[:count], x[count:], self.max_step_ft,
+                                                       self.model, self.grid_ft)
+            self.trajectories += 1
+            return _Flown(trajectory, x[None, :count], sensitivities)
         if self.exact:
             trajectory, sensitivities = predict_sensitivities(self.energy_height_ft, self.final_energy_ft, self.state,
                                                               self.nodes_ft, x, self.max_step_ft, self.model,
@@ -461,9 +372,8 @@ class _RangeProblem:
             result = _Sample(trajectory, breakdown, _INVALID_OBJECTIVE, None, zeros, None)
         elif flown.sensitivities is not None:
             evaluated = [function(flown) for function in functions]
-            result = _Sample(trajectory, None, float(-trajectory.range_ft[-1, 0] / RANGE_SCALE_FT),
-                             -flown.sensitivities.range_ft[-1] / RANGE_SCALE_FT,
-                             tuple(values[:, 0] for values, _ in evaluated),
+            objective, gradient = self._objective(flown, x)
+            result = _Sample(trajectory, None, objective, gradient, tuple(values[:, 0] for values, _ in evaluated),
                              tuple(jacobian for _, jacobian in evaluated))
         else:
             def split(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -475,6 +385,15 @@ class _RangeProblem:
                              tuple(c[1] for c in constraints))
         self._last = (key, result)
         return result
+
+    def _objective(self, flown: _Flown, x: np.ndarray) -> tuple[float, np.ndarray]:
+        """The objective and its gradient: minus the range (kft), or the runway target's (OptimizerOptions)."""
+        trajectory, sensitivities = flown.trajectory, flown.sensitivities
+        target = self.target
+        if target is None:
+            return float(-trajectory.range_ft[-1, 0] / RANGE_SCALE_FT), -sensitivities.range_ft[-1] / RANGE_SCALE_FT
+        return runway_objective(trajectory, sensitivities, x[self.count:], self.max_bank_deg, target,
+                                self.target_heading_rad, self.final_approach)
 
     def accept(self, x: np.ndarray, interruptible: bool = True) -> _Sample:
         """The batch at an iterate ``x`` (SLSQP wants derivatives there), which must be inside the envelope."""
@@ -500,9 +419,12 @@ class _RangeProblem:
 def _result(status: OptimizationStatus, message: str, problem: _RangeProblem, sample: _Sample, x: np.ndarray,
             iterations: int, started_s: float) -> OptimizationResult:
     final = sample.trajectory.final(0)
-    return OptimizationResult(status, message, problem.nodes_ft.copy(), x.copy(), final["range_ft"],
+    count = problem.count
+    banks = x[count:].copy() if problem.target is not None else None
+    return OptimizationResult(status, message, problem.nodes_ft.copy(), x[:count].copy(), final["range_ft"],
                               final["velocity_fps"], final["altitude_ft"], final["flight_path_angle_rad"],
-                              final["time_s"], iterations, problem.trajectories, time.perf_counter() - started_s)
+                              final["time_s"], iterations, problem.trajectories, time.perf_counter() - started_s,
+                              banks, final.get("heading_rad", 0.0), final.get("crossrange_ft", 0.0))
 
 
 def _check_arguments(energy_height_ft: float, state: np.ndarray, final_energy_ft: float,
@@ -512,13 +434,31 @@ def _check_arguments(energy_height_ft: float, state: np.ndarray, final_energy_ft
     if energy_height_ft <= final_energy_ft:
         raise ValueError(f"the energy height {energy_height_ft:.1f} ft must be above the final energy height "
                          f"{final_energy_ft:.1f} ft: an unpowered glider only loses energy")
-    if state.shape != (4,) or not np.all(np.isfinite(state)):
+    if options.target is not None:
+        if state.shape != (6,) or not np.all(np.isfinite(state)):
+            raise ValueError("a runway target's state must be 6 finite numbers (V ft/s, gamma rad, heading rad, "
+                             f"downrange ft, crossrange ft, time s), got {state!r}")
+    elif state.shape != (4,) or not np.all(np.isfinite(state)):
         raise ValueError(f"state must be 4 finite numbers (V ft/s, gamma rad, range ft, time s), got {state!r}")
     if state[0] <= 0.0 or abs(state[1]) >= 0.5 * math.pi:
         raise ValueError(f"state needs V > 0 and |gamma| < 90 deg, got V = {state[0]:g} ft/s, "
                          f"gamma = {state[1] * RAD_TO_DEG:g} deg")
     if options.terminal is not None:
         options.terminal.check_against(final_energy_ft)
+
+
+def _initial_point(nodes_ft: np.ndarray, warm_start: tuple[np.ndarray, ...] | None, options: OptimizerOptions
+                   ) -> np.ndarray:
+    """The first iterate: the warm start's deviations (and, for a runway target, its banks, or wings level)
+    resampled onto ``nodes_ft``, inside the bounds; max L/D and wings level without one."""
+    deviations = _initial_deviations(nodes_ft, None if warm_start is None else warm_start[:2])
+    if options.target is None:
+        return deviations
+    banks = np.zeros(nodes_ft.size)
+    if warm_start is not None and len(warm_start) > 2 and warm_start[2] is not None:
+        banks = np.clip(resample(np.asarray(warm_start[0], dtype=float), np.asarray(warm_start[2], dtype=float),
+                                 nodes_ft), -options.max_bank_deg, options.max_bank_deg)
+    return np.concatenate((deviations, banks))
 
 
 def _initial_deviations(nodes_ft: np.ndarray, warm_start: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
@@ -540,11 +480,13 @@ _SLSQP_STATUS = {0: OptimizationStatus.CONVERGED, 9: OptimizationStatus.ITERATIO
 
 def optimize_range(energy_height_ft: float, state: np.ndarray, final_energy_ft: float,
                    options: OptimizerOptions = OptimizerOptions(),
-                   warm_start: tuple[np.ndarray, np.ndarray] | None = None,
+                   warm_start: tuple[np.ndarray, ...] | None = None,
                    cancel: threading.Event | None = None,
                    model: PredictionModel = NOMINAL_MODEL) -> OptimizationResult:
     """Maximize the range at ``final_energy_ft`` from ``state`` = (V ft/s, gamma rad, range ft, time s),
-    predicting with ``model`` (the nominal vehicle and still air by default).
+    predicting with ``model`` (the nominal vehicle and still air by default); with a runway target
+    (``options.target``) fly to it instead, from ``state`` = (V, gamma, heading rad, downrange ft,
+    crossrange ft, time s), the bank a second profile (warm start (nodes, deviations, banks)).
 
     ``warm_start`` is a previous plan (node_energies_ft, deviations_deg), resampled onto the new
     nodes; without it the solve starts from max L/D (zero deviations). A set ``cancel`` or the
@@ -558,9 +500,43 @@ def optimize_range(energy_height_ft: float, state: np.ndarray, final_energy_ft: 
     final_energy_ft = float(final_energy_ft)
     _check_arguments(energy_height_ft, state, final_energy_ft, options)
     nodes_ft = node_energies_ft(energy_height_ft, final_energy_ft, options.node_count)
-    x0 = _initial_deviations(nodes_ft, warm_start)
-    problem = _RangeProblem(energy_height_ft, state, final_energy_ft, nodes_ft, options, model, cancel,
-                            started_s + options.time_limit_s)
+    x0 = _initial_point(nodes_ft, warm_start, options)
+
+    def solve(start: np.ndarray) -> OptimizationResult:
+        problem = _RangeProblem(energy_height_ft, state, final_energy_ft, nodes_ft, options, model, cancel,
+                                started_s + options.time_limit_s)
+        return _solve(problem, start, options, started_s)
+
+    result = solve(x0)
+    target = options.target
+    if target is None or _target_miss_ft(result, target, float(state[2])) <= REACHED_MISS_FT:
+        return result
+    # Wings level is a saddle of a target straight ahead and nearer than the glide reaches (S-turns
+    # to the left and right lengthen the path alike), so SLSQP cannot leave it: try S-turns.
+    evaluations = result.evaluations
+    for start in s_turn_starts(x0, options.max_bank_deg):
+        if cancel is not None and cancel.is_set() or time.perf_counter() > started_s + options.time_limit_s:
+            break
+        candidate = solve(start)
+        evaluations += candidate.evaluations
+        if _target_miss_ft(candidate, target, float(state[2])) < _target_miss_ft(result, target, float(state[2])):
+            result = candidate
+    return replace(result, evaluations=evaluations, solve_time_s=time.perf_counter() - started_s)
+
+
+def _target_miss_ft(result: OptimizationResult, target: Target, initial_heading_rad: float) -> float:
+    """``runway.final_miss_ft`` of a converged runway solve's plan; inf for a plan not to fly."""
+    if not result.converged:
+        return math.inf
+    return final_miss_ft(result.range_ft, result.final_crossrange_ft, result.final_heading_rad, target,
+                         initial_heading_rad)
+
+
+def _solve(problem: _RangeProblem, x0: np.ndarray, options: OptimizerOptions, started_s: float
+           ) -> OptimizationResult:
+    """SLSQP on ``problem`` from ``x0``: ``optimize_range``'s one solve."""
+    nodes_ft, state, model = problem.nodes_ft, problem.state, problem.model
+    energy_height_ft = problem.energy_height_ft
     try:
         if options.path is not None and options.path.max_dynamic_pressure_psf is not None:
             initial_qbar = float(flight_condition(state[0], altitude_from_energy_ft(energy_height_ft, state[0]),
@@ -572,7 +548,7 @@ def optimize_range(energy_height_ft: float, state: np.ndarray, final_energy_ft: 
         problem.accept(x0)
         solution = minimize(lambda x: problem.sample(x).objective, x0,
                             jac=lambda x: problem.accept(x).objective_gradient, method="SLSQP",
-                            bounds=[DEVIATION_BOUNDS_DEG] * nodes_ft.size, constraints=problem.scipy_constraints(),
+                            bounds=_bounds(nodes_ft.size, options), constraints=problem.scipy_constraints(),
                             options={"maxiter": options.max_iterations, "ftol": SLSQP_TOLERANCE})
         x = np.asarray(solution.x, dtype=float)
         status = _SLSQP_STATUS.get(int(solution.status), OptimizationStatus.FAILED)
@@ -589,17 +565,29 @@ def optimize_range(energy_height_ft: float, state: np.ndarray, final_energy_ft: 
     return _result(status, message, problem, sample, x, problem.iterates - 1, started_s)
 
 
+def _bounds(count: int, options: OptimizerOptions) -> list[tuple[float, float]]:
+    """SLSQP's box: DEVIATION_BOUNDS_DEG on the alpha nodes, +- max_bank_deg on a runway solve's bank nodes."""
+    banks = [(-options.max_bank_deg, options.max_bank_deg)] * count if options.target is not None else []
+    return [DEVIATION_BOUNDS_DEG] * count + banks
+
+
 def _failure(status: OptimizationStatus, message: str, nodes_ft: np.ndarray, x0: np.ndarray,
              problem: _RangeProblem, started_s: float) -> OptimizationResult:
     """A result with no plan worth flying: the starting profile and NaN predictions."""
-    return OptimizationResult(status, message, nodes_ft.copy(), x0.copy(), math.nan, math.nan, math.nan, math.nan,
-                              math.nan, 0, problem.trajectories, time.perf_counter() - started_s)
+    count = nodes_ft.size
+    return OptimizationResult(status, message, nodes_ft.copy(), x0[:count].copy(), math.nan, math.nan, math.nan,
+                              math.nan, math.nan, 0, problem.trajectories, time.perf_counter() - started_s,
+                              x0[count:].copy() if problem.target is not None else None, math.nan, math.nan)
 
 
 def optimize_case(case: FlightCase, options: OptimizerOptions = OptimizerOptions(),
                   warm_start: OptimizationResult | None = None,
                   model: PredictionModel = NOMINAL_MODEL) -> OptimizationResult:
-    """``optimize_range`` from the initial state of ``case`` (range and time zero), optionally from a previous plan."""
+    """``optimize_range`` from the initial state of ``case`` (range, time, heading and crossrange zero: the TAEM
+    frame's origin), optionally from a previous plan."""
     state = np.array([case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0])
-    start = None if warm_start is None else (warm_start.node_energies_ft, warm_start.deviations_deg)
+    if options.target is not None:
+        state = np.array([case.velocity_fps, case.flight_path_angle_rad, 0.0, 0.0, 0.0, 0.0])
+    start = None if warm_start is None else (warm_start.node_energies_ft, warm_start.deviations_deg,
+                                             warm_start.banks_deg)
     return optimize_range(case.initial_energy_ft, state, case.final_energy_ft, options, warm_start=start, model=model)

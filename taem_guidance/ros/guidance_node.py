@@ -117,7 +117,7 @@ class GuidanceNode(ManagedNode):
         state = vehicle_state(msg)
         sample = VehicleSample(stamp_of(msg.header.stamp), state.velocity_fps, state.flight_path_angle_rad,
                                state.altitude_ft, state.range_ft, state.time_s, state.dynamic_pressure_psf,
-                               state.alpha_deg, state.mach, state.heading_rad, state.crossrange_ft)
+                               state.alpha_deg, state.mach, state.heading_rad, state.crossrange_ft, state.bank_deg)
         self._publish(self._core.on_state(sample, time.monotonic()))
 
     def _on_control_timer(self) -> None:

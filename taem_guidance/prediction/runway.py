@@ -1,0 +1,96 @@
+"""The runway solve's objective and starts: what ``optimize_range`` minimizes with a runway target.
+
+A plan to a runway (``OptimizerOptions.target``, ``banked.Target``: the A&L interface point and the
+runway heading in the TAEM frame) flies the alpha and bank profiles of ``banked.predict_banked`` so
+as to end at the point, having flown its final approach (the last FINAL_APPROACH_SPAN_FT of energy)
+on the runway's centreline and heading. The interface state and the steady hand-over are the
+optimizer's constraints; the objective here is a sum of squares:
+
+    J = (miss_x^2 + miss_y^2) / MISS_SCALE_FT^2
+        + mean over the final approach's grid points of
+              (offset / MISS_SCALE_FT)^2 + (heading error / HEADING_SCALE_DEG)^2
+        + BANK_WEIGHT mean((sigma_i / max bank)^2)
+
+so that a point inside the footprint is met (J -> 0 but for the bank term) and a point outside it
+is approached as near as the vehicle can (the nearest point: the guidance says the target is out
+of reach). Heading errors are not wrapped: the runway heading is taken on the branch nearest the
+vehicle's (``nearest_branch_rad``), so a loop costs 360 deg instead of nothing and successive plans
+do not flip between turning once and turning around. Gradients are exact, from the banked
+predictor's sensitivities.
+"""
+
+import math
+
+import numpy as np
+
+from taem_guidance.prediction.banked import BankedSensitivities, BankedTrajectory, Target
+from taem_sim.constants import RAD_TO_DEG
+
+# One degree off the runway heading weighs as 1,000 ft off its point; the bank weight (in units of the
+# bank limit) makes the plan the least banked of those that meet the point, at a cost of feet at most.
+MISS_SCALE_FT = 1000.0
+HEADING_SCALE_DEG = 1.0
+BANK_WEIGHT = 1e-4
+# The final approach: about 30 s and 3 nmi before the interface, flown aligned and wings level in
+# effect, so that the plan aligns before the hand-over instead of turning into it.
+FINAL_APPROACH_SPAN_FT = 2000.0
+# The planned bank stays inside this, below the vehicle's BANK_MAX_DEG: the ground-track feedback needs room.
+PLAN_MAX_BANK_DEG = 45.0
+# A runway solve that ends farther than this from its point tries the S-turn starts (``s_turn_starts``).
+REACHED_MISS_FT = 100.0
+S_TURN_BANK_DEG = 30.0
+S_TURN_REVERSALS = (1, 2, 3)
+
+
+def nearest_branch_rad(heading_rad: float, reference_rad: float) -> float:
+    """``heading_rad`` plus the multiple of 2 pi that brings it nearest ``reference_rad``."""
+    return heading_rad + 2.0 * math.pi * round((reference_rad - heading_rad) / (2.0 * math.pi))
+
+
+def runway_objective(trajectory: BankedTrajectory, sensitivities: BankedSensitivities, banks_deg: np.ndarray,
+                     max_bank_deg: float, target: Target, target_heading_rad: float, final_approach: np.ndarray
+                     ) -> tuple[float, np.ndarray]:
+    """J (module docstring) of one banked flight and its gradient with respect to the 2N node values;
+    ``target_heading_rad`` is the runway heading on its branch, ``final_approach`` the final approach's
+    grid indices."""
+    miss_x = (trajectory.range_ft[-1, 0] - target.downrange_ft) / MISS_SCALE_FT
+    miss_y = (trajectory.crossrange_ft[-1, 0] - target.crossrange_ft) / MISS_SCALE_FT
+    gradient = 2.0 * (miss_x * sensitivities.range_ft[-1] + miss_y * sensitivities.crossrange_ft[-1]) / MISS_SCALE_FT
+    final = final_approach
+    sin_h, cos_h = math.sin(target.heading_rad), math.cos(target.heading_rad)
+    # Left of the centreline, ft / MISS_SCALE_FT, and the heading error in HEADING_SCALE_DEG.
+    offset = (-(trajectory.range_ft[final, 0] - target.downrange_ft) * sin_h
+              + (trajectory.crossrange_ft[final, 0] - target.crossrange_ft) * cos_h) / MISS_SCALE_FT
+    heading = (trajectory.heading_rad[final, 0] - target_heading_rad) * RAD_TO_DEG / HEADING_SCALE_DEG
+    weight = 1.0 / final.size
+    gradient += 2.0 * weight * (offset @ (-sensitivities.range_ft[final] * sin_h
+                                          + sensitivities.crossrange_ft[final] * cos_h) / MISS_SCALE_FT
+                                + heading @ sensitivities.heading_rad[final] * RAD_TO_DEG / HEADING_SCALE_DEG)
+    count = banks_deg.size
+    banks = banks_deg / max_bank_deg
+    gradient[count:] += 2.0 * BANK_WEIGHT * banks / (max_bank_deg * count)
+    objective = (miss_x ** 2 + miss_y ** 2 + weight * float(offset @ offset + heading @ heading)
+                 + BANK_WEIGHT * float(np.mean(banks ** 2)))
+    return float(objective), gradient
+
+
+def final_miss_ft(downrange_ft: float, crossrange_ft: float, heading_rad: float, target: Target,
+                  initial_heading_rad: float) -> float:
+    """How far a plan ends from the point, one degree off the runway heading (on the branch nearest the
+    initial heading) counting as MISS_SCALE_FT / HEADING_SCALE_DEG: the final point's share of J, in ft."""
+    heading_deg = (heading_rad - nearest_branch_rad(target.heading_rad, initial_heading_rad)) * RAD_TO_DEG
+    return math.hypot(target.miss_ft(downrange_ft, crossrange_ft), heading_deg / HEADING_SCALE_DEG * MISS_SCALE_FT)
+
+
+def s_turn_starts(x0: np.ndarray, max_bank_deg: float) -> list[np.ndarray]:
+    """x0's alpha profile (its first half) with bank profiles of S_TURN_REVERSALS half-waves of
+    +- S_TURN_BANK_DEG, both signs: the starts that leave the wings-level saddle of a near target ahead."""
+    count = x0.size // 2
+    phase = np.linspace(0.0, 1.0, count)
+    starts = []
+    for reversals in S_TURN_REVERSALS:
+        for sign in (1.0, -1.0):
+            banks = np.clip(sign * S_TURN_BANK_DEG * np.sin(math.pi * reversals * phase), -max_bank_deg,
+                            max_bank_deg)
+            starts.append(np.concatenate((x0[:count], banks)))
+    return starts

@@ -1,0 +1,133 @@
+"""The predictor with bank (prediction/banked.py) and the runway solve (optimize_range with a target)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from taem_guidance.prediction.banked import Target, predict_banked
+from taem_guidance.prediction.optimize import (
+    OptimizationStatus, OptimizerOptions, TerminalConstraints, optimize_case,
+)
+from taem_guidance.prediction.predict import PredictionModel, predict_sensitivities
+from taem_guidance.prediction.profile import node_energies_ft
+from taem_sim.case import FlightCase
+
+CASE = FlightCase()
+NODES = node_energies_ft(CASE.initial_energy_ft, CASE.final_energy_ft, 17)
+DEVIATIONS = np.linspace(-1.0, 2.0, 17)
+MODELS = [PredictionModel(), PredictionModel(lift_scale=1.05, drag_scale=0.97, tailwind_fps=30.0,
+                                             tailwind_shear_per_s=0.002)]
+INTERFACE = TerminalConstraints(altitude_ft=CASE.final_altitude_ft, max_flight_path_angle_rate_deg_s=0.1)
+
+
+def _banked(deviations, banks, model, heading_rad=0.0):
+    state = np.array([CASE.velocity_fps, CASE.flight_path_angle_rad, heading_rad, 0.0, 0.0, 0.0])
+    return predict_banked(CASE.initial_energy_ft, CASE.final_energy_ft, state, NODES, deviations, banks, model=model)
+
+
+@pytest.mark.parametrize("model", MODELS, ids=["nominal", "dispersed-wind"])
+def test_wings_level_is_the_vertical_plane(model):
+    """Every bank node zero and heading zero: predict_sensitivities' flight and alpha derivatives, to round-off."""
+    banked, banked_derivatives = _banked(DEVIATIONS, np.zeros(17), model)
+    plane, derivatives = predict_sensitivities(CASE.initial_energy_ft, CASE.final_energy_ft,
+                                               np.array([CASE.velocity_fps, CASE.flight_path_angle_rad, 0.0, 0.0]),
+                                               NODES, DEVIATIONS, model=model)
+    for name in ("velocity_fps", "flight_path_angle_rad", "range_ft", "time_s"):
+        np.testing.assert_allclose(getattr(banked, name), getattr(plane, name), rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(getattr(banked_derivatives, name)[:, :17], getattr(derivatives, name),
+                                   rtol=1e-9, atol=1e-9 * np.abs(getattr(derivatives, name)).max())
+    assert np.all(banked.crossrange_ft == 0.0) and np.all(banked.heading_rad == 0.0)
+
+
+@pytest.mark.parametrize("model", MODELS, ids=["nominal", "dispersed-wind"])
+def test_bank_and_alpha_gradients_match_central_differences(model):
+    banks = np.linspace(10.0, -20.0, 17)
+    _, exact = _banked(DEVIATIONS, banks, model, heading_rad=0.1)
+    step = 1e-4
+    names = ("velocity_fps", "flight_path_angle_rad", "range_ft", "time_s", "heading_rad", "crossrange_ft")
+    for column in range(34):
+        up_dev, down_dev, up_bank, down_bank = DEVIATIONS.copy(), DEVIATIONS.copy(), banks.copy(), banks.copy()
+        if column < 17:
+            up_dev[column] += step
+            down_dev[column] -= step
+        else:
+            up_bank[column - 17] += step
+            down_bank[column - 17] -= step
+        up = _banked(up_dev, up_bank, model, 0.1)[0]
+        down = _banked(down_dev, down_bank, model, 0.1)[0]
+        for name in names:
+            central = (getattr(up, name)[-1, 0] - getattr(down, name)[-1, 0]) / (2.0 * step)
+            derivative = getattr(exact, name)[-1, column]
+            scale = np.abs(getattr(exact, name)[-1]).max()
+            assert derivative == pytest.approx(central, rel=1e-5, abs=1e-6 * scale), (name, column)
+
+
+def test_a_turn_needs_bank():
+    banked, _ = _banked(DEVIATIONS, np.full(17, 20.0), PredictionModel())
+    assert banked.heading_rad[-1, 0] < -math.pi / 2   # a positive bank turns right
+    assert banked.crossrange_ft[-1, 0] < 0.0
+
+
+def test_predict_banked_refuses_mismatched_profiles():
+    with pytest.raises(ValueError, match="one alpha deviation and one bank per node"):
+        _banked(DEVIATIONS, np.zeros(16), PredictionModel())
+
+
+@pytest.mark.parametrize("target", [Target(400000.0, 100000.0, math.radians(30.0)),
+                                    Target(300000.0, -150000.0, math.radians(-60.0)),
+                                    Target(250000.0, 0.0, 0.0)], ids=["left", "right", "near-ahead"])
+def test_runway_solve_reaches_a_point_inside_the_footprint(target):
+    """To the point, aligned with the runway, at the interface state, on a steady hand-over; the near target
+    straight ahead needs S-turns or a turn around (wings level is a saddle there)."""
+    result = optimize_case(CASE, OptimizerOptions(target=target, terminal=INTERFACE))
+    assert result.status == OptimizationStatus.CONVERGED
+    assert target.miss_ft(result.range_ft, result.final_crossrange_ft) < 10.0
+    heading_error = math.remainder(result.final_heading_rad - target.heading_rad, 2.0 * math.pi)
+    assert abs(math.degrees(heading_error)) < 0.1
+    assert result.final_altitude_ft == pytest.approx(CASE.final_altitude_ft, abs=1.0)
+    assert np.all(np.abs(result.banks_deg) <= OptimizerOptions().max_bank_deg + 1e-9)
+
+
+def test_runway_solve_flies_to_the_nearest_point_of_a_target_out_of_reach():
+    """A point 200,000 ft beyond the far edge straight ahead: the plan ends at the far edge, the farthest the
+    interface state and a steady hand-over allow (the maximum-range solve with the same constraints), wings level.
+    Within 3 %: the least-squares solve stops short of the far edge (503,291 ft against 516,913 ft today), a
+    known shortfall of this first version (docs/footprint.md)."""
+    farthest = optimize_case(CASE, OptimizerOptions(terminal=INTERFACE))
+    target = Target(farthest.range_ft + 200000.0, 0.0, 0.0)
+    result = optimize_case(CASE, OptimizerOptions(target=target, terminal=INTERFACE))
+    assert result.status == OptimizationStatus.CONVERGED
+    assert farthest.range_ft * 0.97 < result.range_ft <= farthest.range_ft + 1.0
+    assert abs(result.final_crossrange_ft) < 10.0
+
+
+def test_runway_options_need_exact_gradients():
+    with pytest.raises(ValueError, match="exact gradients"):
+        OptimizerOptions(target=Target(1.0, 0.0, 0.0), gradient="finite-difference")
+    with pytest.raises(ValueError, match="max_bank_deg"):
+        OptimizerOptions(max_bank_deg=70.0)
+
+
+def test_runway_guidance_flies_to_a_target_ahead():
+    """The in-process closed loop (guidance core, sim core in lockstep) with bank_law runway, nominal truth, a
+    target 450,000 ft straight ahead: the point, the heading, the interface state and a steady hand-over."""
+    from dataclasses import replace
+
+    from taem_guidance.campaign.flight import LoopSettings, fly_closed_loop
+    from taem_guidance.guidance.bank import BankLaw
+    from taem_guidance.guidance.settings import default_settings
+
+    target = Target(450000.0, 0.0, 0.0)
+    guidance = replace(default_settings(), target=target, bank_law=BankLaw.RUNWAY, replan_period_s=5.0)
+    states = []
+    result = fly_closed_loop(CASE, settings=LoopSettings(guidance=guidance), on_state=states.append)
+    final = result.final
+    assert target.miss_ft(final.range_ft, final.crossrange_ft) < 500.0
+    assert abs(math.degrees(final.heading_rad)) < 5.0
+    assert abs(final.altitude_ft - CASE.final_altitude_ft) < 500.0
+    assert abs(final.velocity_fps - CASE.final_velocity_fps) < 30.0
+    gamma = np.array([s.flight_path_angle_rad for s in states[-11:]])
+    time_s = np.array([s.time_s for s in states[-11:]])
+    assert abs(math.degrees(gamma[-1] - gamma[0]) / (time_s[-1] - time_s[0])) < 0.2
+    assert result.plans_accepted > 0 and result.time_on_source_s["OPTIMAL_PLAN"] > 0.9 * final.time_s
