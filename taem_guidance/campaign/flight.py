@@ -221,6 +221,10 @@ class FlightResult:
     final_flight_path_angle_target_rad: float  # NaN: free
     command_timeouts: int                # steps the simulator flew its own backup (no timely command)
     final_estimate: ModelEstimate        # what the guidance had learnt of the vehicle at the end
+    # With a runway target: whether the guidance said at the end it could reach the point, and its last plan's
+    # miss of it (ft; NaN without a runway plan).
+    target_reachable: bool = True
+    target_plan_miss_ft: float = math.nan
 
     @property
     def range_ft(self) -> float:
@@ -296,7 +300,7 @@ def fly_closed_loop(case: FlightCase, dispersions: Dispersions = Dispersions(), 
     return FlightResult(end.final, end.reason, time_on, counters.plans_accepted, counters.plans_rejected,
                         plans_dropped, counters.solve_failures, counters.solve_timeouts, counters.solve_exceptions,
                         tuple(worker.solve_times_s), guidance.flight_path_angle_target[0], end.command_timeouts,
-                        status.estimate)
+                        status.estimate, status.target_reachable, status.target_plan_miss_ft)
 
 
 def max_ld_range_ft(case: FlightCase, dispersions: Dispersions, step_s: float = DEFAULT_STEP_S) -> float:

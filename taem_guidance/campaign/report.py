@@ -25,6 +25,7 @@ import pyarrow as pa  # noqa: E402
 
 from taem_guidance.campaign.runner import SUCCESS_CRITERIA, TIME_ON_COLUMNS  # noqa: E402
 from taem_guidance.campaign.spec import DispersionSpec  # noqa: E402
+from taem_guidance.guidance.settings import TARGET_REACHED_MISS_FT  # noqa: E402
 from taem_guidance.campaign.statistics import (  # noqa: E402
     CLAIM_CONFIDENCE, THREE_SIGMA_RATE, clopper_pearson, flights_needed, lower_bound,
 )
@@ -131,7 +132,27 @@ def summarize(table: pa.Table, wall_time_s: float | None, requested: int, interr
         "wall_time_s": wall_time_s,
         "flights_per_minute": 60.0 * flights / wall_time_s if wall_time_s else None,
         "failed_flights": [int(f) for f, ok in zip(table["flight"].to_pylist(), success) if not ok][:100],
+        "runway": _runway_summary(table, success),
     }
+
+
+def _runway_summary(table: pa.Table, success: np.ndarray) -> dict | None:
+    """A runway campaign's (rows with a target): the miss and heading-error percentiles over the flights that
+    succeeded, and how the guidance's out-of-reach flag agreed with where the flight ended (a miss over
+    TARGET_REACHED_MISS_FT); None without targets."""
+    targeted = np.isfinite(column_values(table, "target_downrange_ft"))
+    if not targeted.any():
+        return None
+    flown = targeted & success
+    miss = column_values(table, "target_miss_ft", flown)
+    flagged = ~np.array([bool(value) for value in table["target_reachable"].to_pylist()], dtype=bool)[flown]
+    missed = miss > TARGET_REACHED_MISS_FT
+    return {"flights": int(targeted.sum()), "succeeded": int(flown.sum()),
+            "target_miss_ft": _percentiles(miss, (50, 95, 99)),
+            "heading_error_abs_deg": _percentiles(np.abs(column_values(table, "heading_error_deg", flown)),
+                                                  (50, 95, 99)),
+            "reached_miss_ft": TARGET_REACHED_MISS_FT, "flagged_unreachable": int(flagged.sum()),
+            "flagged_and_missed": int((flagged & missed).sum()), "missed_unflagged": int((missed & ~flagged).sum())}
 
 
 def _window_share(table: pa.Table, success: np.ndarray) -> dict:
@@ -200,9 +221,22 @@ def summary_markdown(summary: dict, title: str) -> str:
         f"{_fmt(regret['p50'], '.3f')} %, p95 {_fmt(regret['p95'], '.3f')} %, p99 {_fmt(regret['p99'], '.3f')} %; "
         f"share of the oracle's gain kept: p5 {_fmt(oracle_share['p5'], '.1%')}, p50 {_fmt(oracle_share['p50'], '.1%')}",
         f"- wall time: {_fmt(summary['wall_time_s'], '.0f')} s ({_fmt(summary['flights_per_minute'], '.1f')} flights/min)",
+        *_runway_lines(summary["runway"]),
         "", "Percentiles over the flights that succeeded:", "", *rows, "",
     ]
     return "\n".join(lines)
+
+
+def _runway_lines(runway: dict | None) -> list[str]:
+    if runway is None:
+        return []
+    miss, heading = runway["target_miss_ft"], runway["heading_error_abs_deg"]
+    return [f"- runway targets ({runway['flights']} flights, {runway['succeeded']} succeeded): miss p50 / p95 / p99 "
+            f"{_fmt(miss['p50'], ',.0f')} / {_fmt(miss['p95'], ',.0f')} / {_fmt(miss['p99'], ',.0f')} ft; |heading "
+            f"error| p50 / p95 / p99 {_fmt(heading['p50'], '.2f')} / {_fmt(heading['p95'], '.2f')} / "
+            f"{_fmt(heading['p99'], '.2f')} deg; flagged out of reach by the guidance {runway['flagged_unreachable']} "
+            f"(of which missed by more than {runway['reached_miss_ft']:g} ft: {runway['flagged_and_missed']}); missed "
+            f"by more than {runway['reached_miss_ft']:g} ft unflagged: {runway['missed_unflagged']}"]
 
 
 def save_figure(fig, path: Path) -> None:

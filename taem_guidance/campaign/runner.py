@@ -21,7 +21,7 @@ import os
 import time
 import warnings
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from functools import cache
 from pathlib import Path
 
@@ -36,6 +36,7 @@ from taem_guidance.campaign.flight import (
 from taem_guidance.campaign.reference import oracle_guidance, perfect_knowledge
 from taem_guidance.campaign.spec import QUANTITY_KEYS, DispersionSpec, FlightDraw, parsed_file
 from taem_guidance.guidance import PARAMETER_DEFAULTS, CommandSource, GuidanceCore, GuidanceSettings
+from taem_guidance.prediction.banked import Target, wrapped_rad
 from taem_sim.constants import FT_TO_M, RAD_TO_DEG
 from taem_sim.truth import EndReason, TruthVehicle
 
@@ -82,7 +83,12 @@ ROW_SCHEMA = pa.schema(
        ("gain_share_of_perfect", pa.float64()), ("perfect_knowledge_status", pa.string()),
        # PERFECT KNOWLEDGE oracle guidance (campaign.reference), on the same sample.
        ("oracle_range_ft", pa.float64()), ("oracle_gain_pct", pa.float64()), ("regret_pct", pa.float64()),
-       ("gain_share_of_oracle", pa.float64()), ("oracle_end_reason", pa.string())]
+       ("gain_share_of_oracle", pa.float64()), ("oracle_end_reason", pa.string()),
+       # A runway target (the file's target section): the point and heading, how far the flight ended from
+       # them, and whether the guidance said at the end that it could reach it (its last plan's miss).
+       ("target_downrange_ft", pa.float64()), ("target_crossrange_ft", pa.float64()),
+       ("target_heading_deg", pa.float64()), ("target_miss_ft", pa.float64()), ("heading_error_deg", pa.float64()),
+       ("target_reachable", pa.bool_()), ("target_plan_miss_ft", pa.float64())]
     + [(column, pa.float64()) for column in _TIME_ON_COLUMNS.values()]
     + [("time_on_plan_fraction", pa.float64()),
        ("plans_accepted", pa.int64()), ("plans_rejected", pa.int64()), ("plans_dropped", pa.int64()),
@@ -191,6 +197,8 @@ def fly_flight(spec: DispersionSpec, settings: CampaignSettings, flight: int) ->
                 if state.time_s > 1.0:
                     raise InjectedFlightFault(f"fault injected in flight {flight} at t = {state.time_s:.1f} s")
         loop = settings.loop_settings(spec)
+        if draw.target is not None:
+            loop = replace(loop, guidance=replace(loop.guidance, target=draw.target))
         result = fly_closed_loop(draw.case, draw.dispersions, loop, on_state=on_state)
         max_ld_ft = max_ld_range_ft(draw.case, draw.dispersions, loop.step_s)
         final = result.final
@@ -207,6 +215,8 @@ def fly_flight(spec: DispersionSpec, settings: CampaignSettings, flight: int) ->
             plans_dropped=result.plans_dropped, solve_failures=result.solve_failures,
             solve_timeouts=result.solve_timeouts, solve_exceptions=result.solve_exceptions,
             command_timeouts=result.command_timeouts, **solve_time_stats(result.solve_times_s))
+        if draw.target is not None:
+            row.update(_target_columns(draw.target, result))
         if settings.has_reference(flight) and settings.open_loop_reference:
             try:
                 row.update(_reference_columns(perfect_knowledge(draw.case, draw.dispersions, loop.guidance,
@@ -223,6 +233,16 @@ def fly_flight(spec: DispersionSpec, settings: CampaignSettings, flight: int) ->
         row.update(success=False, end_reason=EXCEPTION_END, error=f"{type(error).__name__}: {error}")
     row["wall_time_s"] = time.perf_counter() - started
     return row
+
+
+def _target_columns(target: Target, result: FlightResult) -> dict:
+    """The row's runway-target columns."""
+    final = result.final
+    return {"target_downrange_ft": target.downrange_ft, "target_crossrange_ft": target.crossrange_ft,
+            "target_heading_deg": target.heading_rad * RAD_TO_DEG,
+            "target_miss_ft": target.miss_ft(final.range_ft, final.crossrange_ft),
+            "heading_error_deg": wrapped_rad(final.heading_rad - target.heading_rad) * RAD_TO_DEG,
+            "target_reachable": result.target_reachable, "target_plan_miss_ft": result.target_plan_miss_ft}
 
 
 def _reference_columns(reference, row: dict) -> dict:

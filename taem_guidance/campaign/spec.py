@@ -39,6 +39,8 @@ import numpy as np
 import yaml
 from scipy.special import ndtr, ndtri
 
+from taem_guidance.campaign.targets import TARGET_KEY, TARGET_KEYS, TargetDraws
+from taem_guidance.prediction.banked import Target
 from taem_sim.air_profile import FILE, MSIS, THESIS, Atmosphere
 from taem_sim.air_table import truth_air
 from taem_sim.case import FlightCase
@@ -95,6 +97,7 @@ QUANTITY_KEYS: tuple[str, ...] = tuple(q.key for q in QUANTITIES)
 # it had before the quantities after it were appended, and the atmosphere's choice has its own.
 _WIND_SEED_STREAM = 12
 _ATMOSPHERE_STREAM = 1000
+_TARGET_STREAM = 1001
 _NOMINAL = {q.key: q.nominal for q in QUANTITIES}
 _OFFSETS = {"initial_velocity_offset_fps": "velocity_fps", "initial_altitude_offset_ft": "altitude_ft",
             "initial_flight_path_angle_offset_deg": "flight_path_angle_deg"}
@@ -323,6 +326,7 @@ class FlightDraw:
     case: FlightCase
     dispersions: Dispersions
     values: Mapping[str, float]  # every key of QUANTITY_KEYS
+    target: Target | None = None  # a runway target (the file's ``target`` section), None: maximum range
 
 
 def _build(case: FlightCase, values: Mapping[str, float], wind_seed: int,
@@ -343,6 +347,7 @@ class DispersionSpec:
     distributions: Mapping[str, Distribution] = field(
         default_factory=lambda: {q.key: Fixed(q.nominal) for q in QUANTITIES})
     atmospheres: Atmospheres = Atmospheres()
+    targets: TargetDraws | None = None
 
     @classmethod
     def from_mapping(cls, data: object, folder: Path = Path(".")) -> "DispersionSpec":
@@ -353,8 +358,8 @@ class DispersionSpec:
         if not isinstance(data, Mapping):
             raise ValueError(f"the file must be a mapping of quantity: distribution, got {type(data).__name__}")
         for key in data:
-            if key not in (CASE_KEY, ATMOSPHERE_KEY) and key not in _NOMINAL:
-                raise ValueError(f"{key}: unknown key (allowed: {CASE_KEY}, {ATMOSPHERE_KEY}, "
+            if key not in (CASE_KEY, ATMOSPHERE_KEY, TARGET_KEY) and key not in _NOMINAL:
+                raise ValueError(f"{key}: unknown key (allowed: {CASE_KEY}, {ATMOSPHERE_KEY}, {TARGET_KEY}, "
                                  f"{', '.join(QUANTITY_KEYS)})")
         case = FlightCase()
         if CASE_KEY in data:
@@ -375,7 +380,7 @@ class DispersionSpec:
             atmospheres.check(case)
         except ValueError as error:
             raise ValueError(f"{ATMOSPHERE_KEY}: {error}") from None
-        spec = cls(case, distributions, atmospheres)
+        spec = cls(case, distributions, atmospheres, _parse_targets(data.get(TARGET_KEY)))
         spec._check_support()
         return spec
 
@@ -391,9 +396,10 @@ class DispersionSpec:
 
     def to_mapping(self) -> dict:
         """The spec as a file's mapping (``from_mapping`` of it gives the same spec)."""
+        targets = {} if self.targets is None else {TARGET_KEY: self.targets.to_mapping()}
         return {CASE_KEY: {name: getattr(self.case, name) for name in _CASE_KEYS},
                 ATMOSPHERE_KEY: self.atmospheres.to_mapping(),
-                **{key: dist.to_mapping() for key, dist in self.distributions.items()}}
+                **{key: dist.to_mapping() for key, dist in self.distributions.items()}, **targets}
 
     def dispersed_keys(self) -> tuple[str, ...]:
         """The quantities that vary (a support wider than one value), in ``QUANTITIES`` order (the
@@ -443,4 +449,18 @@ class DispersionSpec:
         atmosphere = self.atmospheres.draw(np.random.default_rng(
             np.random.SeedSequence(int(seed), spawn_key=(int(flight), _ATMOSPHERE_STREAM))))
         case, dispersions = _build(self.case, values, wind_seed, atmosphere)
-        return FlightDraw(int(flight), case, dispersions, values)
+        target = None if self.targets is None else self.targets.draw(np.random.default_rng(
+            np.random.SeedSequence(int(seed), spawn_key=(int(flight), _TARGET_STREAM))), self.case)
+        return FlightDraw(int(flight), case, dispersions, values, target)
+
+
+def _parse_targets(data: object) -> TargetDraws | None:
+    """The file's ``target`` section (``campaign.targets``), None without one; ValueError names the key."""
+    if data is None:
+        return None
+    if not isinstance(data, Mapping) or set(data) - set(TARGET_KEYS) or "footprint_band" not in data:
+        raise ValueError(f"{TARGET_KEY}: must be a mapping with footprint_band (0 < band <= 1) and optionally "
+                         "heading_offset_deg (a distribution, deg)")
+    return TargetDraws(_number(f"{TARGET_KEY}.footprint_band", data["footprint_band"]),
+                       parse_distribution(f"{TARGET_KEY}.heading_offset_deg", data.get("heading_offset_deg", 0.0),
+                                          0.0))

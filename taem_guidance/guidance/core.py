@@ -347,8 +347,10 @@ class GuidanceCore:
                or sample.stamp_s - last >= self._settings.replan_period_s
                or energy_to_go_ft <= ENERGY_TO_GO_REPLAN_FRACTION * self._last_request_energy_to_go_ft)
         # In the terminal correction's span a plan flies on with the correction, spending the interface
-        # reserve it was solved with: a solve starts there only when no plan flies.
-        correcting = self._plan is not None and in_terminal_correction(sample, self._settings)
+        # reserve it was solved with: a solve starts there only when no plan flies. A runway plan is solved
+        # on there: its point drifts with the wind the correction does not see.
+        correcting = (self._plan is not None and in_terminal_correction(sample, self._settings)
+                      and self._settings.runway_target is None)
         if not due or self._checking or energy_to_go_ft < MIN_PLANNING_SPAN_FT or correcting:
             return
         settings = self._settings

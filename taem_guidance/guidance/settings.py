@@ -226,7 +226,8 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   "in state mode, how many times the wind's estimated scatter about its fitted line each plan aims "
                   "faster (and so lower) at the interface energy than the interface state, at most "
                   f"{MAX_INTERFACE_RESERVE_FPS * FT_TO_M:.1f} m/s: a reserve against the wind of the last seconds "
-                  "that the terminal correction flares away; 0: plans aim at the interface state", 0.0, 10.0),
+                  "that the terminal correction flares away (not to a runway: its plans aim at the point); 0: plans "
+                  "aim at the interface state", 0.0, 10.0),
     ParameterSpec("plan_max_age_s", 180.0, "s", "sim time after the plan's state beyond which a plan is dropped",
                   1.0, 3600.0),
     ParameterSpec("plan_envelope_velocity_mps", 30.0, "m/s", "largest |V - V_plan(e)| (the plan's predicted "
@@ -399,9 +400,12 @@ class GuidanceSettings:
 
     def interface_reserve_fps(self, estimate: ModelEstimate) -> float:
         """How much faster than the interface velocity a plan solved with ``estimate`` aims (ft/s): the
-        interface reserve of the wind's scatter in state mode, none in energy mode."""
+        interface reserve of the wind's scatter in state mode, none in energy mode nor to a runway (its
+        plans aim at the point, and a reserve flared away in the terminal span moves where they end: 40
+        dispersed flights, seed 2027, miss p95 1,610 ft with the reserve, 1,114 ft without)."""
         scatter_fps = estimate.wind_scatter_fps
-        if self.interface_mode is not InterfaceMode.STATE or not math.isfinite(scatter_fps):
+        if (self.interface_mode is not InterfaceMode.STATE or not math.isfinite(scatter_fps)
+                or self.runway_target is not None):
             return 0.0
         return min(self.interface_reserve_per_wind_scatter * max(scatter_fps, 0.0), MAX_INTERFACE_RESERVE_FPS)
 

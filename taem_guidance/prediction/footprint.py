@@ -101,13 +101,20 @@ class Footprint:
     glides: int                        # glides flown
     compute_time_s: float
 
-    def reaches(self, downrange_ft: float, crossrange_ft: float) -> bool:
+    def reaches(self, downrange_ft: float, crossrange_ft: float, band: float = 1.0) -> bool:
         """Whether a point lies between the near and far edges in its direction (edges interpolated between the
-        nearest two directions; outside the directions the families reach, no)."""
-        direction = math.atan2(crossrange_ft, downrange_ft)
-        radius = math.hypot(downrange_ft, crossrange_ft)
+        nearest two directions; outside the directions the families reach, no); with ``band`` < 1, within the
+        middle ``band`` of the span between them."""
+        near, far = self.edges_ft(math.atan2(crossrange_ft, downrange_ft))
+        margin = 0.5 * (1.0 - band) * (far - near)
+        return math.isfinite(far) and math.isfinite(near) and near + margin <= math.hypot(downrange_ft,
+                                                                                          crossrange_ft) <= far - margin
+
+    def edges_ft(self, direction_rad: float) -> tuple[float, float]:
+        """The (near, far) edge distances (ft) in a direction, interpolated between the nearest two; NaN outside
+        the directions the families reach."""
         step = 2.0 * math.pi / self.directions_deg.size
-        position = (direction - self.directions_deg[0] * DEG_TO_RAD) / step
+        position = (direction_rad - self.directions_deg[0] * DEG_TO_RAD) / step
         low = int(math.floor(position)) % self.directions_deg.size
         high = (low + 1) % self.directions_deg.size
         weight = position - math.floor(position)
@@ -116,9 +123,8 @@ class Footprint:
             radii = np.hypot(x, y)
             return float((1.0 - weight) * radii[low] + weight * radii[high])
 
-        far, near = edge(self.far_downrange_ft, self.far_crossrange_ft), edge(self.near_downrange_ft,
-                                                                               self.near_crossrange_ft)
-        return math.isfinite(far) and math.isfinite(near) and near <= radius <= far
+        return (edge(self.near_downrange_ft, self.near_crossrange_ft),
+                edge(self.far_downrange_ft, self.far_crossrange_ft))
 
     def in_frame(self, downrange_ft: float, crossrange_ft: float, heading_rad: float) -> list[tuple[float, float]]:
         """``edge_points`` in the TAEM frame, from a state at (downrange, crossrange) flying ``heading_rad``."""

@@ -272,15 +272,18 @@ class _RangeProblem:
             return values, flown.sensitivities.flight_path_angle_rad[-1:] * RAD_TO_DEG / FLIGHT_PATH_ANGLE_SCALE_DEG
         return error
 
-    @staticmethod
-    def _final_flight_path_angle_margins(target_deg: float, tolerance_deg: float) -> _ConstraintFunction:
+    def _final_flight_path_angle_margins(self, target_deg: float, tolerance_deg: float) -> _ConstraintFunction:
+        """The window at the final point; a runway plan's over its whole final approach (a steady glide there:
+        the energy it has too much is spent before it, not in a dive onto the interface)."""
+        points = slice(-1, None)
+
         def margins(flown: _Flown) -> tuple[np.ndarray, np.ndarray | None]:
-            gamma_deg = flown.trajectory.flight_path_angle_rad[-1:] * RAD_TO_DEG
+            gamma_deg = flown.trajectory.flight_path_angle_rad[points] * RAD_TO_DEG
             values = np.vstack([gamma_deg - (target_deg - tolerance_deg),
                                 target_deg + tolerance_deg - gamma_deg]) / FLIGHT_PATH_ANGLE_SCALE_DEG
             if flown.sensitivities is None:
                 return values, None
-            dgamma = flown.sensitivities.flight_path_angle_rad[-1:] * RAD_TO_DEG / FLIGHT_PATH_ANGLE_SCALE_DEG
+            dgamma = flown.sensitivities.flight_path_angle_rad[points] * RAD_TO_DEG / FLIGHT_PATH_ANGLE_SCALE_DEG
             return values, np.vstack([dgamma, -dgamma])
         return margins
 
