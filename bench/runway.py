@@ -29,6 +29,8 @@ def main() -> None:
     parser.add_argument("--replan-period-s", type=float, default=default_settings().replan_period_s)
     args = parser.parse_args()
     case = FlightCase()
+    print(f"# Runway guidance against its baseline, nominal truth (bench/runway.py, replan period "
+          f"{args.replan_period_s:g} s)\n")
     print("| target (x ft, y ft, heading deg) | bank law | miss ft | heading error deg | V - V_i ft/s | h - h_i ft "
           "| gamma rate deg/s |")
     print("|---|---|---|---|---|---|---|")

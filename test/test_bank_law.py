@@ -8,7 +8,6 @@ import pytest
 from taem_guidance.campaign.flight import LoopSettings, fly_closed_loop
 from taem_guidance.guidance import PARAMETER_DEFAULTS, GuidanceSettings, VehicleSample
 from taem_guidance.guidance.bank import TO_TARGET_MAX_BANK_DEG, BankLaw, Target, bank_deg, wrapped_rad
-from taem_guidance.guidance.settings import SettingsError
 from taem_sim.case import FlightCase
 
 SAMPLE = VehicleSample(0, 1000.0, -0.1, 50000.0, 100000.0, 100.0)
@@ -42,15 +41,16 @@ def test_angles_wrap_to_the_half_open_circle():
     assert wrapped_rad(math.radians(190.0)) == pytest.approx(math.radians(-170.0))
 
 
-def test_the_settings_take_a_target_in_si_and_refuse_the_law_without_one():
+def test_the_settings_take_a_target_in_si_and_fly_wings_level_without_one():
     settings = GuidanceSettings.from_parameters({**PARAMETER_DEFAULTS, "target_downrange_m": 30480.0,
                                                  "target_crossrange_m": -3048.0, "target_heading_rad": 0.1,
                                                  "bank_law": "heading_to_target"})
     assert settings.target == Target(pytest.approx(100000.0), pytest.approx(-10000.0), 0.1)
     assert settings.bank_law is BankLaw.HEADING_TO_TARGET
     assert GuidanceSettings.from_parameters(PARAMETER_DEFAULTS).target is None
-    with pytest.raises(SettingsError, match="bank_law = heading_to_target needs a target"):
-        GuidanceSettings.from_parameters({**PARAMETER_DEFAULTS, "bank_law": "heading_to_target"})
+    # Without a target (a campaign's flights get theirs from the dispersion file) the law is wings level.
+    alone = GuidanceSettings.from_parameters({**PARAMETER_DEFAULTS, "bank_law": "heading_to_target"})
+    assert alone.target is None and bank_deg(alone.bank_law, alone.target, SAMPLE) == 0.0
 
 
 @pytest.mark.slow

@@ -20,7 +20,7 @@ from rosbags.rosbag2 import Reader as Rosbag2Reader
 from taem_msgs.msg import FlightSummary
 
 from conftest import spin_until
-from taem_sim.constants import FT_TO_M
+from taem_sim.constants import FT_TO_M, M_TO_FT
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -110,7 +110,7 @@ def test_fly_to_a_runway_target_reports_its_miss_heading_error_and_reachability(
     """The heading-to-target bank law (the baseline of a runway guidance): the glide banks towards the
     target, and the summary says how far from it, at what heading, and whether it was reachable."""
     result = subprocess.run([ros_env.bin("taem"), "fly", "--json", "--out", str(tmp_path / "flight"), *SHORT_FLIGHT,
-                             "--interface-mode", "energy", "--target-downrange-ft", "140000",
+                             "--interface-mode", "energy", "--replan-period-s", "10", "--target-downrange-ft", "140000",
                              "--target-crossrange-ft", "20000", "--target-heading-deg", "10",
                              "--bank-law", "heading_to_target"],
                             env=ros_env, capture_output=True, text=True, timeout=FLY_TIMEOUT_S)
@@ -128,6 +128,59 @@ def test_fly_to_a_runway_target_reports_its_miss_heading_error_and_reachability(
     recorded = decoded_by_topic(Path(summary["mcap"]))
     banks = [command.bank for command in recorded["/taem/alpha_command"]]
     assert min(banks) < -0.1 and max(banks) <= 30.0 * math.pi / 180.0 + 1e-12
+
+
+def fly_to(ros_env, tmp_path, downrange_ft: float, crossrange_ft: float, heading_deg: float) -> dict:
+    """`taem fly --json` of the short case to a target (the runway law, the default; energy mode: from 70,000 ft
+    down to 60,000 ft, state mode's -8 deg at the interface cannot be flown steadily; a solve every 10 s of its
+    two minutes, as the nominal glide's 60 s period gives its ten)."""
+    result = subprocess.run([ros_env.bin("taem"), "fly", "--json", "--out", str(tmp_path / "flight"), *SHORT_FLIGHT,
+                             "--interface-mode", "energy", "--replan-period-s", "10",
+                             "--target-downrange-ft", str(downrange_ft), "--target-crossrange-ft", str(crossrange_ft),
+                             "--target-heading-deg", str(heading_deg)],
+                            env=ros_env, capture_output=True, text=True, timeout=FLY_TIMEOUT_S)
+    assert result.returncode == 0, result.stderr
+    return json.loads(result.stdout)
+
+
+def test_fly_to_a_runway_inside_the_footprint_meets_it_and_records_the_footprint(ros_env, tmp_path):
+    """The runway guidance over real nodes in lockstep, nominal truth: the point (<= 500 ft) and the runway
+    heading (<= 5 deg) on a steady hand-over (0.25 deg/s here: the nominal glide's box and +-0.2 deg/s are
+    test_banked's, in state mode); /taem/footprint recorded, read back by mcap's own decoder: rings in
+    metres in the TAEM frame."""
+    summary = fly_to(ros_env, tmp_path, 120000.0, 30000.0, 20.0)
+    assert summary["end_reason"] == "INTERFACE_ENERGY"
+    assert summary["target_miss_ft"] <= 500.0 and abs(summary["heading_error_deg"]) <= 5.0, summary
+    assert abs(summary["final"]["flight_path_angle_rate_deg_s"]) <= 0.5
+    assert summary["target_reachable"] is True
+    recorded = decoded_by_topic(Path(summary["mcap"]))
+    footprints = recorded["/taem/footprint"]
+    # From the first plan a ring (22 edge points in this short glide's 36 directions); it narrows to a
+    # sliver of two near the interface, where the glide can reach little but the point ahead.
+    assert footprints and all(m.header.frame_id == "taem" and len(m.polygon.points) >= 2 for m in footprints)
+    assert len(footprints[0].polygon.points) >= 12
+    first = np.array([(p.x, p.y) for p in footprints[0].polygon.points]) / FT_TO_M
+    assert first[:, 0].max() > 120000.0 and first[:, 1].min() < 0.0 < first[:, 1].max()  # around the target
+    banks = [command.bank for command in recorded["/taem/alpha_command"]]
+    assert min(banks) < -0.01   # the plans bank left, towards the target
+    plans = recorded["/taem/plan"]
+    assert plans and all(len(plan.bank_nodes) == len(plan.energy_nodes) for plan in plans)
+    statuses = recorded["/taem/guidance_status"]
+    assert statuses[-1].target_reachable and 0.0 <= statuses[-1].target_plan_miss * M_TO_FT <= 500.0
+
+
+def test_fly_to_a_runway_out_of_reach_warns_and_flies_to_the_nearest_point(ros_env, tmp_path):
+    """A point 150,000 ft beyond the far edge straight ahead: the guidance says so (a WARN in /diagnostics),
+    every command is finite, and the glide goes as far as the interface state lets it (the far edge)."""
+    summary = fly_to(ros_env, tmp_path, 300000.0, 0.0, 0.0)
+    assert summary["end_reason"] == "INTERFACE_ENERGY" and summary["target_reachable"] is False
+    assert summary["range_ft"] > 0.95 * 155989.0   # the footprint's far edge straight ahead (taem footprint)
+    recorded = decoded_by_topic(Path(summary["mcap"]))
+    warnings = [status.message for array in recorded["/diagnostics"] for status in array.status
+                if status.name == "guidance_node: guidance" and status.level in (1, b"\x01")]
+    assert any("target out of reach" in message for message in warnings), warnings
+    assert recorded["/taem/guidance_status"][-1].target_reachable is False
+    assert all(math.isfinite(c.alpha) and math.isfinite(c.bank) for c in recorded["/taem/alpha_command"])
 
 
 def test_fly_in_a_profile_file_atmosphere_records_the_air_it_flew(ros_env, tmp_path):

@@ -19,6 +19,8 @@ builtin_interfaces/Time anchor_stamp # stamp of the VehicleState it was checked 
 
 float64[] energy_nodes          # m, energy-height nodes, ascending
 float64[] alpha_deviation_nodes # rad, deviation from alpha*(Mach) at each node
+float64[] bank_nodes            # rad, a runway plan's bank at each node (positive right wing down);
+                                # empty for a plan in the vertical plane (wings level)
 
 # The track the plan predicts from its anchor to the interface energy, ascending energy height: the
 # reference its tracking flies to (the flown track is /taem/state's, against the same energy height).

@@ -46,3 +46,9 @@ float64 plan_flight_path_angle_error  # rad, gamma - gamma_plan(e)
 # energy: taem_guidance.terminal); NaN outside that span or without a plan.
 float64 terminal_offset               # rad, constant angle-of-attack offset flown on the plan's profile
 float64 terminal_predicted_velocity   # m/s, interface velocity predicted at the interface energy
+
+# A runway target (guidance_node's target_* parameters, bank_law runway): how far from its point the last
+# accepted plan ends, and whether that is within 500 ft (the point is in reach; when not, the plans fly to
+# the nearest point they can reach and /diagnostics says WARN).
+float64 target_plan_miss              # m, NaN without a runway plan
+bool target_reachable                 # 1, the point in reach (true without a runway plan)

@@ -208,7 +208,7 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("bank_law", "runway", "", "how the guidance banks: runway (with a target, every plan is solved to "
                   "it with a bank profile beside alpha's and the fallback laws fly wings level; without one, wings "
                   "level: maximum range), wings_level (the vertical plane, every law) or heading_to_target (towards "
-                  "the target's bearing with the maximum-range alpha, the baseline; needs a target); "
+                  "the target's bearing with the maximum-range alpha, the baseline; without a target, wings level); "
                   "taem_guidance.guidance.bank", choices=tuple(law.value for law in BankLaw), read_only=True),
     ParameterSpec("interface_mode", InterfaceMode.STATE.value, "", "what every plan meets at the A&L interface: "
                   "energy (its energy height only, the thesis's problem) or state (its altitude and velocity, met "
@@ -311,10 +311,8 @@ class GuidanceSettings:
         if math.isfinite(float(values["target_downrange_m"])):
             target = Target(float(values["target_downrange_m"]) * M_TO_FT, float(values["target_crossrange_m"]) * M_TO_FT,
                             float(values["target_heading_rad"]))
+        # Without a target every bank law is wings level (a campaign gives each flight its own target).
         bank_law = BankLaw(values["bank_law"])
-        if bank_law is BankLaw.HEADING_TO_TARGET and target is None:
-            raise SettingsError(f"bank_law = {bank_law.value} needs a target: set target_downrange_m (and "
-                                "target_crossrange_m, target_heading_rad)")
         model_atmosphere = None
         if values["atmosphere_file"]:
             try:

@@ -173,7 +173,8 @@ class GuidanceNode(ManagedNode):
             plan_velocity_error=status.plan_velocity_error_fps * FT_TO_M,
             plan_flight_path_angle_error=status.plan_flight_path_angle_error_rad,
             terminal_offset=status.terminal_offset_deg * DEG_TO_RAD,
-            terminal_predicted_velocity=status.terminal_predicted_velocity_fps * FT_TO_M)
+            terminal_predicted_velocity=status.terminal_predicted_velocity_fps * FT_TO_M,
+            target_plan_miss=status.target_plan_miss_ft * FT_TO_M, target_reachable=status.target_reachable)
         msg.header.stamp = self.get_clock().now().to_msg()
         self._status_pub.publish(msg)
 

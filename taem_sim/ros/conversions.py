@@ -117,6 +117,7 @@ def plan_message(plan: "Plan", stamp: Time) -> GuidancePlan:
         state_stamp=time_message(plan.state.stamp_ns), anchor_stamp=time_message(plan.anchor.stamp_ns),
         energy_nodes=(result.node_energies_ft * FT_TO_M).tolist(),
         alpha_deviation_nodes=(result.deviations_deg * DEG_TO_RAD).tolist(),
+        bank_nodes=[] if result.banks_deg is None else (result.banks_deg * DEG_TO_RAD).tolist(),
         predicted_energy_height=(prediction.energy_ft * FT_TO_M).tolist(),
         predicted_velocity=(prediction.velocity_fps * FT_TO_M).tolist(),
         predicted_flight_path_angle=prediction.flight_path_angle_rad.tolist(),
