@@ -7,7 +7,7 @@ import pytest
 
 from taem_guidance.prediction.banked import Target, predict_banked
 from taem_guidance.prediction.optimize import (
-    OptimizationStatus, OptimizerOptions, TerminalConstraints, optimize_case,
+    OptimizationStatus, OptimizerOptions, TerminalConstraints, optimize_case, optimize_range,
 )
 from taem_guidance.prediction.predict import PredictionModel, predict_sensitivities
 from taem_guidance.prediction.profile import node_energies_ft
@@ -131,3 +131,16 @@ def test_runway_guidance_flies_to_a_target_ahead():
     time_s = np.array([s.time_s for s in states[-11:]])
     assert abs(math.degrees(gamma[-1] - gamma[0]) / (time_s[-1] - time_s[0])) < 0.2
     assert result.plans_accepted > 0 and result.time_on_source_s["OPTIMAL_PLAN"] > 0.9 * final.time_s
+
+
+def test_a_runway_solve_whose_warm_start_leaves_the_envelope_restarts_from_max_ld():
+    """A warm start whose profile, flown from here, breaks the energy-height integration (alpha 15 deg
+    below alpha* throughout) fails its first solve; the solve starts again from max L/D and meets the point."""
+    nodes = node_energies_ft(CASE.initial_energy_ft, CASE.final_energy_ft, 17)
+    target = Target(400000.0, 100000.0, math.radians(30.0))
+    state = np.array([CASE.velocity_fps, CASE.flight_path_angle_rad, 0.0, 0.0, 0.0, 0.0])
+    result = optimize_range(CASE.initial_energy_ft, state, CASE.final_energy_ft,
+                            OptimizerOptions(target=target, terminal=INTERFACE),
+                            warm_start=(nodes, np.full(17, -15.0), np.zeros(17)))
+    assert result.status == OptimizationStatus.CONVERGED
+    assert target.miss_ft(result.range_ft, result.final_crossrange_ft) < 10.0

@@ -88,11 +88,14 @@ def test_fly_json_summary_matches_the_recording(ros_env, tmp_path):
     assert end.range - last_state.downrange < 0.1 * last_state.velocity + 1.0
     assert summary["plans"] == len(recorded["/taem/plan"]) >= 2
     assert summary["replans"] == summary["plans"] - 1
-    # Each accepted plan's footprint (geometry_msgs/PolygonStamped, m, TAEM frame), stamped with the plan's
-    # anchor; straight ahead (wings level, so the far point on the x axis) its far edge is the plan's range.
+    # Accepted plans' footprints (geometry_msgs/PolygonStamped, m, TAEM frame), stamped with their plan's
+    # anchor: the first plan's, then in order some of the others' (a plan accepted while one is computed
+    # waits, a newer one replaces it, and the last may still be computing when the flight ends); straight
+    # ahead (wings level, so the far point on the x axis) the first one's far edge is its plan's range.
     plans, footprints = recorded["/taem/plan"], recorded["/taem/footprint"]
-    assert [(f.header.stamp.sec, f.header.stamp.nanosec) for f in footprints] == \
-        [(p.anchor_stamp.sec, p.anchor_stamp.nanosec) for p in plans]
+    anchors = [(p.anchor_stamp.sec, p.anchor_stamp.nanosec) for p in plans]
+    stamps = [(f.header.stamp.sec, f.header.stamp.nanosec) for f in footprints]
+    assert stamps[0] == anchors[0] and set(stamps) <= set(anchors) and stamps == sorted(set(stamps))
     assert all(f.header.frame_id == "taem" for f in footprints) and len(footprints[0].polygon.points) >= 24
     ahead = max(footprints[0].polygon.points, key=lambda point: point.x)
     assert (ahead.x, ahead.y) == (pytest.approx(plans[0].predicted_range, rel=1e-6), pytest.approx(0.0, abs=1e-3))

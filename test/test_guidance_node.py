@@ -27,6 +27,9 @@ V0_MPS = CASE.velocity_fps * FT_TO_M
 H0_M = CASE.altitude_ft * FT_TO_M
 GAMMA0_RAD = CASE.flight_path_angle_rad
 
+# How long a node's child processes may take to end after it (the resource tracker sees its pipe close).
+CHILD_EXIT_GRACE_S = 5.0
+
 
 def test_config_file_holds_the_declared_defaults():
     config = yaml.safe_load((REPO / "config" / "guidance_node.yaml").read_text())
@@ -194,5 +197,10 @@ def test_a_killed_solve_process_is_restarted_and_none_outlives_the_node(ros_env,
     children = child_pids(guidance.pid)   # the solve process, the footprint process and its resource tracker
     assert second in children, children
     stop(guidance)
-    assert guidance.returncode == 0 and not any(alive(child) for child in children)
+    assert guidance.returncode == 0
+    # The children end with it: the resource tracker reads its pipe's end a moment after the node exits.
+    deadline = time.monotonic() + CHILD_EXIT_GRACE_S
+    while any(alive(child) for child in children) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(alive(child) for child in children), [child for child in children if alive(child)]
     assert "Traceback" not in (tmp_path / "guidance_node.log").read_text()

@@ -515,9 +515,13 @@ def optimize_range(energy_height_ft: float, state: np.ndarray, final_energy_ft: 
     if target is None or _target_miss_ft(result, target, float(state[2])) <= REACHED_MISS_FT:
         return result
     # Wings level is a saddle of a target straight ahead and nearer than the glide reaches (S-turns
-    # to the left and right lengthen the path alike), so SLSQP cannot leave it: try S-turns.
+    # to the left and right lengthen the path alike), so SLSQP cannot leave it: try S-turns. A warm start
+    # that failed (its profile, flown from here, can leave the energy-height envelope) is replaced by max
+    # L/D in them, and max L/D wings level is tried first.
     evaluations = result.evaluations
-    for start in s_turn_starts(x0, options.max_bank_deg):
+    restart = x0 if result.converged else np.zeros_like(x0)
+    starts = s_turn_starts(restart, options.max_bank_deg)
+    for start in (starts if result.converged else [restart, *starts]):
         if cancel is not None and cancel.is_set() or time.perf_counter() > started_s + options.time_limit_s:
             break
         candidate = solve(start)
