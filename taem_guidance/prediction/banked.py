@@ -180,10 +180,3 @@ def predict_banked(initial_energy_ft: float, final_energy_ft: float, initial_sta
     sensitivities = BankedSensitivities(derivatives[:, 0], derivatives[:, 1], derivatives[:, 3], derivatives[:, 5],
                                         derivatives[:, 2], derivatives[:, 4])
     return trajectory, sensitivities
-
-
-def final_flight_path_angle_rate_rad_s(trajectory: Trajectory) -> float:
-    """The predicted hand-over rate: the flight-path angle's mean rate over the last energy step (rad/s)."""
-    gamma = trajectory.flight_path_angle_rad[-2:, 0]
-    time_s = trajectory.time_s[-2:, 0]
-    return float((gamma[1] - gamma[0]) / (time_s[1] - time_s[0])) if time_s[1] > time_s[0] else math.nan

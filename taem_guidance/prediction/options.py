@@ -39,7 +39,7 @@ class TerminalConstraints:
     With ``flight_path_angle_tolerance_deg`` > 0 the flight-path angle is not an equality but a
     window, flight_path_angle_deg +- tolerance (two inequality constraints). A
     ``max_flight_path_angle_rate_deg_s`` keeps the hand-over steady: the flight-path angle's mean rate
-    over the predictor's last energy step within +- that (``banked.final_flight_path_angle_rate_rad_s``).
+    over the predictor's last energy step within +- that (two inequality constraints).
     """
 
     altitude_ft: float | None = None
