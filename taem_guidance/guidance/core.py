@@ -35,8 +35,9 @@ from taem_sim.constants import (
 
 @dataclass(frozen=True)
 class Command:
-    """An angle-of-attack and bank command answering the state stamped ``state_stamp_ns``; the bank is the bank
-    law's (``guidance.bank``: wings level unless heading_to_target is chosen), whichever law made the alpha."""
+    """An angle-of-attack and bank command answering the state stamped ``state_stamp_ns``; the bank is a runway
+    plan's (closed on its ground track), else the bank law's (``guidance.bank``: wings level unless
+    heading_to_target is chosen), whichever law made the alpha."""
 
     alpha_deg: float
     source: CommandSource
