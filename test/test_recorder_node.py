@@ -143,6 +143,11 @@ def test_recorded_file_holds_what_was_published_for_both_readers(ros_env, publis
     assert spin_until(executor, lambda: publishers[EXTRA_TOPIC].get_subscription_count(), timeout=10), \
         "the recorder did not discover a late /taem/* topic"
 
+    # The plan topic keeps only its last message for a late reader (latched, depth 1): the recorder's reader
+    # may match its writer a moment after the writer has matched it, and must have plan 1, before the first
+    # /clock (its log time 0), before plan 2 replaces it (CI once recorded 85 of 86, one plan: this).
+    assert spin_until(executor, lambda: any(m.topic == PLAN_TOPIC for m in messages_so_far(path)), timeout=15,
+                      step=0.1), "the latched plan never reached the recording"
     clock_ns = [START_NS + i * STEP_NS for i in range(STEPS)]
     for i, now_ns in enumerate(clock_ns):
         publishers[CLOCK_TOPIC].publish(Clock(clock=stamp(now_ns)))
@@ -158,11 +163,6 @@ def test_recorded_file_holds_what_was_published_for_both_readers(ros_env, publis
             status = GuidanceStatus(active_source=AlphaCommand.SOURCE_MAX_LD, last_event=f"step {i}")
             status.header.stamp = stamp(now_ns)
             publishers[STATUS_TOPIC].publish(status)
-    # The plan topic keeps only its last message for a late reader (latched, depth 1): the recorder's reader
-    # may match its writer a moment after the writer has matched it, and must have plan 1 before plan 2
-    # replaces it (CI once recorded 85 of 86, one plan: this).
-    assert spin_until(executor, lambda: any(m.topic == PLAN_TOPIC for m in messages_so_far(path)), timeout=15,
-                      step=0.1), "the latched plan never reached the recording"
     publishers[PLAN_TOPIC].publish(make_plan(2))
     for publisher in publishers.values():
         publisher.wait_for_all_acked(Duration(seconds=5))
