@@ -17,18 +17,20 @@ made no plan (rejected, failed, timed out) shows only as a changed counter on
 [status receipt - duration] to that receipt count in neither set. Every other answered state is
 "outside".
 
-Four solve workers of guidance_node fly in the same run, in alternating rounds of
+Five solve workers of guidance_node fly in the same run, in alternating rounds of
 ``--duration-s`` each, so a load change of the machine hits all: the process at the lowest CPU
-priority (``SCHED_IDLE``, the node's default), ``process-normal`` (the same at the node's own
-priority, the default before), the thread (a solve holding the node's GIL; the baseline), and
-``process-pinned`` (at normal priority), which
+priority (``SCHED_IDLE``, the node's default), ``process-before`` (the same defaults, the node
+of commit ``LATENCY_BASELINE_COMMIT``: before its objects were frozen out of the garbage
+collector's reach at configure, ``taem_sim.ros.lifecycle``), ``process-normal`` (the solve
+process at the node's own priority, the default before), the thread (a solve holding the node's
+GIL), and ``process-pinned`` (at normal priority), which
 partitions the cores: the solve process alone on the last CPU (guidance_node's
 ``solve_cpu``), this probe and the nodes it starts (which inherit its affinity, as under
 ``taskset``) on the others: whether what remains during solves is the node's work or a core
 taken by the solve.
 Printed: the counts, p50/p95/p99/max of each set, the ratios p99(during)/p99(outside) (target
-<= 1.5) and p95(during)/p95(outside), with a bootstrap 90 % interval of the p99 ratio, and the
-machine's load average before and after. The defaults (a solve every second of flight, three
+<= 1.3 with the default worker, and its p99 outside solves <= 5 ms) and p95(during)/p95(outside),
+with a bootstrap 90 % interval of the p99 ratio, and the machine's load average before and after. The defaults (a solve every second of flight, three
 minutes per worker) put a few hundred states in the "during" set, so that its p99 is not its
 maximum. Uses $ROS_DOMAIN_ID, or domain 91 when it is not set.
 
@@ -54,6 +56,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from _baseline import baseline_tree  # noqa: E402
 from _common import publish  # noqa: E402
 
 BENCH_DOMAIN_ID = "91"
@@ -69,8 +72,12 @@ LIVE_TOPICS = ("/clock", "/taem/state", "/taem/alpha_command", "/taem/plan", "/t
                "/diagnostics")
 ALL_CPUS = frozenset(os.sched_getaffinity(0))
 SOLVE_CPU = max(ALL_CPUS)  # process-pinned: the solve process's core, kept free of the others
+LATENCY_BASELINE_COMMIT = "376eb88"  # main before gc.freeze at configure
+TARGET_P99_RATIO = 1.3
+TARGET_P99_OUTSIDE_MS = 5.0
 # Each worker's guidance_node parameters.
 WORKERS = {"process": ("solve_worker:=process",),
+           "process-before": ("solve_worker:=process",),
            "process-normal": ("solve_worker:=process", "solve_priority:=normal"),
            "thread": ("solve_worker:=thread",),
            "process-pinned": ("solve_worker:=process", f"solve_cpu:={SOLVE_CPU}", "solve_priority:=normal")}
@@ -185,8 +192,12 @@ def fly_round(worker: str, args: argparse.Namespace, environment: dict, log_dir:
 
     def start(executable: str, *parameters: str) -> subprocess.Popen:
         log = open(log_dir / f"{executable}-{worker}.log", "ab")
-        arguments = [str(bin_dir / executable), "--ros-args", *[item for p in parameters for item in ("-p", p)]]
-        process = subprocess.Popen(arguments, env=environment, stdout=log, stderr=subprocess.STDOUT)
+        command, env = [str(bin_dir / executable)], environment
+        if executable == "guidance_node" and worker == "process-before":
+            command = [sys.executable, "-m", "taem_guidance.ros.guidance_node"]
+            env = dict(environment, PYTHONPATH=str(baseline_tree(LATENCY_BASELINE_COMMIT)))
+        arguments = [*command, "--ros-args", *[item for p in parameters for item in ("-p", p)]]
+        process = subprocess.Popen(arguments, env=env, stdout=log, stderr=subprocess.STDOUT)
         log.close()
         processes.append(process)
         return process
@@ -281,9 +292,17 @@ def table(samples: dict[str, Samples], args: argparse.Namespace, load_before: st
                  + "; states about a solve without a plan, or of a plan from before this probe (in neither set): "
                  + ", ".join(f"{w} {s.ambiguous}" for w, s in samples.items()))
     if "process" in ratios:
-        verdict = "met" if ratios["process"] <= 1.5 else "NOT met"
-        line = f"target p99(during)/p99(outside) <= 1.5 with the process worker: {verdict} ({ratios['process']:.2f})"
+        verdict = "met" if ratios["process"] <= TARGET_P99_RATIO else "NOT met"
+        line = (f"target p99(during)/p99(outside) <= {TARGET_P99_RATIO} with the process worker: {verdict} "
+                f"({ratios['process']:.2f})")
         line += "".join(f"; {worker} (same run): {ratios[worker]:.2f}" for worker in ratios if worker != "process")
+        lines.append(line)
+        outside_ms = percentiles(samples["process"].outside_ms)[2]
+        verdict = "met" if outside_ms <= TARGET_P99_OUTSIDE_MS else "NOT met"
+        line = (f"target p99 outside solves <= {TARGET_P99_OUTSIDE_MS:g} ms with the process worker: {verdict} "
+                f"({outside_ms:.1f} ms)")
+        line += "".join(f"; {worker} (same run): {percentiles(s.outside_ms)[2]:.1f} ms"
+                        for worker, s in samples.items() if worker != "process" and s.outside_ms)
         lines.append(line)
     return "\n".join(lines) + "\n"
 

@@ -6,7 +6,11 @@ deactivate, cleanup; shutdown from any), driven over ``lifecycle_msgs`` services
 
 * ``configure``: the parameters are validated into the node's settings and its core is built
   (numerical code compiled and warmed); an invalid parameter fails the transition, and the reason
-  is logged as an error (``/rosout``, where ``taem lifecycle`` and ``taem fly`` read it);
+  is logged as an error (``/rosout``, where ``taem lifecycle`` and ``taem fly`` read it). A
+  configured node's objects so far (imports, numba's dispatchers, the warmed core: about 140,000)
+  are moved out of the garbage collector's reach (``gc.freeze``): a full collection of them takes
+  about 25 ms, a command's whole budget at 20 Hz and forty times its usual latency; after the
+  freeze one scans only what the node allocated since;
 * ``activate``: publishing starts (lifecycle publishers) and the node acts on what it receives;
 * ``deactivate``: it stops publishing and ignores its inputs, keeping its state;
 * ``cleanup``: back to unconfigured, the core and the ROS entities destroyed.
@@ -16,6 +20,7 @@ the node as it starts, so that it runs as a plain node would (an invalid paramet
 on stderr and exit status 2); launchers set it false and drive the transitions themselves.
 """
 
+import gc
 import traceback
 
 from rcl_interfaces.msg import ParameterDescriptor
@@ -80,6 +85,8 @@ class ManagedNode(LifecycleNode):
             self.get_logger().error(f"configure raised:\n{traceback.format_exc()}")
             self.cleanup()
             return TransitionCallbackReturn.ERROR
+        gc.collect()
+        gc.freeze()  # the module docstring: no full collection scans the imports and the warmed core again
         self.get_logger().info("configured (inactive)")
         return super().on_configure(state)
 
