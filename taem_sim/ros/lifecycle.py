@@ -7,10 +7,10 @@ deactivate, cleanup; shutdown from any), driven over ``lifecycle_msgs`` services
 * ``configure``: the parameters are validated into the node's settings and its core is built
   (numerical code compiled and warmed); an invalid parameter fails the transition, and the reason
   is logged as an error (``/rosout``, where ``taem lifecycle`` and ``taem fly`` read it). A
-  configured node's objects so far (imports, numba's dispatchers, the warmed core: about 140,000)
+  configured node's objects so far (imports, numba's dispatchers, the warmed core: about 150,000)
   are moved out of the garbage collector's reach (``gc.freeze``): a full collection of them takes
-  about 25 ms, a command's whole budget at 20 Hz and forty times its usual latency; after the
-  freeze one scans only what the node allocated since;
+  about 30 ms (bench/gc_pauses.py), more than a command's budget at 20 Hz and forty times its
+  usual latency; after the freeze one scans only what the node allocated since;
 * ``activate``: publishing starts (lifecycle publishers) and the node acts on what it receives;
 * ``deactivate``: it stops publishing and ignores its inputs, keeping its state;
 * ``cleanup``: back to unconfigured, the core and the ROS entities destroyed.
