@@ -135,6 +135,20 @@ def rk4_step(v, g, h, r, psi, y, alpha_start_deg, alpha_command_deg, bank_deg, d
 
 
 @njit(cache=True)
+def _step_with_air_data(v, g, h, r, psi, y, alpha_start_deg, alpha_command_deg, bank_deg, dt, time_constant_s,
+                        rate_limit_deg_s, surface_fps, shear_per_s, spacing_ft, noise_fps, crosswind_fps,
+                        crosswind_shear_per_s, air, lift_scale, drag_scale, density_scale):
+    """``rk4_step`` and the new state's ``air_data`` and energy height in one compiled call (the Python
+    step's two dispatches were most of its cost): (V, gamma, h, x, psi, y, alpha, e, Mach, q-bar)."""
+    nv, ng, nh, nr, npsi, ny, na = rk4_step(v, g, h, r, psi, y, alpha_start_deg, alpha_command_deg, bank_deg, dt,
+                                            time_constant_s, rate_limit_deg_s, surface_fps, shear_per_s, spacing_ft,
+                                            noise_fps, crosswind_fps, crosswind_shear_per_s, air, lift_scale,
+                                            drag_scale, density_scale)
+    mach, dynamic_pressure_psf = air_data(nv, nh, air, density_scale)
+    return nv, ng, nh, nr, npsi, ny, na, energy_height_ft(nv, nh), mach, dynamic_pressure_psf
+
+
+@njit(cache=True)
 def _max_ld_steps(v, g, h, r, psi, y, alpha, bank_deg, steps, step_s, max_flight_time_s, final_energy_ft,
                   time_constant_s, rate_limit_deg_s, surface_fps, shear_per_s, spacing_ft, noise_fps, crosswind_fps,
                   crosswind_shear_per_s, air, lift_scale, drag_scale, density_scale):
@@ -207,12 +221,11 @@ class TruthVehicle:
     def _advance(self, dt: float) -> TruthState:
         s = self.state
         bank_deg = self.bank_command_deg
-        v, g, h, r, psi, y, alpha = rk4_step(s.velocity_fps, s.flight_path_angle_rad, s.altitude_ft, s.range_ft,
-                                             s.heading_rad, s.crossrange_ft, s.alpha_deg, self.alpha_command_deg,
-                                             bank_deg, dt, *self._vehicle)
+        v, g, h, r, psi, y, alpha, e, mach, qbar = _step_with_air_data(
+            s.velocity_fps, s.flight_path_angle_rad, s.altitude_ft, s.range_ft, s.heading_rad, s.crossrange_ft,
+            s.alpha_deg, self.alpha_command_deg, bank_deg, dt, *self._vehicle)
         # Time from the step count, not accumulated: the steps stay on an exact grid.
-        return _truth_state(self.steps * self.step_s + dt, v, g, h, r, alpha, self._air,
-                            self.dispersions.density_scale, psi, y, bank_deg)
+        return TruthState(self.steps * self.step_s + dt, v, g, h, r, alpha, e, mach, qbar, psi, y, bank_deg)
 
     def fly_max_ld_until_the_last_step(self) -> None:
         """Fly max L/D in one compiled loop up to the step that ends the flight (``_max_ld_steps``):
