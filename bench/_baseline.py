@@ -21,11 +21,12 @@ ROOT = BENCH_DIR.parent
 
 
 def baseline_tree(commit: str = BASELINE_COMMIT) -> Path:
-    """The taem_sim and taem_guidance packages of ``commit``, unpacked under build/ (once)."""
+    """The taem_sim and taem_guidance packages and the config/ files of ``commit``, unpacked under
+    build/ (once)."""
     target = ROOT / "build" / f"bench-baseline-{commit}"
     if not (target / ".complete").exists():
         archive = subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", commit, "taem_sim",
-                                  "taem_guidance"], check=True, stdout=subprocess.PIPE).stdout
+                                  "taem_guidance", "config"], check=True, stdout=subprocess.PIPE).stdout
         target.mkdir(parents=True, exist_ok=True)
         with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
             tar.extractall(target, filter="data")
