@@ -31,8 +31,8 @@ taken by the solve.
 Printed: the counts, p50/p95/p99/max of each set, the ratios p99(during)/p99(outside) (target
 <= 1.3 with the default worker, and its p99 outside solves <= 5 ms) and p95(during)/p95(outside),
 with a bootstrap 90 % interval of the p99 ratio, and the machine's load average before and after.
-The defaults (a solve every second of flight, three minutes per worker) put a few hundred states in the "during" set, so that its p99 is not its
-maximum. Uses $ROS_DOMAIN_ID, or domain 91 when it is not set.
+The defaults (a solve every second of flight, three minutes per worker) put a few hundred states
+in the "during" set, so that its p99 is not its maximum. Uses $ROS_DOMAIN_ID, or domain 91 when it is not set.
 
 The live view's cost (``--workers process+recorder process+live``): the default solve worker with a
 recorder_node beside it, recording every topic, without and with its live stream on
