@@ -778,6 +778,10 @@ def test_solves_and_their_plans_predict_with_what_the_state_stream_taught():
     plans = []
     while vehicle.state.time_s < 20.05:
         s = vehicle.state
+        if not plans and s.time_s >= 19.95:
+            # The first solve's thread must have ended for the second to start at 20 s: 20 s of this loop
+            # take well under a wall second, which a loaded machine's first solve and check can outlast.
+            plans.append(run_until(core, new_plan, wall_s=s.time_s).new_plan)
         sample = VehicleSample(stamp_ns(s.time_s), s.velocity_fps, s.flight_path_angle_rad, s.altitude_ft, s.range_ft,
                                s.time_s, s.dynamic_pressure_psf, s.alpha_deg)
         update = core.on_state(sample, s.time_s)

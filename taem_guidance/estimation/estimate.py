@@ -43,6 +43,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+from numba import njit
 
 from taem_guidance.prediction import model_air
 from taem_guidance.prediction.model_air import ModelAir, air_factors
@@ -247,12 +248,26 @@ class FadingLine:
         return a, b, a + b * (z - self.reference), sigma, math.sqrt(residual)
 
 
-def _model_forces_per_mass(alpha_deg: float, mach: float, dynamic_pressure_psf: float) -> tuple[float, float]:
+# The estimator's two model look-ups, each one compiled call (it runs at every state): the same
+# array functions as the predictor's tables, on one value.
+@njit(cache=True)
+def _model_forces_per_mass(alpha_deg, mach, dynamic_pressure_psf):
     """Model lift and drag per unit mass (ft/s^2) at the flown alpha, a Mach number and the measured
     dynamic pressure."""
     lift_coefficient, drag_coefficient = polynomial_coefficients(np.array([alpha_deg]), np.array([mach]))
     force_per_coefficient = dynamic_pressure_psf * WING_AREA_FT2 / MASS_SLUG
-    return force_per_coefficient * float(lift_coefficient[0]), force_per_coefficient * float(drag_coefficient[0])
+    return force_per_coefficient * lift_coefficient[0], force_per_coefficient * drag_coefficient[0]
+
+
+@njit(cache=True)
+def _model_air_point(altitude_ft, prior_array):
+    """The model atmosphere's density (slug/ft^3) and speed of sound (ft/s): the thesis's, times the
+    factors of ``prior_array`` (a ``PredictionModel`` array; empty: none)."""
+    density, sound_speed, _ = piecewise_thermal(np.array([altitude_ft]))
+    if prior_array.size == 0:
+        return density[0], sound_speed[0]
+    factors = air_factors(altitude_ft, prior_array)
+    return density[0] * factors[0], sound_speed[0] * factors[2]
 
 
 class Estimator(Protocol):
@@ -275,7 +290,7 @@ class ModelEstimator:
         """``prior_air``: the model atmosphere (a forecast) the density factor is learnt against (None:
         the thesis atmosphere); ``density_memory_ft``: see ``ModelEstimate``."""
         self._prior_air = prior_air
-        self._prior_array = None if prior_air is None else PredictionModel(air=prior_air).as_array()
+        self._prior_factors = np.empty(0) if prior_air is None else PredictionModel(air=prior_air).as_array()
         self._density_memory_ft = density_memory_ft
         self._lift = FadingRatio(FACTOR_TIME_CONSTANT_S)
         self._drag = FadingRatio(FACTOR_TIME_CONSTANT_S)
@@ -321,12 +336,7 @@ class ModelEstimator:
     def _model_air(self, altitude_ft: float) -> tuple[float, float]:
         """The model atmosphere's density (slug/ft^3) and speed of sound (ft/s): the thesis's times the
         prior's factors."""
-        density, sound_speed, _ = piecewise_thermal(np.array([altitude_ft]))
-        density, sound_speed = float(density[0]), float(sound_speed[0])
-        if self._prior_array is not None:
-            factors = air_factors(altitude_ft, self._prior_array)
-            density, sound_speed = density * factors[0], sound_speed * factors[2]
-        return density, sound_speed
+        return _model_air_point(float(altitude_ft), self._prior_factors)
 
     def _update_air(self, state: StateMeasurement, dt_s: float) -> None:
         model_density, model_sound_speed = self._model_air(state.altitude_ft)

@@ -37,7 +37,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from taem_sim.dynamics import air_data_point, energy_rates_point
+from taem_guidance.prediction.predict import interpolated_state, profile_alpha_point
+from taem_sim.constants import GRAVITY_FPS2
+from taem_sim.dynamics import air_data_point, energy_rates_point, flight_condition_point
 
 TRACKING_DAMPING = 0.7
 DEFAULT_TRACKING_FREQUENCY_RAD_S = 0.2
@@ -132,12 +134,41 @@ def tracking_gains(energy_ft: float, velocity_fps: float, flight_path_angle_rad:
     return TrackingGains(k_v, k_gamma) if placeable else ZERO_GAINS
 
 
-def tracking_correction_deg(gains: TrackingGains, velocity_error_fps: float,
-                            flight_path_angle_error_rad: float) -> tuple[float, bool]:
-    """(dalpha deg, saturated): the feedback, limited to +-MAX_CORRECTION_DEG."""
-    correction = -(gains.velocity_deg_per_fps * velocity_error_fps
-                   + gains.flight_path_angle_deg_per_rad * flight_path_angle_error_rad)
+@njit(cache=True)
+def _correction_point(k_v, k_gamma, velocity_error_fps, flight_path_angle_error_rad):
+    correction = -(k_v * velocity_error_fps + k_gamma * flight_path_angle_error_rad)
     if not math.isfinite(correction):
         return 0.0, True
     limited = min(max(correction, -MAX_CORRECTION_DEG), MAX_CORRECTION_DEG)
     return limited, limited != correction
+
+
+def tracking_correction_deg(gains: TrackingGains, velocity_error_fps: float,
+                            flight_path_angle_error_rad: float) -> tuple[float, bool]:
+    """(dalpha deg, saturated): the feedback, limited to +-MAX_CORRECTION_DEG."""
+    return _correction_point(gains.velocity_deg_per_fps, gains.flight_path_angle_deg_per_rad,
+                             float(velocity_error_fps), float(flight_path_angle_error_rad))
+
+
+@njit(cache=True)
+def tracked_command_point(energy_ft, velocity_fps, flight_path_angle_rad, plan_energies_ft, plan_velocities_fps,
+                          plan_flight_path_angles_rad, node_energies_ft, deviations_deg, frequency_rad_s):
+    """A plan tracked at one state, in one compiled call (the guidance's command at every state):
+    (alpha deg before the limits, saturated, V - V_p ft/s, gamma - gamma_p rad).
+
+    The plan's predicted (V_p, gamma_p) at the state's energy (``interpolated_state``); its profile's
+    alpha at that reference state, in the nominal atmosphere (``profile_alpha_point``); the gains
+    there (``tracking_gains``, zero when not placeable) and the limited correction. ``frequency_rad_s``
+    > 0 (the caller flies the profile open loop otherwise)."""
+    velocity_p, gamma_p = interpolated_state(energy_ft, plan_energies_ft, plan_velocities_fps,
+                                             plan_flight_path_angles_rad)
+    velocity_error, gamma_error = velocity_fps - velocity_p, flight_path_angle_rad - gamma_p
+    altitude_p = energy_ft - velocity_p * velocity_p / (2.0 * GRAVITY_FPS2)
+    mach_p = flight_condition_point(velocity_p, altitude_p)[0]
+    alpha = profile_alpha_point(altitude_p + velocity_p * velocity_p / (2.0 * GRAVITY_FPS2), mach_p, deviations_deg,
+                                node_energies_ft)
+    k_v, k_gamma, placeable = _gains_point(energy_ft, velocity_p, gamma_p, alpha, frequency_rad_s, TRACKING_DAMPING)
+    if not placeable:
+        k_v, k_gamma = 0.0, 0.0
+    correction, saturated = _correction_point(k_v, k_gamma, velocity_error, gamma_error)
+    return alpha + correction, saturated, velocity_error, gamma_error

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field, replace
 from taem_guidance.estimation.estimate import Estimator, ModelEstimate, ModelEstimator
 from taem_guidance.estimation.terminal import TerminalCorrection, terminal_correction
 from taem_guidance.estimation.tracking import (
-    DEFAULT_TRACKING_FREQUENCY_RAD_S, tracking_gains,
+    DEFAULT_TRACKING_FREQUENCY_RAD_S, tracked_command_point, tracking_gains,
 )
 from taem_guidance.guidance.bank import Target, bank_deg
 from taem_guidance.guidance.plan import (
@@ -280,10 +280,13 @@ class GuidanceCore:
         # caller can watch it (``taem_sim.kernels.CompileReport``); a solve process then loads it.
         run_solver(request, threading.Event())
         result = self._worker.warm_up(request)
-        predict_from(sample, settings.final_energy_ft, result.node_energies_ft, result.deviations_deg)
+        prediction = predict_from(sample, settings.final_energy_ft, result.node_energies_ft, result.deviations_deg)
         profile_alpha_deg(sample, result.node_energies_ft, result.deviations_deg)
         tracking_gains(sample.energy_ft, velocity_fps, sample.flight_path_angle_rad, 0.0,
                        DEFAULT_TRACKING_FREQUENCY_RAD_S)
+        tracked_command_point(sample.energy_ft, velocity_fps, sample.flight_path_angle_rad, prediction.energy_ft,
+                              prediction.velocity_fps, prediction.flight_path_angle_rad, result.node_energies_ft,
+                              result.deviations_deg, DEFAULT_TRACKING_FREQUENCY_RAD_S)
         terminal_correction(sample.energy_ft, sample.predictor_state, settings.final_energy_ft,
                             settings.final_velocity_fps, result.node_energies_ft, result.deviations_deg, 0.0)
         # A runway solve and its plan's prediction: the banked predictor, after every kernel above (its
@@ -292,7 +295,10 @@ class GuidanceCore:
         result = run_solver(runway, threading.Event())
         predict_from(sample, settings.final_energy_ft, result.node_energies_ft, result.deviations_deg,
                      banks_deg=result.banks_deg)
-        ModelEstimator().update(replace(sample, dynamic_pressure_psf=1.0, alpha_deg=0.0).measurement)
+        estimator = ModelEstimator()
+        for k in range(3):  # three states 0.1 s apart: the force fit's differences too
+            estimator.update(replace(sample, stamp_ns=k * 100_000_000, dynamic_pressure_psf=1.0,
+                                     alpha_deg=0.0).measurement)
 
     def shutdown(self) -> None:
         self._worker.shutdown()

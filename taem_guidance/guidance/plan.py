@@ -6,9 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from taem_guidance.estimation.tracking import (
-    tracking_correction_deg, tracking_gains,
-)
+from taem_guidance.estimation.tracking import tracked_command_point
 from taem_guidance.guidance.bank import limit_bank_deg, track_correction_deg
 from taem_guidance.guidance.sample import VehicleSample
 from taem_guidance.guidance.settings import (
@@ -22,9 +20,7 @@ from taem_guidance.prediction.optimize import (
 from taem_guidance.prediction.predict import (
     NOMINAL_MODEL, PredictionModel, interpolated_state, predict_profile, profile_alpha_point,
 )
-from taem_sim.constants import (
-    FT_TO_M, GRAVITY_FPS2,
-)
+from taem_sim.constants import FT_TO_M
 
 
 @dataclass(frozen=True)
@@ -149,18 +145,14 @@ class Plan:
     def tracked(self, sample: VehicleSample, frequency_rad_s: float) -> "TrackedCommand":
         """The plan flown closed loop at ``sample`` (``tracking``): the profile's alpha at the predicted
         state of the same energy, corrected by the feedback on the errors from that state."""
-        energy = sample.energy_ft
-        velocity_fps, gamma_rad = self.predicted_at(energy)
-        velocity_error, gamma_error = sample.velocity_fps - velocity_fps, sample.flight_path_angle_rad - gamma_rad
+        p, result = self.prediction, self.result
         if frequency_rad_s <= 0.0:
-            return TrackedCommand(self.alpha_deg(sample), False, velocity_error, gamma_error)
-        # (Built directly: dataclasses.replace costs several times more, at every command.)
-        reference = VehicleSample(sample.stamp_ns, velocity_fps, gamma_rad,
-                                  energy - velocity_fps ** 2 / (2.0 * GRAVITY_FPS2), sample.range_ft, sample.time_s)
-        alpha = self.alpha_deg(reference)
-        gains = tracking_gains(energy, velocity_fps, gamma_rad, alpha, frequency_rad_s)
-        correction, saturated = tracking_correction_deg(gains, velocity_error, gamma_error)
-        return TrackedCommand(alpha + correction, saturated, velocity_error, gamma_error)
+            velocity_fps, gamma_rad = self.predicted_at(sample.energy_ft)
+            return TrackedCommand(self.alpha_deg(sample), False, sample.velocity_fps - velocity_fps,
+                                  sample.flight_path_angle_rad - gamma_rad)
+        return TrackedCommand(*tracked_command_point(
+            sample.energy_ft, sample.velocity_fps, sample.flight_path_angle_rad, p.energy_ft, p.velocity_fps,
+            p.flight_path_angle_rad, result.node_energies_ft, result.deviations_deg, float(frequency_rad_s)))
 
 
 @dataclass(frozen=True)
