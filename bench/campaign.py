@@ -97,7 +97,7 @@ def main() -> int:
               f"{args.flights}-flight campaign, the references on flights 0 .. {sample - 1}: success "
               f"{every['succeeded']}/{every['flights']}, gain over max L/D p50 {every['gain_pct']['p50']:+.2f} %, "
               f"wall time {every['wall_time_s']:.0f} s ({every['wall_time_s'] / args.flights * 10000 / 60:.0f} min "
-              "per 10,000 flights at this rate).",
+              "per 10,000 flights at this rate, the cluster's start-up included).",
               ""]
     publish("\n".join(lines), args.out)
     return 0

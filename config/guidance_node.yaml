@@ -27,6 +27,7 @@ guidance_node:
     tracking_frequency_rad_s: 0.2    # rad/s, plan tracking feedback (damping 0.7); 0: open loop (thesis)
     terminal_span_m: 609.6           # m (2,000 ft) of energy height above the interface flown with the terminal correction (state mode); 0: none
     interface_reserve_per_wind_scatter: 3.0  # state mode: plans aim this many wind scatters faster (and lower) at the interface energy; 0: none
+    handover_max_flight_path_angle_rate_rad_s: .nan  # rad/s, largest plan-predicted gamma rate at the interface; .nan: 0.1 deg/s to a runway, none for max range
     plan_max_age_s: 180.0            # s of sim time after the plan's state
     plan_envelope_velocity_mps: 30.0 # m/s, largest |V - V_plan(e)|
     plan_envelope_flight_path_angle_rad: 0.1   # rad, largest |gamma - gamma_plan(e)|

@@ -108,6 +108,7 @@ def test_campaign_on_a_local_cluster_writes_rows_summary_and_figures(campaign):
         assert on_laws == pytest.approx(row["flight_time_s"], abs=1e-6)
         assert row["final_velocity_error_fps"] == pytest.approx(row["final_velocity_fps"] - 539.0)
         assert row["final_altitude_error_ft"] == pytest.approx(row["final_altitude_ft"] - 60000.0)
+        assert math.isfinite(row["final_flight_path_angle_rate_deg_s"])  # the hand-over's (taem_sim.handover)
         # Every flight has its PERFECT KNOWLEDGE reference (the default), on the same truth: in state
         # mode on this short glide both pay for the interface altitude (max L/D does not meet it).
         assert row["perfect_knowledge_status"] == "CONVERGED"

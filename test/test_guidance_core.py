@@ -14,13 +14,16 @@ from taem_guidance import guidance
 from taem_guidance.estimation.estimate import PRIOR_ESTIMATE
 from taem_guidance.estimation.terminal import DEFAULT_TERMINAL_SPAN_FT, terminal_correction
 from taem_guidance.guidance import (
-    DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER, MAX_INTERFACE_RESERVE_FPS, PARAMETERS, CommandSource, FallbackLaw,
+    DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER, HANDOVER_MAX_FLIGHT_PATH_ANGLE_RATE_DEG_S, MAX_INTERFACE_RESERVE_FPS,
+    PARAMETERS, CommandSource, FallbackLaw,
     GuidanceCore, GuidanceSettings, InjectedSolverFault, InterfaceMode, OutcomeKind, STATE_FLIGHT_PATH_ANGLE_DEG,
     STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG, SettingsError, SolveRequest, SolverFault, SolveWorker, VehicleSample,
     default_settings, run_solver, state_problem,
 )
 from taem_guidance.laws.qeg import QegMode, qeg_alpha_command_deg
-from taem_guidance.prediction.optimize import OptimizationResult, OptimizationStatus, OptimizerOptions, optimize_range
+from taem_guidance.prediction.optimize import (
+    OptimizationResult, OptimizationStatus, OptimizerOptions, TerminalConstraints, optimize_range,
+)
 from taem_guidance.prediction.predict import NOMINAL_MODEL, predict_profile
 from taem_guidance.prediction.profile import node_energies_ft
 from taem_sim.aero import alpha_star_deg, limit_alpha_deg
@@ -169,6 +172,19 @@ def test_state_mode_is_the_default_and_fixes_the_interface_altitude_in_its_fligh
     assert energy.optimizer_options.terminal is None  # energy mode's own angle is free: no window to widen
     # The mode's window is resolved where it is used: the settings with another mode get that mode's.
     assert replace(default_settings(), interface_mode=InterfaceMode.ENERGY).optimizer_options.terminal is None
+
+
+def test_the_hand_over_rate_limit_is_a_runway_s_by_default_and_a_terminal_constraint_when_set():
+    assert default_settings().optimizer_options.terminal.max_flight_path_angle_rate_deg_s is None  # maximum range
+    runway = settings(target_downrange_m=100_000.0)
+    assert runway.optimizer_options.terminal.max_flight_path_angle_rate_deg_s == HANDOVER_MAX_FLIGHT_PATH_ANGLE_RATE_DEG_S
+    limited = settings(handover_max_flight_path_angle_rate_rad_s=0.3 * DEG_TO_RAD).optimizer_options.terminal
+    assert limited.max_flight_path_angle_rate_deg_s == pytest.approx(0.3)
+    assert replace(limited, max_flight_path_angle_rate_deg_s=None) == default_settings().optimizer_options.terminal
+    off = settings(target_downrange_m=100_000.0, handover_max_flight_path_angle_rate_rad_s=0.0)
+    assert off.optimizer_options.terminal.max_flight_path_angle_rate_deg_s is None
+    energy = settings(interface_mode="energy", handover_max_flight_path_angle_rate_rad_s=0.3 * DEG_TO_RAD)
+    assert replace(energy.optimizer_options.terminal, max_flight_path_angle_rate_deg_s=None) == TerminalConstraints()
 
 
 def test_a_plan_aims_faster_and_lower_by_the_interface_reserve_of_the_wind_scatter():

@@ -3,6 +3,7 @@ termination, command handling and the effect of each dispersion."""
 
 import math
 
+import numpy as np
 import pytest
 
 from taem_guidance.laws.offline import fly as predict
@@ -163,3 +164,15 @@ def test_wind_noise_flights_are_reproducible_with_the_seed(nominal_range_ft):
 def test_invalid_vehicle_settings_are_refused(kwargs, message):
     with pytest.raises(ValueError, match=message):
         TruthVehicle(FlightCase(), **kwargs)
+
+
+def test_the_hand_over_rate_is_the_least_squares_slope_of_gamma_over_the_last_second():
+    from taem_sim.handover import flight_path_angle_rate_deg_s
+
+    time_s = np.arange(0.0, 10.01, 0.1)
+    gamma_deg = np.where(time_s < 9.0, -8.0, -8.0 + 0.5 * (time_s - 9.0))  # a pull-up in the last second
+    assert flight_path_angle_rate_deg_s(time_s, gamma_deg) == pytest.approx(0.5)
+    assert flight_path_angle_rate_deg_s(time_s, gamma_deg, span_s=10.0) < 0.1  # the whole flight: mostly level
+    # States sparser than the span: the last two.
+    assert flight_path_angle_rate_deg_s(np.array([0.0, 5.0]), np.array([-8.0, -7.0])) == pytest.approx(0.2)
+    assert math.isnan(flight_path_angle_rate_deg_s(np.array([1.0]), np.array([-8.0])))

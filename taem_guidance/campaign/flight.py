@@ -34,6 +34,7 @@ Units: ft, ft/s, rad for gamma, deg for alpha, s (the flight model's).
 import math
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
@@ -48,6 +49,7 @@ from taem_guidance.prediction.optimize import OptimizationResult, optimize_range
 from taem_sim.case import FlightCase
 from taem_sim.constants import RAD_TO_DEG
 from taem_sim.dispersions import Dispersions
+from taem_sim.handover import HANDOVER_SPAN_S, flight_path_angle_rate_deg_s
 from taem_sim.sim_core import SimCore
 from taem_sim.sim_settings import PARAMETER_DEFAULTS as SIM_PARAMETER_DEFAULTS
 from taem_sim.sim_settings import SimSettings
@@ -225,6 +227,7 @@ class FlightResult:
     # miss of it (ft; NaN without a runway plan).
     target_reachable: bool = True
     target_plan_miss_ft: float = math.nan
+    final_flight_path_angle_rate_deg_s: float = math.nan   # the hand-over's (taem_sim.handover)
 
     @property
     def range_ft(self) -> float:
@@ -274,6 +277,8 @@ def fly_closed_loop(case: FlightCase, dispersions: Dispersions = Dispersions(), 
     plans_dropped = 0
     source = guidance.fallback_law.source
     last_time_s = 0.0
+    # The states of the hand-over's span, for its flight-path angle rate (and the final one, at the exact interface).
+    recent = deque(maxlen=math.ceil(HANDOVER_SPAN_S * settings.state_rate_hz) + 2)
     step = sim.start(now_wall_s=0.0)
     try:
         while True:
@@ -283,6 +288,7 @@ def fly_closed_loop(case: FlightCase, dispersions: Dispersions = Dispersions(), 
                 on_state(state)
             time_on[source.name] += state.time_s - last_time_s
             last_time_s = state.time_s
+            recent.append((state.time_s, state.flight_path_angle_rad * RAD_TO_DEG))
             if step.flight_end is not None:
                 break
             had_plan = core.plan
@@ -300,7 +306,8 @@ def fly_closed_loop(case: FlightCase, dispersions: Dispersions = Dispersions(), 
     return FlightResult(end.final, end.reason, time_on, counters.plans_accepted, counters.plans_rejected,
                         plans_dropped, counters.solve_failures, counters.solve_timeouts, counters.solve_exceptions,
                         tuple(worker.solve_times_s), guidance.flight_path_angle_target[0], end.command_timeouts,
-                        status.estimate, status.target_reachable, status.target_plan_miss_ft)
+                        status.estimate, status.target_reachable, status.target_plan_miss_ft,
+                        flight_path_angle_rate_deg_s(*np.array(recent).T))
 
 
 def max_ld_range_ft(case: FlightCase, dispersions: Dispersions, step_s: float = DEFAULT_STEP_S) -> float:

@@ -126,6 +126,8 @@ def summarize(table: pa.Table, wall_time_s: float | None, requested: int, interr
         "within_interface_window": _window_share(table, success),
         "final_velocity_error_fps": _percentiles(column_values(table, "final_velocity_error_fps", success)),
         "final_altitude_error_ft": _percentiles(column_values(table, "final_altitude_error_ft", success)),
+        "handover_rate_abs_deg_s": _percentiles(np.abs(column_values(table, "final_flight_path_angle_rate_deg_s",
+                                                                     success)), (50, 95, 99)),
         "flight_time_s": _percentiles(flight_time),
         "solve_time_median_s": _percentiles(column_values(table, "solve_time_median_s"), (50, 95)),
         "flight_wall_time_s": _percentiles(column_values(table, "wall_time_s"), (50, 95)),
@@ -192,6 +194,7 @@ def summary_markdown(summary: dict, title: str) -> str:
     regret, oracle_share = summary["regret_pct"], summary["gain_share_of_oracle"]
     window = summary["within_interface_window"]
     claim = summary["three_sigma_claim"]
+    handover = summary["handover_rate_abs_deg_s"]
     lines = [
         f"# Campaign {title}", "",
         f"- flights: {summary['flights']} of {summary['flights_requested']} requested"
@@ -220,6 +223,9 @@ def summary_markdown(summary: dict, title: str) -> str:
         f"oracle range - range, % of the oracle's; {summary['oracle_flights']} flights with the oracle): p50 "
         f"{_fmt(regret['p50'], '.3f')} %, p95 {_fmt(regret['p95'], '.3f')} %, p99 {_fmt(regret['p99'], '.3f')} %; "
         f"share of the oracle's gain kept: p5 {_fmt(oracle_share['p5'], '.1%')}, p50 {_fmt(oracle_share['p50'], '.1%')}",
+        f"- hand-over (taem_sim.handover: the flight-path angle's rate over the last second), |dgamma/dt| p50 / "
+        f"p95 / p99: {_fmt(handover['p50'], '.3f')} / {_fmt(handover['p95'], '.3f')} / {_fmt(handover['p99'], '.3f')} "
+        "deg/s",
         f"- wall time: {_fmt(summary['wall_time_s'], '.0f')} s ({_fmt(summary['flights_per_minute'], '.1f')} flights/min)",
         *_runway_lines(summary["runway"]),
         "", "Percentiles over the flights that succeeded:", "", *rows, "",

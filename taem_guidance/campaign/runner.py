@@ -72,6 +72,7 @@ ROW_SCHEMA = pa.schema(
        ("final_flight_path_angle_deg", pa.float64()),
        ("final_velocity_error_fps", pa.float64()), ("final_altitude_error_ft", pa.float64()),
        ("final_flight_path_angle_error_deg", pa.float64()),
+       ("final_flight_path_angle_rate_deg_s", pa.float64()),   # the hand-over's (taem_sim.handover)
        # What the guidance had learnt at the end, and how far from the truth.
        ("lift_scale_estimate", pa.float64()), ("lift_scale_estimate_error", pa.float64()),
        ("drag_scale_estimate", pa.float64()), ("drag_scale_estimate_error", pa.float64()),
@@ -208,6 +209,7 @@ def fly_flight(spec: DispersionSpec, settings: CampaignSettings, flight: int) ->
             range_ft=result.range_ft, max_ld_range_ft=max_ld_ft, gain_pct=100.0 * (result.range_ft / max_ld_ft - 1.0),
             flight_time_s=final.time_s, final_velocity_fps=final.velocity_fps, final_altitude_ft=final.altitude_ft,
             final_flight_path_angle_deg=final.flight_path_angle_rad * RAD_TO_DEG,
+            final_flight_path_angle_rate_deg_s=result.final_flight_path_angle_rate_deg_s,
             **final_errors(result, draw.case), **estimate_errors(result, draw.dispersions), **time_on,
             time_on_plan_fraction=result.time_on_source_s[CommandSource.OPTIMAL_PLAN.name] / final.time_s
             if final.time_s > 0 else math.nan,

@@ -7,7 +7,7 @@ checks a given value against the same spec (one line naming the option and what 
 
 from taem_guidance import guidance
 from taem_guidance.cli.launcher import NodeOption, add_node_options
-from taem_sim.parameters import DEGREES, FEET
+from taem_sim.parameters import DEGREES, DEGREES_PER_S, FEET
 
 # (option, help); the defaults are the node's.
 GUIDANCE_OPTIONS = (
@@ -44,6 +44,9 @@ GUIDANCE_OPTIONS = (
      "the initial heading, positive left"),
     (NodeOption("--bank-law", "bank_law"), "runway: plans solved to the target with a bank profile (the default); "
      "heading_to_target: bank towards the target's bearing, the baseline; wings_level (docs/footprint.md)"),
+    (NodeOption("--handover-rate-limit-deg-s", "handover_max_flight_path_angle_rate_rad_s", DEGREES_PER_S),
+     "largest flight-path angle rate every plan may predict at the interface, a steady hand-over; NaN: "
+     f"{guidance.HANDOVER_MAX_FLIGHT_PATH_ANGLE_RATE_DEG_S:g} deg/s to a runway, none for maximum range; 0: none"),
     (NodeOption("--interface-reserve", "interface_reserve_per_wind_scatter"),
      "in state mode, how many times the wind's estimated scatter about its fitted line each plan aims faster (and "
      "lower) at the interface energy than the interface state, a reserve the terminal correction flares away; 0: "

@@ -56,7 +56,8 @@ from taem_guidance.guidance.sample import (  # noqa: F401
 )
 from taem_guidance.guidance.settings import (  # noqa: F401
     CommandSource, DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER, ENERGY_TO_GO_REPLAN_FRACTION,
-    FallbackLaw, GuidanceSettings, HANG_FAULT_LIMITS, InjectedSolverFault, InterfaceMode,
+    FallbackLaw, GuidanceSettings, HANDOVER_MAX_FLIGHT_PATH_ANGLE_RATE_DEG_S, HANG_FAULT_LIMITS, InjectedSolverFault,
+    InterfaceMode,
     MAX_INTERFACE_RESERVE_FPS, MAX_SATURATED_S, MIN_PLANNING_SPAN_FT, PARAMETERS, PARAMETER_DEFAULTS,
     PLAN_TOP_MARGIN_FT, RANGE_MARGIN_FT, REPLAN_ENVELOPE_FRACTION, STATE_FLIGHT_PATH_ANGLE_DEG,
     STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG, SettingsError, in_terminal_correction, SolvePriority, SolveWorkerKind,

@@ -228,6 +228,11 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   f"{MAX_INTERFACE_RESERVE_FPS * FT_TO_M:.1f} m/s: a reserve against the wind of the last seconds "
                   "that the terminal correction flares away (not to a runway: its plans aim at the point); 0: plans "
                   "aim at the interface state", 0.0, 10.0),
+    ParameterSpec("handover_max_flight_path_angle_rate_rad_s", math.nan, "rad/s", "largest flight-path angle rate "
+                  "every plan may predict over its last energy step (a terminal constraint of the optimizer): a "
+                  "steady hand-over for the approach-and-landing guidance to capture its glide slope from; NaN: "
+                  f"the default, {HANDOVER_MAX_FLIGHT_PATH_ANGLE_RATE_DEG_S:g} deg/s to a runway, none for maximum "
+                  "range; 0: none", 0.0, 0.1, read_only=True, nan_means="the default"),
     ParameterSpec("plan_max_age_s", 180.0, "s", "sim time after the plan's state beyond which a plan is dropped",
                   1.0, 3600.0),
     ParameterSpec("plan_envelope_velocity_mps", 30.0, "m/s", "largest |V - V_plan(e)| (the plan's predicted "
@@ -276,6 +281,7 @@ class GuidanceSettings:
     tracking_frequency_rad_s: float
     terminal_span_ft: float
     interface_reserve_per_wind_scatter: float
+    handover_max_flight_path_angle_rate_rad_s: float   # the parameter's value: NaN is the default (handover_rate_limit_deg_s)
     plan_max_age_s: float
     plan_envelope_velocity_fps: float
     plan_envelope_flight_path_angle_rad: float
@@ -337,6 +343,7 @@ class GuidanceSettings:
             tracking_frequency_rad_s=float(values["tracking_frequency_rad_s"]),
             terminal_span_ft=float(values["terminal_span_m"]) * M_TO_FT,
             interface_reserve_per_wind_scatter=float(values["interface_reserve_per_wind_scatter"]),
+            handover_max_flight_path_angle_rate_rad_s=float(values["handover_max_flight_path_angle_rate_rad_s"]),
             plan_max_age_s=float(values["plan_max_age_s"]),
             plan_envelope_velocity_fps=float(values["plan_envelope_velocity_mps"]) * M_TO_FT,
             plan_envelope_flight_path_angle_rad=float(values["plan_envelope_flight_path_angle_rad"]),
@@ -382,14 +389,21 @@ class GuidanceSettings:
         if gamma_deg is not None or altitude_ft is not None:
             terminal = TerminalConstraints(altitude_ft=altitude_ft, flight_path_angle_deg=gamma_deg,
                                            flight_path_angle_tolerance_deg=tolerance_rad * RAD_TO_DEG)
+        rate_deg_s = self.handover_rate_limit_deg_s
+        if rate_deg_s is not None:   # a steady hand-over to the approach
+            terminal = replace(terminal or TerminalConstraints(), max_flight_path_angle_rate_deg_s=rate_deg_s)
         options = OptimizerOptions(node_count=self.node_count, max_iterations=self.max_iterations,
                                    time_limit_s=self.solve_time_limit_s, terminal=terminal)
-        if self.runway_target is None:
-            return options
-        # To a runway: the bank profile beside alpha's, and a steady hand-over to the approach.
-        terminal = terminal or TerminalConstraints()
-        return replace(options, target=self.runway_target, terminal=replace(
-            terminal, max_flight_path_angle_rate_deg_s=HANDOVER_MAX_FLIGHT_PATH_ANGLE_RATE_DEG_S))
+        # To a runway: the bank profile beside alpha's.
+        return options if self.runway_target is None else replace(options, target=self.runway_target)
+
+    @property
+    def handover_rate_limit_deg_s(self) -> float | None:
+        """The plans' limit on the hand-over's flight-path angle rate (deg/s; None: none)."""
+        rate_rad_s = self.handover_max_flight_path_angle_rate_rad_s
+        if math.isnan(rate_rad_s):
+            return HANDOVER_MAX_FLIGHT_PATH_ANGLE_RATE_DEG_S if self.runway_target is not None else None
+        return rate_rad_s * RAD_TO_DEG if rate_rad_s > 0.0 else None
 
     @property
     def runway_target(self) -> Target | None:

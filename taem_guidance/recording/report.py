@@ -45,6 +45,7 @@ from taem_guidance.recording.mcap_io import decoded_messages, load_recording
 from taem_sim.aero import alpha_star_deg  # noqa: E402
 from taem_sim.constants import FT_TO_M, M_TO_FT, PSF_TO_PA, RAD_TO_DEG  # noqa: E402
 from taem_sim.diagnostics import Level  # noqa: E402
+from taem_sim.handover import flight_path_angle_rate_deg_s  # noqa: E402
 from taem_sim.stamps import joined, seconds  # noqa: E402
 
 STATE_TYPE = "taem_msgs/msg/VehicleState"
@@ -359,17 +360,6 @@ def _length(feet: float) -> dict[str, float]:
     return {"ft": feet, "m": feet * FT_TO_M}
 
 
-def final_flight_path_angle_rate_deg_s(states: StateHistory, span_s: float = 1.0) -> float:
-    """dgamma/dt at the hand-over (deg/s): the least-squares slope of gamma over the last ``span_s`` of states
-    (NaN with fewer than two): what an approach-and-landing guidance must capture its glide slope from."""
-    if states.time_s.size < 2:
-        return math.nan
-    last = states.time_s >= states.time_s[-1] - span_s
-    if np.count_nonzero(last) < 2:
-        last = np.arange(states.time_s.size) >= states.time_s.size - 2
-    return float(np.polyfit(states.time_s[last], states.flight_path_angle_deg[last], 1)[0])
-
-
 def flight_summary(data: FlightData) -> dict:
     """The numbers of the report, in ft (thesis) and SI. ``source`` says where the end state comes
     from: the FlightSummary message, or the last VehicleState when the recording has none."""
@@ -388,7 +378,7 @@ def flight_summary(data: FlightData) -> dict:
                  "energy_height_ft": float(states.energy_height_ft[-1]),
                  "crossrange_ft": float(states.crossrange_ft[-1]), "heading_deg": float(states.heading_deg[-1])}
         target = miss = None
-    final["flight_path_angle_rate_deg_s"] = final_flight_path_angle_rate_deg_s(states)
+    final["flight_path_angle_rate_deg_s"] = flight_path_angle_rate_deg_s(states.time_s, states.flight_path_angle_deg)
 
     def si(values: dict | None) -> dict | None:
         if values is None:
