@@ -104,11 +104,12 @@ def compare_campaigns(a_dir: Path, b_dir: Path) -> dict:
     joined_box, left_box = _changes(box_a, box_b, flights)
     joined_success, left_success = _changes(success_a, success_b, flights)
     both = success_a & success_b
-    gain = np.where(both, column_values(table_b, "gain_pct") - column_values(table_a, "gain_pct"), math.nan)
-    velocity = np.where(both, np.abs(column_values(table_b, "final_velocity_error_fps"))
-                        - np.abs(column_values(table_a, "final_velocity_error_fps")), math.nan)
-    altitude = np.where(both, np.abs(column_values(table_b, "final_altitude_error_ft"))
-                        - np.abs(column_values(table_a, "final_altitude_error_ft")), math.nan)
+
+    def paired(column: str, transform=lambda values: values) -> np.ndarray:
+        """B - A of ``transform(column)`` on the flights both flew to the interface, else NaN."""
+        return np.where(both, transform(column_values(table_b, column)) - transform(column_values(table_a, column)),
+                        math.nan)
+
     n = int(flights.size)
     return {
         "a": str(a_dir), "b": str(b_dir),
@@ -124,9 +125,11 @@ def compare_campaigns(a_dir: Path, b_dir: Path) -> dict:
         "joined_success": joined_success, "left_success": left_success,
         "success_mcnemar_p": mcnemar_exact(len(joined_success), len(left_success)),
         "confidence": CONFIDENCE,
-        "gain_difference_pct": _difference(gain),
-        "abs_velocity_error_difference_fps": _difference(velocity),
-        "abs_altitude_error_difference_ft": _difference(altitude),
+        "gain_difference_pct": _difference(paired("gain_pct")),
+        "abs_velocity_error_difference_fps": _difference(paired("final_velocity_error_fps", np.abs)),
+        "abs_altitude_error_difference_ft": _difference(paired("final_altitude_error_ft", np.abs)),
+        # None for campaigns flown before the rows had it.
+        "abs_handover_rate_difference_deg_s": _difference(paired("final_flight_path_angle_rate_deg_s", np.abs)),
     }
 
 
@@ -159,7 +162,8 @@ def comparison_markdown(summary: dict) -> str:
              "|---|---|---|---|---|---|---|---|"]
     for key, label in (("gain_difference_pct", "gain over max L/D (percentage points)"),
                        ("abs_velocity_error_difference_fps", "abs interface velocity error (ft/s)"),
-                       ("abs_altitude_error_difference_ft", "abs interface altitude error (ft)")):
+                       ("abs_altitude_error_difference_ft", "abs interface altitude error (ft)"),
+                       ("abs_handover_rate_difference_deg_s", "abs hand-over flight-path angle rate (deg/s)")):
         d = summary[key]
 
         def fmt(value):
