@@ -62,6 +62,32 @@ def piecewise_thermal(altitude_ft):
     return density, sound_speed_mps * M_TO_FT, density_gradient
 
 
+@njit(cache=True, inline="always")
+def piecewise_thermal_scalar(altitude_ft):
+    """``piecewise_thermal`` at one altitude (a float) with the array form's own arithmetic, the layer's
+    branch alone: equal to it to the bit (test_atmosphere.py). The array form called on a float from
+    compiled code evaluates both branches of every layer (two powers and an exponential), about 450 ns
+    a call against 20 ns here; the truth's RK4 calls it at every stage."""
+    h_m = altitude_ft * FT_TO_M
+    layer = max(np.searchsorted(_LAYER_BASE_M, h_m, side="right") - 1, 0)
+    base_temperature_k = _LAYER_TEMPERATURE_K[layer]
+    base_density = _LAYER_DENSITY_KG_M3[layer]
+    lapse = _LAYER_LAPSE_K_PER_M[layer]
+    dh_m = h_m - _LAYER_BASE_M[layer]
+    temperature_k = base_temperature_k + lapse * dh_m
+    if lapse != 0.0:
+        exponent = -(1.0 + _GRAVITY_MPS2 / (_GAS_CONSTANT_J_KG_K * lapse))
+        ratio = temperature_k / base_temperature_k
+        density_si = base_density * ratio**exponent
+        ddensity_si = base_density * exponent * ratio ** (exponent - 1.0) / base_temperature_k * lapse
+    else:
+        density_si = base_density * math.exp(-_GRAVITY_MPS2 * dh_m / (_GAS_CONSTANT_J_KG_K * base_temperature_k))
+        ddensity_si = -_GRAVITY_MPS2 / (_GAS_CONSTANT_J_KG_K * base_temperature_k) * density_si
+    sound_speed_mps = math.sqrt(_HEAT_CAPACITY_RATIO * _GAS_CONSTANT_J_KG_K * temperature_k)
+    return (density_si * _DENSITY_SI_TO_SLUG_FT3, sound_speed_mps * M_TO_FT,
+            ddensity_si * _DENSITY_SI_TO_SLUG_FT3 * FT_TO_M)
+
+
 @njit(cache=True)
 def exponential(altitude_ft):
     """Density (slug/ft^3) and d(density)/dh (slug/ft^4) of the exponential atmosphere.
@@ -154,11 +180,11 @@ def tabulated(altitude_ft, air):
     altitudes, ln_density, temperature, tailwind, edges = air
     last = altitudes.size - 1
     if last < 0:
-        density, sound_speed, _ = piecewise_thermal(altitude_ft)
+        density, sound_speed, _ = piecewise_thermal_scalar(altitude_ft)
         return density, sound_speed, 0.0, 0.0
     if altitude_ft <= altitudes[0] or altitude_ft >= altitudes[last]:
         side = 0 if altitude_ft <= altitudes[0] else 2
-        density, sound_speed, _ = piecewise_thermal(altitude_ft)
+        density, sound_speed, _ = piecewise_thermal_scalar(altitude_ft)
         sound_speed_mps = sound_speed * FT_TO_M
         # The thesis's temperature there, a^2 / (k R), plus the end row's difference.
         kelvin = sound_speed_mps * sound_speed_mps / (_HEAT_CAPACITY_RATIO * _GAS_CONSTANT_J_KG_K) + edges[side + 1]

@@ -9,7 +9,7 @@ from taem_sim.atmosphere import (
     EXPONENTIAL_SCALE_HEIGHT_FT, EXPONENTIAL_SEA_LEVEL_DENSITY_SLUG_FT3, exponential, piecewise_thermal,
     piecewise_thermal_point,
 )
-from taem_sim.constants import FT_TO_M, SLUG_PER_FT3_TO_KG_PER_M3
+from taem_sim.constants import FT_TO_M, M_TO_FT, SLUG_PER_FT3_TO_KG_PER_M3
 
 # U.S. Standard Atmosphere, 1976 (NOAA-S/T 76-1562), typed here in SI, 5 significant digits:
 # geometric altitude z (ft), the standard's geopotential altitude H = r0 z / (r0 + z) (m,
@@ -104,6 +104,18 @@ def test_piecewise_thermal_scalar_equals_vectorized():
         scalar = piecewise_thermal(float(altitude_ft))
         for scalar_value, vector_values in zip(scalar, vectorized):
             assert scalar_value == vector_values[i]
+
+
+def test_the_scalar_form_equals_the_array_form_to_the_bit_in_every_layer_and_at_its_bases():
+    from taem_sim.atmosphere import piecewise_thermal_scalar
+
+    bases_ft = np.array([0.0, 11e3, 20e3, 32e3, 47e3]) * M_TO_FT
+    heights = np.concatenate([np.random.default_rng(3).uniform(-2000.0, 180000.0, 20000), bases_ft,
+                              np.nextafter(bases_ft, -np.inf), np.nextafter(bases_ft, np.inf)])
+    arrays = piecewise_thermal(heights)
+    scalars = np.array([piecewise_thermal_scalar(float(h)) for h in heights]).T
+    for array_values, scalar_values in zip(arrays, scalars):
+        assert np.array_equal(array_values, scalar_values)
 
 
 def test_exponential_model_has_the_thesis_sea_level_density_and_scale_height():

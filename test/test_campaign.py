@@ -20,8 +20,8 @@ import yaml
 from conftest import VENV_BIN
 from taem_guidance.campaign.report import FIGURE_NAMES, clopper_pearson, summarize
 from taem_guidance.campaign.runner import (
-    CAMPAIGN_FILE, PARTS_DIR, RESULTS_FILE, ROW_SCHEMA, CampaignSettings, ResultWriter, read_results,
-    write_campaign_files,
+    CAMPAIGN_FILE, PARTS_DIR, RESULTS_FILE, ROW_SCHEMA, UNREPEATABLE_COLUMNS, CampaignSettings, ResultWriter,
+    read_results, write_campaign_files,
 )
 from taem_guidance.campaign.spec import DispersionSpec
 from taem_guidance.cli.main import main
@@ -353,8 +353,6 @@ def test_guidance_options_become_the_campaign_s_guidance_parameters(spec_file, t
 # so that part files (one every FLUSH_ROWS rows) come fast enough to kill the campaign between them.
 RESUME_OPTIONS = ["--controller", "max_ld", "--max-flight-time-s", "60", "--reference-sample", "0", "--seed", "5"]
 RESUME_FLIGHTS = 200
-# Wall-clock columns and the worker's name differ from run to run; every other column must not.
-UNREPEATABLE_COLUMNS = {"wall_time_s", "worker"}
 
 
 def _repeatable(rows: list[dict]) -> list[dict]:

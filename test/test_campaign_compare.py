@@ -118,6 +118,15 @@ def test_comparison_counts_the_flights_that_joined_and_left_the_box(before_after
     assert gain["flights"] == 11 and gain["p50"] == pytest.approx(np.median(expected))
     assert gain["p50_ci95"][0] <= gain["p50"] <= gain["p50_ci95"][1]
     assert summary["settings_changes"] == {"guidance_parameters.interface_reserve_per_wind_scatter": ["3.0 (default)", 3.0]}
+    assert summary["identical_flights"] == 0   # every flight moved
+
+
+def test_flights_equal_but_for_the_machine_s_timings_count_as_identical(tmp_path):
+    rows = [_row(i, True, 2.0, 1.0, 10.0) for i in range(FLIGHTS)]
+    again = [{**row, "wall_time_s": 9.0, "worker": "elsewhere:1", "solve_time_max_s": 0.5} for row in rows]
+    again[4] = {**again[4], "gain_pct": 2.0 + 1e-13}   # round-off is a difference
+    summary = compare_campaigns(_campaign(tmp_path / "a", rows), _campaign(tmp_path / "b", again))
+    assert summary["identical_flights"] == FLIGHTS - 1
 
 
 def test_compare_command_writes_json_markdown_and_figure(before_after, tmp_path, capsys):

@@ -4,8 +4,11 @@ Two campaigns fly the same draws when their dispersion specs and seeds are the s
 dispersions come from (seed, i) alone): then flight i of one and flight i of the other met the same
 truth, and their differences are paired. ``compare_campaigns`` gives, over the flights both have:
 
-* the paired differences B - A of the gain over max L/D and of the interface errors (|dV|, |dh|
-  at the interface energy), with percentiles and bootstrap intervals of their median and mean;
+* the paired differences B - A of the gain over max L/D, of the interface errors (|dV|, |dh|
+  at the interface energy) and of the hand-over's |dgamma/dt|, with percentiles and bootstrap
+  intervals of their median and mean;
+* how many flights are equal in every result column (``identical_flights``: a change that should
+  move none, a refactor or a speed-up, shows that it moved none);
 * the flights that joined and left the interface box (success, |dh| <= 500 ft and |dV| <= 30
   ft/s), and McNemar's exact test on them; the same for success;
 * what differs between the two campaigns' settings (the change being judged).
@@ -23,7 +26,7 @@ import pyarrow as pa
 from taem_guidance.campaign.report import (
     BOX_CRITERIA, INTERFACE_ALTITUDE_WINDOW_FT, INTERFACE_VELOCITY_WINDOW_FPS, column_values, in_box, save_figure, success_mask,
 )
-from taem_guidance.campaign.runner import load_campaign, read_results
+from taem_guidance.campaign.runner import UNREPEATABLE_COLUMNS, load_campaign, read_results
 from taem_guidance.campaign.statistics import CONFIDENCE, bootstrap_interval, mcnemar_exact
 from taem_guidance.guidance import PARAMETER_DEFAULTS
 
@@ -95,6 +98,20 @@ def paired_tables(a_dir: Path, b_dir: Path) -> tuple[pa.Table, pa.Table, dict]:
     return rows(table_a), rows(table_b), _settings_changes(settings_a.to_mapping(), settings_b.to_mapping())
 
 
+def identical_flights(table_a: pa.Table, table_b: pa.Table) -> list[int]:
+    """The paired flights whose rows are equal in every column but the machine's (``UNREPEATABLE_COLUMNS``)
+    and those one campaign does not have (null in all its rows: flown before the column existed): a
+    change that should not move a flight (a refactor, a speed-up) shows here that it did not."""
+    columns = [name for name in table_a.column_names if name not in UNREPEATABLE_COLUMNS
+               and table_a[name].null_count < table_a.num_rows and table_b[name].null_count < table_b.num_rows]
+
+    def same(x, y) -> bool:
+        return x == y or (isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y))
+
+    rows_a, rows_b = table_a.select(columns).to_pylist(), table_b.select(columns).to_pylist()
+    return [row["flight"] for row, other in zip(rows_a, rows_b) if all(same(row[k], other[k]) for k in columns)]
+
+
 def compare_campaigns(a_dir: Path, b_dir: Path) -> dict:
     """The paired comparison of campaign B against campaign A (see the module's docstring)."""
     table_a, table_b, changes = paired_tables(a_dir, b_dir)
@@ -115,6 +132,7 @@ def compare_campaigns(a_dir: Path, b_dir: Path) -> dict:
         "a": str(a_dir), "b": str(b_dir),
         "flights": n,
         "settings_changes": changes,
+        "identical_flights": len(identical_flights(table_a, table_b)),
         "box_criteria": BOX_CRITERIA,
         "box_a": int(box_a.sum()), "box_b": int(box_b.sum()),
         "box_rate_a": box_a.sum() / n, "box_rate_b": box_b.sum() / n,
@@ -148,6 +166,8 @@ def comparison_markdown(summary: dict) -> str:
              f"- paired flights (same draws): {n}",
              "- what differs (A -> B): " + (", ".join(f"{k} {v[0]} -> {v[1]}"
                                                       for k, v in summary["settings_changes"].items()) or "nothing"),
+             f"- flights equal in every result column (the machine's timings aside): {summary['identical_flights']} "
+             f"of {n}",
              f"- interface box ({summary['box_criteria']}): A {summary['box_a']}/{n}, B {summary['box_b']}/{n}; "
              f"joined {len(summary['joined_box'])}, left {len(summary['left_box'])}; McNemar exact p = "
              f"{summary['mcnemar_p']:.4g}",

@@ -98,6 +98,9 @@ ROW_SCHEMA = pa.schema(
        ("solve_time_max_s", pa.float64()), ("command_timeouts", pa.int64()), ("wall_time_s", pa.float64()),
        ("worker", pa.string())])
 TIME_ON_COLUMNS: tuple[str, ...] = tuple(_TIME_ON_COLUMNS.values())
+# The columns that measure the machine, not the flight: they differ from run to run; every other does not.
+UNREPEATABLE_COLUMNS = frozenset({"wall_time_s", "worker", "solve_time_mean_s", "solve_time_median_s",
+                                  "solve_time_max_s"})
 
 
 @dataclass(frozen=True)

@@ -49,7 +49,7 @@ from taem_guidance.prediction import model_air
 from taem_guidance.prediction.model_air import ModelAir, air_factors
 from taem_guidance.prediction.predict import PredictionModel
 from taem_sim.aero import polynomial_coefficients
-from taem_sim.atmosphere import piecewise_thermal
+from taem_sim.atmosphere import piecewise_thermal_scalar
 from taem_sim.constants import DEG_TO_RAD, GRAVITY_FPS2, MASS_SLUG, WING_AREA_FT2
 
 # Fading memory of the factor and wind fits: the truth's errors are slow (a vehicle's lift error
@@ -263,11 +263,11 @@ def _model_forces_per_mass(alpha_deg, mach, dynamic_pressure_psf):
 def _model_air_point(altitude_ft, prior_array):
     """The model atmosphere's density (slug/ft^3) and speed of sound (ft/s): the thesis's, times the
     factors of ``prior_array`` (a ``PredictionModel`` array; empty: none)."""
-    density, sound_speed, _ = piecewise_thermal(np.array([altitude_ft]))
+    density, sound_speed, _ = piecewise_thermal_scalar(altitude_ft)
     if prior_array.size == 0:
-        return density[0], sound_speed[0]
+        return density, sound_speed
     factors = air_factors(altitude_ft, prior_array)
-    return density[0] * factors[0], sound_speed[0] * factors[2]
+    return density * factors[0], sound_speed * factors[2]
 
 
 class Estimator(Protocol):
