@@ -109,8 +109,10 @@ def test_solver_past_its_limit_is_cancelled_and_commands_keep_flowing(ros_env, p
     late = probe.status_where(lambda s: s.last_event.startswith("late result of the solve"), timeout_s=30.0)
     assert late is not None
     assert len(probe.plans) == plans_at_timeout  # no result of a hung solve was ever flown
-    # The lockstep answers kept coming while the solver thread hung (beyond the start-up's few).
-    assert summary.command_timeouts <= 10
+    # The lockstep answers kept coming while the solver hung. Had they stopped, the 9 s hang would make
+    # 18 states of the 0.5 s lockstep timeout, 36 steps without a timely command; a quiet machine makes 0,
+    # a clean clone's loaded CI once 12 (6 answers later than 0.5 s).
+    assert summary.command_timeouts <= 20, f"{summary.command_timeouts} steps without a timely command"
 
 
 def test_guidance_killed_and_restarted_mid_flight(ros_env, probe, tmp_path):
