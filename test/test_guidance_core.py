@@ -177,7 +177,8 @@ def test_state_mode_is_the_default_and_fixes_the_interface_altitude_in_its_fligh
 def test_the_hand_over_rate_limit_is_a_runway_s_by_default_and_a_terminal_constraint_when_set():
     assert default_settings().optimizer_options.terminal.max_flight_path_angle_rate_deg_s is None  # maximum range
     runway = settings(target_downrange_m=100_000.0)
-    assert runway.optimizer_options.terminal.max_flight_path_angle_rate_deg_s == HANDOVER_MAX_FLIGHT_PATH_ANGLE_RATE_DEG_S
+    runway_rate_deg_s = runway.optimizer_options.terminal.max_flight_path_angle_rate_deg_s
+    assert runway_rate_deg_s == HANDOVER_MAX_FLIGHT_PATH_ANGLE_RATE_DEG_S
     limited = settings(handover_max_flight_path_angle_rate_rad_s=0.3 * DEG_TO_RAD).optimizer_options.terminal
     assert limited.max_flight_path_angle_rate_deg_s == pytest.approx(0.3)
     assert replace(limited, max_flight_path_angle_rate_deg_s=None) == default_settings().optimizer_options.terminal

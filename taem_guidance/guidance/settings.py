@@ -281,7 +281,8 @@ class GuidanceSettings:
     tracking_frequency_rad_s: float
     terminal_span_ft: float
     interface_reserve_per_wind_scatter: float
-    handover_max_flight_path_angle_rate_rad_s: float   # the parameter's value: NaN is the default (handover_rate_limit_deg_s)
+    # The parameter's value: NaN is the default (``handover_rate_limit_deg_s``).
+    handover_max_flight_path_angle_rate_rad_s: float
     plan_max_age_s: float
     plan_envelope_velocity_fps: float
     plan_envelope_flight_path_angle_rad: float
