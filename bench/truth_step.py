@@ -33,19 +33,13 @@ STEPS = 10_000
 
 
 @njit(cache=True)
-def _array_form_loop(altitudes_ft):
+def _atmosphere_loop(altitudes_ft, scalar_form):
     total = 0.0
     for altitude_ft in altitudes_ft:
-        density, sound_speed, _ = piecewise_thermal(altitude_ft)
-        total += density + sound_speed
-    return total
-
-
-@njit(cache=True)
-def _scalar_form_loop(altitudes_ft):
-    total = 0.0
-    for altitude_ft in altitudes_ft:
-        density, sound_speed, _ = piecewise_thermal_scalar(altitude_ft)
+        if scalar_form:
+            density, sound_speed, _ = piecewise_thermal_scalar(altitude_ft)
+        else:
+            density, sound_speed, _ = piecewise_thermal(altitude_ft)
         total += density + sound_speed
     return total
 
@@ -75,8 +69,8 @@ def main() -> int:
     altitudes = np.random.default_rng(0).uniform(-1000.0, 160000.0, 200_000)
     equal = all(np.array_equal(a, np.array([piecewise_thermal_scalar(float(h))[k] for h in altitudes[:2000]]))
                 for k, a in enumerate(piecewise_thermal(altitudes[:2000])))
-    array_ns = 1e9 * _median_s(lambda: _array_form_loop(altitudes)) / altitudes.size
-    scalar_ns = 1e9 * _median_s(lambda: _scalar_form_loop(altitudes)) / altitudes.size
+    array_ns = 1e9 * _median_s(lambda: _atmosphere_loop(altitudes, False)) / altitudes.size
+    scalar_ns = 1e9 * _median_s(lambda: _atmosphere_loop(altitudes, True)) / altitudes.size
     vehicle = TruthVehicle(FlightCase(), Dispersions())
     s = vehicle.state
     state = (s.velocity_fps, s.flight_path_angle_rad, s.altitude_ft, s.range_ft, s.heading_rad, s.crossrange_ft,
