@@ -63,18 +63,28 @@ def piecewise_thermal(altitude_ft):
 
 
 @njit(cache=True, inline="always")
+def _layer_at(altitude_ft):
+    """The layer of one altitude (a float) and its values there: (layer, base temperature K, base density
+    kg/m^3, lapse K/m, height above the base m, temperature K); the first layer extends below sea level."""
+    h_m = altitude_ft * FT_TO_M
+    layer = 0
+    for j in range(1, _LAYER_BASE_M.size):
+        if h_m >= _LAYER_BASE_M[j]:
+            layer = j
+    base_temperature_k = _LAYER_TEMPERATURE_K[layer]
+    lapse = _LAYER_LAPSE_K_PER_M[layer]
+    dh_m = h_m - _LAYER_BASE_M[layer]
+    return (layer, base_temperature_k, _LAYER_DENSITY_KG_M3[layer], lapse, dh_m,
+            base_temperature_k + lapse * dh_m)
+
+
+@njit(cache=True, inline="always")
 def piecewise_thermal_scalar(altitude_ft):
     """``piecewise_thermal`` at one altitude (a float) with the array form's own arithmetic, the layer's
     branch alone: equal to it to the bit (test_atmosphere.py). The array form called on a float from
     compiled code evaluates both branches of every layer (two powers and an exponential), about 450 ns
     a call against 20 ns here; the truth's RK4 calls it at every stage."""
-    h_m = altitude_ft * FT_TO_M
-    layer = max(np.searchsorted(_LAYER_BASE_M, h_m, side="right") - 1, 0)
-    base_temperature_k = _LAYER_TEMPERATURE_K[layer]
-    base_density = _LAYER_DENSITY_KG_M3[layer]
-    lapse = _LAYER_LAPSE_K_PER_M[layer]
-    dh_m = h_m - _LAYER_BASE_M[layer]
-    temperature_k = base_temperature_k + lapse * dh_m
+    _, base_temperature_k, base_density, lapse, dh_m, temperature_k = _layer_at(altitude_ft)
     if lapse != 0.0:
         exponent = -(1.0 + _GRAVITY_MPS2 / (_GAS_CONSTANT_J_KG_K * lapse))
         ratio = temperature_k / base_temperature_k
@@ -115,16 +125,7 @@ def piecewise_thermal_point(altitude_ft):
     round-off (test_atmosphere.py). A scalar branch instead of array selects: the array function
     called on a float costs ~18 us, this ~30 ns.
     """
-    h_m = altitude_ft * FT_TO_M
-    layer = 0
-    for j in range(1, _LAYER_BASE_M.size):
-        if h_m >= _LAYER_BASE_M[j]:
-            layer = j
-    base_temperature_k = _LAYER_TEMPERATURE_K[layer]
-    base_density = _LAYER_DENSITY_KG_M3[layer]
-    lapse = _LAYER_LAPSE_K_PER_M[layer]
-    dh_m = h_m - _LAYER_BASE_M[layer]
-    temperature_k = base_temperature_k + lapse * dh_m
+    layer, base_temperature_k, base_density, lapse, dh_m, temperature_k = _layer_at(altitude_ft)
     if lapse != 0.0:
         exponent = _LAYER_DENSITY_EXPONENT[layer]
         density_si = base_density * (temperature_k / base_temperature_k) ** exponent
