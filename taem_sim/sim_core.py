@@ -328,10 +328,30 @@ class SimCore:
         that owns time, e.g. an in-process closed loop. The events of every step are kept."""
         events: tuple[Event, ...] = ()
         while True:
-            result = self.step(now_wall_s)
+            result = self._held_steps(now_wall_s) or self.step(now_wall_s)
             events += result.events
             if result.publish_state:
                 return StepResult(result.state, True, result.flight_end, events)
+
+    def _held_steps(self, now_wall_s: float) -> StepResult | None:
+        """The steps up to the next state that need no decision of ``step`` (the command held and not
+        timed out, the flight not ending) in one compiled call (``TruthVehicle.fly_held``), with
+        ``step``'s bookkeeping; None when there was none to fly."""
+        settings, pacing, held = self._settings, self._pacing, self._command
+        publish_time_s = pacing.next_state_time_s - _TIME_EPSILON_S
+        flown = self.vehicle.fly_held(publish_time_s, held.last_time_s, settings.command_timeout_s)
+        if flown == 0:
+            return None
+        if held.on_backup or pacing.lockstep.answer_missed:
+            self._counters.command_timeouts += flown
+        if not settings.lockstep:
+            for _ in range(flown):  # as ``step`` spends it, a step at a time
+                pacing.budget_s -= settings.step_s
+        state = self.vehicle.state
+        if state.time_s >= publish_time_s:
+            self._state_published(state, now_wall_s)
+            return StepResult(state, True)
+        return StepResult(state, False)
 
     # -- internals ---------------------------------------------------------------------------
 

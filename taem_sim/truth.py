@@ -149,26 +149,33 @@ def _step_with_air_data(v, g, h, r, psi, y, alpha_start_deg, alpha_command_deg, 
 
 
 @njit(cache=True)
-def _max_ld_steps(v, g, h, r, psi, y, alpha, bank_deg, steps, step_s, max_flight_time_s, final_energy_ft,
-                  time_constant_s, rate_limit_deg_s, surface_fps, shear_per_s, spacing_ft, noise_fps, crosswind_fps,
-                  crosswind_shear_per_s, air, lift_scale, drag_scale, density_scale):
-    """Max L/D flown step after step at the held bank, as ``fly(vehicle, max_ld_law)`` does in Python,
-    while the next step reaches neither the interface energy, the ground nor the time limit: returns
-    the state before that step (V, gamma, h, x, psi, y, alpha flown) and the steps flown. The same
-    arithmetic as ``TruthVehicle`` (``air_data``, ``alpha_star_deg``, the limits, ``rk4_step``), so
-    the flight is the same to the bit; the step that ends it is left to ``TruthVehicle.step``."""
-    while True:
-        mach, _ = air_data(v, h, air, density_scale)
-        command = min(max(alpha_star_deg(np.array([mach]))[0], ALPHA_MIN_DEG), ALPHA_MAX_DEG)
-        nv, ng, nh, nr, npsi, ny, na = rk4_step(v, g, h, r, psi, y, alpha, command, bank_deg, step_s, time_constant_s,
-                                                rate_limit_deg_s, surface_fps, shear_per_s, spacing_ft, noise_fps,
-                                                crosswind_fps, crosswind_shear_per_s, air, lift_scale, drag_scale,
-                                                density_scale)
-        if (energy_height_ft(nv, nh) <= final_energy_ft or nh <= 0.0
-                or steps * step_s + step_s >= max_flight_time_s):
-            return v, g, h, r, psi, y, alpha, steps
-        v, g, h, r, psi, y, alpha = nv, ng, nh, nr, npsi, ny, na
+def _steps_until(v, g, h, r, psi, y, alpha, alpha_command_deg, max_ld, bank_deg, time_s, steps, step_s,
+                 max_flight_time_s, final_energy_ft, until_time_s, hold_since_s, hold_limit_s, time_constant_s,
+                 rate_limit_deg_s, surface_fps, shear_per_s, spacing_ft, noise_fps, crosswind_fps,
+                 crosswind_shear_per_s, air, lift_scale, drag_scale, density_scale):
+    """Full steps at the held bank, one after another, as ``TruthVehicle.step`` flies them: the alpha
+    command held, or (``max_ld``) alpha*(Mach) commanded before each step as ``fly(vehicle, max_ld_law)``
+    does. A step starts only while ``time_s - hold_since_s <= hold_limit_s`` (the command is still
+    valid) and only if it reaches neither the interface energy, the ground nor the time limit (the
+    step that ends a flight is shortened: ``TruthVehicle.step``'s); the loop stops after the first
+    step that reaches ``until_time_s``. Returns the state then (V, gamma, h, x, psi, y, alpha flown,
+    time) and the steps flown in all: the same arithmetic as ``step`` (``air_data``,
+    ``alpha_star_deg``, the limits, ``rk4_step``, time from the step count), so the same flight to
+    the bit."""
+    while time_s < until_time_s and time_s - hold_since_s <= hold_limit_s:
+        if max_ld:
+            mach, _ = air_data(v, h, air, density_scale)
+            alpha_command_deg = min(max(alpha_star_deg(np.array([mach]))[0], ALPHA_MIN_DEG), ALPHA_MAX_DEG)
+        nv, ng, nh, nr, npsi, ny, na = rk4_step(v, g, h, r, psi, y, alpha, alpha_command_deg, bank_deg, step_s,
+                                                time_constant_s, rate_limit_deg_s, surface_fps, shear_per_s,
+                                                spacing_ft, noise_fps, crosswind_fps, crosswind_shear_per_s, air,
+                                                lift_scale, drag_scale, density_scale)
+        new_time_s = steps * step_s + step_s
+        if energy_height_ft(nv, nh) <= final_energy_ft or nh <= 0.0 or new_time_s >= max_flight_time_s:
+            break
+        v, g, h, r, psi, y, alpha, time_s = nv, ng, nh, nr, npsi, ny, na, new_time_s
         steps += 1
+    return v, g, h, r, psi, y, alpha, time_s, steps
 
 
 class TruthVehicle:
@@ -228,22 +235,32 @@ class TruthVehicle:
         return TruthState(self.steps * self.step_s + dt, v, g, h, r, alpha, e, mach, qbar, psi, y, bank_deg)
 
     def fly_max_ld_until_the_last_step(self) -> None:
-        """Fly max L/D in one compiled loop up to the step that ends the flight (``_max_ld_steps``):
+        """Fly max L/D in one compiled loop up to the step that ends the flight (``_steps_until``):
         what ``step`` with ``command(max_ld_law(state))`` before each would do, 45,000 steps in
         milliseconds instead of a Python call each."""
+        self._fly_compiled(True, math.inf, 0.0, math.inf)
+
+    def fly_held(self, until_time_s: float, hold_since_s: float, hold_limit_s: float) -> int:
+        """Fly the held commands in one compiled loop (``_steps_until``) until a step reaches
+        ``until_time_s``, while ``time_s - hold_since_s <= hold_limit_s`` at each step's start, and
+        short of the step that would end the flight (``step`` flies that one); the steps flown."""
+        return self._fly_compiled(False, until_time_s, hold_since_s, hold_limit_s)
+
+    def _fly_compiled(self, max_ld: bool, until_time_s: float, hold_since_s: float, hold_limit_s: float) -> int:
         if self.end_reason is not None:
-            return
+            return 0
         s = self.state
         bank_deg = self.bank_command_deg
-        v, g, h, r, psi, y, alpha, steps = _max_ld_steps(
+        v, g, h, r, psi, y, alpha, time_s, steps = _steps_until(
             s.velocity_fps, s.flight_path_angle_rad, s.altitude_ft, s.range_ft, s.heading_rad, s.crossrange_ft,
-            s.alpha_deg, bank_deg, self.steps, self.step_s, self.max_flight_time_s, self.final_energy_ft,
-            *self._vehicle)
-        if steps > self.steps:
-            # The time of the state after step k, as _advance computed it: (k - 1) step + step.
-            self.state = _truth_state((steps - 1) * self.step_s + self.step_s, v, g, h, r, alpha, self._air,
-                                      self.dispersions.density_scale, psi, y, bank_deg)
+            s.alpha_deg, self.alpha_command_deg, max_ld, bank_deg, s.time_s, self.steps, self.step_s,
+            self.max_flight_time_s, self.final_energy_ft, until_time_s, hold_since_s, hold_limit_s, *self._vehicle)
+        flown = steps - self.steps
+        if flown > 0:
+            self.state = _truth_state(time_s, v, g, h, r, alpha, self._air, self.dispersions.density_scale, psi, y,
+                                      bank_deg)
             self.steps = steps
+        return flown
 
     def _shortened(self, margin: Callable[[TruthState], float]) -> TruthState:
         """The state after the part of the step at which ``margin`` (positive at its start) reaches zero."""
