@@ -150,6 +150,8 @@ class DelayedSolveWorker:
 
     def poll(self, wall_now_s: float) -> list[SolveOutcome]:
         self._now_s = wall_now_s
+        if not self._queue:  # most states: no solve under way
+            return []
         ready = [outcome for due, outcome in self._queue if due <= wall_now_s]
         self._queue = [(due, outcome) for due, outcome in self._queue if due > wall_now_s]
         return ready

@@ -39,6 +39,7 @@ Units: ft, ft/s, s, rad; scale factors are dimensionless (1 = the model).
 """
 
 import math
+from collections import deque
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -304,14 +305,15 @@ class ModelEstimator:
         """Forget everything: back to the prior."""
         for fit in (self._lift, self._drag, self._density, self._sound_speed, self._wind):
             fit.reset()
-        self._states: list[StateMeasurement] = []
-        self._winds: list[tuple[float, float]] = []   # (time s, W ft/s) at the last two interval midpoints
+        self._states: deque[StateMeasurement] = deque(maxlen=3)
+        self._winds: deque[tuple[float, float]] = deque(maxlen=2)  # (time s, W ft/s) at the last two midpoints
         self._altitude_ft = 0.0
 
     def update(self, state: StateMeasurement) -> None:
         """Learn from one more state (ignored when its kinematic values are not finite)."""
-        kinematics = (state.time_s, state.velocity_fps, state.flight_path_angle_rad, state.altitude_ft, state.range_ft)
-        if not all(math.isfinite(value) for value in kinematics) or state.velocity_fps <= 0.0:
+        isfinite = math.isfinite
+        if not (isfinite(state.time_s) and isfinite(state.velocity_fps) and isfinite(state.flight_path_angle_rad)
+                and isfinite(state.altitude_ft) and isfinite(state.range_ft)) or state.velocity_fps <= 0.0:
             return
         if self._states:
             interval_s = state.time_s - self._states[-1].time_s
@@ -320,10 +322,11 @@ class ModelEstimator:
             elif interval_s == 0.0:
                 return
             elif interval_s > MAX_SAMPLE_INTERVAL_S:
-                self._states, self._winds = [], []
+                self._states.clear()
+                self._winds.clear()
         self._altitude_ft = state.altitude_ft
         previous = self._states[-1] if self._states else None
-        self._states = (self._states + [state])[-3:]
+        self._states.append(state)
         if previous is None:
             self._update_air(state, 0.0)
             return
@@ -355,7 +358,7 @@ class ModelEstimator:
                                * math.cos(state.heading_rad))
         tailwind_fps = ground_speed_fps - air_speed_fps
         self._wind.update(0.5 * (previous.altitude_ft + state.altitude_ft), tailwind_fps, dt_s)
-        self._winds = (self._winds + [(0.5 * (previous.time_s + state.time_s), tailwind_fps)])[-2:]
+        self._winds.append((0.5 * (previous.time_s + state.time_s), tailwind_fps))
 
     def _update_forces(self, dt_s: float) -> None:
         before, centre, after = self._states

@@ -181,7 +181,8 @@ class GuidanceCore:
         self._collect(pending, wall_now_s)
         self._check_plan(pending, sample)
         self._maybe_request(pending, sample, wall_now_s)
-        return self._update(pending, self.command_for(sample, sample.stamp_ns, use_plan=True))
+        # A plan still here has just passed its check at this state (``_check_plan`` drops it otherwise).
+        return self._update(pending, self._command(sample, sample.stamp_ns, self._plan))
 
     def on_timer(self, wall_now_s: float) -> Update:
         """The steady control timer: staleness, solve outcomes, and a command from the last valid state."""
@@ -202,11 +203,17 @@ class GuidanceCore:
     def command_for(self, sample: VehicleSample, state_stamp_ns: int, use_plan: bool) -> Command:
         """The command at ``sample``: the active plan if allowed and usable there (tracked, or with the
         terminal correction in its span), else the fallback law."""
-        plan = self._plan
+        plan = self._plan if use_plan else None
+        if plan is not None and plan_problem(plan, sample, self._settings) is not None:
+            plan = None
+        return self._command(sample, state_stamp_ns, plan)
+
+    def _command(self, sample: VehicleSample, state_stamp_ns: int, plan: Plan | None) -> Command:
+        """``command_for`` with ``plan`` the plan to fly, already checked at ``sample`` (None: the fallback law)."""
         self._tracking = None
         self._terminal = None
         bank = bank_deg(self._settings.bank_law, self._settings.target, sample)
-        if use_plan and plan is not None and plan_problem(plan, sample, self._settings) is None:
+        if plan is not None:
             if in_terminal_correction(sample, self._settings):
                 tracked = self._terminal_command(plan, sample)
             else:
