@@ -65,3 +65,11 @@ def test_a_closed_loop_flight_banks_towards_its_target():
     assert steered.final.crossrange_ft > 15000.0 and steered.final.heading_rad > 0.0
     assert target.miss_ft(steered.final.range_ft, steered.final.crossrange_ft) < \
         target.miss_ft(level.final.range_ft, level.final.crossrange_ft)
+
+
+def test_a_point_is_placed_in_the_runway_s_axes():
+    # A runway heading 90 deg (towards +crossrange, the TAEM frame's left): 100 ft further left is past the
+    # point, 50 ft less downrange is left of the centreline (facing +y, -x is on the left).
+    along_ft, left_ft = Target(1000.0, 2000.0, math.pi / 2.0).along_and_left_ft(950.0, 2100.0)
+    assert (along_ft, left_ft) == (pytest.approx(100.0), pytest.approx(50.0))
+    assert Target(0.0, 0.0, 0.0).along_and_left_ft(-30.0, 40.0) == (-30.0, 40.0)

@@ -54,5 +54,6 @@ def test_a_runway_flight_row_carries_the_miss_the_heading_error_and_the_reach():
     assert (row["target_downrange_ft"], row["target_crossrange_ft"]) == (target.downrange_ft, target.crossrange_ft)
     assert row["target_heading_deg"] == pytest.approx(math.degrees(target.heading_rad))
     assert 0.0 <= row["target_miss_ft"] < 1000.0 and abs(row["heading_error_deg"]) < 5.0
+    assert math.hypot(row["target_miss_along_ft"], row["target_miss_left_ft"]) == pytest.approx(row["target_miss_ft"])
     assert row["target_reachable"] is True and row["target_plan_miss_ft"] < 500.0
     assert abs(row["final_velocity_error_fps"]) < 30.0 and abs(row["final_altitude_error_ft"]) < 500.0

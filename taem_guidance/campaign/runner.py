@@ -86,9 +86,11 @@ ROW_SCHEMA = pa.schema(
        ("oracle_range_ft", pa.float64()), ("oracle_gain_pct", pa.float64()), ("regret_pct", pa.float64()),
        ("gain_share_of_oracle", pa.float64()), ("oracle_end_reason", pa.string()),
        # A runway target (the file's target section): the point and heading, how far the flight ended from
-       # them, and whether the guidance said at the end that it could reach it (its last plan's miss).
+       # them (the miss also in the runway's axes: past the point, left of the centreline), and whether the
+       # guidance said at the end that it could reach it (its last plan's miss).
        ("target_downrange_ft", pa.float64()), ("target_crossrange_ft", pa.float64()),
-       ("target_heading_deg", pa.float64()), ("target_miss_ft", pa.float64()), ("heading_error_deg", pa.float64()),
+       ("target_heading_deg", pa.float64()), ("target_miss_ft", pa.float64()), ("target_miss_along_ft", pa.float64()),
+       ("target_miss_left_ft", pa.float64()), ("heading_error_deg", pa.float64()),
        ("target_reachable", pa.bool_()), ("target_plan_miss_ft", pa.float64())]
     + [(column, pa.float64()) for column in _TIME_ON_COLUMNS.values()]
     + [("time_on_plan_fraction", pa.float64()),
@@ -243,9 +245,11 @@ def fly_flight(spec: DispersionSpec, settings: CampaignSettings, flight: int) ->
 def _target_columns(target: Target, result: FlightResult) -> dict:
     """The row's runway-target columns."""
     final = result.final
+    along_ft, left_ft = target.along_and_left_ft(final.range_ft, final.crossrange_ft)
     return {"target_downrange_ft": target.downrange_ft, "target_crossrange_ft": target.crossrange_ft,
             "target_heading_deg": target.heading_rad * RAD_TO_DEG,
             "target_miss_ft": target.miss_ft(final.range_ft, final.crossrange_ft),
+            "target_miss_along_ft": along_ft, "target_miss_left_ft": left_ft,
             "heading_error_deg": wrapped_rad(final.heading_rad - target.heading_rad) * RAD_TO_DEG,
             "target_reachable": result.target_reachable, "target_plan_miss_ft": result.target_plan_miss_ft}
 

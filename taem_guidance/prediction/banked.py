@@ -48,6 +48,13 @@ class Target:
         """Horizontal distance from (downrange, crossrange) to the target point."""
         return math.hypot(downrange_ft - self.downrange_ft, crossrange_ft - self.crossrange_ft)
 
+    def along_and_left_ft(self, downrange_ft: float, crossrange_ft: float) -> tuple[float, float]:
+        """Where (downrange, crossrange) is from the target point in the runway's axes: along the runway
+        heading (positive: past the point) and to the left of its centreline (ft)."""
+        dx, dy = downrange_ft - self.downrange_ft, crossrange_ft - self.crossrange_ft
+        sin_h, cos_h = math.sin(self.heading_rad), math.cos(self.heading_rad)
+        return dx * cos_h + dy * sin_h, -dx * sin_h + dy * cos_h
+
 
 def wrapped_rad(angle_rad: float) -> float:
     """An angle wrapped to (-pi, pi]."""
