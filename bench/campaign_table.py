@@ -24,8 +24,9 @@ REAL_AIR_TARGETS = ("Targets (issue 24): the box in >= 99 % of flights, a regret
 
 
 RUNWAY_HEADER = ("| campaign | flights | success (95 % CI) | box: 500 ft, 30 ft/s (95 % CI) | miss p50 / p95 / p99 "
-                 "| \\|heading error\\| p95 | flagged out of reach (and missed > 500 ft) | missed > 500 ft unflagged |"
-                 "\n|---|---|---|---|---|---|---|---|")
+                 "| miss in reach p50 / p95 / p99 | past the point p5 / p50 / p95 | \\|heading error\\| p95 "
+                 "| hand-over \\|dgamma/dt\\| p50 / p95 | flagged out of reach (and missed > 500 ft) "
+                 "| missed > 500 ft unflagged |\n|---|---|---|---|---|---|---|---|---|---|---|")
 RUNWAY_TARGETS = ("Targets (issue 22): the miss <= 1,000 ft at p99, the box >= 99 %, unreachable targets flagged "
                   "correctly.")
 
@@ -46,11 +47,20 @@ def real_air_row(label: str, summary: dict) -> str:
             f"| {100 * share['p5']:.1f} / {100 * share['p50']:.1f} % | {summary['gain_pct']['p50']:+.2f} % |")
 
 
+def _num(value: float | None, spec: str) -> str:
+    """``value`` formatted; n/a for a campaign without it (flown before its column existed)."""
+    return "n/a" if value is None else format(value, spec)
+
+
 def runway_row(label: str, summary: dict) -> str:
     runway = summary["runway"]
-    miss = runway["target_miss_ft"]
+    miss, in_reach, along = runway["target_miss_ft"], runway["target_miss_in_reach_ft"], runway["target_miss_along_ft"]
+    rate = summary["handover_rate_abs_deg_s"]
     return (_common(label, summary) + f" {miss['p50']:,.0f} / {miss['p95']:,.0f} / {miss['p99']:,.0f} ft "
-            f"| {runway['heading_error_abs_deg']['p95']:.2f} deg | {runway['flagged_unreachable']} "
+            f"| {in_reach['p50']:,.0f} / {in_reach['p95']:,.0f} / {in_reach['p99']:,.0f} ft "
+            f"| {_num(along['p5'], '+,.0f')} / {_num(along['p50'], '+,.0f')} / {_num(along['p95'], '+,.0f')} ft "
+            f"| {runway['heading_error_abs_deg']['p95']:.2f} deg "
+            f"| {_num(rate['p50'], '.2f')} / {_num(rate['p95'], '.2f')} deg/s | {runway['flagged_unreachable']} "
             f"({runway['flagged_and_missed']}) | {runway['missed_unflagged']} |")
 
 

@@ -166,3 +166,21 @@ def test_summary_states_the_one_sided_bounds_and_the_three_sigma_claim():
     claim = summary["three_sigma_claim"]
     assert claim["success_shown"] and not claim["box_shown"]  # 901/901 shows it; 900/901 would need 1,440
     assert claim["flights_needed"]["0"] == 852
+
+
+def test_the_runway_summary_splits_the_misses_by_the_guidance_s_flag_and_the_runway_s_axes():
+    # Four targets in reach missed by 100 .. 400 ft short, one flagged out of reach and missed 30,000 ft left.
+    rows = []
+    for i, (along_ft, left_ft, reachable) in enumerate([(-100.0, 0.0, True), (-200.0, 0.0, True), (-300.0, 0.0, True),
+                                                        (-400.0, 0.0, True), (0.0, 30000.0, False)]):
+        row = _row(i, True, 2.0, 0.0, 0.0)
+        row.update(target_downrange_ft=1.0e5, target_crossrange_ft=0.0, target_heading_deg=0.0,
+                   target_miss_ft=math.hypot(along_ft, left_ft), target_miss_along_ft=along_ft,
+                   target_miss_left_ft=left_ft, heading_error_deg=1.0, target_reachable=reachable)
+        rows.append(row)
+    runway = summarize(rows_table(rows), 10.0, 5, False)["runway"]
+    assert runway["target_miss_in_reach_ft"]["p50"] == pytest.approx(250.0)
+    assert runway["target_miss_in_reach_ft"]["p99"] < 400.0 < runway["target_miss_ft"]["p99"]
+    assert runway["target_miss_along_ft"]["p50"] == pytest.approx(-200.0)
+    assert runway["target_miss_left_abs_ft"]["p50"] == 0.0 and runway["target_miss_left_abs_ft"]["p95"] > 20000.0
+    assert (runway["flagged_unreachable"], runway["flagged_and_missed"], runway["missed_unflagged"]) == (1, 1, 0)

@@ -151,6 +151,12 @@ def _runway_summary(table: pa.Table, success: np.ndarray) -> dict | None:
     missed = miss > TARGET_REACHED_MISS_FT
     return {"flights": int(targeted.sum()), "succeeded": int(flown.sum()),
             "target_miss_ft": _percentiles(miss, (50, 95, 99)),
+            # Of the targets the guidance said it reaches, and in the runway's axes: past the point (+) or
+            # short of it, and off the centreline.
+            "target_miss_in_reach_ft": _percentiles(miss[~flagged], (50, 95, 99)),
+            "target_miss_along_ft": _percentiles(column_values(table, "target_miss_along_ft", flown), (5, 50, 95)),
+            "target_miss_left_abs_ft": _percentiles(np.abs(column_values(table, "target_miss_left_ft", flown)),
+                                                    (50, 95)),
             "heading_error_abs_deg": _percentiles(np.abs(column_values(table, "heading_error_deg", flown)),
                                                   (50, 95, 99)),
             "reached_miss_ft": TARGET_REACHED_MISS_FT, "flagged_unreachable": int(flagged.sum()),
@@ -237,12 +243,18 @@ def _runway_lines(runway: dict | None) -> list[str]:
     if runway is None:
         return []
     miss, heading = runway["target_miss_ft"], runway["heading_error_abs_deg"]
+    in_reach, along, left = (runway[key] for key in ("target_miss_in_reach_ft", "target_miss_along_ft",
+                                                      "target_miss_left_abs_ft"))
     return [f"- runway targets ({runway['flights']} flights, {runway['succeeded']} succeeded): miss p50 / p95 / p99 "
             f"{_fmt(miss['p50'], ',.0f')} / {_fmt(miss['p95'], ',.0f')} / {_fmt(miss['p99'], ',.0f')} ft; |heading "
             f"error| p50 / p95 / p99 {_fmt(heading['p50'], '.2f')} / {_fmt(heading['p95'], '.2f')} / "
             f"{_fmt(heading['p99'], '.2f')} deg; flagged out of reach by the guidance {runway['flagged_unreachable']} "
             f"(of which missed by more than {runway['reached_miss_ft']:g} ft: {runway['flagged_and_missed']}); missed "
-            f"by more than {runway['reached_miss_ft']:g} ft unflagged: {runway['missed_unflagged']}"]
+            f"by more than {runway['reached_miss_ft']:g} ft unflagged: {runway['missed_unflagged']}; the miss of the "
+            f"targets in reach p50 / p95 / p99 {_fmt(in_reach['p50'], ',.0f')} / {_fmt(in_reach['p95'], ',.0f')} / "
+            f"{_fmt(in_reach['p99'], ',.0f')} ft; past the point p5 / p50 / p95 {_fmt(along['p5'], ',.0f')} / "
+            f"{_fmt(along['p50'], ',.0f')} / {_fmt(along['p95'], ',.0f')} ft, off the centreline p50 / p95 "
+            f"{_fmt(left['p50'], ',.0f')} / {_fmt(left['p95'], ',.0f')} ft"]
 
 
 def save_figure(fig, path: Path) -> None:
