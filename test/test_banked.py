@@ -11,6 +11,7 @@ from taem_guidance.prediction.optimize import (
 )
 from taem_guidance.prediction.predict import PredictionModel, predict_sensitivities
 from taem_guidance.prediction.profile import node_energies_ft
+from taem_guidance.prediction.runway import FINAL_APPROACH_SPAN_FT, runway_objective
 from taem_sim.case import FlightCase
 
 CASE = FlightCase()
@@ -61,6 +62,28 @@ def test_bank_and_alpha_gradients_match_central_differences(model):
             derivative = getattr(exact, name)[-1, column]
             scale = np.abs(getattr(exact, name)[-1]).max()
             assert derivative == pytest.approx(central, rel=1e-5, abs=1e-6 * scale), (name, column)
+
+
+@pytest.mark.parametrize("glide_deg", [None, -8.0], ids=["no-glide", "glide"])
+def test_the_runway_objective_s_gradient_matches_central_differences(glide_deg):
+    banks = np.linspace(10.0, -20.0, 17)
+    target = Target(400000.0, 30000.0, 0.3)
+    grid = _banked(DEVIATIONS, banks, MODELS[0], 0.1)[0].energy_height_ft
+    final = np.flatnonzero(grid <= CASE.final_energy_ft + FINAL_APPROACH_SPAN_FT)
+
+    def objective(x):
+        trajectory, sensitivities = _banked(x[:17], x[17:], MODELS[0], 0.1)
+        return runway_objective(trajectory, sensitivities, x[17:], 45.0, target, target.heading_rad, final, glide_deg)
+
+    x = np.concatenate((DEVIATIONS, banks))
+    _, gradient = objective(x)
+    step = 1e-4
+    for column in range(34):
+        up, down = x.copy(), x.copy()
+        up[column] += step
+        down[column] -= step
+        central = (objective(up)[0] - objective(down)[0]) / (2.0 * step)
+        assert gradient[column] == pytest.approx(central, rel=1e-5, abs=1e-7 * np.abs(gradient).max()), column
 
 
 def test_a_turn_needs_bank():

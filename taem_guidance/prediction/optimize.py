@@ -200,6 +200,8 @@ class _RangeProblem:
         self.equalities: list[_ConstraintFunction] = []
         self.inequalities: list[_ConstraintFunction] = [self._node_alpha_margins]
         terminal = options.terminal
+        # A runway plan's final approach is flown at the interface window's flight-path angle (runway_objective).
+        self.glide_deg = None if terminal is None else terminal.flight_path_angle_deg
         if terminal is not None:
             if terminal.altitude_ft is not None:
                 self.equalities.append(self._final_altitude_error(terminal.altitude_ft))
@@ -273,8 +275,8 @@ class _RangeProblem:
         return error
 
     def _final_flight_path_angle_margins(self, target_deg: float, tolerance_deg: float) -> _ConstraintFunction:
-        """The window at the final point; a runway plan's over its whole final approach (a steady glide there:
-        the energy it has too much is spent before it, not in a dive onto the interface)."""
+        """The window at the final point (a runway plan's final approach is held near its centre by the objective:
+        ``runway.runway_objective``)."""
         points = slice(-1, None)
 
         def margins(flown: _Flown) -> tuple[np.ndarray, np.ndarray | None]:
@@ -396,7 +398,7 @@ class _RangeProblem:
         if target is None:
             return float(-trajectory.range_ft[-1, 0] / RANGE_SCALE_FT), -sensitivities.range_ft[-1] / RANGE_SCALE_FT
         return runway_objective(trajectory, sensitivities, x[self.count:], self.max_bank_deg, target,
-                                self.target_heading_rad, self.final_approach)
+                                self.target_heading_rad, self.final_approach, self.glide_deg)
 
     def accept(self, x: np.ndarray, interruptible: bool = True) -> _Sample:
         """The batch at an iterate ``x`` (SLSQP wants derivatives there), which must be inside the envelope."""

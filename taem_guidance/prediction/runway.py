@@ -9,9 +9,13 @@ optimizer's constraints; the objective here is a sum of squares:
     J = (miss_x^2 + miss_y^2) / MISS_SCALE_FT^2
         + mean over the final approach's grid points of
               (offset / MISS_SCALE_FT)^2 + (heading error / HEADING_SCALE_DEG)^2
+              + ((gamma - gamma_window) / GLIDE_SCALE_DEG)^2
         + BANK_WEIGHT mean((sigma_i / max bank)^2)
 
-so that a point inside the footprint is met (J -> 0 but for the bank term) and a point outside it
+(gamma_window: the centre of the interface's flight-path-angle window, when it has one: the final
+approach a steady glide at the hand-over's angle, the energy too much or too little managed before
+it, not in a dive onto the interface), so that a point inside the footprint is met (J -> 0 but for
+the bank term) and a point outside it
 is approached as near as the vehicle can (the nearest point: the guidance says the target is out
 of reach). Heading errors are not wrapped: the runway heading is taken on the branch nearest the
 vehicle's (``nearest_branch_rad``), so a loop costs 360 deg instead of nothing and successive plans
@@ -30,6 +34,8 @@ from taem_sim.constants import RAD_TO_DEG
 # bank limit) makes the plan the least banked of those that meet the point, at a cost of feet at most.
 MISS_SCALE_FT = 1000.0
 HEADING_SCALE_DEG = 1.0
+# Two degrees off the glide of the hand-over, held over the final approach, weigh as 1,000 ft off the point.
+GLIDE_SCALE_DEG = 2.0
 BANK_WEIGHT = 1e-4
 # The final approach: about 30 s and 3 nmi before the interface, flown aligned and wings level in
 # effect, so that the plan aligns before the hand-over instead of turning into it.
@@ -48,11 +54,11 @@ def nearest_branch_rad(heading_rad: float, reference_rad: float) -> float:
 
 
 def runway_objective(trajectory: BankedTrajectory, sensitivities: BankedSensitivities, banks_deg: np.ndarray,
-                     max_bank_deg: float, target: Target, target_heading_rad: float, final_approach: np.ndarray
-                     ) -> tuple[float, np.ndarray]:
+                     max_bank_deg: float, target: Target, target_heading_rad: float, final_approach: np.ndarray,
+                     glide_deg: float | None = None) -> tuple[float, np.ndarray]:
     """J (module docstring) of one banked flight and its gradient with respect to the 2N node values;
     ``target_heading_rad`` is the runway heading on its branch, ``final_approach`` the final approach's
-    grid indices."""
+    grid indices, ``glide_deg`` the final approach's flight-path angle (None: not weighed)."""
     miss_x = (trajectory.range_ft[-1, 0] - target.downrange_ft) / MISS_SCALE_FT
     miss_y = (trajectory.crossrange_ft[-1, 0] - target.crossrange_ft) / MISS_SCALE_FT
     gradient = 2.0 * (miss_x * sensitivities.range_ft[-1] + miss_y * sensitivities.crossrange_ft[-1]) / MISS_SCALE_FT
@@ -66,10 +72,15 @@ def runway_objective(trajectory: BankedTrajectory, sensitivities: BankedSensitiv
     gradient += 2.0 * weight * (offset @ (-sensitivities.range_ft[final] * sin_h
                                           + sensitivities.crossrange_ft[final] * cos_h) / MISS_SCALE_FT
                                 + heading @ sensitivities.heading_rad[final] * RAD_TO_DEG / HEADING_SCALE_DEG)
+    glide = 0.0
+    if glide_deg is not None:
+        off_glide = (trajectory.flight_path_angle_rad[final, 0] * RAD_TO_DEG - glide_deg) / GLIDE_SCALE_DEG
+        gradient += 2.0 * weight * off_glide @ sensitivities.flight_path_angle_rad[final] * RAD_TO_DEG / GLIDE_SCALE_DEG
+        glide = weight * float(off_glide @ off_glide)
     count = banks_deg.size
     banks = banks_deg / max_bank_deg
     gradient[count:] += 2.0 * BANK_WEIGHT * banks / (max_bank_deg * count)
-    objective = (miss_x ** 2 + miss_y ** 2 + weight * float(offset @ offset + heading @ heading)
+    objective = (miss_x ** 2 + miss_y ** 2 + weight * float(offset @ offset + heading @ heading) + glide
                  + BANK_WEIGHT * float(np.mean(banks ** 2)))
     return float(objective), gradient
 
