@@ -117,7 +117,8 @@ def test_comparison_counts_the_flights_that_joined_and_left_the_box(before_after
     expected = [-0.05] * 8 + [1.9 - 2.03, 1.95 - 2.0, 2.05 - 2.1]
     assert gain["flights"] == 11 and gain["p50"] == pytest.approx(np.median(expected))
     assert gain["p50_ci95"][0] <= gain["p50"] <= gain["p50_ci95"][1]
-    assert summary["settings_changes"] == {"guidance_parameters.interface_reserve_per_wind_scatter": ["3.0 (default)", 3.0]}
+    assert summary["settings_changes"] == {
+        "guidance_parameters.interface_reserve_per_wind_scatter": ["3.0 (default)", 3.0]}
     assert summary["identical_flights"] == 0   # every flight moved
 
 

@@ -116,8 +116,10 @@ def summarize(table: pa.Table, wall_time_s: float | None, requested: int, interr
         "max_ld_range_ft": _percentiles(column_values(table, "max_ld_range_ft", success)),
         "time_on_plan_fraction": _percentiles(column_values(table, "time_on_plan_fraction", success), (5, 50)),
         "perfect_knowledge_flights": int(referenced.sum()),
-        "perfect_knowledge_gain_pct": _percentiles(column_values(table, "perfect_knowledge_gain_pct", success & referenced)),
-        "gain_share_of_perfect": _percentiles(column_values(table, "gain_share_of_perfect", success & referenced), (5, 50)),
+        "perfect_knowledge_gain_pct": _percentiles(column_values(table, "perfect_knowledge_gain_pct",
+                                                                 success & referenced)),
+        "gain_share_of_perfect": _percentiles(column_values(table, "gain_share_of_perfect", success & referenced),
+                                              (5, 50)),
         "oracle_flights": int(np.isfinite(column_values(table, "oracle_range_ft")).sum()),
         # NaN outside the oracle's sample and where the flight or the oracle missed the interface.
         "oracle_gain_pct": _percentiles(column_values(table, "oracle_gain_pct", success)),
@@ -215,11 +217,13 @@ def summary_markdown(summary: dict, title: str) -> str:
         f"{100 * summary['box_lower_90']:.2f} % at 90 %, {100 * summary['box_lower_95']:.2f} % at 95 %",
         f"- {claim['statement']}: {'shown' if claim['success_shown'] else 'not shown'} for success, "
         f"{'shown' if claim['box_shown'] else 'not shown'} for the interface box (it needs "
-        + ", ".join(f"{n:,} flights with {k} failure{'s' if k != '1' else ''}" for k, n in claim["flights_needed"].items())
+        + ", ".join(f"{n:,} flights with {k} failure{'s' if k != '1' else ''}"
+                    for k, n in claim["flights_needed"].items())
         + ")",
-        f"- end reasons: " + ", ".join(f"{k} {v}" for k, v in sorted(summary["end_reasons"].items())),
+        "- end reasons: " + ", ".join(f"{k} {v}" for k, v in sorted(summary["end_reasons"].items())),
         f"- time on the optimal plan (fraction of flight time): p5 "
-        f"{_fmt(summary['time_on_plan_fraction']['p5'], '.3f')}, p50 {_fmt(summary['time_on_plan_fraction']['p50'], '.3f')}",
+        f"{_fmt(summary['time_on_plan_fraction']['p5'], '.3f')}, "
+        f"p50 {_fmt(summary['time_on_plan_fraction']['p50'], '.3f')}",
         f"- within the interface window ({window['criteria']}): {window['flights']} "
         f"({_fmt(None if window['share'] is None else 100 * window['share'], '.1f')} %)",
         f"- share of the perfect-knowledge gain (closed-loop gain / gain of the optimum on the truth itself, flown "
@@ -228,11 +232,13 @@ def summary_markdown(summary: dict, title: str) -> str:
         f"- regret against the oracle guidance (PERFECT KNOWLEDGE: the same guidance knowing the truth, flown on it; "
         f"oracle range - range, % of the oracle's; {summary['oracle_flights']} flights with the oracle): p50 "
         f"{_fmt(regret['p50'], '.3f')} %, p95 {_fmt(regret['p95'], '.3f')} %, p99 {_fmt(regret['p99'], '.3f')} %; "
-        f"share of the oracle's gain kept: p5 {_fmt(oracle_share['p5'], '.1%')}, p50 {_fmt(oracle_share['p50'], '.1%')}",
+        f"share of the oracle's gain kept: p5 {_fmt(oracle_share['p5'], '.1%')}, "
+        f"p50 {_fmt(oracle_share['p50'], '.1%')}",
         f"- hand-over (taem_sim.handover: the flight-path angle's rate over the last second), |dgamma/dt| p50 / "
         f"p95 / p99: {_fmt(handover['p50'], '.3f')} / {_fmt(handover['p95'], '.3f')} / {_fmt(handover['p99'], '.3f')} "
         "deg/s",
-        f"- wall time: {_fmt(summary['wall_time_s'], '.0f')} s ({_fmt(summary['flights_per_minute'], '.1f')} flights/min)",
+        f"- wall time: {_fmt(summary['wall_time_s'], '.0f')} s "
+        f"({_fmt(summary['flights_per_minute'], '.1f')} flights/min)",
         *_runway_lines(summary["runway"]),
         "", "Percentiles over the flights that succeeded:", "", *rows, "",
     ]
