@@ -176,3 +176,21 @@ def test_the_hand_over_rate_is_the_least_squares_slope_of_gamma_over_the_last_se
     # States sparser than the span: the last two.
     assert flight_path_angle_rate_deg_s(np.array([0.0, 5.0]), np.array([-8.0, -7.0])) == pytest.approx(0.2)
     assert math.isnan(flight_path_angle_rate_deg_s(np.array([1.0]), np.array([-8.0])))
+
+
+def test_held_steps_in_one_compiled_call_are_the_python_steps_to_the_bit():
+    """``fly_held``: the held command's steps up to a time, short of the step that ends the flight and while the
+    hold is valid, are ``step``'s, state for state."""
+    dispersions = Dispersions(tailwind_fps=30.0, wind_noise_sigma_fps=8.0, lift_scale=0.97, alpha_time_constant_s=0.3,
+                              alpha_rate_limit_deg_s=6.0)
+    stepped, held = TruthVehicle(FlightCase(), dispersions), TruthVehicle(FlightCase(), dispersions)
+    for vehicle in (stepped, held):
+        vehicle.command(9.0, -20.0)
+    while stepped.state.time_s < 30.0:
+        stepped.step()
+    assert held.fly_held(30.0, 0.0, math.inf) == stepped.steps
+    assert held.state == stepped.state and held.steps == stepped.steps
+    # A hold that has lapsed flies nothing (the simulator decides the next step), nor does a flight at its end.
+    assert held.fly_held(60.0, 0.0, 29.0) == 0
+    fly(held)
+    assert held.end_reason is EndReason.INTERFACE_ENERGY and held.fly_held(math.inf, 0.0, math.inf) == 0
