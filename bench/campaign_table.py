@@ -14,7 +14,7 @@ intervals of success and of the interface box, and the issue's targets under the
 import argparse
 from pathlib import Path
 
-from taem_guidance.campaign.report import clopper_pearson, summarize
+from taem_guidance.campaign.report import clopper_pearson, fmt, summarize
 from taem_guidance.campaign.runner import read_results
 
 REAL_AIR_HEADER = ("| campaign | flights | success (95 % CI) | box: 500 ft, 30 ft/s (95 % CI) | regret p50 / p95 / p99 "
@@ -47,20 +47,15 @@ def real_air_row(label: str, summary: dict) -> str:
             f"| {100 * share['p5']:.1f} / {100 * share['p50']:.1f} % | {summary['gain_pct']['p50']:+.2f} % |")
 
 
-def _num(value: float | None, spec: str) -> str:
-    """``value`` formatted; n/a for a campaign without it (flown before its column existed)."""
-    return "n/a" if value is None else format(value, spec)
-
-
 def runway_row(label: str, summary: dict) -> str:
     runway = summary["runway"]
     miss, in_reach, along = runway["target_miss_ft"], runway["target_miss_in_reach_ft"], runway["target_miss_along_ft"]
     rate = summary["handover_rate_abs_deg_s"]
     return (_common(label, summary) + f" {miss['p50']:,.0f} / {miss['p95']:,.0f} / {miss['p99']:,.0f} ft "
             f"| {in_reach['p50']:,.0f} / {in_reach['p95']:,.0f} / {in_reach['p99']:,.0f} ft "
-            f"| {_num(along['p5'], '+,.0f')} / {_num(along['p50'], '+,.0f')} / {_num(along['p95'], '+,.0f')} ft "
+            f"| {fmt(along['p5'], '+,.0f')} / {fmt(along['p50'], '+,.0f')} / {fmt(along['p95'], '+,.0f')} ft "
             f"| {runway['heading_error_abs_deg']['p95']:.2f} deg "
-            f"| {_num(rate['p50'], '.2f')} / {_num(rate['p95'], '.2f')} deg/s | {runway['flagged_unreachable']} "
+            f"| {fmt(rate['p50'], '.2f')} / {fmt(rate['p95'], '.2f')} deg/s | {runway['flagged_unreachable']} "
             f"({runway['flagged_and_missed']}) | {runway['missed_unflagged']} |")
 
 

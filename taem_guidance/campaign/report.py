@@ -175,7 +175,8 @@ def _window_share(table: pa.Table, success: np.ndarray) -> dict:
                         "succeeded"}
 
 
-def _fmt(value: float | None, spec: str) -> str:
+def fmt(value: float | None, spec: str) -> str:
+    """``value`` formatted by ``spec``; n/a for None (a quantity a campaign does not have)."""
     return "n/a" if value is None else format(value, spec)
 
 
@@ -183,19 +184,19 @@ def summary_markdown(summary: dict, title: str) -> str:
     ci = summary["success_rate_ci95"]
     rows = [
         "| quantity | p1 | p5 | p50 | p95 | p99 |", "|---|---|---|---|---|---|",
-        "| gain over max-L/D, same truth (%) | " + " | ".join(_fmt(summary["gain_pct"][f"p{p}"], "+.2f")
+        "| gain over max-L/D, same truth (%) | " + " | ".join(fmt(summary["gain_pct"][f"p{p}"], "+.2f")
                                                    for p in PERCENTILES) + " |",
-        "| range (ft) | " + " | ".join(_fmt(summary["range_ft"][f"p{p}"], ",.0f") for p in PERCENTILES) + " |",
-        "| max-L/D range, same truth (ft) | " + " | ".join(_fmt(summary["max_ld_range_ft"][f"p{p}"], ",.0f")
+        "| range (ft) | " + " | ".join(fmt(summary["range_ft"][f"p{p}"], ",.0f") for p in PERCENTILES) + " |",
+        "| max-L/D range, same truth (ft) | " + " | ".join(fmt(summary["max_ld_range_ft"][f"p{p}"], ",.0f")
                                                         for p in PERCENTILES) + " |",
         "| PERFECT KNOWLEDGE gain over max-L/D, same truth (%) | " + " | ".join(
-            _fmt(summary["perfect_knowledge_gain_pct"][f"p{p}"], "+.2f") for p in PERCENTILES) + " |",
+            fmt(summary["perfect_knowledge_gain_pct"][f"p{p}"], "+.2f") for p in PERCENTILES) + " |",
         "| PERFECT KNOWLEDGE oracle guidance's gain over max-L/D (%) | " + " | ".join(
-            _fmt(summary["oracle_gain_pct"][f"p{p}"], "+.2f") for p in PERCENTILES) + " |",
+            fmt(summary["oracle_gain_pct"][f"p{p}"], "+.2f") for p in PERCENTILES) + " |",
         "| final velocity - interface (ft/s) | " + " | ".join(
-            _fmt(summary["final_velocity_error_fps"][f"p{p}"], "+.1f") for p in PERCENTILES) + " |",
+            fmt(summary["final_velocity_error_fps"][f"p{p}"], "+.1f") for p in PERCENTILES) + " |",
         "| final altitude - interface (ft) | " + " | ".join(
-            _fmt(summary["final_altitude_error_ft"][f"p{p}"], "+,.0f") for p in PERCENTILES) + " |",
+            fmt(summary["final_altitude_error_ft"][f"p{p}"], "+,.0f") for p in PERCENTILES) + " |",
     ]
     rate = summary["success_rate"]
     share = summary["gain_share_of_perfect"]
@@ -207,11 +208,11 @@ def summary_markdown(summary: dict, title: str) -> str:
         f"# Campaign {title}", "",
         f"- flights: {summary['flights']} of {summary['flights_requested']} requested"
         + (" (interrupted)" if summary["interrupted"] else ""),
-        f"- success: {summary['succeeded']} ({_fmt(None if rate is None else 100 * rate, '.2f')} %), 95 % "
+        f"- success: {summary['succeeded']} ({fmt(None if rate is None else 100 * rate, '.2f')} %), 95 % "
         f"Clopper-Pearson interval [{100 * ci[0]:.2f} %, {100 * ci[1]:.2f} %]",
         f"- success criteria: {summary['success_criteria']}",
         f"- interface box ({summary['box_criteria']}): {summary['box_flights']} "
-        f"({_fmt(None if summary['box_rate'] is None else 100 * summary['box_rate'], '.2f')} %)",
+        f"({fmt(None if summary['box_rate'] is None else 100 * summary['box_rate'], '.2f')} %)",
         f"- one-sided lower confidence bounds (Clopper-Pearson): success {100 * summary['success_lower_90']:.2f} % "
         f"at 90 %, {100 * summary['success_lower_95']:.2f} % at 95 %; interface box "
         f"{100 * summary['box_lower_90']:.2f} % at 90 %, {100 * summary['box_lower_95']:.2f} % at 95 %",
@@ -222,23 +223,23 @@ def summary_markdown(summary: dict, title: str) -> str:
         + ")",
         "- end reasons: " + ", ".join(f"{k} {v}" for k, v in sorted(summary["end_reasons"].items())),
         f"- time on the optimal plan (fraction of flight time): p5 "
-        f"{_fmt(summary['time_on_plan_fraction']['p5'], '.3f')}, "
-        f"p50 {_fmt(summary['time_on_plan_fraction']['p50'], '.3f')}",
+        f"{fmt(summary['time_on_plan_fraction']['p5'], '.3f')}, "
+        f"p50 {fmt(summary['time_on_plan_fraction']['p50'], '.3f')}",
         f"- within the interface window ({window['criteria']}): {window['flights']} "
-        f"({_fmt(None if window['share'] is None else 100 * window['share'], '.1f')} %)",
+        f"({fmt(None if window['share'] is None else 100 * window['share'], '.1f')} %)",
         f"- share of the perfect-knowledge gain (closed-loop gain / gain of the optimum on the truth itself, flown "
         f"open loop; {summary['perfect_knowledge_flights']} flights with the reference): p5 "
-        f"{_fmt(share['p5'], '.1%')}, p50 {_fmt(share['p50'], '.1%')}",
+        f"{fmt(share['p5'], '.1%')}, p50 {fmt(share['p50'], '.1%')}",
         f"- regret against the oracle guidance (PERFECT KNOWLEDGE: the same guidance knowing the truth, flown on it; "
         f"oracle range - range, % of the oracle's; {summary['oracle_flights']} flights with the oracle): p50 "
-        f"{_fmt(regret['p50'], '.3f')} %, p95 {_fmt(regret['p95'], '.3f')} %, p99 {_fmt(regret['p99'], '.3f')} %; "
-        f"share of the oracle's gain kept: p5 {_fmt(oracle_share['p5'], '.1%')}, "
-        f"p50 {_fmt(oracle_share['p50'], '.1%')}",
+        f"{fmt(regret['p50'], '.3f')} %, p95 {fmt(regret['p95'], '.3f')} %, p99 {fmt(regret['p99'], '.3f')} %; "
+        f"share of the oracle's gain kept: p5 {fmt(oracle_share['p5'], '.1%')}, "
+        f"p50 {fmt(oracle_share['p50'], '.1%')}",
         f"- hand-over (taem_sim.handover: the flight-path angle's rate over the last second), |dgamma/dt| p50 / "
-        f"p95 / p99: {_fmt(handover['p50'], '.3f')} / {_fmt(handover['p95'], '.3f')} / {_fmt(handover['p99'], '.3f')} "
+        f"p95 / p99: {fmt(handover['p50'], '.3f')} / {fmt(handover['p95'], '.3f')} / {fmt(handover['p99'], '.3f')} "
         "deg/s",
-        f"- wall time: {_fmt(summary['wall_time_s'], '.0f')} s "
-        f"({_fmt(summary['flights_per_minute'], '.1f')} flights/min)",
+        f"- wall time: {fmt(summary['wall_time_s'], '.0f')} s "
+        f"({fmt(summary['flights_per_minute'], '.1f')} flights/min)",
         *_runway_lines(summary["runway"]),
         "", "Percentiles over the flights that succeeded:", "", *rows, "",
     ]
@@ -252,15 +253,15 @@ def _runway_lines(runway: dict | None) -> list[str]:
     in_reach, along, left = (runway[key] for key in ("target_miss_in_reach_ft", "target_miss_along_ft",
                                                       "target_miss_left_abs_ft"))
     return [f"- runway targets ({runway['flights']} flights, {runway['succeeded']} succeeded): miss p50 / p95 / p99 "
-            f"{_fmt(miss['p50'], ',.0f')} / {_fmt(miss['p95'], ',.0f')} / {_fmt(miss['p99'], ',.0f')} ft; |heading "
-            f"error| p50 / p95 / p99 {_fmt(heading['p50'], '.2f')} / {_fmt(heading['p95'], '.2f')} / "
-            f"{_fmt(heading['p99'], '.2f')} deg; flagged out of reach by the guidance {runway['flagged_unreachable']} "
+            f"{fmt(miss['p50'], ',.0f')} / {fmt(miss['p95'], ',.0f')} / {fmt(miss['p99'], ',.0f')} ft; |heading "
+            f"error| p50 / p95 / p99 {fmt(heading['p50'], '.2f')} / {fmt(heading['p95'], '.2f')} / "
+            f"{fmt(heading['p99'], '.2f')} deg; flagged out of reach by the guidance {runway['flagged_unreachable']} "
             f"(of which missed by more than {runway['reached_miss_ft']:g} ft: {runway['flagged_and_missed']}); missed "
             f"by more than {runway['reached_miss_ft']:g} ft unflagged: {runway['missed_unflagged']}; the miss of the "
-            f"targets in reach p50 / p95 / p99 {_fmt(in_reach['p50'], ',.0f')} / {_fmt(in_reach['p95'], ',.0f')} / "
-            f"{_fmt(in_reach['p99'], ',.0f')} ft; past the point p5 / p50 / p95 {_fmt(along['p5'], ',.0f')} / "
-            f"{_fmt(along['p50'], ',.0f')} / {_fmt(along['p95'], ',.0f')} ft, off the centreline p50 / p95 "
-            f"{_fmt(left['p50'], ',.0f')} / {_fmt(left['p95'], ',.0f')} ft"]
+            f"targets in reach p50 / p95 / p99 {fmt(in_reach['p50'], ',.0f')} / {fmt(in_reach['p95'], ',.0f')} / "
+            f"{fmt(in_reach['p99'], ',.0f')} ft; past the point p5 / p50 / p95 {fmt(along['p5'], ',.0f')} / "
+            f"{fmt(along['p50'], ',.0f')} / {fmt(along['p95'], ',.0f')} ft, off the centreline p50 / p95 "
+            f"{fmt(left['p50'], ',.0f')} / {fmt(left['p95'], ',.0f')} ft"]
 
 
 def save_figure(fig, path: Path) -> None:

@@ -274,18 +274,17 @@ class _RangeProblem:
             return values, flown.sensitivities.flight_path_angle_rad[-1:] * RAD_TO_DEG / FLIGHT_PATH_ANGLE_SCALE_DEG
         return error
 
-    def _final_flight_path_angle_margins(self, target_deg: float, tolerance_deg: float) -> _ConstraintFunction:
+    @staticmethod
+    def _final_flight_path_angle_margins(target_deg: float, tolerance_deg: float) -> _ConstraintFunction:
         """The window at the final point (a runway plan's final approach is held near its centre by the objective:
         ``runway.runway_objective``)."""
-        points = slice(-1, None)
-
         def margins(flown: _Flown) -> tuple[np.ndarray, np.ndarray | None]:
-            gamma_deg = flown.trajectory.flight_path_angle_rad[points] * RAD_TO_DEG
+            gamma_deg = flown.trajectory.flight_path_angle_rad[-1:] * RAD_TO_DEG
             values = np.vstack([gamma_deg - (target_deg - tolerance_deg),
                                 target_deg + tolerance_deg - gamma_deg]) / FLIGHT_PATH_ANGLE_SCALE_DEG
             if flown.sensitivities is None:
                 return values, None
-            dgamma = flown.sensitivities.flight_path_angle_rad[points] * RAD_TO_DEG / FLIGHT_PATH_ANGLE_SCALE_DEG
+            dgamma = flown.sensitivities.flight_path_angle_rad[-1:] * RAD_TO_DEG / FLIGHT_PATH_ANGLE_SCALE_DEG
             return values, np.vstack([dgamma, -dgamma])
         return margins
 

@@ -65,8 +65,8 @@ def runway_objective(trajectory: BankedTrajectory, sensitivities: BankedSensitiv
     final = final_approach
     sin_h, cos_h = math.sin(target.heading_rad), math.cos(target.heading_rad)
     # Left of the centreline, ft / MISS_SCALE_FT, and the heading error in HEADING_SCALE_DEG.
-    offset = (-(trajectory.range_ft[final, 0] - target.downrange_ft) * sin_h
-              + (trajectory.crossrange_ft[final, 0] - target.crossrange_ft) * cos_h) / MISS_SCALE_FT
+    offset = target.along_and_left_ft(trajectory.range_ft[final, 0], trajectory.crossrange_ft[final, 0])[1] \
+        / MISS_SCALE_FT
     heading = (trajectory.heading_rad[final, 0] - target_heading_rad) * RAD_TO_DEG / HEADING_SCALE_DEG
     weight = 1.0 / final.size
     gradient += 2.0 * weight * (offset @ (-sensitivities.range_ft[final] * sin_h
