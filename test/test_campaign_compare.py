@@ -14,7 +14,7 @@ import pytest
 from scipy.stats import binomtest
 
 from taem_guidance.campaign.compare import COMPARISON_FIGURE, compare_campaigns
-from taem_guidance.campaign.report import summarize
+from taem_guidance.campaign.report import summarize, summary_markdown
 from taem_guidance.campaign.runner import RESULTS_FILE, ROW_SCHEMA, CampaignSettings, rows_table, write_campaign_files
 from taem_guidance.campaign.spec import DispersionSpec
 from taem_guidance.campaign.statistics import (
@@ -185,3 +185,25 @@ def test_the_runway_summary_splits_the_misses_by_the_guidance_s_flag_and_the_run
     assert runway["target_miss_along_ft"]["p50"] == pytest.approx(-200.0)
     assert runway["target_miss_left_abs_ft"]["p50"] == 0.0 and runway["target_miss_left_abs_ft"]["p95"] > 20000.0
     assert (runway["flagged_unreachable"], runway["flagged_and_missed"], runway["missed_unflagged"]) == (1, 1, 0)
+    assert runway["perfect_knowledge"] is None   # no flight with the reference
+
+
+def test_the_runway_summary_judges_the_out_of_reach_flag_against_perfect_knowledge():
+    # The truth reaches targets 0-3 (its plans 50 ft off) and not 4 (30,000 ft); the guidance flags 3 and 4.
+    rows = []
+    for i, (miss_ft, flagged, truth_miss_ft) in enumerate([(100.0, False, 50.0), (200.0, False, 50.0),
+                                                          (300.0, False, 50.0), (2000.0, True, 50.0),
+                                                          (30000.0, True, 30000.0), (400.0, False, None)]):
+        row = _row(i, True, 2.0, 0.0, 0.0)
+        row.update(target_downrange_ft=1.0e5, target_crossrange_ft=0.0, target_heading_deg=0.0,
+                   target_miss_ft=miss_ft, target_miss_along_ft=-miss_ft, target_miss_left_ft=0.0,
+                   heading_error_deg=1.0, target_reachable=not flagged, perfect_knowledge_target_miss_ft=truth_miss_ft,
+                   oracle_target_miss_ft=None if truth_miss_ft is None else 0.5 * miss_ft)
+        rows.append(row)
+    known = summarize(rows_table(rows), 10.0, 6, False)["runway"]["perfect_knowledge"]
+    assert (known["flights"], known["reachable"], known["unreachable"]) == (5, 4, 1)
+    assert (known["flagged_unreachable"], known["flagged_reachable"]) == (1, 1)
+    assert known["target_miss_reachable_ft"]["p50"] == pytest.approx(250.0)
+    assert known["oracle_target_miss_reachable_ft"]["p50"] == pytest.approx(125.0)
+    assert "flagged out of reach by the guidance: 1 of the 1 unreachable and 1 of the 4 reachable" in \
+        summary_markdown(summarize(rows_table(rows), 10.0, 6, False), "t")

@@ -5,6 +5,7 @@ truth), reproduce the thesis's optimum on the nominal truth, and never be reacha
 guidance (no module the guidance runs imports it).
 """
 
+import math
 import subprocess
 from dataclasses import replace
 
@@ -16,6 +17,7 @@ from taem_guidance.campaign.reference import perfect_knowledge, truth_model
 from taem_guidance.campaign.runner import CampaignSettings, fly_flight
 from taem_guidance.campaign.spec import DispersionSpec
 from taem_guidance.guidance import GuidanceSettings, InterfaceMode, default_settings
+from taem_guidance.prediction.banked import Target
 from taem_guidance.prediction.optimize import optimize_case
 from taem_guidance.prediction.predict import profile_alpha_point
 from taem_sim.case import FlightCase
@@ -66,11 +68,24 @@ def test_knowing_the_truth_beats_the_nominal_models_optimum_on_the_same_truth():
     assert abs(reference.final.altitude_ft - FlightCase().final_altitude_ft) < 500.0
     nominal_plan = optimize_case(FlightCase(), settings.optimizer_options)
     vehicle = TruthVehicle(FlightCase(), STRONG)
-    nominal = fly(vehicle, lambda state: profile_alpha_point(state.energy_height_ft, state.mach,
-                                                             nominal_plan.deviations_deg, nominal_plan.node_energies_ft))
+    nominal = fly(vehicle, lambda state: profile_alpha_point(
+        state.energy_height_ft, state.mach, nominal_plan.deviations_deg, nominal_plan.node_energies_ft))
     assert reference.gain_pct > 1.5
     assert reference.range_ft > nominal.range_ft + 1000.0
     assert np.isfinite(reference.solve_time_s) and reference.flight_time_s > 0
+
+
+def test_to_a_runway_the_reference_says_whether_the_truth_reaches_the_point():
+    """The runway solve on the truth from TAEM start, not flown: a point inside the footprint is reachable on
+    a vehicle with 10 % less lift in a 60 ft/s headwind, the nominal far edge straight ahead is not."""
+    truth = Dispersions(tailwind_fps=-60.0, lift_scale=0.9)
+    inside, far_edge = Target(350000.0, 80000.0, math.radians(20.0)), Target(520000.0, 0.0, 0.0)
+    reached, missed = (perfect_knowledge(FlightCase(), truth, replace(_settings(InterfaceMode.STATE), target=target))
+                       for target in (inside, far_edge))
+    assert reached.target_reachable is True
+    assert missed.target_reachable is False and missed.target_miss_ft > 20000.0
+    assert reached.final is None and math.isnan(reached.range_ft) and reached.status == "CONVERGED"
+    assert perfect_knowledge(FlightCase(), truth, _settings(InterfaceMode.STATE)).target_reachable is None
 
 
 @pytest.mark.parametrize("module", ["taem_guidance.ros.guidance_node", "taem_guidance.guidance.solve_process",

@@ -31,6 +31,13 @@ the references do not know it either:
   air-relative energy stops falling, and energy no longer serves as the independent variable
   (an oracle handed the jet exactly did worse than max L/D on 4 of 20 flights, -1.2 % at worst).
 
+To a runway (the guidance's ``runway_target``) the open-loop reference is the plan alone: the runway
+solve on the truth from the dispersed initial state, whose miss (``PerfectKnowledge.target_miss_ft``)
+says whether the point is **reachable with perfect knowledge** (within ``TARGET_REACHED_MISS_FT``,
+the guidance's own out-of-reach threshold): the label the guidance's out-of-reach flag is judged
+against. It is not flown (a bank profile flown open loop through the wind's departure from its
+line says nothing about the point); the oracle guidance flies to it closed loop.
+
 The reference solves once, from the dispersed initial state, with the terminal conditions of
 the guidance's interface mode (``GuidanceSettings.optimizer_options``: the interface energy, and
 in ``state`` mode its altitude; a flight-path angle when one is set) and the guidance's node
@@ -46,6 +53,7 @@ import numpy as np
 from taem_guidance.campaign.flight import FlightResult, LoopSettings, fly_closed_loop, max_ld_range_ft
 from taem_guidance.estimation.estimate import ModelEstimate, StateMeasurement
 from taem_guidance.guidance import GuidanceSettings, default_settings
+from taem_guidance.guidance.settings import TARGET_REACHED_MISS_FT
 from taem_guidance.prediction import model_air
 from taem_guidance.prediction.optimize import OptimizationResult, optimize_case
 from taem_guidance.prediction.predict import NOMINAL_MODEL, PredictionModel, profile_alpha_point
@@ -72,6 +80,13 @@ class PerfectKnowledge:
     max_ld_range_ft: float          # max L/D flown on the same truth
     solve_time_s: float
     flight_time_s: float            # wall time of the open-loop flight on the truth
+    target_miss_ft: float = math.nan  # to a runway: the plan's distance from the point (NaN: no converged plan)
+
+    @property
+    def target_reachable(self) -> bool | None:
+        """To a runway: whether the truth can reach the point (the plan ends within TARGET_REACHED_MISS_FT of
+        it); None without a target or a converged plan."""
+        return None if math.isnan(self.target_miss_ft) else bool(self.target_miss_ft <= TARGET_REACHED_MISS_FT)
 
     @property
     def gain_pct(self) -> float:
@@ -161,8 +176,11 @@ def perfect_knowledge(case: FlightCase, dispersions: Dispersions, guidance: Guid
     plan = optimize_case(case, guidance.optimizer_options, model=model)
     if max_ld_ft is None:
         max_ld_ft = max_ld_range_ft(case, dispersions, step_s)
-    if not plan.converged:
-        return PerfectKnowledge(model, plan, None, None, math.nan, max_ld_ft, plan.solve_time_s, 0.0)
+    target = guidance.runway_target
+    if not plan.converged or target is not None:
+        target_miss_ft = target.miss_ft(plan.range_ft, plan.final_crossrange_ft) \
+            if target is not None and plan.converged else math.nan
+        return PerfectKnowledge(model, plan, None, None, math.nan, max_ld_ft, plan.solve_time_s, 0.0, target_miss_ft)
     nodes, deviations = plan.node_energies_ft, plan.deviations_deg
     started = time.perf_counter()
     vehicle = TruthVehicle(case, dispersions, step_s)

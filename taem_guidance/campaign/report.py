@@ -162,7 +162,28 @@ def _runway_summary(table: pa.Table, success: np.ndarray) -> dict | None:
             "heading_error_abs_deg": _percentiles(np.abs(column_values(table, "heading_error_deg", flown)),
                                                   (50, 95, 99)),
             "reached_miss_ft": TARGET_REACHED_MISS_FT, "flagged_unreachable": int(flagged.sum()),
-            "flagged_and_missed": int((flagged & missed).sum()), "missed_unflagged": int((missed & ~flagged).sum())}
+            "flagged_and_missed": int((flagged & missed).sum()), "missed_unflagged": int((missed & ~flagged).sum()),
+            "perfect_knowledge": _reachability_summary(table, flown, miss, flagged)}
+
+
+def _reachability_summary(table: pa.Table, flown: np.ndarray, miss: np.ndarray, flagged: np.ndarray
+                          ) -> dict | None:
+    """PERFECT KNOWLEDGE (the flights with the reference): which targets the truth can reach (its plan from TAEM
+    start within TARGET_REACHED_MISS_FT of the point), the guidance's out-of-reach flag against that, the miss of
+    the reachable targets, and the oracle guidance's miss; None without the reference."""
+    truth_miss = column_values(table, "perfect_knowledge_target_miss_ft", flown)
+    known = np.isfinite(truth_miss)
+    if not known.any():
+        return None
+    reachable = known & (truth_miss <= TARGET_REACHED_MISS_FT)
+    unreachable = known & ~reachable
+    return {"flights": int(known.sum()), "reachable": int(reachable.sum()), "unreachable": int(unreachable.sum()),
+            "flagged_unreachable": int((flagged & unreachable).sum()),
+            "flagged_reachable": int((flagged & reachable).sum()),
+            "target_miss_reachable_ft": _percentiles(miss[reachable], (50, 95, 99)),
+            "oracle_target_miss_ft": _percentiles(column_values(table, "oracle_target_miss_ft", flown), (50, 95, 99)),
+            "oracle_target_miss_reachable_ft": _percentiles(
+                column_values(table, "oracle_target_miss_ft", flown)[reachable], (50, 95, 99))}
 
 
 def _window_share(table: pa.Table, success: np.ndarray) -> dict:
@@ -261,7 +282,21 @@ def _runway_lines(runway: dict | None) -> list[str]:
             f"targets in reach p50 / p95 / p99 {fmt(in_reach['p50'], ',.0f')} / {fmt(in_reach['p95'], ',.0f')} / "
             f"{fmt(in_reach['p99'], ',.0f')} ft; past the point p5 / p50 / p95 {fmt(along['p5'], ',.0f')} / "
             f"{fmt(along['p50'], ',.0f')} / {fmt(along['p95'], ',.0f')} ft, off the centreline p50 / p95 "
-            f"{fmt(left['p50'], ',.0f')} / {fmt(left['p95'], ',.0f')} ft"]
+            f"{fmt(left['p50'], ',.0f')} / {fmt(left['p95'], ',.0f')} ft", *_reachability_lines(runway)]
+
+
+def _reachability_lines(runway: dict) -> list[str]:
+    known = runway["perfect_knowledge"]
+    if known is None:
+        return []
+    miss, oracle = known["target_miss_reachable_ft"], known["oracle_target_miss_reachable_ft"]
+    return [f"- PERFECT KNOWLEDGE, {known['flights']} flights: the truth reaches {known['reachable']} of their "
+            f"targets (its plan from TAEM start within {runway['reached_miss_ft']:g} ft); flagged out of reach by the "
+            f"guidance: {known['flagged_unreachable']} of the {known['unreachable']} unreachable and "
+            f"{known['flagged_reachable']} of the {known['reachable']} reachable; the miss of the reachable targets "
+            f"p50 / p95 / p99 {fmt(miss['p50'], ',.0f')} / {fmt(miss['p95'], ',.0f')} / {fmt(miss['p99'], ',.0f')} "
+            f"ft (the oracle guidance's {fmt(oracle['p50'], ',.0f')} / {fmt(oracle['p95'], ',.0f')} / "
+            f"{fmt(oracle['p99'], ',.0f')} ft)"]
 
 
 def save_figure(fig, path: Path) -> None:

@@ -82,9 +82,12 @@ ROW_SCHEMA = pa.schema(
        # PERFECT KNOWLEDGE reference (campaign.reference), not the guidance's: null outside the sample.
        ("perfect_knowledge_range_ft", pa.float64()), ("perfect_knowledge_gain_pct", pa.float64()),
        ("gain_share_of_perfect", pa.float64()), ("perfect_knowledge_status", pa.string()),
+       # To a runway: the plan on the truth from TAEM start, its miss, and whether it reaches the point.
+       ("perfect_knowledge_target_miss_ft", pa.float64()), ("perfect_knowledge_target_reachable", pa.bool_()),
        # PERFECT KNOWLEDGE oracle guidance (campaign.reference), on the same sample.
        ("oracle_range_ft", pa.float64()), ("oracle_gain_pct", pa.float64()), ("regret_pct", pa.float64()),
        ("gain_share_of_oracle", pa.float64()), ("oracle_end_reason", pa.string()),
+       ("oracle_target_miss_ft", pa.float64()), ("oracle_target_reachable", pa.bool_()),
        # A runway target (the file's target section): the point and heading, how far the flight ended from
        # them (the miss also in the runway's axes: past the point, left of the centreline), and whether the
        # guidance said at the end that it could reach it (its last plan's miss).
@@ -233,7 +236,8 @@ def fly_flight(spec: DispersionSpec, settings: CampaignSettings, flight: int) ->
         if settings.has_reference(flight):
             try:
                 if loop.controller == GUIDANCE_CONTROLLER:  # the oracle of a law flown alone is that law
-                    row.update(_oracle_columns(oracle_guidance(draw.case, draw.dispersions, loop), max_ld_ft, row))
+                    row.update(_oracle_columns(oracle_guidance(draw.case, draw.dispersions, loop), max_ld_ft, row,
+                                               draw.target))
             except Exception as error:  # noqa: BLE001 -- as the reference above
                 row["oracle_end_reason"] = f"{EXCEPTION_END}: {type(error).__name__}: {error}"
     except Exception as error:  # noqa: BLE001 -- a failed flight is a row with its reason, never the end
@@ -259,19 +263,26 @@ def _reference_columns(reference, row: dict) -> dict:
     gain_pct = reference.gain_pct
     share = row["gain_pct"] / gain_pct if row["success"] and math.isfinite(gain_pct) and gain_pct > 0.0 else math.nan
     return {"perfect_knowledge_range_ft": reference.range_ft, "perfect_knowledge_gain_pct": gain_pct,
-            "gain_share_of_perfect": share, "perfect_knowledge_status": reference.status}
+            "gain_share_of_perfect": share, "perfect_knowledge_status": reference.status,
+            "perfect_knowledge_target_miss_ft": reference.target_miss_ft,
+            "perfect_knowledge_target_reachable": reference.target_reachable}
 
 
-def _oracle_columns(oracle: FlightResult, max_ld_ft: float, row: dict) -> dict:
+def _oracle_columns(oracle: FlightResult, max_ld_ft: float, row: dict, target: Target | None) -> dict:
     """The row's PERFECT KNOWLEDGE oracle columns; the regret and the share only where both the flight and
-    the oracle reached the interface (the share against an oracle gain > 0)."""
+    the oracle reached the interface (the share against an oracle gain > 0); to a runway, the oracle's miss
+    (where it reached the interface) and its last plan's word on the point."""
     reached = oracle.end_reason is EndReason.INTERFACE_ENERGY
     range_ft = oracle.range_ft if reached else math.nan
     gain_pct = 100.0 * (range_ft / max_ld_ft - 1.0)
     both = reached and row["success"]
-    return {"oracle_range_ft": range_ft, "oracle_gain_pct": gain_pct, "oracle_end_reason": oracle.end_reason.name,
-            "regret_pct": 100.0 * (range_ft - row["range_ft"]) / range_ft if both else math.nan,
-            "gain_share_of_oracle": row["gain_pct"] / gain_pct if both and gain_pct > 0.0 else math.nan}
+    columns = {"oracle_range_ft": range_ft, "oracle_gain_pct": gain_pct, "oracle_end_reason": oracle.end_reason.name,
+               "regret_pct": 100.0 * (range_ft - row["range_ft"]) / range_ft if both else math.nan,
+               "gain_share_of_oracle": row["gain_pct"] / gain_pct if both and gain_pct > 0.0 else math.nan}
+    if target is not None:
+        columns.update(oracle_target_miss_ft=target.miss_ft(oracle.final.range_ft, oracle.final.crossrange_ft)
+                       if reached else math.nan, oracle_target_reachable=oracle.target_reachable)
+    return columns
 
 
 def rows_table(rows: Iterable[dict]) -> pa.Table:
