@@ -2,11 +2,13 @@
 campaign rows that judge the runway guidance."""
 
 import math
+import os
+import subprocess
 
 import numpy as np
 import pytest
 
-from conftest import REPO
+from conftest import REPO, VENV_PYTHON
 from taem_guidance.campaign.runner import CampaignSettings, fly_flight
 from taem_guidance.campaign.spec import DispersionSpec, Uniform
 from taem_guidance.campaign.targets import nominal_footprint
@@ -70,3 +72,13 @@ def test_a_runway_flight_does_not_stay_in_the_basin_of_a_point_far_short(flight)
     row = fly_flight(DispersionSpec.load(RUNWAY_FILE), CampaignSettings(flights=1, seed=2027, reference_sample=0),
                      flight)
     assert row["success"] and row["target_miss_ft"] < 1000.0
+
+
+def test_the_taem_command_draws_the_targets_of_the_campaign_s_workers_whatever_the_blas_threads():
+    """The workers run one OpenBLAS thread; the taem command sets it too, before numpy loads, so that
+    `taem campaign rerun` draws the campaign's target (with two threads flight 27's moved 1,028 ft)."""
+    code = ("import taem_guidance.cli.main; from taem_guidance.campaign.spec import DispersionSpec; "
+            f"print(repr(DispersionSpec.load({str(RUNWAY_FILE)!r}).draw(2027, 27).target.downrange_ft))")
+    drawn = [subprocess.run([str(VENV_PYTHON), "-c", code], capture_output=True, text=True, timeout=300, check=True,
+                            env={**os.environ, "OPENBLAS_NUM_THREADS": threads}).stdout for threads in ("1", "2")]
+    assert drawn[0] == drawn[1] and float(drawn[0]) == pytest.approx(-8231.5, abs=1.0)
