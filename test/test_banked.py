@@ -116,8 +116,8 @@ def test_runway_solve_reaches_a_point_inside_the_footprint(target):
 
 def test_a_runway_solve_to_a_point_far_to_the_side_converges_from_wings_level():
     """Runway campaign flight 27 (seed 2027): a point 432,000 ft to the right and behind the start, at the side
-    edge of the footprint. From wings level its first solve needs about 600 SLSQP iterations: limited to 200, as a
-    replan is, it stopped at ITERATION_LIMIT and the plans after it flew to a point 65,000 ft short."""
+    edge of the footprint. From wings level its first solve needs about 600 SLSQP iterations: at the former limit
+    of 200 the guidance's first solves stopped at ITERATION_LIMIT and its plans flew to a point 65,000 ft short."""
     case = FlightCase(velocity_fps=1514.1914090681394, altitude_ft=70058.52675148696,
                       flight_path_angle_deg=-7.635656723744351)
     target = Target(-8231.500166486076, -431973.84435463836, -1.8479109082499279)

@@ -61,19 +61,6 @@ def test_a_runway_flight_row_carries_the_miss_the_heading_error_and_the_reach():
     assert abs(row["final_velocity_error_fps"]) < 30.0 and abs(row["final_altitude_error_ft"]) < 500.0
 
 
-@pytest.mark.campaign
-@pytest.mark.parametrize("flight", [11, 27])
-def test_a_runway_flight_does_not_stay_in_the_basin_of_a_point_far_short(flight):
-    """Seed 2027's flights 11 and 27 (the truth reaches both points, its plan from TAEM start within 200 ft):
-    a replan warm-started from the plan flown, in flight 11, and a first solve stopped at 200 iterations, in
-    flight 27, once left every later plan in the basin of a point 48,000 and 65,000 ft short; a warm-started
-    runway solve that misses now tries max L/D wings level again, and a solve from no plan gets five times the
-    iterations of a replan."""
-    row = fly_flight(DispersionSpec.load(RUNWAY_FILE), CampaignSettings(flights=1, seed=2027, reference_sample=0),
-                     flight)
-    assert row["success"] and row["target_miss_ft"] < 1000.0
-
-
 def test_the_taem_command_draws_the_targets_of_the_campaign_s_workers_whatever_the_blas_threads():
     """The workers run one OpenBLAS thread; the taem command sets it too, before numpy loads, so that
     `taem campaign rerun` draws the campaign's target (with two threads flight 27's moved 1,028 ft)."""

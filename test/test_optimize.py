@@ -13,8 +13,8 @@ import pytest
 
 from taem_guidance.cli.main import main
 from taem_guidance.prediction.optimize import (
-    COLD_START_ITERATION_FACTOR, DEVIATION_BOUNDS_DEG, FINITE_DIFFERENCE_GRADIENT, OptimizationStatus,
-    OptimizerOptions, PathLimits, TerminalConstraints, _RangeProblem, optimize_range,
+    DEVIATION_BOUNDS_DEG, FINITE_DIFFERENCE_GRADIENT, OptimizationStatus, OptimizerOptions, PathLimits,
+    TerminalConstraints, _RangeProblem, optimize_range,
 )
 from taem_guidance.prediction.predict import PredictionModel, Trajectory, predict_profile, predict_sensitivities
 from taem_guidance.prediction.profile import node_energies_ft
@@ -134,13 +134,10 @@ def test_cancel_during_a_solve_stops_it_at_the_next_evaluation():
     assert result.range_ft == pytest.approx(_fly(result).final()["range_ft"], abs=1e-6)
 
 
-def test_iteration_limit_is_reported_and_a_solve_without_a_warm_start_gets_more():
-    cold = optimize_range(E0, INITIAL_STATE, EF, OptimizerOptions(max_iterations=2))
-    assert cold.status == OptimizationStatus.ITERATION_LIMIT and not cold.converged
-    assert cold.iterations == 2 * COLD_START_ITERATION_FACTOR
-    warm = optimize_range(E0, INITIAL_STATE, EF, OptimizerOptions(max_iterations=2),
-                          warm_start=(cold.node_energies_ft, cold.deviations_deg))
-    assert warm.status == OptimizationStatus.ITERATION_LIMIT and warm.iterations == 2
+def test_iteration_limit_is_reported():
+    result = optimize_range(E0, INITIAL_STATE, EF, OptimizerOptions(max_iterations=3))
+    assert result.status == OptimizationStatus.ITERATION_LIMIT and not result.converged
+    assert result.iterations == 3
 
 
 def test_prediction_failure_is_a_failed_status_not_an_exception():

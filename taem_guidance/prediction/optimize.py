@@ -68,8 +68,8 @@ from scipy.optimize import minimize
 
 from taem_guidance.prediction.banked import Target, predict_banked
 from taem_guidance.prediction.options import (
-    COLD_START_ITERATION_FACTOR, EXACT_GRADIENT, FINITE_DIFFERENCE_GRADIENT, GRADIENTS, TERMINAL_ENERGY_TOLERANCE_FT,
-    OptimizationResult, OptimizationStatus, OptimizerOptions, PathLimits, TerminalConstraints,
+    EXACT_GRADIENT, FINITE_DIFFERENCE_GRADIENT, GRADIENTS, TERMINAL_ENERGY_TOLERANCE_FT, OptimizationResult,
+    OptimizationStatus, OptimizerOptions, PathLimits, TerminalConstraints,
 )
 from taem_guidance.prediction.predict import (
     NOMINAL_MODEL, Breakdown, PredictionModel, Sensitivities, Trajectory, energy_grid_ft, predict_profile,
@@ -493,9 +493,7 @@ def optimize_range(energy_height_ft: float, state: np.ndarray, final_energy_ft: 
     crossrange ft, time s), the bank a second profile (warm start (nodes, deviations, banks)).
 
     ``warm_start`` is a previous plan (node_energies_ft, deviations_deg), resampled onto the new
-    nodes; without it the solve starts from max L/D (zero deviations), and may take
-    COLD_START_ITERATION_FACTOR times ``options.max_iterations`` (as the restarts of a runway solve that
-    misses its point may). A set ``cancel`` or the
+    nodes; without it the solve starts from max L/D (zero deviations). A set ``cancel`` or the
     time limit ends the solve with TIME_LIMIT at the next evaluation. Invalid arguments
     (e.g. terminal targets that do not lie on the final energy height) raise ValueError; anything
     going wrong during the solve gives status FAILED with the reason, never an exception.
@@ -507,27 +505,24 @@ def optimize_range(energy_height_ft: float, state: np.ndarray, final_energy_ft: 
     _check_arguments(energy_height_ft, state, final_energy_ft, options)
     nodes_ft = node_energies_ft(energy_height_ft, final_energy_ft, options.node_count)
     x0 = _initial_point(nodes_ft, warm_start, options)
-    cold_iterations = COLD_START_ITERATION_FACTOR * options.max_iterations
 
-    def solve(start: np.ndarray, max_iterations: int = cold_iterations) -> OptimizationResult:
+    def solve(start: np.ndarray) -> OptimizationResult:
         problem = _RangeProblem(energy_height_ft, state, final_energy_ft, nodes_ft, options, model, cancel,
                                 started_s + options.time_limit_s)
-        return _solve(problem, start, options, started_s, max_iterations)
+        return _solve(problem, start, options, started_s)
 
-    result = solve(x0, cold_iterations if warm_start is None else options.max_iterations)
+    result = solve(x0)
     target = options.target
     if target is None or _target_miss_ft(result, target, float(state[2])) <= REACHED_MISS_FT:
         return result
-    # A runway solve has many minima (the turn it settles on), and a warm start keeps the basin of the plan flown
-    # even when the point has left it: max L/D wings level, the first solve's start, is tried again. Wings level
-    # is a saddle of a target straight ahead and nearer than the glide reaches (S-turns to the left and right
-    # lengthen the path alike), so SLSQP cannot leave it: S-turns are tried too, with the alpha of the warm start
-    # if it converged (its profile, flown from here, can leave the energy-height envelope) or of max L/D. These
-    # start from no plan: the cold limit.
+    # Wings level is a saddle of a target straight ahead and nearer than the glide reaches (S-turns
+    # to the left and right lengthen the path alike), so SLSQP cannot leave it: try S-turns. A warm start
+    # that failed (its profile, flown from here, can leave the energy-height envelope) is replaced by max
+    # L/D in them, and max L/D wings level is tried first.
     evaluations = result.evaluations
     restart = x0 if result.converged else np.zeros_like(x0)
     starts = s_turn_starts(restart, options.max_bank_deg)
-    for start in ([np.zeros_like(x0), *starts] if warm_start is not None else starts):   # x0 is max L/D without
+    for start in (starts if result.converged else [restart, *starts]):
         if cancel is not None and cancel.is_set() or time.perf_counter() > started_s + options.time_limit_s:
             break
         candidate = solve(start)
@@ -545,9 +540,9 @@ def _target_miss_ft(result: OptimizationResult, target: Target, initial_heading_
                          initial_heading_rad)
 
 
-def _solve(problem: _RangeProblem, x0: np.ndarray, options: OptimizerOptions, started_s: float,
-           max_iterations: int) -> OptimizationResult:
-    """SLSQP on ``problem`` from ``x0``, at most ``max_iterations``: ``optimize_range``'s one solve."""
+def _solve(problem: _RangeProblem, x0: np.ndarray, options: OptimizerOptions, started_s: float
+           ) -> OptimizationResult:
+    """SLSQP on ``problem`` from ``x0``: ``optimize_range``'s one solve."""
     nodes_ft, state, model = problem.nodes_ft, problem.state, problem.model
     energy_height_ft = problem.energy_height_ft
     try:
@@ -562,7 +557,7 @@ def _solve(problem: _RangeProblem, x0: np.ndarray, options: OptimizerOptions, st
         solution = minimize(lambda x: problem.sample(x).objective, x0,
                             jac=lambda x: problem.accept(x).objective_gradient, method="SLSQP",
                             bounds=_bounds(nodes_ft.size, options), constraints=problem.scipy_constraints(),
-                            options={"maxiter": max_iterations, "ftol": SLSQP_TOLERANCE})
+                            options={"maxiter": options.max_iterations, "ftol": SLSQP_TOLERANCE})
         x = np.asarray(solution.x, dtype=float)
         status = _SLSQP_STATUS.get(int(solution.status), OptimizationStatus.FAILED)
         return _result(status, f"SLSQP: {solution.message}", problem, problem.accept(x, interruptible=False), x,

@@ -107,12 +107,6 @@ class PathLimits:
 EXACT_GRADIENT = "exact"                          # forward tangent of the predictor's RK4
 FINITE_DIFFERENCE_GRADIENT = "finite-difference"  # a batch of N + 1 trajectories (for checking)
 GRADIENTS = (EXACT_GRADIENT, FINITE_DIFFERENCE_GRADIENT)
-# A solve with no plan to start from (the flight's first) may take this many times max_iterations: from wings
-# level to a point far to the side a runway solve needs 500-1,500 SLSQP iterations (under 1 ms each), and a first
-# solve stopped at the limit left the plans after it in the basin of a point tens of kft short. A replan starts
-# from the plan flown: one that needs hundreds of iterations has wandered to another solution, and the flown plan
-# is kept instead.
-COLD_START_ITERATION_FACTOR = 5
 
 
 @dataclass(frozen=True)
@@ -127,7 +121,9 @@ class OptimizerOptions:
     """
 
     node_count: int = 17
-    max_iterations: int = 200       # of a solve from a warm start; COLD_START_ITERATION_FACTOR times that without one
+    # A runway solve from wings level to a point far to the side can take 500-1,500 SLSQP iterations (under 1 ms
+    # each); maximum-range solves converge in tens.
+    max_iterations: int = 1000
     time_limit_s: float = 30.0
     max_step_ft: float = DEFAULT_MAX_STEP_FT
     terminal: TerminalConstraints | None = None
