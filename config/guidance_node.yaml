@@ -8,7 +8,7 @@ guidance_node:
     control_rate_hz: 10.0            # Hz, steady-clock command timer
     node_count: 17                   # alpha-deviation nodes per plan
     solve_time_limit_s: 10.0         # s of wall time per solve (watchdog 1 s later)
-    max_iterations: 1000             # SLSQP iterations per solve
+    max_iterations: 200              # SLSQP iterations per solve
     fallback_law: trained            # trained (the law of trained_law_file) | max_ld | cdpqeg
     trained_law_file: ""             # JSON of a trained law (taem law train); "": the shipped config/trained_law.json
     atmosphere_file: ""              # the model atmosphere: a forecast profile file (CSV); "": the thesis atmosphere

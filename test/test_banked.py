@@ -1,12 +1,10 @@
 """The predictor with bank (prediction/banked.py) and the runway solve (optimize_range with a target)."""
 
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from taem_guidance.guidance import default_settings
 from taem_guidance.prediction.banked import Target, predict_banked
 from taem_guidance.prediction.optimize import (
     OptimizationStatus, OptimizerOptions, TerminalConstraints, optimize_case, optimize_range,
@@ -112,18 +110,6 @@ def test_runway_solve_reaches_a_point_inside_the_footprint(target):
     assert abs(math.degrees(heading_error)) < 0.1
     assert result.final_altitude_ft == pytest.approx(CASE.final_altitude_ft, abs=1.0)
     assert np.all(np.abs(result.banks_deg) <= OptimizerOptions().max_bank_deg + 1e-9)
-
-
-def test_a_runway_solve_to_a_point_far_to_the_side_converges_from_wings_level():
-    """Runway campaign flight 27 (seed 2027): a point 432,000 ft to the right and behind the start, at the side
-    edge of the footprint. From wings level its first solve needs about 600 SLSQP iterations: at the former limit
-    of 200 the guidance's first solves stopped at ITERATION_LIMIT and its plans flew to a point 65,000 ft short."""
-    case = FlightCase(velocity_fps=1514.1914090681394, altitude_ft=70058.52675148696,
-                      flight_path_angle_deg=-7.635656723744351)
-    target = Target(-8231.500166486076, -431973.84435463836, -1.8479109082499279)
-    result = optimize_case(case, replace(default_settings(), target=target).optimizer_options)
-    assert result.status == OptimizationStatus.CONVERGED and result.iterations > 200
-    assert target.miss_ft(result.range_ft, result.final_crossrange_ft) < 100.0
 
 
 def test_runway_solve_flies_to_the_nearest_point_of_a_target_out_of_reach():

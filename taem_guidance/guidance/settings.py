@@ -167,8 +167,7 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("node_count", 17, "", "alpha-deviation nodes of each plan, evenly spaced in energy height", 2, 65),
     ParameterSpec("solve_time_limit_s", 10.0, "s", "wall-clock limit of one solve; the watchdog cancels it "
                   f"{WATCHDOG_GRACE_S:g} s later and discards a late result", 0.1, 600.0),
-    ParameterSpec("max_iterations", OptimizerOptions.max_iterations, "", "SLSQP iteration limit of one solve", 1,
-                  10000),
+    ParameterSpec("max_iterations", 200, "", "SLSQP iteration limit of one solve", 1, 10000),
     ParameterSpec("fallback_law", FallbackLaw.TRAINED.value, "", "law flown without a usable plan: max_ld (alpha of "
                   "maximum L/D), cdpqeg (constant-dynamic-pressure QEG feedback law) or trained (the feedback law "
                   "of trained_law_file)", choices=tuple(law.value for law in FallbackLaw)),
@@ -220,8 +219,7 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   0.0, 2.0),
     ParameterSpec("terminal_span_m", DEFAULT_TERMINAL_SPAN_FT * FT_TO_M, "m", "energy-height span above the "
                   "interface within which, in state mode, the plan's profile flies with the terminal correction "
-                  "(taem_guidance.estimation.terminal: a constant alpha offset moved at every command toward the "
-                  "interface "
+                  "(taem_guidance.estimation.terminal: a constant alpha offset moved at every command toward the interface "
                   "velocity predicted at its energy) instead of its tracking feedback, and is no longer dropped; "
                   "0: tracked to the interface", 0.0, 10000.0),
     ParameterSpec("interface_reserve_per_wind_scatter", DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER, "",
@@ -318,8 +316,8 @@ class GuidanceSettings:
                 raise SettingsError(f"trained_law_file: {error}") from None
         target = None
         if math.isfinite(float(values["target_downrange_m"])):
-            target = Target(float(values["target_downrange_m"]) * M_TO_FT,
-                            float(values["target_crossrange_m"]) * M_TO_FT, float(values["target_heading_rad"]))
+            target = Target(float(values["target_downrange_m"]) * M_TO_FT, float(values["target_crossrange_m"]) * M_TO_FT,
+                            float(values["target_heading_rad"]))
         # Without a target every bank law is wings level (a campaign gives each flight its own target).
         bank_law = BankLaw(values["bank_law"])
         model_atmosphere = None

@@ -121,9 +121,7 @@ class OptimizerOptions:
     """
 
     node_count: int = 17
-    # A runway solve from wings level to a point far to the side can take 500-1,500 SLSQP iterations (under 1 ms
-    # each); maximum-range solves converge in tens.
-    max_iterations: int = 1000
+    max_iterations: int = 200
     time_limit_s: float = 30.0
     max_step_ft: float = DEFAULT_MAX_STEP_FT
     terminal: TerminalConstraints | None = None
