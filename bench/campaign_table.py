@@ -4,8 +4,9 @@ intervals of success and of the interface box, and the issue's targets under the
 
 * in real air (issue 24, the default): the regret against the oracle guidance and the share of its
   gain kept (each DIR a campaign with the oracle on every flight, ``--no-open-loop-reference``);
-* ``--runway`` (issue 22): the miss of the runway target p50 / p95 / p99, the |heading error| p95 and
-  how the guidance's out-of-reach flag agreed with the misses (campaigns of a dispersion file with a
+* ``--runway`` (issue 22): the miss of the runway target p50 / p95 / p99, the |heading error| p95,
+  how the guidance's out-of-reach flag agreed with the misses and, on the flights with the PERFECT
+  KNOWLEDGE reference, with which targets the truth can reach (campaigns of a dispersion file with a
   ``target`` section).
 
     .venv/bin/python bench/campaign_table.py LABEL=DIR [LABEL=DIR ...] [--runway] [--md FILE]
@@ -26,7 +27,8 @@ REAL_AIR_TARGETS = ("Targets (issue 24): the box in >= 99 % of flights, a regret
 RUNWAY_HEADER = ("| campaign | flights | success (95 % CI) | box: 500 ft, 30 ft/s (95 % CI) | miss p50 / p95 / p99 "
                  "| miss in reach p50 / p95 / p99 | past the point p5 / p50 / p95 | \\|heading error\\| p95 "
                  "| hand-over \\|dgamma/dt\\| p50 / p95 | flagged out of reach (and missed > 500 ft) "
-                 "| missed > 500 ft unflagged |\n|---|---|---|---|---|---|---|---|---|---|---|")
+                 "| missed > 500 ft unflagged | PERFECT KNOWLEDGE: flagged of the unreachable, of the reachable "
+                 "| miss of the reachable p50 / p95 / p99 |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 RUNWAY_TARGETS = ("Targets (issue 22): the miss <= 1,000 ft at p99, the box >= 99 %, unreachable targets flagged "
                   "correctly.")
 
@@ -56,7 +58,18 @@ def runway_row(label: str, summary: dict) -> str:
             f"| {fmt(along['p5'], '+,.0f')} / {fmt(along['p50'], '+,.0f')} / {fmt(along['p95'], '+,.0f')} ft "
             f"| {runway['heading_error_abs_deg']['p95']:.2f} deg "
             f"| {fmt(rate['p50'], '.2f')} / {fmt(rate['p95'], '.2f')} deg/s | {runway['flagged_unreachable']} "
-            f"({runway['flagged_and_missed']}) | {runway['missed_unflagged']} |")
+            f"({runway['flagged_and_missed']}) | {runway['missed_unflagged']} | {_reachability_cells(runway)} |")
+
+
+def _reachability_cells(runway: dict) -> str:
+    """The flag against the perfect-knowledge reachability, and the miss of the reachable targets (n/a without)."""
+    known = runway.get("perfect_knowledge")
+    if known is None:
+        return "n/a | n/a"
+    miss = known["target_miss_reachable_ft"]
+    return (f"{known['flagged_unreachable']} of {known['unreachable']}, {known['flagged_reachable']} of "
+            f"{known['reachable']} ({known['flights']} flights) | {fmt(miss['p50'], ',.0f')} / "
+            f"{fmt(miss['p95'], ',.0f')} / {fmt(miss['p99'], ',.0f')} ft")
 
 
 def main() -> None:

@@ -41,7 +41,7 @@ line says nothing about the point); the oracle guidance flies to it closed loop.
 The reference solves once, from the dispersed initial state, with the terminal conditions of
 the guidance's interface mode (``GuidanceSettings.optimizer_options``: the interface energy, and
 in ``state`` mode its altitude; a flight-path angle when one is set) and the guidance's node
-count and limits. Units: ft, ft/s, deg for alpha, s.
+count and limits, but REFERENCE_MAX_ITERATIONS. Units: ft, ft/s, deg for alpha, s.
 """
 
 import math
@@ -66,6 +66,10 @@ from taem_sim.truth import DEFAULT_STEP_S, EndReason, TruthState, TruthVehicle, 
 WIND_FIT_SPACING_FT = 100.0
 # The glide may climb above its initial altitude at first: the fit reaches this much higher.
 WIND_FIT_MARGIN_FT = 5000.0
+# The reference's solve, bound by no real time, may take this many SLSQP iterations (the guidance's 200 would
+# stop a runway solve from wings level to a point far to the side, which needs 500-1,500, and call the point
+# out of reach). Maximum-range solves converge in tens either way.
+REFERENCE_MAX_ITERATIONS = 1000
 
 
 @dataclass(frozen=True)
@@ -173,7 +177,8 @@ def perfect_knowledge(case: FlightCase, dispersions: Dispersions, guidance: Guid
     guidance = default_settings() if guidance is None else guidance
     guidance = replace(guidance, final_energy_ft=case.final_energy_ft, final_altitude_ft=case.final_altitude_ft)
     model = truth_model(case, dispersions)
-    plan = optimize_case(case, guidance.optimizer_options, model=model)
+    plan = optimize_case(case, replace(guidance.optimizer_options, max_iterations=REFERENCE_MAX_ITERATIONS),
+                         model=model)
     if max_ld_ft is None:
         max_ld_ft = max_ld_range_ft(case, dispersions, step_s)
     target = guidance.runway_target
