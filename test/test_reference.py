@@ -12,7 +12,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from conftest import VENV_PYTHON
+from conftest import REPO, VENV_PYTHON
 from taem_guidance.campaign.reference import perfect_knowledge, truth_model
 from taem_guidance.campaign.runner import CampaignSettings, fly_flight
 from taem_guidance.campaign.spec import DispersionSpec
@@ -86,6 +86,16 @@ def test_to_a_runway_the_reference_says_whether_the_truth_reaches_the_point():
     assert missed.target_reachable is False and missed.target_miss_ft > 20000.0
     assert reached.final is None and math.isnan(reached.range_ft) and reached.status == "CONVERGED"
     assert perfect_knowledge(FlightCase(), truth, _settings(InterfaceMode.STATE)).target_reachable is None
+
+
+def test_the_reference_s_solve_is_not_stopped_by_the_guidance_s_iteration_limit():
+    """Runway campaign flight 27 (seed 2027): a point 432,000 ft to the right, behind the start. The truth
+    reaches it (its plan 167 ft off); stopped at the guidance's 200 iterations the solve ended 6,570 ft
+    off and called it out of reach."""
+    draw = DispersionSpec.load(REPO / "config" / "dispersions_runway.yaml").draw(2027, 27)
+    settings = replace(default_settings(), target=draw.target, final_energy_ft=draw.case.final_energy_ft,
+                       final_altitude_ft=draw.case.final_altitude_ft)
+    assert perfect_knowledge(draw.case, draw.dispersions, settings).target_reachable is True
 
 
 @pytest.mark.parametrize("module", ["taem_guidance.ros.guidance_node", "taem_guidance.guidance.solve_process",
