@@ -198,6 +198,7 @@ def test_the_runway_summary_judges_the_out_of_reach_flag_against_perfect_knowled
         row.update(target_downrange_ft=1.0e5, target_crossrange_ft=0.0, target_heading_deg=0.0,
                    target_miss_ft=miss_ft, target_miss_along_ft=-miss_ft, target_miss_left_ft=0.0,
                    heading_error_deg=1.0, target_reachable=not flagged, perfect_knowledge_target_miss_ft=truth_miss_ft,
+                   perfect_knowledge_target_reachable=None if truth_miss_ft is None else truth_miss_ft <= 500.0,
                    oracle_target_miss_ft=None if truth_miss_ft is None else 0.5 * miss_ft)
         rows.append(row)
     known = summarize(rows_table(rows), 10.0, 6, False)["runway"]["perfect_knowledge"]

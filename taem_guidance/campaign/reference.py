@@ -182,9 +182,9 @@ def perfect_knowledge(case: FlightCase, dispersions: Dispersions, guidance: Guid
     if max_ld_ft is None:
         max_ld_ft = max_ld_range_ft(case, dispersions, step_s)
     target = guidance.runway_target
-    if not plan.converged or target is not None:
-        target_miss_ft = target.miss_ft(plan.range_ft, plan.final_crossrange_ft) \
-            if target is not None and plan.converged else math.nan
+    if not plan.converged or target is not None:   # nothing to fly, or to a runway the plan alone
+        target_miss_ft = math.nan if target is None or not plan.converged else target.miss_ft(
+            plan.range_ft, plan.final_crossrange_ft)
         return PerfectKnowledge(model, plan, None, None, math.nan, max_ld_ft, plan.solve_time_s, 0.0, target_miss_ft)
     nodes, deviations = plan.node_energies_ft, plan.deviations_deg
     started = time.perf_counter()

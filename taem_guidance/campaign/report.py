@@ -168,22 +168,22 @@ def _runway_summary(table: pa.Table, success: np.ndarray) -> dict | None:
 
 def _reachability_summary(table: pa.Table, flown: np.ndarray, miss: np.ndarray, flagged: np.ndarray
                           ) -> dict | None:
-    """PERFECT KNOWLEDGE (the flights with the reference): which targets the truth can reach (its plan from TAEM
-    start within TARGET_REACHED_MISS_FT of the point), the guidance's out-of-reach flag against that, the miss of
-    the reachable targets, and the oracle guidance's miss; None without the reference."""
-    truth_miss = column_values(table, "perfect_knowledge_target_miss_ft", flown)
-    known = np.isfinite(truth_miss)
+    """PERFECT KNOWLEDGE (the flights with the reference): which targets the truth can reach (the reference's
+    label, ``reference.PerfectKnowledge.target_reachable``: null outside its sample), the guidance's out-of-reach
+    flag against that, the miss of the reachable targets, and the oracle guidance's miss; None without it."""
+    label = table["perfect_knowledge_target_reachable"]
+    known = label.is_valid().to_numpy(zero_copy_only=False)[flown]
     if not known.any():
         return None
-    reachable = known & (truth_miss <= TARGET_REACHED_MISS_FT)
+    reachable = label.fill_null(False).to_numpy(zero_copy_only=False)[flown]
     unreachable = known & ~reachable
+    oracle_miss = column_values(table, "oracle_target_miss_ft", flown)
     return {"flights": int(known.sum()), "reachable": int(reachable.sum()), "unreachable": int(unreachable.sum()),
             "flagged_unreachable": int((flagged & unreachable).sum()),
             "flagged_reachable": int((flagged & reachable).sum()),
             "target_miss_reachable_ft": _percentiles(miss[reachable], (50, 95, 99)),
-            "oracle_target_miss_ft": _percentiles(column_values(table, "oracle_target_miss_ft", flown), (50, 95, 99)),
-            "oracle_target_miss_reachable_ft": _percentiles(
-                column_values(table, "oracle_target_miss_ft", flown)[reachable], (50, 95, 99))}
+            "oracle_target_miss_ft": _percentiles(oracle_miss, (50, 95, 99)),
+            "oracle_target_miss_reachable_ft": _percentiles(oracle_miss[reachable], (50, 95, 99))}
 
 
 def _window_share(table: pa.Table, success: np.ndarray) -> dict:
