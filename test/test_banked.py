@@ -11,7 +11,7 @@ from taem_guidance.prediction.optimize import (
 )
 from taem_guidance.prediction.predict import PredictionModel, predict_sensitivities
 from taem_guidance.prediction.profile import node_energies_ft
-from taem_guidance.prediction.runway import FINAL_APPROACH_SPAN_FT, runway_objective
+from taem_guidance.prediction.runway import FINAL_APPROACH_SPAN_FT, GLIDE_BAND_DEG, GLIDE_SCALE_DEG, runway_objective
 from taem_sim.case import FlightCase
 
 CASE = FlightCase()
@@ -64,7 +64,8 @@ def test_bank_and_alpha_gradients_match_central_differences(model):
             assert derivative == pytest.approx(central, rel=1e-5, abs=1e-6 * scale), (name, column)
 
 
-@pytest.mark.parametrize("glide_deg", [None, -8.0], ids=["no-glide", "glide"])
+# This profile's final approach glides at -6.8 deg: 1.2 deg off -8 (beyond the 1 deg band), 0.7 off -7.5 (inside).
+@pytest.mark.parametrize("glide_deg", [None, -8.0, -7.5], ids=["no-glide", "glide-beyond-band", "glide-in-band"])
 def test_the_runway_objective_s_gradient_matches_central_differences(glide_deg):
     banks = np.linspace(10.0, -20.0, 17)
     target = Target(400000.0, 30000.0, 0.3)
@@ -84,6 +85,26 @@ def test_the_runway_objective_s_gradient_matches_central_differences(glide_deg):
         down[column] -= step
         central = (objective(up)[0] - objective(down)[0]) / (2.0 * step)
         assert gradient[column] == pytest.approx(central, rel=1e-5, abs=1e-7 * np.abs(gradient).max()), column
+
+
+def test_the_final_approach_s_glide_costs_nothing_inside_its_band_and_its_excess_beyond():
+    banks = np.linspace(10.0, -20.0, 17)
+    target = Target(400000.0, 30000.0, 0.3)
+    trajectory, sensitivities = _banked(DEVIATIONS, banks, MODELS[0], 0.1)
+    final = np.flatnonzero(trajectory.energy_height_ft <= CASE.final_energy_ft + FINAL_APPROACH_SPAN_FT)
+    gamma_deg = np.degrees(trajectory.flight_path_angle_rad[final, 0])
+
+    def objective(glide_deg):
+        return runway_objective(trajectory, sensitivities, banks, 45.0, target, target.heading_rad, final,
+                                glide_deg)[0]
+
+    free = objective(None)
+    inside = gamma_deg.mean() + 0.5 * GLIDE_BAND_DEG   # every point within the band of it
+    assert np.all(np.abs(gamma_deg - inside) < GLIDE_BAND_DEG)
+    assert objective(inside) == free
+    beyond = gamma_deg.mean() - 3.0 * GLIDE_BAND_DEG
+    excess = np.abs(gamma_deg - beyond) - GLIDE_BAND_DEG
+    assert objective(beyond) - free == pytest.approx(np.mean((excess / GLIDE_SCALE_DEG) ** 2), abs=1e-9)
 
 
 def test_a_turn_needs_bank():

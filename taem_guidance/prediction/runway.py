@@ -9,13 +9,14 @@ optimizer's constraints; the objective here is a sum of squares:
     J = (miss_x^2 + miss_y^2) / MISS_SCALE_FT^2
         + mean over the final approach's grid points of
               (offset / MISS_SCALE_FT)^2 + (heading error / HEADING_SCALE_DEG)^2
-              + ((gamma - gamma_window) / GLIDE_SCALE_DEG)^2
+              + (max(|gamma - gamma_window| - GLIDE_BAND_DEG, 0) / GLIDE_SCALE_DEG)^2
         + BANK_WEIGHT mean((sigma_i / max bank)^2)
 
 (gamma_window: the centre of the interface's flight-path-angle window, when it has one: the final
-approach a steady glide at the hand-over's angle, the energy too much or too little managed before
-it, not in a dive onto the interface), so that a point inside the footprint is met (J -> 0 but for
-the bank term) and a point outside it
+approach a steady glide near the hand-over's angle, the energy too much or too little managed before
+it, not in a dive onto the interface; within GLIDE_BAND_DEG of it the glide is free, so that the
+final approach can stretch or steepen toward the point), so that a point inside the footprint is
+met (J -> 0 but for the bank term) and a point outside it
 is approached as near as the vehicle can (the nearest point: the guidance says the target is out
 of reach). Heading errors are not wrapped: the runway heading is taken on the branch nearest the
 vehicle's (``nearest_branch_rad``), so a loop costs 360 deg instead of nothing and successive plans
@@ -34,8 +35,12 @@ from taem_sim.constants import RAD_TO_DEG
 # bank limit) makes the plan the least banked of those that meet the point, at a cost of feet at most.
 MISS_SCALE_FT = 1000.0
 HEADING_SCALE_DEG = 1.0
-# Two degrees off the glide of the hand-over, held over the final approach, weigh as 1,000 ft off the point.
+# Two degrees beyond the band about the glide of the hand-over, held over the final approach, weigh as
+# 1,000 ft off the point. Inside the band the glide costs nothing: weighed from its centre, a plan a
+# minute out gave up 178 ft of the point to glide at -8.0 deg instead of -7.5 (runway campaign flight 2;
+# 40 flights, docs/footprint.md: miss p95 16.2 -> 2.0 kft with the band).
 GLIDE_SCALE_DEG = 2.0
+GLIDE_BAND_DEG = 1.0
 BANK_WEIGHT = 1e-4
 # The final approach: about 30 s and 3 nmi before the interface, flown aligned and wings level in
 # effect, so that the plan aligns before the hand-over instead of turning into it.
@@ -74,7 +79,9 @@ def runway_objective(trajectory: BankedTrajectory, sensitivities: BankedSensitiv
                                 + heading @ sensitivities.heading_rad[final] * RAD_TO_DEG / HEADING_SCALE_DEG)
     glide = 0.0
     if glide_deg is not None:
-        off_glide = (trajectory.flight_path_angle_rad[final, 0] * RAD_TO_DEG - glide_deg) / GLIDE_SCALE_DEG
+        off_deg = trajectory.flight_path_angle_rad[final, 0] * RAD_TO_DEG - glide_deg
+        # The excess beyond the band, signed: its derivative is gamma's outside the band, zero inside.
+        off_glide = np.sign(off_deg) * np.maximum(np.abs(off_deg) - GLIDE_BAND_DEG, 0.0) / GLIDE_SCALE_DEG
         gradient += 2.0 * weight * off_glide @ sensitivities.flight_path_angle_rad[final] * RAD_TO_DEG / GLIDE_SCALE_DEG
         glide = weight * float(off_glide @ off_glide)
     count = banks_deg.size
