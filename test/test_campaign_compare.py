@@ -13,7 +13,7 @@ import pyarrow.parquet as pq
 import pytest
 from scipy.stats import binomtest
 
-from taem_guidance.campaign.compare import COMPARISON_FIGURE, compare_campaigns
+from taem_guidance.campaign.compare import COMPARISON_FIGURE, compare_campaigns, comparison_markdown
 from taem_guidance.campaign.report import summarize, summary_markdown
 from taem_guidance.campaign.runner import RESULTS_FILE, ROW_SCHEMA, CampaignSettings, rows_table, write_campaign_files
 from taem_guidance.campaign.spec import DispersionSpec
@@ -128,6 +128,18 @@ def test_flights_equal_but_for_the_machine_s_timings_count_as_identical(tmp_path
     again[4] = {**again[4], "gain_pct": 2.0 + 1e-13}   # round-off is a difference
     summary = compare_campaigns(_campaign(tmp_path / "a", rows), _campaign(tmp_path / "b", again))
     assert summary["identical_flights"] == FLIGHTS - 1
+
+
+def test_to_a_runway_the_misses_are_paired_and_elsewhere_not_reported(before_after, tmp_path):
+    summary = compare_campaigns(*before_after)
+    assert summary["target_miss_difference_ft"]["flights"] == 0
+    assert "runway target miss" not in comparison_markdown(summary)
+    a = [{**_row(i, True, -50.0, 1.0, 10.0), "target_miss_ft": 300.0 + 100.0 * i} for i in range(FLIGHTS)]
+    b = [{**row, "target_miss_ft": row["target_miss_ft"] - (50.0 if row["flight"] % 3 else -20.0)} for row in a]
+    summary = compare_campaigns(_campaign(tmp_path / "ra", a), _campaign(tmp_path / "rb", b))
+    miss = summary["target_miss_difference_ft"]
+    assert miss["flights"] == FLIGHTS and miss["p50"] == pytest.approx(-50.0) and miss["p95"] == pytest.approx(20.0)
+    assert "| runway target miss (ft) | 12 |" in comparison_markdown(summary)
 
 
 def test_compare_command_writes_json_markdown_and_figure(before_after, tmp_path, capsys):

@@ -5,8 +5,8 @@ dispersions come from (seed, i) alone): then flight i of one and flight i of the
 truth, and their differences are paired. ``compare_campaigns`` gives, over the flights both have:
 
 * the paired differences B - A of the gain over max L/D, of the interface errors (|dV|, |dh|
-  at the interface energy) and of the hand-over's |dgamma/dt|, with percentiles and bootstrap
-  intervals of their median and mean;
+  at the interface energy), of the hand-over's |dgamma/dt| and, to a runway, of the miss of the
+  target, with percentiles and bootstrap intervals of their median and mean;
 * how many flights are equal in every result column (``identical_flights``: a change that should
   move none, a refactor or a speed-up, shows that it moved none);
 * the flights that joined and left the interface box (success, |dh| <= 500 ft and |dV| <= 30
@@ -24,7 +24,8 @@ import numpy as np
 import pyarrow as pa
 
 from taem_guidance.campaign.report import (
-    BOX_CRITERIA, INTERFACE_ALTITUDE_WINDOW_FT, INTERFACE_VELOCITY_WINDOW_FPS, column_values, in_box, save_figure, success_mask,
+    BOX_CRITERIA, INTERFACE_ALTITUDE_WINDOW_FT, INTERFACE_VELOCITY_WINDOW_FPS, column_values, in_box, save_figure,
+    success_mask,
 )
 from taem_guidance.campaign.runner import UNREPEATABLE_COLUMNS, load_campaign, read_results
 from taem_guidance.campaign.statistics import CONFIDENCE, bootstrap_interval, mcnemar_exact
@@ -148,6 +149,8 @@ def compare_campaigns(a_dir: Path, b_dir: Path) -> dict:
         "abs_altitude_error_difference_ft": _difference(paired("final_altitude_error_ft", np.abs)),
         # None for campaigns flown before the rows had it.
         "abs_handover_rate_difference_deg_s": _difference(paired("final_flight_path_angle_rate_deg_s", np.abs)),
+        # Campaigns to a runway (a dispersion file with a target section) only: no flight otherwise.
+        "target_miss_difference_ft": _difference(paired("target_miss_ft")),
     }
 
 
@@ -183,8 +186,11 @@ def comparison_markdown(summary: dict) -> str:
     for key, label in (("gain_difference_pct", "gain over max L/D (percentage points)"),
                        ("abs_velocity_error_difference_fps", "abs interface velocity error (ft/s)"),
                        ("abs_altitude_error_difference_ft", "abs interface altitude error (ft)"),
-                       ("abs_handover_rate_difference_deg_s", "abs hand-over flight-path angle rate (deg/s)")):
+                       ("abs_handover_rate_difference_deg_s", "abs hand-over flight-path angle rate (deg/s)"),
+                       ("target_miss_difference_ft", "runway target miss (ft)")):
         d = summary[key]
+        if key == "target_miss_difference_ft" and not d["flights"]:
+            continue
 
         def fmt(value):
             return "n/a" if value is None else f"{value:+.3f}"
@@ -210,8 +216,8 @@ def comparison_figure(a_dir: Path, b_dir: Path, path: Path) -> Path:
              title=f"paired gain differences, {finite.size} flights")
     left.grid(alpha=0.3)
     for table, marker, label in ((table_a, "o", "A"), (table_b, "^", "B")):
-        right.scatter(column_values(table, "final_velocity_error_fps"), column_values(table, "final_altitude_error_ft"), s=8,
-                      marker=marker, alpha=0.5, label=label)
+        right.scatter(column_values(table, "final_velocity_error_fps"), column_values(table, "final_altitude_error_ft"),
+                      s=8, marker=marker, alpha=0.5, label=label)
     changed = box_a != box_b
     for index in np.flatnonzero(changed):
         right.annotate("", xy=(column_values(table_b, "final_velocity_error_fps")[index],

@@ -38,7 +38,7 @@ HEADING_SCALE_DEG = 1.0
 # Two degrees beyond the band about the glide of the hand-over, held over the final approach, weigh as
 # 1,000 ft off the point. Inside the band the glide costs nothing: weighed from its centre, a plan a
 # minute out gave up 178 ft of the point to glide at -8.0 deg instead of -7.5 (runway campaign flight 2;
-# 40 flights, docs/footprint.md: miss p95 16.2 -> 2.0 kft with the band).
+# 500 flights, bench/results/runway/table.md: miss p95 15.9 -> 4.0 kft, the box 497 -> 496).
 GLIDE_SCALE_DEG = 2.0
 GLIDE_BAND_DEG = 1.0
 BANK_WEIGHT = 1e-4
