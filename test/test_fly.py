@@ -120,8 +120,8 @@ def test_fly_to_a_runway_target_reports_its_miss_heading_error_and_reachability(
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
     final = summary["final"]
-    assert summary["runway_target"] == {"downrange_ft": pytest.approx(140000.0), "crossrange_ft": pytest.approx(20000.0),
-                                        "heading_deg": pytest.approx(10.0)}
+    assert summary["runway_target"] == {"downrange_ft": pytest.approx(140000.0),
+                                        "crossrange_ft": pytest.approx(20000.0), "heading_deg": pytest.approx(10.0)}
     assert final["crossrange_ft"] > 15000.0   # banked left, towards the target
     assert summary["target_miss_ft"] == pytest.approx(math.hypot(summary["range_ft"] - 140000.0,
                                                                  final["crossrange_ft"] - 20000.0))
@@ -133,14 +133,14 @@ def test_fly_to_a_runway_target_reports_its_miss_heading_error_and_reachability(
     assert min(banks) < -0.1 and max(banks) <= 30.0 * math.pi / 180.0 + 1e-12
 
 
-def fly_to(ros_env, tmp_path, downrange_ft: float, crossrange_ft: float, heading_deg: float) -> dict:
+def fly_to(ros_env, tmp_path, downrange_ft: float, crossrange_ft: float, heading_deg: float, *extra: str) -> dict:
     """`taem fly --json` of the short case to a target (the runway law, the default; energy mode: from 70,000 ft
     down to 60,000 ft, state mode's -8 deg at the interface cannot be flown steadily; a solve every 10 s of its
     two minutes, as the nominal glide's 60 s period gives its ten)."""
     result = subprocess.run([ros_env.bin("taem"), "fly", "--json", "--out", str(tmp_path / "flight"), *SHORT_FLIGHT,
                              "--interface-mode", "energy", "--replan-period-s", "10",
                              "--target-downrange-ft", str(downrange_ft), "--target-crossrange-ft", str(crossrange_ft),
-                             "--target-heading-deg", str(heading_deg)],
+                             "--target-heading-deg", str(heading_deg), *extra],
                             env=ros_env, capture_output=True, text=True, timeout=FLY_TIMEOUT_S)
     assert result.returncode == 0, result.stderr
     return json.loads(result.stdout)
@@ -174,8 +174,10 @@ def test_fly_to_a_runway_inside_the_footprint_meets_it_and_records_the_footprint
 
 def test_fly_to_a_runway_out_of_reach_warns_and_flies_to_the_nearest_point(ros_env, tmp_path):
     """A point 150,000 ft beyond the far edge straight ahead: the guidance says so (a WARN in /diagnostics),
-    every command is finite, and the glide goes as far as the interface state lets it (the far edge)."""
-    summary = fly_to(ros_env, tmp_path, 300000.0, 0.0, 0.0)
+    every command is finite, and the glide goes as far as the interface state lets it (the far edge). Paced at
+    10x real time: in lockstep (about 50x here) the whole flight is 3 s of wall time, and in a run beside two
+    busy campaign workers the guidance's out-of-reach WARN never reached the recording (only a late rejection's)."""
+    summary = fly_to(ros_env, tmp_path, 300000.0, 0.0, 0.0, "--real-time-factor", "10")
     assert summary["end_reason"] == "INTERFACE_ENERGY" and summary["target_reachable"] is False
     assert summary["range_ft"] > 0.95 * 155989.0   # the footprint's far edge straight ahead (taem footprint)
     recorded = decoded_by_topic(Path(summary["mcap"]))
