@@ -831,8 +831,7 @@ def test_a_runway_plan_farther_from_the_point_than_the_plan_flying_is_rejected()
     """A solve that settles on a worse turn (a local optimum) must not replace a plan that reaches the point."""
     sample = nominal_sample()
     nodes = node_energies_ft(sample.energy_ft, CASE.final_energy_ft, 17)
-    # 2 deg of bank move the point by 214 kft and the interface velocity by 0.1 ft/s, 30 deg by 24 ft/s.
-    level, turning, steep = _runway_result(nodes, 0.0), _runway_result(nodes, 2.0), _runway_result(nodes, 30.0)
+    level, turning = _runway_result(nodes, 0.0), _runway_result(nodes, 30.0)
     straight = guidance.predict_from(sample, CASE.final_energy_ft, nodes, level.deviations_deg,
                                      banks_deg=level.banks_deg)
     target = Target(straight.range_ft, straight.final_crossrange_ft, 0.0)   # where wings level ends
@@ -845,6 +844,3 @@ def test_a_runway_plan_farther_from_the_point_than_the_plan_flying_is_rejected()
     worse = guidance.make_plan(2, sample, turning, sample, CASE.final_energy_ft, beat_max_ld=False, target=target)
     assert guidance.make_plan(3, sample, level, sample, CASE.final_energy_ft, beat_max_ld=False, target=target,
                               flying=worse).plan_id == 3
-    # A plan flying that no longer arrives at the new plan's interface velocity is no better, however near.
-    assert guidance.make_plan(4, sample, steep, sample, CASE.final_energy_ft, beat_max_ld=False, target=target,
-                              flying=flying).plan_id == 4

@@ -11,7 +11,7 @@ from taem_guidance.guidance.bank import limit_bank_deg, track_correction_deg
 from taem_guidance.guidance.sample import VehicleSample
 from taem_guidance.guidance.settings import (
     in_terminal_correction, GuidanceSettings, MIN_PLANNING_SPAN_FT, PLAN_MISS_MARGIN_FT, PLAN_TOP_MARGIN_FT,
-    PLAN_VELOCITY_MARGIN_FPS, RANGE_MARGIN_FT, REPLAN_ENVELOPE_FRACTION,
+    RANGE_MARGIN_FT, REPLAN_ENVELOPE_FRACTION,
 )
 from taem_guidance.prediction.banked import Target, predict_banked
 from taem_guidance.prediction.optimize import (
@@ -177,9 +177,8 @@ def make_plan(plan_id: int, state: VehicleSample, result: OptimizationResult, an
     from there. A plan meeting the interface state need not: max L/D does not meet it; nor need a
     runway plan, which flies to its point, not as far as it can. A runway plan (to ``target``) must
     not end more than PLAN_MISS_MARGIN_FT farther from the point than ``flying``, the runway plan
-    flying now, flown from the anchor with the same model, where that one still arrives within
-    PLAN_VELOCITY_MARGIN_FPS of the new plan's interface velocity: a solve that settled on a worse
-    turn (a local optimum its warm start led it into) would throw away a turn that reaches the point.
+    flying now, flown from the anchor with the same model: a solve that settled on a worse turn (a
+    local optimum its warm start led it into) would throw away a turn that reaches the point.
     """
     if result.status != OptimizationStatus.CONVERGED:
         raise PlanRejected(f"solve ended {result.status.name}: {result.message}")
@@ -201,9 +200,7 @@ def make_plan(plan_id: int, state: VehicleSample, result: OptimizationResult, an
         miss_ft = target.miss_ft(prediction.range_ft, prediction.final_crossrange_ft)
         kept = predict_from(anchor, final_energy_ft, flying.result.node_energies_ft, flying.result.deviations_deg,
                             model, flying.result.banks_deg)
-        arrives = (kept.finite
-                   and abs(kept.final_velocity_fps - prediction.final_velocity_fps) <= PLAN_VELOCITY_MARGIN_FPS)
-        kept_miss_ft = target.miss_ft(kept.range_ft, kept.final_crossrange_ft) if arrives else math.inf
+        kept_miss_ft = target.miss_ft(kept.range_ft, kept.final_crossrange_ft) if kept.finite else math.inf
         if miss_ft > kept_miss_ft + PLAN_MISS_MARGIN_FT:
             raise PlanRejected(f"the plan ends {miss_ft * FT_TO_M:.0f} m from the target, plan {flying.plan_id} "
                                f"flying {kept_miss_ft * FT_TO_M:.0f} m: kept")

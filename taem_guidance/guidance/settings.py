@@ -57,10 +57,6 @@ RANGE_MARGIN_FT = 1.0
 # A runway plan must not end farther from its point than the plan flying, both flown from the same
 # state, by more than this (``plan.make_plan``): a solve that settles on a worse turn is not flown.
 PLAN_MISS_MARGIN_FT = 1000.0
-# ... unless the plan flying, flown from there, no longer arrives within this of the new plan's interface
-# velocity (which meets the interface state): a point met slow and high is no better (500 runway flights
-# with the miss compared alone: 3 more left the box, 80-106 ft/s slow).
-PLAN_VELOCITY_MARGIN_FPS = 10.0
 # Beyond this fraction of its envelope a plan is drifting: a new solve starts at once, the plan
 # keeps flying (tracked) until it arrives.
 REPLAN_ENVELOPE_FRACTION = 0.5
