@@ -21,7 +21,6 @@ from taem_guidance.guidance import (
     default_settings, run_solver, state_problem,
 )
 from taem_guidance.laws.qeg import QegMode, qeg_alpha_command_deg
-from taem_guidance.prediction.banked import Target
 from taem_guidance.prediction.optimize import (
     OptimizationResult, OptimizationStatus, OptimizerOptions, TerminalConstraints, optimize_range,
 )
@@ -819,28 +818,3 @@ def test_solves_and_their_plans_predict_with_what_the_state_stream_taught():
                             model=second).final()
     assert plan.prediction.range_ft == pytest.approx(flown["range_ft"], rel=1e-9)
     assert plan.max_ld_range_ft == pytest.approx(flown["range_ft"], rel=1e-9)  # the fake plan is max L/D
-
-
-def _runway_result(nodes: np.ndarray, bank_deg: float) -> OptimizationResult:
-    """A converged runway solve's plan over ``nodes``: max L/D's alpha and a constant bank."""
-    return OptimizationResult(OptimizationStatus.CONVERGED, "made up", nodes, np.zeros(nodes.size), 0.0, 0.0, 0.0,
-                              0.0, 0.0, 1, 1, 0.0, banks_deg=np.full(nodes.size, bank_deg))
-
-
-def test_a_runway_plan_farther_from_the_point_than_the_plan_flying_is_rejected():
-    """A solve that settles on a worse turn (a local optimum) must not replace a plan that reaches the point."""
-    sample = nominal_sample()
-    nodes = node_energies_ft(sample.energy_ft, CASE.final_energy_ft, 17)
-    level, turning = _runway_result(nodes, 0.0), _runway_result(nodes, 30.0)
-    straight = guidance.predict_from(sample, CASE.final_energy_ft, nodes, level.deviations_deg,
-                                     banks_deg=level.banks_deg)
-    target = Target(straight.range_ft, straight.final_crossrange_ft, 0.0)   # where wings level ends
-    flying = guidance.make_plan(1, sample, level, sample, CASE.final_energy_ft, beat_max_ld=False, target=target)
-    with pytest.raises(guidance.PlanRejected, match="from the target, plan 1 flying 0 m: kept"):
-        guidance.make_plan(2, sample, turning, sample, CASE.final_energy_ft, beat_max_ld=False, target=target,
-                           flying=flying)
-    # Without a plan flying, or flying the worse one, the plan is taken: it is the best there is.
-    guidance.make_plan(2, sample, turning, sample, CASE.final_energy_ft, beat_max_ld=False, target=target)
-    worse = guidance.make_plan(2, sample, turning, sample, CASE.final_energy_ft, beat_max_ld=False, target=target)
-    assert guidance.make_plan(3, sample, level, sample, CASE.final_energy_ft, beat_max_ld=False, target=target,
-                              flying=worse).plan_id == 3

@@ -418,7 +418,7 @@ class GuidanceCore:
                 self._counters.solve_timeouts += 1
             # Checked against the vehicle's state now, in the worker if it can (off the command path).
             checked = self._worker.check(PlanCheck(self._next_plan_id, outcome, self._last_valid,
-                                                   self._settings.interface_mode is InterfaceMode.ENERGY, self._plan))
+                                                   self._settings.interface_mode is InterfaceMode.ENERGY))
             self._checking = checked is None
             if checked is not None:
                 self._handle(pending, checked)

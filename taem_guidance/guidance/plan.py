@@ -10,10 +10,10 @@ from taem_guidance.estimation.tracking import tracked_command_point
 from taem_guidance.guidance.bank import limit_bank_deg, track_correction_deg
 from taem_guidance.guidance.sample import VehicleSample
 from taem_guidance.guidance.settings import (
-    in_terminal_correction, GuidanceSettings, MIN_PLANNING_SPAN_FT, PLAN_MISS_MARGIN_FT, PLAN_TOP_MARGIN_FT,
-    RANGE_MARGIN_FT, REPLAN_ENVELOPE_FRACTION,
+    in_terminal_correction, GuidanceSettings, MIN_PLANNING_SPAN_FT, PLAN_TOP_MARGIN_FT, RANGE_MARGIN_FT,
+    REPLAN_ENVELOPE_FRACTION,
 )
-from taem_guidance.prediction.banked import Target, predict_banked
+from taem_guidance.prediction.banked import predict_banked
 from taem_guidance.prediction.optimize import (
     OptimizationResult, OptimizationStatus,
 )
@@ -167,18 +167,14 @@ class TrackedCommand:
 
 
 def make_plan(plan_id: int, state: VehicleSample, result: OptimizationResult, anchor: VehicleSample,
-              final_energy_ft: float, beat_max_ld: bool = True, model: PredictionModel = NOMINAL_MODEL,
-              target: Target | None = None, flying: Plan | None = None) -> Plan:
+              final_energy_ft: float, beat_max_ld: bool = True, model: PredictionModel = NOMINAL_MODEL) -> Plan:
     """The plan of a solve from ``state``, anchored at ``anchor`` and predicted with ``model`` (the
     solve's); PlanRejected says why there is none.
 
     A plan must have converged, be finite, still span the anchor's energy, and (``beat_max_ld``,
     the energy mode's test) predict from the anchor at least the range that max L/D would reach
     from there. A plan meeting the interface state need not: max L/D does not meet it; nor need a
-    runway plan, which flies to its point, not as far as it can. A runway plan (to ``target``) must
-    not end more than PLAN_MISS_MARGIN_FT farther from the point than ``flying``, the runway plan
-    flying now, flown from the anchor with the same model: a solve that settled on a worse turn (a
-    local optimum its warm start led it into) would throw away a turn that reaches the point.
+    runway plan, which flies to its point, not as far as it can.
     """
     if result.status != OptimizationStatus.CONVERGED:
         raise PlanRejected(f"solve ended {result.status.name}: {result.message}")
@@ -196,14 +192,6 @@ def make_plan(plan_id: int, state: VehicleSample, result: OptimizationResult, an
     if beat_max_ld and result.banks_deg is None and prediction.range_ft < max_ld_ft - RANGE_MARGIN_FT:
         raise PlanRejected(f"from t = {anchor.stamp_s:.2f} s the plan predicts {prediction.range_ft * FT_TO_M:.0f} m, "
                            f"less than max L/D ({max_ld_ft * FT_TO_M:.0f} m)")
-    if target is not None and flying is not None and flying.result.banks_deg is not None:
-        miss_ft = target.miss_ft(prediction.range_ft, prediction.final_crossrange_ft)
-        kept = predict_from(anchor, final_energy_ft, flying.result.node_energies_ft, flying.result.deviations_deg,
-                            model, flying.result.banks_deg)
-        kept_miss_ft = target.miss_ft(kept.range_ft, kept.final_crossrange_ft) if kept.finite else math.inf
-        if miss_ft > kept_miss_ft + PLAN_MISS_MARGIN_FT:
-            raise PlanRejected(f"the plan ends {miss_ft * FT_TO_M:.0f} m from the target, plan {flying.plan_id} "
-                               f"flying {kept_miss_ft * FT_TO_M:.0f} m: kept")
     return Plan(plan_id, state, result, anchor, prediction, max_ld_ft, model)
 
 

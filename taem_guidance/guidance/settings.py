@@ -54,9 +54,6 @@ WARM_UP_TIME_LIMIT_S = 600.0
 # A plan must predict at least the max-L/D range from the same state (on the same energy grid),
 # less this round-off margin.
 RANGE_MARGIN_FT = 1.0
-# A runway plan must not end farther from its point than the plan flying, both flown from the same
-# state, by more than this (``plan.make_plan``): a solve that settles on a worse turn is not flown.
-PLAN_MISS_MARGIN_FT = 1000.0
 # Beyond this fraction of its envelope a plan is drifting: a new solve starts at once, the plan
 # keeps flying (tracked) until it arrives.
 REPLAN_ENVELOPE_FRACTION = 0.5
@@ -222,9 +219,9 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   0.0, 2.0),
     ParameterSpec("terminal_span_m", DEFAULT_TERMINAL_SPAN_FT * FT_TO_M, "m", "energy-height span above the "
                   "interface within which, in state mode, the plan's profile flies with the terminal correction "
-                  "(taem_guidance.estimation.terminal: a constant alpha offset moved at every command toward the "
-                  "interface velocity predicted at its energy) instead of its tracking feedback, and is no longer "
-                  "dropped; 0: tracked to the interface", 0.0, 10000.0),
+                  "(taem_guidance.estimation.terminal: a constant alpha offset moved at every command toward the interface "
+                  "velocity predicted at its energy) instead of its tracking feedback, and is no longer dropped; "
+                  "0: tracked to the interface", 0.0, 10000.0),
     ParameterSpec("interface_reserve_per_wind_scatter", DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER, "",
                   "in state mode, how many times the wind's estimated scatter about its fitted line each plan aims "
                   "faster (and so lower) at the interface energy than the interface state, at most "
@@ -319,8 +316,8 @@ class GuidanceSettings:
                 raise SettingsError(f"trained_law_file: {error}") from None
         target = None
         if math.isfinite(float(values["target_downrange_m"])):
-            target = Target(float(values["target_downrange_m"]) * M_TO_FT,
-                            float(values["target_crossrange_m"]) * M_TO_FT, float(values["target_heading_rad"]))
+            target = Target(float(values["target_downrange_m"]) * M_TO_FT, float(values["target_crossrange_m"]) * M_TO_FT,
+                            float(values["target_heading_rad"]))
         # Without a target every bank law is wings level (a campaign gives each flight its own target).
         bank_law = BankLaw(values["bank_law"])
         model_atmosphere = None

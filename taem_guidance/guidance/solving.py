@@ -89,7 +89,6 @@ class PlanCheck:
     solved: SolveOutcome
     anchor: VehicleSample
     beat_max_ld: bool
-    flying: Plan | None = None   # the plan flying when the solve arrived: a runway plan must not be worse
 
 
 def check_plan(check: PlanCheck) -> SolveOutcome:
@@ -98,8 +97,7 @@ def check_plan(check: PlanCheck) -> SolveOutcome:
     try:
         plan, rejection = make_plan(check.plan_id, solved.request.state, solved.result, check.anchor,
                                     solved.request.final_energy_ft, beat_max_ld=check.beat_max_ld,
-                                    model=solved.request.model, target=solved.request.options.target,
-                                    flying=check.flying), ""
+                                    model=solved.request.model), ""
     except PlanRejected as error:
         plan, rejection = None, str(error)
     return replace(solved, kind=OutcomeKind.CHECKED, plan=plan, error=rejection)
