@@ -36,9 +36,10 @@ from taem_sim.constants import RAD_TO_DEG
 MISS_SCALE_FT = 1000.0
 HEADING_SCALE_DEG = 1.0
 # Two degrees beyond the band about the glide of the hand-over, held over the final approach, weigh as
-# 1,000 ft off the point. Inside the band the glide costs nothing: weighed from its centre, a plan a
-# minute out gave up 178 ft of the point to glide at -8.0 deg instead of -7.5 (runway campaign flight 2;
-# 500 flights, bench/results/runway/table.md: miss p95 15.9 -> 4.0 kft, the box 497 -> 496).
+# 1,000 ft off the point. Inside the band the glide costs nothing: weighed from its centre, a plan 50 s
+# out gave up 178 ft of the point to hold its glide near -8 deg; without the term it met the point, ending
+# at -7.5 (runway campaign flight 2; 500 flights, bench/results/runway/table.md: miss p95 15.9 -> 4.0 kft,
+# the box 497 -> 496).
 GLIDE_SCALE_DEG = 2.0
 GLIDE_BAND_DEG = 1.0
 BANK_WEIGHT = 1e-4
