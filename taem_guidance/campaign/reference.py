@@ -170,8 +170,9 @@ def perfect_knowledge(case: FlightCase, dispersions: Dispersions, guidance: Guid
                       step_s: float = DEFAULT_STEP_S, max_ld_ft: float | None = None) -> PerfectKnowledge:
     """PERFECT KNOWLEDGE reference of ``case`` flown on ``dispersions``: optimize on the truth, fly open loop.
 
-    ``guidance`` gives the node count, iteration and time limits and the interface mode (the node
-    defaults when None); the interface itself is the case's, as in ``flight.fly_closed_loop``.
+    ``guidance`` gives the node count, the time limit, the interface mode and a runway target (the node
+    defaults when None; the iteration limit is REFERENCE_MAX_ITERATIONS); the interface itself is the
+    case's, as in ``flight.fly_closed_loop``.
     ``max_ld_ft`` is max L/D's range on the same truth when already known (flown here otherwise).
     """
     guidance = default_settings() if guidance is None else guidance
@@ -183,8 +184,8 @@ def perfect_knowledge(case: FlightCase, dispersions: Dispersions, guidance: Guid
         max_ld_ft = max_ld_range_ft(case, dispersions, step_s)
     target = guidance.runway_target
     if not plan.converged or target is not None:   # nothing to fly, or to a runway the plan alone
-        target_miss_ft = math.nan if target is None or not plan.converged else target.miss_ft(
-            plan.range_ft, plan.final_crossrange_ft)
+        measured = plan.converged and target is not None
+        target_miss_ft = target.miss_ft(plan.range_ft, plan.final_crossrange_ft) if measured else math.nan
         return PerfectKnowledge(model, plan, None, None, math.nan, max_ld_ft, plan.solve_time_s, 0.0, target_miss_ft)
     nodes, deviations = plan.node_energies_ft, plan.deviations_deg
     started = time.perf_counter()
