@@ -11,6 +11,7 @@ from taem_guidance.prediction.optimize import (
 )
 from taem_guidance.prediction.predict import PredictionModel, predict_sensitivities
 from taem_guidance.prediction.profile import node_energies_ft
+from taem_guidance.prediction import runway
 from taem_guidance.prediction.runway import FINAL_APPROACH_SPAN_FT, GLIDE_BAND_DEG, GLIDE_SCALE_DEG, runway_objective
 from taem_sim.case import FlightCase
 
@@ -105,6 +106,46 @@ def test_the_final_approach_s_glide_costs_nothing_inside_its_band_and_its_excess
     beyond = gamma_deg.mean() - 3.0 * GLIDE_BAND_DEG
     excess = np.abs(gamma_deg - beyond) - GLIDE_BAND_DEG
     assert objective(beyond) - free == pytest.approx(np.mean((excess / GLIDE_SCALE_DEG) ** 2), abs=1e-9)
+
+
+def _path_band_case():
+    """A runway objective of a banked flight as a function of x (its 34 node values), its x, and the
+    flown path's flight-path angles (deg)."""
+    banks = np.linspace(10.0, -20.0, 17)
+    target = Target(400000.0, 30000.0, 0.3)
+    trajectory, _ = _banked(DEVIATIONS, banks, MODELS[0], 0.1)
+    final = np.flatnonzero(trajectory.energy_height_ft <= CASE.final_energy_ft + FINAL_APPROACH_SPAN_FT)
+
+    def objective(x):
+        flown, sensitivities = _banked(x[:17], x[17:], MODELS[0], 0.1)
+        return runway_objective(flown, sensitivities, x[17:], 45.0, target, target.heading_rad, final, -8.0)
+
+    return objective, np.concatenate((DEVIATIONS, banks)), np.degrees(trajectory.flight_path_angle_rad[:, 0])
+
+
+def test_the_path_s_flight_path_angle_costs_nothing_inside_its_band_and_its_excess_beyond(monkeypatch):
+    objective, x, gamma_deg = _path_band_case()
+    monkeypatch.setattr(runway, "PATH_GAMMA_BAND_DEG", (gamma_deg.min() - 0.1, gamma_deg.max() + 0.1))
+    free = objective(x)[0]
+    monkeypatch.setattr(runway, "PATH_GAMMA_BAND_DEG", (-90.0, 90.0))
+    assert objective(x)[0] == free
+    low, high = np.percentile(gamma_deg, [25, 75])   # half the path beyond the band, on both sides
+    monkeypatch.setattr(runway, "PATH_GAMMA_BAND_DEG", (low, high))
+    excess = np.maximum(gamma_deg - high, 0.0) + np.maximum(low - gamma_deg, 0.0)
+    assert objective(x)[0] - free == pytest.approx(np.mean((excess / GLIDE_SCALE_DEG) ** 2), rel=1e-9)
+
+
+def test_the_path_band_s_gradient_matches_central_differences(monkeypatch):
+    objective, x, gamma_deg = _path_band_case()
+    monkeypatch.setattr(runway, "PATH_GAMMA_BAND_DEG", tuple(np.percentile(gamma_deg, [25, 75])))
+    _, gradient = objective(x)
+    step = 1e-4
+    for column in range(34):
+        up, down = x.copy(), x.copy()
+        up[column] += step
+        down[column] -= step
+        central = (objective(up)[0] - objective(down)[0]) / (2.0 * step)
+        assert gradient[column] == pytest.approx(central, rel=1e-5, abs=1e-7 * np.abs(gradient).max()), column
 
 
 def test_a_turn_needs_bank():

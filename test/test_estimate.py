@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from dataclasses import replace
@@ -28,9 +29,10 @@ def max_ld(state) -> float:
     return float(max_ld_alpha_deg(state.mach))
 
 
-def learn(dispersions: Dispersions, seconds: float, law=max_ld) -> ModelEstimator:
-    vehicle = TruthVehicle(FlightCase(), dispersions)
-    estimator = ModelEstimator()
+def learn(dispersions: Dispersions, seconds: float, law=max_ld, estimator: ModelEstimator | None = None,
+          vehicle: TruthVehicle | None = None) -> ModelEstimator:
+    vehicle = vehicle or TruthVehicle(FlightCase(), dispersions)
+    estimator = estimator or ModelEstimator()
     estimator.update(measurement(vehicle.state))
     while vehicle.end_reason is None and vehicle.state.time_s < seconds:
         vehicle.command(law(vehicle.state))
@@ -99,6 +101,30 @@ def test_a_noisy_wind_profile_shows_in_the_wind_sigma():
     # the fit's memory of ~6,000 ft of descent); a straight wind leaves none.
     assert calm.wind_scatter_fps < 0.5 < 5.0 < gusty.wind_scatter_fps < 15.0
     assert gusty.lift_scale == pytest.approx(1.0, abs=0.03)
+
+
+def test_the_wind_s_departure_from_its_line_at_the_vehicle_is_measured_and_carried_down_when_asked():
+    """The departure is the wind met less the line (the truth's profile error the line has not followed),
+    over a second: 150 s into eight gusty glides it explains all but a fifth of the departure (its lag);
+    with a depth the model's wind adds its mean over the descent left to the floor, without one nothing."""
+    true_fps, measured_fps = [], []
+    for seed in range(1, 9):
+        dispersions = Dispersions(tailwind_fps=30.0, wind_noise_sigma_fps=15.0, seed=seed)
+        vehicle = TruthVehicle(FlightCase(), dispersions)
+        estimator = ModelEstimator(wind_departure_depth_ft=2000.0, wind_departure_floor_ft=10000.0)
+        estimate = learn(dispersions, 150.0, estimator=estimator, vehicle=vehicle).estimate()
+        true_fps.append(dispersions.wind_profile().at(vehicle.state.altitude_ft)[0] - estimate.tailwind_fps)
+        measured_fps.append(estimate.tailwind_departure_fps)
+    true_fps, measured_fps = np.array(true_fps), np.array(measured_fps)
+    assert np.sqrt(np.mean(true_fps ** 2)) > 5.0   # departures worth carrying
+    assert np.sqrt(np.mean((measured_fps - true_fps) ** 2)) < 0.3 * np.sqrt(np.mean(true_fps ** 2))
+    ratio = (estimate.altitude_ft - 10000.0) / 2000.0
+    assert estimate.wind_departure_fps == pytest.approx(estimate.tailwind_departure_fps * -math.expm1(-ratio) / ratio)
+    line_alone = replace(estimate, wind_departure_depth_ft=0.0)
+    assert line_alone.wind_departure_fps == 0.0
+    assert estimate.model.tailwind_fps == line_alone.model.tailwind_fps + estimate.wind_departure_fps
+    at_the_floor = replace(estimate, altitude_ft=10000.0)
+    assert at_the_floor.wind_departure_fps == estimate.tailwind_departure_fps
 
 
 def test_time_going_backwards_starts_over_and_a_gap_keeps_what_was_learnt():

@@ -188,6 +188,21 @@ def test_the_hand_over_rate_limit_is_a_runway_s_by_default_and_a_terminal_constr
     assert replace(energy.optimizer_options.terminal, max_flight_path_angle_rate_deg_s=None) == TerminalConstraints()
 
 
+def test_the_wind_departure_is_carried_to_a_runway_by_default_and_as_deep_as_set():
+    assert default_settings().wind_departure_depth_ft == 0.0   # maximum range: the line alone
+    assert settings(target_downrange_m=100_000.0).wind_departure_depth_ft == guidance.RUNWAY_WIND_DEPARTURE_DEPTH_FT
+    assert settings(wind_departure_depth_m=300.0).wind_departure_depth_ft == pytest.approx(300.0 / FT_TO_M)
+    assert settings(target_downrange_m=100_000.0, wind_departure_depth_m=0.0).wind_departure_depth_ft == 0.0
+    with pytest.raises(SettingsError, match="wind_departure_depth_m"):
+        settings(wind_departure_depth_m=-1.0)
+    # The guidance's estimator is given it, with the interface altitude as the floor.
+    core = GuidanceCore(settings(target_downrange_m=100_000.0), worker=RecordingWorker([]))
+    core.on_state(nominal_sample(0.0), 0.0)
+    estimate = core.estimate()
+    assert (estimate.wind_departure_depth_ft, estimate.wind_departure_floor_ft) == (
+        guidance.RUNWAY_WIND_DEPARTURE_DEPTH_FT, core.settings.final_altitude_ft)
+
+
 def test_a_plan_aims_faster_and_lower_by_the_interface_reserve_of_the_wind_scatter():
     gusty = replace(PRIOR_ESTIMATE, wind_scatter_fps=10.0)
     s = settings()
@@ -500,6 +515,28 @@ def test_in_the_terminal_span_no_solve_starts_while_a_plan_flies_and_one_does_wi
     bare.on_state(inside, 0.1)
     (request,) = requests
     assert request.options == settings().optimizer_options
+
+
+@pytest.mark.parametrize("runway", [False, True], ids=["maximum-range", "runway"])
+def test_to_a_runway_the_terminal_span_is_solved_every_few_seconds_down_to_a_few_hundred_feet(runway):
+    """Maximum range: no solve starts within MIN_PLANNING_SPAN_FT, none sooner than replan_period_s. To a
+    runway, within the terminal span: one every RUNWAY_TERMINAL_REPLAN_PERIOD_S down to
+    RUNWAY_MIN_PLANNING_SPAN_FT (above the span the period is replan_period_s)."""
+    target = {"target_downrange_m": 60000.0, "target_crossrange_m": 0.0} if runway else {}
+    chosen = settings(replan_period_s=60.0, **target)
+    span = chosen.terminal_span_ft
+    assert chosen.replan_schedule(1.1 * span) == (60.0, guidance.MIN_PLANNING_SPAN_FT)
+    expected = ((guidance.RUNWAY_TERMINAL_REPLAN_PERIOD_S, guidance.RUNWAY_MIN_PLANNING_SPAN_FT) if runway
+                else (60.0, guidance.MIN_PLANNING_SPAN_FT))
+    assert chosen.replan_schedule(0.5 * span) == expected
+    requests = []
+    core = GuidanceCore(chosen, worker=RecordingWorker(requests))
+    low = 0.5 * (guidance.RUNWAY_MIN_PLANNING_SPAN_FT + guidance.MIN_PLANNING_SPAN_FT)   # between the two
+    for k, energy_to_go_ft in enumerate((0.9 * span, 0.85 * span, 0.8 * span, low)):
+        core.on_state(terminal_sample(700.0 + 1.5 * k, energy_to_go_ft), 0.1 + 1.5 * k)
+    # Requests at 0 s and 3 s (2 s after it) and at 4.5 s (the energy to go halved) below MIN_PLANNING_SPAN_FT:
+    # to a runway only.
+    assert [request.state.stamp_s for request in requests] == ([700.0, 703.0, 704.5] if runway else [700.0])
 
 
 def test_in_state_mode_the_terminal_span_flies_the_profile_with_the_offset_toward_the_interface_velocity():

@@ -22,8 +22,8 @@ GUIDANCE_OPTIONS = (
      "in state mode"),
     (NodeOption("--interface-gamma-window-deg", "interface_flight_path_angle_tolerance_rad", DEGREES),
      "half-width of a window about the interface gamma; 0: an equality; NaN: the mode's "
-     f"({guidance.STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG:g} deg about state mode's {guidance.STATE_FLIGHT_PATH_ANGLE_DEG:g} "
-     "deg, else 0)"),
+     f"({guidance.STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG:g} deg about state mode's "
+     f"{guidance.STATE_FLIGHT_PATH_ANGLE_DEG:g} deg, else 0)"),
     (NodeOption("--interface-mode", "interface_mode"),
      "what every plan meets at the A&L interface: its altitude and velocity (state) or its energy only (energy, "
      "the thesis's problem)"),
@@ -36,6 +36,9 @@ GUIDANCE_OPTIONS = (
      "file (a forecast: CSV altitude_m,density_kg_m3,temperature_k[,tailwind_m_s]); none: the thesis atmosphere"),
     (NodeOption("--density-memory-ft", "density_memory_m", FEET), "depth below the vehicle over which the density "
      "factor learnt at the vehicle relaxes to the model atmosphere's; inf: held all the way down"),
+    (NodeOption("--wind-departure-depth-ft", "wind_departure_depth_m", FEET), "depth below the vehicle over which "
+     "the wind's measured departure from its fitted line is carried on in the model; NaN: "
+     f"{guidance.RUNWAY_WIND_DEPARTURE_DEPTH_FT:,.0f} ft to a runway, none for maximum range; 0: the line alone"),
     (NodeOption("--target-downrange-ft", "target_downrange_m", FEET), "a runway's A&L interface point, x in the "
      "TAEM frame (along the initial heading); none: no target, maximum range"),
     (NodeOption("--target-crossrange-ft", "target_crossrange_m", FEET), "the target point's y (left of the "

@@ -25,6 +25,13 @@ model force it explains (a small lift at low alpha says little about the lift fa
 is a fading-memory straight-line fit W = W_0 + s h with a prior on the shear s (ridge), so a
 short stretch of altitude cannot make the extrapolated shear wild.
 
+The line cannot follow the wind-profile error, correlated over a few thousand feet of altitude: what
+the vehicle meets now departs from it, and will still depart below in the mean (for an error
+correlated over L, by d exp(-dh / L)). The departure at the vehicle, the wind measured over the last
+WIND_DEPARTURE_AVERAGE_S less the line, is carried in the model's wind as a constant, its mean over
+the descent left (``ModelEstimate.wind_departure_fps``; guidance parameter wind_departure_depth_m,
+to a runway by default), so that the predicted ground track drifts as it is expected to.
+
 Uncertainty (1 sigma) of a factor: the weighted least-squares standard error, the residual
 variance times sum(w^2 x^2) / (sum(w x^2))^2, with the prior's sigma until MIN_SAMPLES
 measurements have been taken; of the wind: the fit's covariance propagated to the current
@@ -73,6 +80,9 @@ FACTOR_RANGE = (0.3, 3.0)
 UNIT_FACTOR_TOLERANCE = 1e-9
 # Consecutive states further apart than this (a gap, a restart) are not differentiated.
 MAX_SAMPLE_INTERVAL_S = 1.0
+# Time constant of the average of the measured wind whose departure from the line is carried below
+# the vehicle (``ModelEstimate.wind_departure_depth_ft``): a few samples, against the differences' noise.
+WIND_DEPARTURE_AVERAGE_S = 1.0
 # Altitudes about which the wind is fitted, for conditioning (the middle of the glide).
 WIND_REFERENCE_ALTITUDE_FT = 30000.0
 
@@ -119,6 +129,27 @@ class ModelEstimate:
     # The speed of sound met (V / Mach) over the model atmosphere's: a temperature error (1 until learnt).
     sound_speed_scale: float = 1.0
     sound_speed_scale_sigma: float = FACTOR_PRIOR_SIGMA
+    # The wind measured at the vehicle (a WIND_DEPARTURE_AVERAGE_S average) less the line there, the depth
+    # below the vehicle over which the model carries it on (0: the line alone; ``wind_departure_fps``) and
+    # the altitude it is carried down to (the interface's).
+    tailwind_departure_fps: float = 0.0
+    wind_departure_depth_ft: float = 0.0
+    wind_departure_floor_ft: float = 0.0
+
+    @property
+    def wind_departure_fps(self) -> float:
+        """The tailwind the model adds to its line for the wind's departure at the vehicle: the departure's
+        conditional mean d exp(-(h0 - h) / depth) (a departure correlated over ``wind_departure_depth_ft``)
+        averaged over the descent left to the floor, so that the predicted ground track drifts as the
+        departure is expected to carry it. A constant, not a profile: a profile's slope under the vehicle
+        would be a shear the optimizer flies for (dives through it), moving down with the vehicle."""
+        depth_ft, departure_fps = self.wind_departure_depth_ft, self.tailwind_departure_fps
+        if not (depth_ft > 0.0 and math.isfinite(departure_fps)):
+            return 0.0
+        span_ft = max(self.altitude_ft - self.wind_departure_floor_ft, 0.0)
+        ratio = span_ft / depth_ft
+        mean_factor = 1.0 if ratio < 1e-9 else -math.expm1(-ratio) / ratio
+        return departure_fps * mean_factor
 
     @property
     def model(self) -> PredictionModel:
@@ -158,7 +189,7 @@ class ModelEstimate:
                 density = 1.0
         return PredictionModel(factor(self.lift_scale, self.lift_scale_sigma),
                                factor(self.drag_scale, self.drag_scale_sigma), density,
-                               wind_weight * self.surface_tailwind_fps if wind_ok else 0.0,
+                               (wind_weight * self.surface_tailwind_fps if wind_ok else 0.0) + self.wind_departure_fps,
                                wind_weight * self.tailwind_shear_per_s if wind_ok else 0.0, air)
 
 
@@ -287,10 +318,13 @@ class ModelEstimator:
     MAX_SAMPLE_INTERVAL_S restarts the differences but keeps what was learnt.
     """
 
-    def __init__(self, prior_air: ModelAir | None = None, density_memory_ft: float = math.inf) -> None:
+    def __init__(self, prior_air: ModelAir | None = None, density_memory_ft: float = math.inf,
+                 wind_departure_depth_ft: float = 0.0, wind_departure_floor_ft: float = 0.0) -> None:
         """``prior_air``: the model atmosphere (a forecast) the density factor is learnt against (None:
-        the thesis atmosphere); ``density_memory_ft``: see ``ModelEstimate``."""
+        the thesis atmosphere); ``density_memory_ft``, ``wind_departure_depth_ft`` and
+        ``wind_departure_floor_ft``: see ``ModelEstimate``."""
         self._prior_air = prior_air
+        self._wind_departure = (wind_departure_depth_ft, wind_departure_floor_ft)
         self._prior_factors = np.empty(0) if prior_air is None else PredictionModel(air=prior_air).as_array()
         self._density_memory_ft = density_memory_ft
         self._lift = FadingRatio(FACTOR_TIME_CONSTANT_S)
@@ -308,6 +342,7 @@ class ModelEstimator:
         self._states: deque[StateMeasurement] = deque(maxlen=3)
         self._winds: deque[tuple[float, float]] = deque(maxlen=2)  # (time s, W ft/s) at the last two midpoints
         self._altitude_ft = 0.0
+        self._local_wind_sum = self._local_wind_weight = 0.0
 
     def update(self, state: StateMeasurement) -> None:
         """Learn from one more state (ignored when its kinematic values are not finite)."""
@@ -359,6 +394,9 @@ class ModelEstimator:
         tailwind_fps = ground_speed_fps - air_speed_fps
         self._wind.update(0.5 * (previous.altitude_ft + state.altitude_ft), tailwind_fps, dt_s)
         self._winds.append((0.5 * (previous.time_s + state.time_s), tailwind_fps))
+        fade = math.exp(-dt_s / WIND_DEPARTURE_AVERAGE_S)
+        self._local_wind_sum = fade * self._local_wind_sum + tailwind_fps
+        self._local_wind_weight = fade * self._local_wind_weight + 1.0
 
     def _update_forces(self, dt_s: float) -> None:
         before, centre, after = self._states
@@ -396,7 +434,10 @@ class ModelEstimator:
         density, density_sigma = self._density.estimate(1.0, FACTOR_PRIOR_SIGMA)
         sound_speed, sound_speed_sigma = self._sound_speed.estimate(1.0, FACTOR_PRIOR_SIGMA)
         a, shear, tailwind, tailwind_sigma, scatter = self._wind.estimate(self._altitude_ft)
+        departure = 0.0
+        if self._wind.count >= MIN_SAMPLES and self._local_wind_weight > 0.0:
+            departure = self._local_wind_sum / self._local_wind_weight - tailwind
         return ModelEstimate(lift, lift_sigma, drag, drag_sigma, density, density_sigma,
                              a - shear * WIND_REFERENCE_ALTITUDE_FT, shear, self._altitude_ft, tailwind,
                              tailwind_sigma, self._lift.count, scatter, self._prior_air, self._density_memory_ft,
-                             sound_speed, sound_speed_sigma)
+                             sound_speed, sound_speed_sigma, departure, *self._wind_departure)

@@ -18,7 +18,7 @@ from taem_guidance.guidance.sample import VehicleSample, fallback_alpha_deg, sta
 from taem_guidance.guidance.settings import (
     TARGET_REACHED_MISS_FT, CommandSource, ENERGY_TO_GO_REPLAN_FRACTION, FallbackLaw, GuidanceSettings,
     InterfaceMode, MAX_SATURATED_S,
-    MIN_PLANNING_SPAN_FT, SolverFault, WARM_UP_FLIGHT_PATH_ANGLE_RAD, WARM_UP_SPAN_FT, WARM_UP_TIME_LIMIT_S,
+    SolverFault, WARM_UP_FLIGHT_PATH_ANGLE_RAD, WARM_UP_SPAN_FT, WARM_UP_TIME_LIMIT_S,
     WARM_UP_VELOCITY_FPS,
 )
 from taem_guidance.guidance.solving import (
@@ -135,7 +135,8 @@ class GuidanceCore:
         self._last_solve_time_s = 0.0
         self._active_source = settings.fallback_law.source
         self._last_event = "guidance started, no plan yet"
-        self._estimator = estimator or ModelEstimator(settings.model_air, settings.density_memory_ft)
+        self._estimator = estimator or ModelEstimator(settings.model_air, settings.density_memory_ft,
+                                                      settings.wind_departure_depth_ft, settings.final_altitude_ft)
         self._tracking: TrackedCommand | None = None
         self._saturated_since_s: float | None = None
         self._drift_replanned = False
@@ -356,16 +357,17 @@ class GuidanceCore:
     def _maybe_request(self, pending: _Pending, sample: VehicleSample, wall_now_s: float) -> None:
         last = self._last_request_stamp_s
         energy_to_go_ft = sample.energy_ft - self._settings.final_energy_ft
+        period_s, min_span_ft = self._settings.replan_schedule(energy_to_go_ft)
         # A clock that went backwards (a restarted simulator) also makes a solve due.
         due = (self._replan_now or last is None or sample.stamp_s < last
-               or sample.stamp_s - last >= self._settings.replan_period_s
+               or sample.stamp_s - last >= period_s
                or energy_to_go_ft <= ENERGY_TO_GO_REPLAN_FRACTION * self._last_request_energy_to_go_ft)
         # In the terminal correction's span a plan flies on with the correction, spending the interface
         # reserve it was solved with: a solve starts there only when no plan flies. A runway plan is solved
         # on there: its point drifts with the wind the correction does not see.
         correcting = (self._plan is not None and in_terminal_correction(sample, self._settings)
                       and self._settings.runway_target is None)
-        if not due or self._checking or energy_to_go_ft < MIN_PLANNING_SPAN_FT or correcting:
+        if not due or self._checking or energy_to_go_ft < min_span_ft or correcting:
             return
         settings = self._settings
         good = self._last_good_plan

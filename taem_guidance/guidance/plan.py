@@ -198,7 +198,8 @@ def make_plan(plan_id: int, state: VehicleSample, result: OptimizationResult, an
 
 
 def in_terminal_span(sample: VehicleSample, settings: GuidanceSettings) -> bool:
-    """Within MIN_PLANNING_SPAN_FT of the interface energy, where no new solve starts, or within the
+    """Within MIN_PLANNING_SPAN_FT of the interface energy, where no new solve starts (to a runway they go
+    on to RUNWAY_MIN_PLANNING_SPAN_FT, ``GuidanceSettings.replan_schedule``), or within the
     terminal correction's span, where the plan's profile is flown toward the interface state from
     wherever the vehicle is: the plan flies on to the interface however far it has drifted (the
     fallback laws do not aim at the interface state; a command that is not finite still falls

@@ -40,6 +40,16 @@ if TYPE_CHECKING:  # sample.py imports this module
 # A plan needs some energy left to shape: below this span above the interface the optimizer has
 # too little trajectory to work with (two predictor steps), and the fallback finishes the glide.
 MIN_PLANNING_SPAN_FT = 1000.0
+# To a runway the terminal span (``terminal_span_ft``) is solved every RUNWAY_TERMINAL_REPLAN_PERIOD_S
+# (sim time), down to RUNWAY_MIN_PLANNING_SPAN_FT above the interface energy (~3 s out): the point
+# moves with the wind of the last seconds, and only a plan solved from nearer sees where it went
+# (100 runway flights, seed 2027: reachable misses p95 1,027 -> 650 ft; docs/footprint.md).
+RUNWAY_TERMINAL_REPLAN_PERIOD_S = 2.0
+RUNWAY_MIN_PLANNING_SPAN_FT = 300.0
+# To a runway the wind's departure from its fitted line at the vehicle is carried on this deep below it
+# (parameter wind_departure_depth_m): the correlation length of the documented wind-profile error
+# (config/dispersions.yaml), a property of the design atmosphere like a GRAM profile's, not of a flight.
+RUNWAY_WIND_DEPARTURE_DEPTH_FT = 2000.0
 # The watchdog gives the optimizer this long beyond its own time limit (it checks the limit only
 # between trajectory batches) before it cancels the solve and discards whatever comes later.
 WATCHDOG_GRACE_S = 1.0
@@ -180,6 +190,11 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("density_memory_m", math.inf, "m", "below the vehicle, the depth over which the density factor "
                   "learnt at the vehicle relaxes to the model atmosphere's (inf: the factor is held all the way down)",
                   low=DENSITY_MEMORY_MIN_FT * FT_TO_M, high=math.inf),
+    ParameterSpec("wind_departure_depth_m", math.nan, "m", "below the vehicle, the depth over which the wind "
+                  "measured at the vehicle keeps its departure from the fitted wind line in the model (a wind-profile "
+                  "error correlated over that depth; estimate.ModelEstimate.wind_departure_fps); NaN: the default, "
+                  f"{RUNWAY_WIND_DEPARTURE_DEPTH_FT:,.0f} ft to a runway, none for maximum range; 0: the line alone",
+                  0.0, 10_000.0, nan_means="the default"),
     ParameterSpec("lambda_cl_per_s", DEFAULT_LAMBDA_CL_PER_S, "1/s", "closed-loop pole of the CDPQEG fallback's "
                   "flight-path-angle feedback (must be negative: stable)", -10.0, -1e-4),
     ParameterSpec("state_timeout_s", 1.0, "s", "wall time without a valid state after which the state is stale "
@@ -219,9 +234,9 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   0.0, 2.0),
     ParameterSpec("terminal_span_m", DEFAULT_TERMINAL_SPAN_FT * FT_TO_M, "m", "energy-height span above the "
                   "interface within which, in state mode, the plan's profile flies with the terminal correction "
-                  "(taem_guidance.estimation.terminal: a constant alpha offset moved at every command toward the interface "
-                  "velocity predicted at its energy) instead of its tracking feedback, and is no longer dropped; "
-                  "0: tracked to the interface", 0.0, 10000.0),
+                  "(taem_guidance.estimation.terminal: a constant alpha offset moved at every command toward the "
+                  "interface velocity predicted at its energy) instead of its tracking feedback, and is no longer "
+                  "dropped; 0: tracked to the interface", 0.0, 10000.0),
     ParameterSpec("interface_reserve_per_wind_scatter", DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER, "",
                   "in state mode, how many times the wind's estimated scatter about its fitted line each plan aims "
                   "faster (and so lower) at the interface energy than the interface state, at most "
@@ -292,6 +307,8 @@ class GuidanceSettings:
     solve_priority: SolvePriority = SolvePriority.IDLE
     model_air: ModelAir | None = None   # from atmosphere_file: the model atmosphere (None: the thesis's)
     density_memory_ft: float = math.inf
+    # The parameter's value: NaN is the default (``wind_departure_depth_ft``).
+    wind_departure_depth_parameter_ft: float = math.nan
     target: Target | None = None        # a runway's A&L interface point (None: maximum range)
     bank_law: BankLaw = BankLaw.RUNWAY
 
@@ -316,8 +333,8 @@ class GuidanceSettings:
                 raise SettingsError(f"trained_law_file: {error}") from None
         target = None
         if math.isfinite(float(values["target_downrange_m"])):
-            target = Target(float(values["target_downrange_m"]) * M_TO_FT, float(values["target_crossrange_m"]) * M_TO_FT,
-                            float(values["target_heading_rad"]))
+            target = Target(float(values["target_downrange_m"]) * M_TO_FT,
+                            float(values["target_crossrange_m"]) * M_TO_FT, float(values["target_heading_rad"]))
         # Without a target every bank law is wings level (a campaign gives each flight its own target).
         bank_law = BankLaw(values["bank_law"])
         model_atmosphere = None
@@ -354,6 +371,7 @@ class GuidanceSettings:
             solve_priority=SolvePriority(values["solve_priority"]),
             model_air=model_atmosphere,
             density_memory_ft=float(values["density_memory_m"]) * M_TO_FT,
+            wind_departure_depth_parameter_ft=float(values["wind_departure_depth_m"]) * M_TO_FT,
             target=target,
             bank_law=bank_law,
         )
@@ -405,6 +423,22 @@ class GuidanceSettings:
         if math.isnan(rate_rad_s):
             return HANDOVER_MAX_FLIGHT_PATH_ANGLE_RATE_DEG_S if self.runway_target is not None else None
         return rate_rad_s * RAD_TO_DEG if rate_rad_s > 0.0 else None
+
+    def replan_schedule(self, energy_to_go_ft: float) -> tuple[float, float]:
+        """(sim time between solves s, the least energy to go a solve starts from ft) at ``energy_to_go_ft``
+        above the interface energy: ``replan_period_s`` and MIN_PLANNING_SPAN_FT, but to a runway within
+        the terminal span RUNWAY_TERMINAL_REPLAN_PERIOD_S (if shorter) down to RUNWAY_MIN_PLANNING_SPAN_FT."""
+        if self.runway_target is None or not energy_to_go_ft < self.terminal_span_ft:
+            return self.replan_period_s, MIN_PLANNING_SPAN_FT
+        return min(self.replan_period_s, RUNWAY_TERMINAL_REPLAN_PERIOD_S), RUNWAY_MIN_PLANNING_SPAN_FT
+
+    @property
+    def wind_departure_depth_ft(self) -> float:
+        """How deep below the vehicle the estimator's model carries the wind's departure (ft; 0: not at all)."""
+        depth_ft = self.wind_departure_depth_parameter_ft
+        if math.isnan(depth_ft):
+            return RUNWAY_WIND_DEPARTURE_DEPTH_FT if self.runway_target is not None else 0.0
+        return depth_ft
 
     @property
     def runway_target(self) -> Target | None:

@@ -10,12 +10,15 @@ optimizer's constraints; the objective here is a sum of squares:
         + mean over the final approach's grid points of
               (offset / MISS_SCALE_FT)^2 + (heading error / HEADING_SCALE_DEG)^2
               + (max(|gamma - gamma_window| - GLIDE_BAND_DEG, 0) / GLIDE_SCALE_DEG)^2
+        + mean over all grid points of (gamma's excess beyond PATH_GAMMA_BAND_DEG / GLIDE_SCALE_DEG)^2
         + BANK_WEIGHT mean((sigma_i / max bank)^2)
 
 (gamma_window: the centre of the interface's flight-path-angle window, when it has one: the final
 approach a steady glide near the hand-over's angle, the energy too much or too little managed before
 it, not in a dive onto the interface; within GLIDE_BAND_DEG of it the glide is free, so that the
-final approach can stretch or steepen toward the point), so that a point inside the footprint is
+final approach can stretch or steepen toward the point; over the whole path, a glide between
+PATH_GAMMA_BAND_DEG costs nothing, and zoom climbs and dives beyond it do: the truth, its alpha lagging
+and rate limited, does not fly them as planned), so that a point inside the footprint is
 met (J -> 0 but for the bank term) and a point outside it
 is approached as near as the vehicle can (the nearest point: the guidance says the target is out
 of reach). Heading errors are not wrapped: the runway heading is taken on the branch nearest the
@@ -42,6 +45,11 @@ HEADING_SCALE_DEG = 1.0
 # the box 497 -> 496).
 GLIDE_SCALE_DEG = 2.0
 GLIDE_BAND_DEG = 1.0
+# The flight-path angles (deg) of the whole path that cost nothing; beyond, the excess weighs as the
+# glide's, averaged over the path. Without it plans dissipated energy in zoom climbs to +27 deg and
+# dives to -37 the vehicle did not follow (runway campaign flight 18, seed 2027: a plan 35 s later
+# ended 2,162 ft short of where it said). Campaign figures in docs/footprint.md.
+PATH_GAMMA_BAND_DEG = (-30.0, 10.0)
 BANK_WEIGHT = 1e-4
 # The final approach: about 30 s and 3 nmi before the interface, flown aligned and wings level in
 # effect, so that the plan aligns before the hand-over instead of turning into it.
@@ -85,11 +93,17 @@ def runway_objective(trajectory: BankedTrajectory, sensitivities: BankedSensitiv
         off_glide = np.sign(off_deg) * np.maximum(np.abs(off_deg) - GLIDE_BAND_DEG, 0.0) / GLIDE_SCALE_DEG
         gradient += 2.0 * weight * off_glide @ sensitivities.flight_path_angle_rad[final] * RAD_TO_DEG / GLIDE_SCALE_DEG
         glide = weight * float(off_glide @ off_glide)
+    # The path's excess beyond its band, signed like the glide's: gamma's derivative outside, zero inside.
+    path_deg = trajectory.flight_path_angle_rad[:, 0] * RAD_TO_DEG
+    low_deg, high_deg = PATH_GAMMA_BAND_DEG
+    excess = (np.maximum(path_deg - high_deg, 0.0) - np.maximum(low_deg - path_deg, 0.0)) / GLIDE_SCALE_DEG
+    path_weight = 1.0 / path_deg.size
+    gradient += 2.0 * path_weight * excess @ sensitivities.flight_path_angle_rad * RAD_TO_DEG / GLIDE_SCALE_DEG
     count = banks_deg.size
     banks = banks_deg / max_bank_deg
     gradient[count:] += 2.0 * BANK_WEIGHT * banks / (max_bank_deg * count)
     objective = (miss_x ** 2 + miss_y ** 2 + weight * float(offset @ offset + heading @ heading) + glide
-                 + BANK_WEIGHT * float(np.mean(banks ** 2)))
+                 + path_weight * float(excess @ excess) + BANK_WEIGHT * float(np.mean(banks ** 2)))
     return float(objective), gradient
 
 
