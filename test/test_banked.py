@@ -65,6 +65,18 @@ def test_bank_and_alpha_gradients_match_central_differences(model):
             assert derivative == pytest.approx(central, rel=1e-5, abs=1e-6 * scale), (name, column)
 
 
+def _assert_gradient_matches_central_differences(objective, x):
+    """``objective(x)`` is (J, dJ/dx): dJ/dx against central differences of J, column by column."""
+    _, gradient = objective(x)
+    step = 1e-4
+    for column in range(x.size):
+        up, down = x.copy(), x.copy()
+        up[column] += step
+        down[column] -= step
+        central = (objective(up)[0] - objective(down)[0]) / (2.0 * step)
+        assert gradient[column] == pytest.approx(central, rel=1e-5, abs=1e-7 * np.abs(gradient).max()), column
+
+
 # This profile's final approach glides at -6.8 deg: 1.2 deg off -8 (beyond the 1 deg band), 0.7 off -7.5 (inside).
 @pytest.mark.parametrize("glide_deg", [None, -8.0, -7.5], ids=["no-glide", "glide-beyond-band", "glide-in-band"])
 def test_the_runway_objective_s_gradient_matches_central_differences(glide_deg):
@@ -78,14 +90,7 @@ def test_the_runway_objective_s_gradient_matches_central_differences(glide_deg):
         return runway_objective(trajectory, sensitivities, x[17:], 45.0, target, target.heading_rad, final, glide_deg)
 
     x = np.concatenate((DEVIATIONS, banks))
-    _, gradient = objective(x)
-    step = 1e-4
-    for column in range(34):
-        up, down = x.copy(), x.copy()
-        up[column] += step
-        down[column] -= step
-        central = (objective(up)[0] - objective(down)[0]) / (2.0 * step)
-        assert gradient[column] == pytest.approx(central, rel=1e-5, abs=1e-7 * np.abs(gradient).max()), column
+    _assert_gradient_matches_central_differences(objective, x)
 
 
 def test_the_final_approach_s_glide_costs_nothing_inside_its_band_and_its_excess_beyond():
@@ -138,14 +143,7 @@ def test_the_path_s_flight_path_angle_costs_nothing_inside_its_band_and_its_exce
 def test_the_path_band_s_gradient_matches_central_differences(monkeypatch):
     objective, x, gamma_deg = _path_band_case()
     monkeypatch.setattr(runway, "PATH_GAMMA_BAND_DEG", tuple(np.percentile(gamma_deg, [25, 75])))
-    _, gradient = objective(x)
-    step = 1e-4
-    for column in range(34):
-        up, down = x.copy(), x.copy()
-        up[column] += step
-        down[column] -= step
-        central = (objective(up)[0] - objective(down)[0]) / (2.0 * step)
-        assert gradient[column] == pytest.approx(central, rel=1e-5, abs=1e-7 * np.abs(gradient).max()), column
+    _assert_gradient_matches_central_differences(objective, x)
 
 
 def test_a_turn_needs_bank():
