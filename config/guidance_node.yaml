@@ -13,6 +13,7 @@ guidance_node:
     trained_law_file: ""             # JSON of a trained law (taem law train); "": the shipped config/trained_law.json
     atmosphere_file: ""              # the model atmosphere: a forecast profile file (CSV); "": the thesis atmosphere
     density_memory_m: .inf           # m below the vehicle over which learnt air factors relax to the model's (.inf: held)
+    wind_departure_depth_m: .nan     # m below the vehicle the wind's measured departure from its line is carried; .nan: 610 m (2,000 ft) to a runway, none for max range
     lambda_cl_per_s: -0.05           # 1/s, CDPQEG fallback's closed-loop pole
     state_timeout_s: 1.0             # s of wall time without a valid state -> stale
     interface_velocity_mps: 164.2872 # m/s (539 ft/s), A&L interface
