@@ -333,16 +333,17 @@ class ModelEstimator:
         self._sound_speed = FadingRatio(FACTOR_TIME_CONSTANT_S)
         self._wind = FadingLine(WIND_TIME_CONSTANT_S, WIND_REFERENCE_ALTITUDE_FT, WIND_MEASUREMENT_SIGMA_FPS,
                                 SHEAR_PRIOR_SIGMA_PER_S, WIND_PRIOR_SIGMA_FPS)
+        # The wind met over the last WIND_DEPARTURE_AVERAGE_S: a fading mean (a ratio on x = 1).
+        self._local_wind = FadingRatio(WIND_DEPARTURE_AVERAGE_S)
         self.reset()
 
     def reset(self) -> None:
         """Forget everything: back to the prior."""
-        for fit in (self._lift, self._drag, self._density, self._sound_speed, self._wind):
+        for fit in (self._lift, self._drag, self._density, self._sound_speed, self._wind, self._local_wind):
             fit.reset()
         self._states: deque[StateMeasurement] = deque(maxlen=3)
         self._winds: deque[tuple[float, float]] = deque(maxlen=2)  # (time s, W ft/s) at the last two midpoints
         self._altitude_ft = 0.0
-        self._local_wind_sum = self._local_wind_weight = 0.0
 
     def update(self, state: StateMeasurement) -> None:
         """Learn from one more state (ignored when its kinematic values are not finite)."""
@@ -394,9 +395,7 @@ class ModelEstimator:
         tailwind_fps = ground_speed_fps - air_speed_fps
         self._wind.update(0.5 * (previous.altitude_ft + state.altitude_ft), tailwind_fps, dt_s)
         self._winds.append((0.5 * (previous.time_s + state.time_s), tailwind_fps))
-        fade = math.exp(-dt_s / WIND_DEPARTURE_AVERAGE_S)
-        self._local_wind_sum = fade * self._local_wind_sum + tailwind_fps
-        self._local_wind_weight = fade * self._local_wind_weight + 1.0
+        self._local_wind.update(1.0, tailwind_fps, dt_s)
 
     def _update_forces(self, dt_s: float) -> None:
         before, centre, after = self._states
@@ -434,9 +433,8 @@ class ModelEstimator:
         density, density_sigma = self._density.estimate(1.0, FACTOR_PRIOR_SIGMA)
         sound_speed, sound_speed_sigma = self._sound_speed.estimate(1.0, FACTOR_PRIOR_SIGMA)
         a, shear, tailwind, tailwind_sigma, scatter = self._wind.estimate(self._altitude_ft)
-        departure = 0.0
-        if self._wind.count >= MIN_SAMPLES and self._local_wind_weight > 0.0:
-            departure = self._local_wind_sum / self._local_wind_weight - tailwind
+        # Before MIN_SAMPLES both are their priors: the line's 0, the local wind the line's, no departure.
+        departure = self._local_wind.estimate(tailwind, 0.0)[0] - tailwind
         return ModelEstimate(lift, lift_sigma, drag, drag_sigma, density, density_sigma,
                              a - shear * WIND_REFERENCE_ALTITUDE_FT, shear, self._altitude_ft, tailwind,
                              tailwind_sigma, self._lift.count, scatter, self._prior_air, self._density_memory_ft,
