@@ -18,6 +18,8 @@ from taem_sim.case import FlightCase
 CASE = FlightCase()
 NODES = node_energies_ft(CASE.initial_energy_ft, CASE.final_energy_ft, 17)
 DEVIATIONS = np.linspace(-1.0, 2.0, 17)
+# The nodes' shares of the energy to go (the runway objective's reserve), last node first to fly.
+SHARES = np.linspace(0.0, 1.0, 17)
 MODELS = [PredictionModel(), PredictionModel(lift_scale=1.05, drag_scale=0.97, tailwind_fps=30.0,
                                              tailwind_shear_per_s=0.002)]
 INTERFACE = TerminalConstraints(altitude_ft=CASE.final_altitude_ft, max_flight_path_angle_rate_deg_s=0.1)
@@ -87,7 +89,8 @@ def test_the_runway_objective_s_gradient_matches_central_differences(glide_deg):
 
     def objective(x):
         trajectory, sensitivities = _banked(x[:17], x[17:], MODELS[0], 0.1)
-        return runway_objective(trajectory, sensitivities, x[17:], 45.0, target, target.heading_rad, final, glide_deg)
+        return runway_objective(trajectory, sensitivities, x, SHARES, 45.0, target, target.heading_rad, final,
+                                glide_deg)
 
     x = np.concatenate((DEVIATIONS, banks))
     _assert_gradient_matches_central_differences(objective, x)
@@ -101,8 +104,8 @@ def test_the_final_approach_s_glide_costs_nothing_inside_its_band_and_its_excess
     gamma_deg = np.degrees(trajectory.flight_path_angle_rad[final, 0])
 
     def objective(glide_deg):
-        return runway_objective(trajectory, sensitivities, banks, 45.0, target, target.heading_rad, final,
-                                glide_deg)[0]
+        return runway_objective(trajectory, sensitivities, np.concatenate((DEVIATIONS, banks)), SHARES, 45.0,
+                                target, target.heading_rad, final, glide_deg)[0]
 
     free = objective(None)
     inside = gamma_deg.mean() + 0.5 * GLIDE_BAND_DEG   # every point within the band of it
@@ -123,7 +126,7 @@ def _path_band_case():
 
     def objective(x):
         flown, sensitivities = _banked(x[:17], x[17:], MODELS[0], 0.1)
-        return runway_objective(flown, sensitivities, x[17:], 45.0, target, target.heading_rad, final, -8.0)
+        return runway_objective(flown, sensitivities, x, SHARES, 45.0, target, target.heading_rad, final, -8.0)
 
     return objective, np.concatenate((DEVIATIONS, banks)), np.degrees(trajectory.flight_path_angle_rad[:, 0])
 
@@ -144,6 +147,26 @@ def test_the_path_band_s_gradient_matches_central_differences(monkeypatch):
     objective, x, gamma_deg = _path_band_case()
     monkeypatch.setattr(runway, "PATH_GAMMA_BAND_DEG", tuple(np.percentile(gamma_deg, [25, 75])))
     _assert_gradient_matches_central_differences(objective, x)
+
+
+def test_the_reserve_weighs_alpha_off_max_ld_by_its_node_s_share_of_the_energy_to_go():
+    # The same deviation costs more the earlier its node flies: of the plans that meet the point, the one
+    # that dissipates late is preferred. One trajectory, so only the reserve sees the deviations.
+    banks = np.linspace(10.0, -20.0, 17)
+    target = Target(400000.0, 30000.0, 0.3)
+    trajectory, sensitivities = _banked(DEVIATIONS, banks, MODELS[0], 0.1)
+    final = np.flatnonzero(trajectory.energy_height_ft <= CASE.final_energy_ft + FINAL_APPROACH_SPAN_FT)
+
+    def cost(deviations):
+        return runway_objective(trajectory, sensitivities, np.concatenate((deviations, banks)), SHARES, 45.0,
+                                target, target.heading_rad, final, -8.0)[0]
+
+    level = cost(np.zeros(17))
+    for node in (0, 8, 16):   # the interface's node (share 0), the middle one, the first to fly (share 1)
+        deviations = np.zeros(17)
+        deviations[node] = 3.0
+        expected = runway.RESERVE_WEIGHT * SHARES[node] * (3.0 / runway.RESERVE_SCALE_DEG) ** 2 / 17
+        assert cost(deviations) - level == pytest.approx(expected, rel=1e-6, abs=1e-15)
 
 
 def test_a_turn_needs_bank():

@@ -197,6 +197,8 @@ class _RangeProblem:
         self.alpha_weights = self.weights @ self.alpha_part
         # A runway solve's final approach: the grid points within FINAL_APPROACH_SPAN_FT of the interface energy.
         self.final_approach = np.flatnonzero(self.grid_ft <= final_energy_ft + FINAL_APPROACH_SPAN_FT)
+        # Each node's share of the energy to go (runway_objective's reserve).
+        self.reserve_shares = np.clip((nodes_ft - final_energy_ft) / (energy_height_ft - final_energy_ft), 0.0, 1.0)
         self.equalities: list[_ConstraintFunction] = []
         self.inequalities: list[_ConstraintFunction] = [self._node_alpha_margins]
         terminal = options.terminal
@@ -396,7 +398,7 @@ class _RangeProblem:
         target = self.target
         if target is None:
             return float(-trajectory.range_ft[-1, 0] / RANGE_SCALE_FT), -sensitivities.range_ft[-1] / RANGE_SCALE_FT
-        return runway_objective(trajectory, sensitivities, x[self.count:], self.max_bank_deg, target,
+        return runway_objective(trajectory, sensitivities, x, self.reserve_shares, self.max_bank_deg, target,
                                 self.target_heading_rad, self.final_approach, self.glide_deg)
 
     def accept(self, x: np.ndarray, interruptible: bool = True) -> _Sample:
@@ -517,12 +519,14 @@ def optimize_range(energy_height_ft: float, state: np.ndarray, final_energy_ft: 
         return result
     # Wings level is a saddle of a target straight ahead and nearer than the glide reaches (S-turns
     # to the left and right lengthen the path alike), so SLSQP cannot leave it: try S-turns. A warm start
-    # that failed (its profile, flown from here, can leave the energy-height envelope) is replaced by max
-    # L/D in them, and max L/D wings level is tried first.
+    # can hold the solve in the basin of a turn the last plan settled on (runway campaign flight 206: a
+    # plan looping 360 deg, 104 kft short, where max L/D wings level from the same state meets the point),
+    # and one that failed (its profile, flown from here, can leave the energy-height envelope) is no start:
+    # max L/D wings level is tried first, then the S-turns on the warm start's alpha (max L/D's if it failed).
     evaluations = result.evaluations
-    restart = x0 if result.converged else np.zeros_like(x0)
-    starts = s_turn_starts(restart, options.max_bank_deg)
-    for start in (starts if result.converged else [restart, *starts]):
+    cold = np.zeros_like(x0)
+    starts = s_turn_starts(x0 if result.converged else cold, options.max_bank_deg)
+    for start in ([cold, *starts] if warm_start is not None or not result.converged else starts):
         if cancel is not None and cancel.is_set() or time.perf_counter() > started_s + options.time_limit_s:
             break
         candidate = solve(start)

@@ -12,8 +12,10 @@ optimizer's constraints; the objective here is a sum of squares:
               + (max(|gamma - gamma_window| - GLIDE_BAND_DEG, 0) / GLIDE_SCALE_DEG)^2
         + mean over all grid points of (gamma's excess beyond PATH_GAMMA_BAND_DEG / GLIDE_SCALE_DEG)^2
         + BANK_WEIGHT mean((sigma_i / max bank)^2)
+        + RESERVE_WEIGHT mean(share_i (dalpha_i / RESERVE_SCALE_DEG)^2)
 
-(gamma_window: the centre of the interface's flight-path-angle window, when it has one: the final
+(share_i: node i's share of the plan's energy to go, 1 at its first node, 0 at the interface;
+gamma_window: the centre of the interface's flight-path-angle window, when it has one: the final
 approach a steady glide near the hand-over's angle, the energy too much or too little managed before
 it, not in a dive onto the interface; within GLIDE_BAND_DEG of it the glide is free, so that the
 final approach can stretch or steepen toward the point; over the whole path, a glide between
@@ -51,6 +53,13 @@ GLIDE_BAND_DEG = 1.0
 # ended 2,162 ft short of where it said). Campaign figures in docs/footprint.md.
 PATH_GAMMA_BAND_DEG = (-30.0, 10.0)
 BANK_WEIGHT = 1e-4
+# The energy reserve: alpha off the max-L/D schedule dissipates energy, and the plan weighs it by its node's
+# share of the energy to go, so that of the plans that meet the point it keeps the energy early and
+# dissipates late. The first plans fly the prior vehicle; one that dissipates at once leaves nothing for
+# a vehicle worse than the prior (runway campaign flight 92: lift -4 %, drag +4 %, a target the truth's
+# plan meets, 17.5 kft short at the first replan after the estimates had settled).
+RESERVE_WEIGHT = 1e-3
+RESERVE_SCALE_DEG = 5.0
 # The final approach: about 30 s and 3 nmi before the interface, flown aligned and wings level in
 # effect, so that the plan aligns before the hand-over instead of turning into it.
 FINAL_APPROACH_SPAN_FT = 2000.0
@@ -67,11 +76,12 @@ def nearest_branch_rad(heading_rad: float, reference_rad: float) -> float:
     return heading_rad + 2.0 * math.pi * round((reference_rad - heading_rad) / (2.0 * math.pi))
 
 
-def runway_objective(trajectory: BankedTrajectory, sensitivities: BankedSensitivities, banks_deg: np.ndarray,
-                     max_bank_deg: float, target: Target, target_heading_rad: float, final_approach: np.ndarray,
-                     glide_deg: float | None = None) -> tuple[float, np.ndarray]:
-    """J (module docstring) of one banked flight and its gradient with respect to the 2N node values;
-    ``target_heading_rad`` is the runway heading on its branch, ``final_approach`` the final approach's
+def runway_objective(trajectory: BankedTrajectory, sensitivities: BankedSensitivities, x: np.ndarray,
+                     reserve_shares: np.ndarray, max_bank_deg: float, target: Target, target_heading_rad: float,
+                     final_approach: np.ndarray, glide_deg: float | None = None) -> tuple[float, np.ndarray]:
+    """J (module docstring) of one banked flight and its gradient with respect to the 2N node values ``x``
+    (the alpha deviations, then the banks, deg); ``reserve_shares`` are the nodes' shares of the energy to
+    go, ``target_heading_rad`` is the runway heading on its branch, ``final_approach`` the final approach's
     grid indices, ``glide_deg`` the final approach's flight-path angle (None: not weighed)."""
     miss_x = (trajectory.range_ft[-1, 0] - target.downrange_ft) / MISS_SCALE_FT
     miss_y = (trajectory.crossrange_ft[-1, 0] - target.crossrange_ft) / MISS_SCALE_FT
@@ -99,11 +109,14 @@ def runway_objective(trajectory: BankedTrajectory, sensitivities: BankedSensitiv
     excess = (np.maximum(path_deg - high_deg, 0.0) - np.maximum(low_deg - path_deg, 0.0)) / GLIDE_SCALE_DEG
     path_weight = 1.0 / path_deg.size
     gradient += 2.0 * path_weight * excess @ sensitivities.flight_path_angle_rad * RAD_TO_DEG / GLIDE_SCALE_DEG
-    count = banks_deg.size
-    banks = banks_deg / max_bank_deg
+    count = reserve_shares.size
+    banks = x[count:] / max_bank_deg
     gradient[count:] += 2.0 * BANK_WEIGHT * banks / (max_bank_deg * count)
+    deviations = x[:count] / RESERVE_SCALE_DEG
+    gradient[:count] += 2.0 * RESERVE_WEIGHT * reserve_shares * deviations / (RESERVE_SCALE_DEG * count)
     objective = (miss_x ** 2 + miss_y ** 2 + weight * float(offset @ offset + heading @ heading) + glide
-                 + path_weight * float(excess @ excess) + BANK_WEIGHT * float(np.mean(banks ** 2)))
+                 + path_weight * float(excess @ excess) + BANK_WEIGHT * float(np.mean(banks ** 2))
+                 + RESERVE_WEIGHT * float(np.mean(reserve_shares * deviations ** 2)))
     return float(objective), gradient
 
 
