@@ -438,6 +438,43 @@ def test_unconverged_solves_are_rejected_and_counted(status, counter):
     assert core.on_state(nominal_sample(1.0), 0.2).command.source is CommandSource.MAX_LD
 
 
+class StoppedOnceSolver(FakeSolver):
+    """A FakeSolver whose first solve stops at the iteration limit; every result carries a bank profile (its
+    finals those of the wings-level flight of the in-plane state, which is all these tests need)."""
+
+    def __init__(self):
+        super().__init__()
+        self.results = []
+
+    def __call__(self, energy_ft, state, final_energy_ft, options, warm_start, cancel, model=NOMINAL_MODEL):
+        in_plane = state[[0, 1, 3, 5]] if state.size == 6 else state   # (V, gamma, R, t) of (V, gamma, psi, R, y, t)
+        result = super().__call__(energy_ft, in_plane, final_energy_ft, options, warm_start, cancel, model)
+        status = OptimizationStatus.ITERATION_LIMIT if len(self.calls) == 1 else OptimizationStatus.CONVERGED
+        self.results.append(replace(result, status=status, banks_deg=np.full(result.node_energies_ft.size, 5.0)))
+        return self.results[-1]
+
+
+@pytest.mark.parametrize("runway", [False, True], ids=["maximum-range", "runway"])
+def test_to_a_runway_a_solve_the_iteration_limit_stopped_is_solved_on_at_once_from_where_it_stopped(runway):
+    """Maximum range waits replan_period_s after a rejected solve, as after any; to a runway the next state
+    starts a solve warm-started from the stopped one's profiles (not the fallback's wings level for a period)."""
+    solver = StoppedOnceSolver()
+    target = {"target_downrange_m": 60000.0, "target_crossrange_m": 0.0} if runway else {}
+    core = GuidanceCore(settings(replan_period_s=60.0, **target), solver)
+    core.on_state(nominal_sample(0.0), 0.0)
+    run_until(core, event_containing("rejected"), wall_s=0.1)
+    core.on_state(nominal_sample(0.1), 0.2)
+    if not runway:
+        assert len(solver.calls) == 1
+        return
+    run_until(core, new_plan, wall_s=0.3)
+    assert len(solver.calls) == 2
+    stopped = solver.results[0]
+    assert all(np.array_equal(warm, value) for warm, value in zip(
+        solver.calls[1]["warm_start"], (stopped.node_energies_ft, stopped.deviations_deg, stopped.banks_deg)))
+    assert core.status().counters.plans_rejected == 1 and core.status().counters.plans_accepted == 1
+
+
 def accepted_core(solver=None, **changes) -> GuidanceCore:
     """A core flying plan 1 (max L/D by default) made from the nominal state at t = 0."""
     core = GuidanceCore(settings(**changes), solver or FakeSolver())

@@ -4,6 +4,8 @@ import math
 import threading
 from dataclasses import dataclass, field, replace
 
+import numpy as np
+
 from taem_guidance.estimation.estimate import Estimator, ModelEstimate, ModelEstimator
 from taem_guidance.estimation.terminal import TerminalCorrection, terminal_correction
 from taem_guidance.estimation.tracking import (
@@ -25,7 +27,7 @@ from taem_guidance.guidance.solving import (
     OutcomeKind, PlanCheck, SolveOutcome, SolveRequest, SolveWorker, Solver, Worker, run_solver,
 )
 from taem_guidance.prediction.optimize import (
-    OptimizationStatus, OptimizerOptions, optimize_range,
+    OptimizationResult, OptimizationStatus, OptimizerOptions, optimize_range,
 )
 from taem_sim.aero import limit_alpha_deg
 from taem_sim.constants import (
@@ -131,6 +133,8 @@ class GuidanceCore:
         self._last_request_stamp_s: float | None = None
         self._last_request_energy_to_go_ft = math.inf
         self._replan_now = True
+        # A runway solve's result stopped by the iteration limit: the next solve's start (_retry_from).
+        self._retry_start: tuple[np.ndarray, np.ndarray, np.ndarray | None] | None = None
         self._busy_reported = False
         self._last_solve_time_s = 0.0
         self._active_source = settings.fallback_law.source
@@ -372,11 +376,10 @@ class GuidanceCore:
         settings = self._settings
         good = self._last_good_plan
         estimate = self._estimator.estimate()
+        warm_start = self._retry_start or ((good.result.node_energies_ft, good.result.deviations_deg,
+                                            good.result.banks_deg) if good else None)
         request = SolveRequest(self._next_request_id, sample, settings.final_energy_ft,
-                               settings.plan_options(estimate, sample),
-                               (good.result.node_energies_ft, good.result.deviations_deg, good.result.banks_deg)
-                               if good else None,
-                               settings.solver_fault, estimate)
+                               settings.plan_options(estimate, sample), warm_start, settings.solver_fault, estimate)
         if not self._worker.start(request, wall_now_s):
             if not self._busy_reported:
                 self._busy_reported = True
@@ -387,6 +390,7 @@ class GuidanceCore:
         self._last_request_stamp_s = sample.stamp_s
         self._last_request_energy_to_go_ft = energy_to_go_ft
         self._replan_now = False
+        self._retry_start = None
 
     def _collect(self, pending: _Pending, wall_now_s: float) -> None:
         for outcome in self._worker.poll(wall_now_s):
@@ -430,6 +434,7 @@ class GuidanceCore:
         if plan is None:
             self._counters.plans_rejected += 1
             self._emit(pending, f"plan from t = {t0:.2f} s rejected: {outcome.error}", warning=True)
+            self._retry_from(outcome.result)
             return
         self._next_plan_id += 1
         self._counters.plans_accepted += 1
@@ -443,6 +448,18 @@ class GuidanceCore:
                             f"t = {plan.anchor.stamp_s:.2f} s, predicted range "
                             f"{plan.prediction.range_ft * FT_TO_M:.0f} m (max L/D {plan.max_ld_range_ft * FT_TO_M:.0f} "
                             f"m), {result.iterations} iterations in {outcome.elapsed_s:.2f} s")
+
+    def _retry_from(self, result: OptimizationResult | None) -> None:
+        """A runway solve the iteration limit stopped is solved on at once, from where it stopped: it is
+        usually nearly there, and waiting a replan period flies the fallback law (wings level) meanwhile
+        (runway campaign flight 71: the first two solves met the point to 7 and 50 ft, were rejected, and
+        after 120 s of max L/D straight ahead the point was 12 kft out of reach)."""
+        if (self._settings.runway_target is None or result is None
+                or result.status is not OptimizationStatus.ITERATION_LIMIT or result.banks_deg is None
+                or not (np.all(np.isfinite(result.deviations_deg)) and np.all(np.isfinite(result.banks_deg)))):
+            return
+        self._retry_start = (result.node_energies_ft, result.deviations_deg, result.banks_deg)
+        self._replan_now = True
 
     def _note_target_reach(self, pending: _Pending, plan: Plan) -> None:
         """A runway plan's miss of its point; a warning when the point goes out of reach (the plan then flies
