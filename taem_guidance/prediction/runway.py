@@ -57,7 +57,8 @@ BANK_WEIGHT = 1e-4
 # share of the energy to go, so that of the plans that meet the point it keeps the energy early and
 # dissipates late. The first plans fly the prior vehicle; one that dissipates at once leaves nothing for
 # a vehicle worse than the prior (runway campaign flight 92: lift -4 %, drag +4 %, a target the truth's
-# plan meets, 17.5 kft short at the first replan after the estimates had settled).
+# plan meets, 17.5 kft short at the first replan after the estimates had settled). Alone, with the
+# max-L/D restart, it changed no campaign figure beyond the noise (docs/footprint.md).
 RESERVE_WEIGHT = 1e-3
 RESERVE_SCALE_DEG = 5.0
 # The final approach: about 30 s and 3 nmi before the interface, flown aligned and wings level in
