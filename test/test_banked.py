@@ -11,7 +11,7 @@ from taem_guidance.prediction.optimize import (
 )
 from taem_guidance.prediction.predict import PredictionModel, predict_sensitivities
 from taem_guidance.prediction.profile import node_energies_ft
-from taem_guidance.prediction import runway
+from taem_guidance.prediction import optimize as optimize_module, runway
 from taem_guidance.prediction.runway import FINAL_APPROACH_SPAN_FT, GLIDE_BAND_DEG, GLIDE_SCALE_DEG, runway_objective
 from taem_sim.case import FlightCase
 
@@ -250,3 +250,33 @@ def test_a_runway_solve_whose_warm_start_leaves_the_envelope_restarts_from_max_l
                             warm_start=(nodes, np.full(17, -15.0), np.zeros(17)))
     assert result.status == OptimizationStatus.CONVERGED
     assert target.miss_ft(result.range_ft, result.final_crossrange_ft) < 10.0
+
+
+def test_a_warm_runway_solve_held_in_a_loop_s_basin_restarts_from_max_ld_wings_level(monkeypatch):
+    """Runway campaign flight 206 (seed 2027, 0ad934c), its third solve as the guidance asked it: warm-started
+    from the last plan (a turn through +-45 deg), SLSQP converged 104,398 ft short on a loop; from max L/D
+    wings level, the first restart, it meets the point (the S-turn starts left out: this restart alone)."""
+    monkeypatch.setattr(optimize_module, "s_turn_starts", lambda x0, max_bank_deg: [])
+    state = np.array([1024.8240684835671, -0.096263423683406762, -0.15114783421672492, 76807.138576498081,
+                      -20797.800672128167, 68.7])
+    target = Target(17494.250001298788, -307152.05863492197, -1.7086356499038204)
+    terminal = TerminalConstraints(altitude_ft=10000.0, flight_path_angle_deg=-8.0, flight_path_angle_tolerance_deg=3.0,
+                                   max_flight_path_angle_rate_deg_s=0.1)
+    model = PredictionModel(lift_scale=1.0332333058032543, drag_scale=1.0070311997696022,
+                            density_scale=1.0199016293176442, tailwind_fps=-6.325632158718058,
+                            tailwind_shear_per_s=1.2255666397570176e-05)
+    nodes = np.linspace(14514.841176104928, 81710.55733108932, 17)
+    deviations = np.array([-3.8545480248103452, -2.6732130879966181, -0.93567527748974422, -1.2926088234212774,
+                           2.0957347952695908, 15.360060085005054, 0.0023944100130827047, 1.3403684813573435,
+                           0.38579234221411418, 3.4265430032659738, 11.503958951177655, 16.049187343373873,
+                           17.010428348144877, 8.4180526631004238, 5.3813882046821373, 5.4836855126912880,
+                           6.0172904376029983])
+    banks = np.array([-0.3762047842704996, -0.3442962031359129, 0.5251521783384657, -2.244582389225405, 45.0,
+                      44.9999999419222, 12.047511496036476, -3.2443242445194755, -9.333961788275293,
+                      -33.617531250273004, -44.99999997587021, -44.999999986246195, -44.99999998451715,
+                      -31.939010884652983, -19.19813331122755, -12.986266925653817, -6.938770104514663])
+    result = optimize_range(72124.74987958327, state, 14514.841176104928,
+                            OptimizerOptions(target=target, terminal=terminal), warm_start=(nodes, deviations, banks),
+                            model=model)
+    assert result.status == OptimizationStatus.CONVERGED
+    assert target.miss_ft(result.range_ft, result.final_crossrange_ft) < 100.0
