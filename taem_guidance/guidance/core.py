@@ -134,7 +134,7 @@ class GuidanceCore:
         self._last_request_energy_to_go_ft = math.inf
         self._replan_now = True
         # A runway solve's result stopped by the iteration limit: the next solve's start (_retry_from).
-        self._retry_start: tuple[np.ndarray, np.ndarray, np.ndarray | None] | None = None
+        self._retry_start: OptimizationResult | None = None
         self._busy_reported = False
         self._last_solve_time_s = 0.0
         self._active_source = settings.fallback_law.source
@@ -376,10 +376,11 @@ class GuidanceCore:
         settings = self._settings
         good = self._last_good_plan
         estimate = self._estimator.estimate()
-        warm_start = self._retry_start or ((good.result.node_energies_ft, good.result.deviations_deg,
-                                            good.result.banks_deg) if good else None)
+        start = self._retry_start or (good.result if good else None)
         request = SolveRequest(self._next_request_id, sample, settings.final_energy_ft,
-                               settings.plan_options(estimate, sample), warm_start, settings.solver_fault, estimate)
+                               settings.plan_options(estimate, sample),
+                               (start.node_energies_ft, start.deviations_deg, start.banks_deg) if start else None,
+                               settings.solver_fault, estimate)
         if not self._worker.start(request, wall_now_s):
             if not self._busy_reported:
                 self._busy_reported = True
@@ -458,7 +459,7 @@ class GuidanceCore:
                 or result.status is not OptimizationStatus.ITERATION_LIMIT or result.banks_deg is None
                 or not (np.all(np.isfinite(result.deviations_deg)) and np.all(np.isfinite(result.banks_deg)))):
             return
-        self._retry_start = (result.node_energies_ft, result.deviations_deg, result.banks_deg)
+        self._retry_start = result
         self._replan_now = True
 
     def _note_target_reach(self, pending: _Pending, plan: Plan) -> None:
