@@ -1,9 +1,11 @@
 """Runway targets drawn per flight (campaign/targets.py, the dispersion file's target section) and the
 campaign rows that judge the runway guidance."""
 
+import itertools
 import math
 import os
 import subprocess
+import time
 
 import numpy as np
 import pytest
@@ -33,6 +35,21 @@ def test_targets_are_drawn_inside_the_nominal_footprint_band_per_flight():
     without = DispersionSpec.from_mapping({key: value for key, value in spec.to_mapping().items() if key != "target"})
     assert without.draw(2027, 7).values == spec.draw(2027, 7).values and without.draw(2027, 7).target is None
     assert DispersionSpec.from_mapping(spec.to_mapping()) == spec
+
+
+def test_the_draws_do_not_depend_on_the_machine_s_speed(monkeypatch):
+    """A cold numba compile inside the nominal footprint's solve (a rerun draws before any kernel is loaded)
+    must not stop it: here every reading of the clock is 5 s after the last (about 40 in that solve)."""
+    real_clock, readings = time.perf_counter, itertools.count()
+    monkeypatch.setattr(time, "perf_counter", lambda: real_clock() + 5.0 * next(readings))
+    spec = DispersionSpec.load(RUNWAY_FILE)
+    nominal_footprint.cache_clear()
+    try:
+        slow = spec.draw(2027, 3).target
+    finally:
+        nominal_footprint.cache_clear()
+    monkeypatch.undo()
+    assert slow == spec.draw(2027, 3).target
 
 
 @pytest.mark.parametrize("section, message", [

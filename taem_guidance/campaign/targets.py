@@ -20,8 +20,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from taem_guidance.guidance.settings import WARM_UP_TIME_LIMIT_S
 from taem_guidance.prediction.banked import Target
 from taem_guidance.prediction.footprint import Footprint, footprint
+from taem_guidance.prediction.optimize import OptimizerOptions
 from taem_sim.case import FlightCase
 from taem_sim.constants import DEG_TO_RAD
 
@@ -36,8 +38,13 @@ MAX_TRIES = 10000
 
 @cache
 def nominal_footprint(case: FlightCase) -> Footprint:
-    """The footprint of the nominal model from ``case``'s TAEM start (computed once per case and process)."""
-    return footprint(case.initial_energy_ft, case.velocity_fps, case.flight_path_angle_rad, case.final_energy_ft)
+    """The footprint of the nominal model from ``case``'s TAEM start (computed once per case and process).
+
+    Its maximum-range solve gets the time limit a cold numba compile fits in: the draws must not depend on
+    the machine, and ``taem campaign rerun`` draws its flight before any kernel is loaded (in a fresh tree
+    the default 30 s stopped the solve, and the rerun said there was no footprint)."""
+    return footprint(case.initial_energy_ft, case.velocity_fps, case.flight_path_angle_rad, case.final_energy_ft,
+                     solve_options=OptimizerOptions(time_limit_s=WARM_UP_TIME_LIMIT_S))
 
 
 @dataclass(frozen=True)

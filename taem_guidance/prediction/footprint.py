@@ -223,15 +223,15 @@ def _edge(directions_rad: np.ndarray, glides: Glides, curves: list[np.ndarray], 
 def footprint(initial_energy_ft: float, velocity_fps: float, flight_path_angle_rad: float, final_energy_ft: float,
               final_velocity_fps: float | None = None, plan: OptimizationResult | None = None,
               options: FootprintOptions = FootprintOptions(), model: PredictionModel = NOMINAL_MODEL,
-              wind_direction_rad: float = 0.0) -> Footprint:
+              wind_direction_rad: float = 0.0, solve_options: OptimizerOptions = OptimizerOptions()) -> Footprint:
     """The footprint from a state (V, gamma at energy height e_0; range and heading counted from it) down to the
     interface energy e_f (and velocity V_f, if given), flying ``plan``'s alpha profile (None: solve the
-    maximum-range plan with the default options), the model's wind blowing towards ``wind_direction_rad`` from
+    maximum-range plan with ``solve_options``), the model's wind blowing towards ``wind_direction_rad`` from
     the state's heading. ValueError when no plan converges."""
     started = time.perf_counter()
     if plan is None:
         plan = optimize_range(initial_energy_ft, np.array([velocity_fps, flight_path_angle_rad, 0.0, 0.0]),
-                              final_energy_ft, OptimizerOptions(), model=model)
+                              final_energy_ft, solve_options, model=model)
     if not plan.converged:
         raise ValueError(f"no maximum-range plan from this state ({plan.status.name}: {plan.message}): no footprint")
     changes = np.linspace(0.0, np.pi, options.heading_changes)
