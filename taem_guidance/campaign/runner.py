@@ -363,10 +363,15 @@ def load_campaign(out: Path) -> tuple[DispersionSpec, CampaignSettings]:
 
 
 def campaign_flight(out: Path, flight: int) -> tuple[DispersionSpec, CampaignSettings, FlightDraw]:
-    """The campaign in ``out`` and its flight ``flight``'s draw; ValueError if there is no such flight."""
+    """The campaign in ``out`` and its flight ``flight``'s draw; ValueError if there is no such flight.
+
+    The kernels are warmed up before the draw, as a campaign's worker does: with a cold numba cache the
+    order in which kernels compile changes their last bits (fastmath contraction), and a target drawn
+    with the footprint's kernels compiled first lay 1,024 ft from the campaign's (flight 0, seed 2027)."""
     spec, settings = load_campaign(out)
     if isinstance(flight, bool) or not isinstance(flight, int) or not 0 <= flight < settings.flights:
         raise ValueError(f"--flight must be in 0 .. {settings.flights - 1} (the flights of {out}), got {flight!r}")
+    warm_up()
     return spec, settings, spec.draw(settings.seed, flight)
 
 
