@@ -200,6 +200,29 @@ def test_the_runway_summary_splits_the_misses_by_the_guidance_s_flag_and_the_run
     assert runway["perfect_knowledge"] is None   # no flight with the reference
 
 
+def test_the_runway_summary_says_which_drawn_quantity_moves_the_miss():
+    # Eight flights: the miss rises with the wind-profile error's sigma, falls with the lift factor less
+    # steadily, and the drag factor is the same on every flight (not a driver).
+    rows = []
+    for i in range(8):
+        row = _row(i, True, 2.0, 0.0, 0.0)
+        row.update(target_downrange_ft=1.0e5, target_crossrange_ft=0.0, target_heading_deg=0.0,
+                   target_miss_ft=100.0 * (i + 1), target_miss_along_ft=-100.0, target_miss_left_ft=0.0,
+                   heading_error_deg=1.0, target_reachable=True, wind_noise_sigma_fps=2.5 * i, drag_scale=1.0,
+                   lift_scale=1.0 - 0.01 * (i % 4))
+        rows.append(row)
+    summary = summarize(rows_table(rows), 10.0, 8, False)
+    drivers = summary["runway"]["miss_drivers"]
+    assert [c["quantity"] for c in drivers["correlations"]] == ["wind_noise_sigma_fps", "lift_scale"]
+    assert drivers["correlations"][0]["spearman"] == pytest.approx(1.0)
+    assert drivers["correlations"][1]["spearman"] < 0.0
+    assert drivers["strongest"] == "wind_noise_sigma_fps" and [b["flights"] for b in drivers["quartiles"]] == [2] * 4
+    assert drivers["quartiles"][0]["target_miss_ft"]["p50"] == pytest.approx(150.0)
+    assert drivers["quartiles"][3]["target_miss_ft"]["p50"] == pytest.approx(750.0)
+    assert "what moves the miss (Spearman's rank correlation with it, of the drawn quantities): " \
+        "wind_noise_sigma_fps +1.00, lift_scale" in summary_markdown(summary, "t")
+
+
 def test_the_runway_summary_judges_the_out_of_reach_flag_against_perfect_knowledge():
     # The truth reaches targets 0-3 (its plans 50 ft off) and not 4 (30,000 ft); the guidance flags 3 and 4.
     rows = []

@@ -22,9 +22,10 @@ matplotlib.use("Agg")  # files only, never a display
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pyarrow as pa  # noqa: E402
+from scipy.stats import spearmanr  # noqa: E402
 
 from taem_guidance.campaign.runner import SUCCESS_CRITERIA, TIME_ON_COLUMNS  # noqa: E402
-from taem_guidance.campaign.spec import DispersionSpec  # noqa: E402
+from taem_guidance.campaign.spec import QUANTITIES, DispersionSpec  # noqa: E402
 from taem_guidance.guidance.settings import TARGET_REACHED_MISS_FT  # noqa: E402
 from taem_guidance.campaign.statistics import (  # noqa: E402
     CLAIM_CONFIDENCE, THREE_SIGMA_RATE, clopper_pearson, flights_needed, lower_bound,
@@ -39,6 +40,10 @@ INTERFACE_ALTITUDE_WINDOW_FT = 500.0
 INTERFACE_VELOCITY_WINDOW_FPS = 30.0
 # Shares of the perfect-knowledge gain drawn as lines on its figure (issue 12's targets).
 SHARE_LINES = (1.0, 0.75, 0.5)
+# What moves a runway campaign's miss: the drawn quantities with the strongest rank correlation with it
+# (Spearman's: a monotone dependence, whatever its shape), and the strongest one's flights in quartiles.
+MISS_DRIVERS = 3
+MISS_DRIVER_MIN_FLIGHTS = 8
 BOX_CRITERIA = (f"success, |h - h_interface| <= {INTERFACE_ALTITUDE_WINDOW_FT:g} ft and |V - V_interface| <= "
                 f"{INTERFACE_VELOCITY_WINDOW_FPS:g} ft/s at the interface energy; over all flights")
 
@@ -163,7 +168,35 @@ def _runway_summary(table: pa.Table, success: np.ndarray) -> dict | None:
                                                   (50, 95, 99)),
             "reached_miss_ft": TARGET_REACHED_MISS_FT, "flagged_unreachable": int(flagged.sum()),
             "flagged_and_missed": int((flagged & missed).sum()), "missed_unflagged": int((missed & ~flagged).sum()),
+            "miss_drivers": _miss_drivers(table, flown, miss),
             "perfect_knowledge": _reachability_summary(table, flown, miss, flagged)}
+
+
+def _miss_drivers(table: pa.Table, flown: np.ndarray, miss: np.ndarray) -> dict | None:
+    """The MISS_DRIVERS drawn quantities (``spec.QUANTITIES`` that vary) with the largest Spearman rank
+    correlation with the miss, strongest first, and the strongest one's quartiles: their bounds, flights and
+    miss p50 / p95; None with fewer than MISS_DRIVER_MIN_FLIGHTS flights or no varying quantity."""
+    if miss.size < MISS_DRIVER_MIN_FLIGHTS:
+        return None
+    drivers = []
+    for quantity in QUANTITIES:
+        values = column_values(table, quantity.key, flown)
+        if np.all(np.isfinite(values)) and np.ptp(values) > 0.0:
+            drivers.append((abs(float(spearmanr(values, miss).statistic)), quantity, values))
+    if not drivers:
+        return None
+    drivers.sort(key=lambda driver: -driver[0])
+    _, strongest, values = drivers[0]
+    edges = np.quantile(values, np.linspace(0.0, 1.0, 5))
+    bands = []
+    for k, (low, high) in enumerate(zip(edges[:-1], edges[1:])):
+        inside = (values >= low) & ((values <= high) if k == 3 else (values < high))
+        bands.append({"low": float(low), "high": float(high), "flights": int(inside.sum()),
+                      "target_miss_ft": _percentiles(miss[inside], (50, 95))})
+    return {"correlations": [{"quantity": quantity.key, "unit": quantity.unit,
+                              "spearman": float(spearmanr(values, miss).statistic)}
+                             for _, quantity, values in drivers[:MISS_DRIVERS]],
+            "strongest": strongest.key, "unit": strongest.unit, "quartiles": bands}
 
 
 def _reachability_summary(table: pa.Table, flown: np.ndarray, miss: np.ndarray, flagged: np.ndarray
@@ -282,7 +315,20 @@ def _runway_lines(runway: dict | None) -> list[str]:
             f"targets in reach p50 / p95 / p99 {fmt(in_reach['p50'], ',.0f')} / {fmt(in_reach['p95'], ',.0f')} / "
             f"{fmt(in_reach['p99'], ',.0f')} ft; past the point p5 / p50 / p95 {fmt(along['p5'], ',.0f')} / "
             f"{fmt(along['p50'], ',.0f')} / {fmt(along['p95'], ',.0f')} ft, off the centreline p50 / p95 "
-            f"{fmt(left['p50'], ',.0f')} / {fmt(left['p95'], ',.0f')} ft", *_reachability_lines(runway)]
+            f"{fmt(left['p50'], ',.0f')} / {fmt(left['p95'], ',.0f')} ft", *_driver_lines(runway["miss_drivers"]),
+            *_reachability_lines(runway)]
+
+
+def _driver_lines(drivers: dict | None) -> list[str]:
+    if drivers is None:
+        return []
+    unit = f" {drivers['unit']}" if drivers["unit"] else ""
+    quartiles = "; ".join(f"{band['low']:.3g} .. {band['high']:.3g}{unit}: {band['flights']} flights, "
+                          f"{fmt(band['target_miss_ft']['p50'], ',.0f')} / {fmt(band['target_miss_ft']['p95'], ',.0f')}"
+                          for band in drivers["quartiles"])
+    return ["- what moves the miss (Spearman's rank correlation with it, of the drawn quantities): " +
+            ", ".join(f"{c['quantity']} {c['spearman']:+.2f}" for c in drivers["correlations"]) +
+            f"; by quartile of {drivers['strongest']}, the miss p50 / p95 (ft): {quartiles}"]
 
 
 def _reachability_lines(runway: dict) -> list[str]:
