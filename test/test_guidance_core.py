@@ -12,7 +12,7 @@ import pytest
 
 from taem_guidance import guidance
 from taem_guidance.estimation.estimate import PRIOR_ESTIMATE
-from taem_guidance.estimation.terminal import DEFAULT_TERMINAL_SPAN_FT, terminal_correction
+from taem_guidance.estimation.terminal import DEFAULT_TERMINAL_SPAN_FT, runway_terminal_correction, terminal_correction
 from taem_guidance.guidance import (
     DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER, HANDOVER_MAX_FLIGHT_PATH_ANGLE_RATE_DEG_S, MAX_INTERFACE_RESERVE_FPS,
     PARAMETERS, CommandSource, FallbackLaw,
@@ -599,6 +599,42 @@ def test_in_state_mode_the_terminal_span_flies_the_profile_with_the_offset_towar
         status = core.status()
         assert status.terminal_offset_deg == pytest.approx(offset, abs=1e-9) and offset != 0.0
         assert status.terminal_predicted_velocity_fps == pytest.approx(expected.predicted_final_velocity_fps)
+
+
+class WingsLevelSolver(FakeSolver):
+    """A FakeSolver whose plans have a bank profile (wings level), as a runway solve's, from the in-plane state."""
+
+    def __call__(self, energy_ft, state, final_energy_ft, options, warm_start, cancel, model=NOMINAL_MODEL):
+        in_plane = state[[0, 1, 3, 5]] if state.size == 6 else state   # (V, gamma, R, t) of (V, gamma, psi, R, y, t)
+        result = super().__call__(energy_ft, in_plane, final_energy_ft, options, warm_start, cancel, model)
+        return replace(result, banks_deg=np.zeros(result.node_energies_ft.size))
+
+
+def test_to_a_runway_the_terminal_span_weighs_the_point_along_the_runway_with_the_velocity():
+    """To a runway the offset is runway_terminal_correction's (the point ahead on the runway and the interface
+    velocity, from the banked state), not the velocity's alone: here the point is ~4,000 ft beyond where the
+    plan ends."""
+    core = accepted_core(WingsLevelSolver(), plan_max_age_s=3600.0, replan_period_s=3600.0,
+                         plan_envelope_velocity_mps=300.0, plan_envelope_flight_path_angle_rad=1.0,
+                         target_downrange_m=54000.0 * FT_TO_M, target_crossrange_m=0.0)
+    core.on_state(terminal_sample(701.0, 1500.0, velocity_fps=520.0, range_ft=50000.0), 0.1)
+    run_until(core, new_plan, wall_s=0.1)   # a terminal span's solve, from this state, flown from its offset
+    plan, offset = core.plan, core.status().terminal_offset_deg
+    sample = terminal_sample(701.1, 1490.0, velocity_fps=520.0, range_ft=50050.0)
+    model, final_energy_ft = core.estimate().model, core.settings.final_energy_ft
+    expected = runway_terminal_correction(sample.energy_ft, sample.banked_state, final_energy_ft,
+                                          INTERFACE_VELOCITY_FPS, core.settings.runway_target,
+                                          plan.result.node_energies_ft, plan.result.deviations_deg,
+                                          plan.result.banks_deg, offset, model)
+    velocity_only = terminal_correction(sample.energy_ft, sample.predictor_state, final_energy_ft,
+                                        INTERFACE_VELOCITY_FPS, plan.result.node_energies_ft,
+                                        plan.result.deviations_deg, offset, model)
+    update = core.on_state(sample, 0.2)
+    assert core.plan is plan and update.command.source is CommandSource.OPTIMAL_PLAN
+    assert update.command.alpha_deg == pytest.approx(limit_alpha_deg(plan.alpha_deg(sample) + expected.offset_deg),
+                                                     abs=1e-9)
+    assert core.status().terminal_offset_deg == pytest.approx(expected.offset_deg, abs=1e-9)
+    assert abs(expected.offset_deg - velocity_only.offset_deg) > 0.05   # the two steps differ
 
 
 def test_energy_mode_and_a_zero_span_track_the_plan_to_the_interface_without_the_correction():

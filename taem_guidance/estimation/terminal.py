@@ -22,6 +22,16 @@ flares a fast, low vehicle level and pushes a slow, high one over. The offset is
 +-MAX_OFFSET_DEG, so the last instants, where dV_f/dc goes to zero, cannot command an alpha
 limit, and past the extremum of V_f(c) that a hard push-over meets it backs off.
 
+To a runway (``runway_terminal_correction``) the plans aim at the point as well, solved every 2 s down
+to ~3 s out, and the local wind moves where the interface energy comes between them and after the
+last: a tailwind 5 ft/s stronger takes ~80 ft of energy height at 540 ft/s, about a second of the
+glide, 500 ft along the runway. The step there weighs two residuals at the interface energy, the
+velocity's in RUNWAY_VELOCITY_SCALE_FPS and the distance past the point along the runway in
+RUNWAY_ALONG_SCALE_FT, and moves c by one Gauss-Newton step on both (one control, two misses: their
+weighted least squares), predicted with the banked predictor flying the plan's bank profile (its
+closure on the ground track is not predicted). Less alpha is less drag: the energy lasts longer and
+the glide ends farther, and faster.
+
 Units: ft, ft/s, rad for gamma, deg for alpha.
 """
 
@@ -31,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from taem_guidance.estimation.tracking import MAX_CORRECTION_DEG
+from taem_guidance.prediction.banked import Target, predict_banked
 from taem_guidance.prediction.predict import NOMINAL_MODEL, PredictionModel, predict_sensitivities
 
 # Energy-height span above the interface flown with the correction (parameter terminal_span_m):
@@ -45,6 +56,13 @@ MAX_OFFSET_DEG = MAX_CORRECTION_DEG
 # ends slower again, campaign flights at -40 deg): the offset backs off to this fraction of itself.
 MIN_SLOPE_FPS_PER_DEG = 1e-3
 BACK_OFF_FRACTION = 0.5
+# To a runway: a 10 ft/s miss of the interface velocity weighs as 1,000 ft along the runway (the interface
+# box is 30 ft/s; 32 runway campaign flights of seed 2027 re-flown with this step against the velocity's
+# alone: 27 nearer the point, median 651 -> 528 ft, the same box; docs/footprint.md).
+RUNWAY_VELOCITY_SCALE_FPS = 10.0
+RUNWAY_ALONG_SCALE_FT = 1000.0
+# Below this squared norm of the scaled misses' derivative the offset moves neither: it is held.
+MIN_GRADIENT_NORM = 1e-12
 
 
 @dataclass(frozen=True)
@@ -75,5 +93,38 @@ def terminal_correction(energy_ft: float, state: np.ndarray, final_energy_ft: fl
         wanted = BACK_OFF_FRACTION * offset_deg
     else:
         wanted = offset_deg + (target_velocity_fps - final_velocity_fps) / slope
-    limited = min(max(wanted, -MAX_OFFSET_DEG), MAX_OFFSET_DEG)
-    return TerminalCorrection(limited, final_velocity_fps, limited != wanted)
+    return _limited(wanted, final_velocity_fps)
+
+
+def runway_terminal_correction(energy_ft: float, state: np.ndarray, final_energy_ft: float,
+                               target_velocity_fps: float, target: Target, node_energies_ft: np.ndarray,
+                               deviations_deg: np.ndarray, banks_deg: np.ndarray, offset_deg: float,
+                               model: PredictionModel = NOMINAL_MODEL) -> TerminalCorrection:
+    """One Gauss-Newton step of the offset on ``deviations_deg`` from ``offset_deg`` toward the final velocity
+    ``target_velocity_fps`` and ``target``'s point along its runway at ``final_energy_ft`` (module docstring),
+    flying ``banks_deg`` too, predicted from the banked ``state`` (V ft/s, gamma rad, psi rad, x ft, y ft,
+    t s) at ``energy_ft`` with ``model``; a state or a prediction that is not finite holds the offset."""
+    if not np.all(np.isfinite(state)):   # the banked predictor refuses it
+        return TerminalCorrection(offset_deg, math.nan, abs(offset_deg) >= MAX_OFFSET_DEG)
+    trajectory, sensitivities = predict_banked(energy_ft, final_energy_ft, state, node_energies_ft,
+                                               deviations_deg + offset_deg, banks_deg, model=model)
+    alpha_nodes = slice(0, node_energies_ft.size)
+    final_velocity_fps = float(trajectory.velocity_fps[-1, 0])
+    past_ft, _ = target.along_and_left_ft(float(trajectory.range_ft[-1, 0]), float(trajectory.crossrange_ft[-1, 0]))
+    # A constant offset's derivative is the sum of the alpha nodes' (the interpolation weights sum to one).
+    past_slope = (math.cos(target.heading_rad) * np.sum(sensitivities.range_ft[-1, alpha_nodes])
+                  + math.sin(target.heading_rad) * np.sum(sensitivities.crossrange_ft[-1, alpha_nodes]))
+    residual = np.array([(final_velocity_fps - target_velocity_fps) / RUNWAY_VELOCITY_SCALE_FPS,
+                         past_ft / RUNWAY_ALONG_SCALE_FT])
+    gradient = np.array([np.sum(sensitivities.velocity_fps[-1, alpha_nodes]) / RUNWAY_VELOCITY_SCALE_FPS,
+                         past_slope / RUNWAY_ALONG_SCALE_FT])
+    norm = float(gradient @ gradient)
+    if not (np.all(np.isfinite(residual)) and math.isfinite(norm) and norm > MIN_GRADIENT_NORM):
+        return TerminalCorrection(offset_deg, final_velocity_fps, abs(offset_deg) >= MAX_OFFSET_DEG)
+    return _limited(offset_deg - float(gradient @ residual) / norm, final_velocity_fps)
+
+
+def _limited(wanted_deg: float, final_velocity_fps: float) -> TerminalCorrection:
+    """The offset ``wanted_deg`` within +-MAX_OFFSET_DEG, saturated if it was not."""
+    limited = min(max(wanted_deg, -MAX_OFFSET_DEG), MAX_OFFSET_DEG)
+    return TerminalCorrection(limited, final_velocity_fps, limited != wanted_deg)

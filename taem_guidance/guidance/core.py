@@ -7,7 +7,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from taem_guidance.estimation.estimate import Estimator, ModelEstimate, ModelEstimator
-from taem_guidance.estimation.terminal import TerminalCorrection, terminal_correction
+from taem_guidance.estimation.terminal import TerminalCorrection, runway_terminal_correction, terminal_correction
 from taem_guidance.estimation.tracking import (
     DEFAULT_TRACKING_FREQUENCY_RAD_S, tracked_command_point, tracking_gains,
 )
@@ -242,9 +242,15 @@ class GuidanceCore:
         predicted with what the guidance has learnt by now."""
         settings = self._settings
         offset_deg = self._terminal_offset_deg if self._terminal_plan_id == plan.plan_id else 0.0
-        correction = terminal_correction(sample.energy_ft, sample.predictor_state, settings.final_energy_ft,
-                                         settings.final_velocity_fps, plan.result.node_energies_ft,
-                                         plan.result.deviations_deg, offset_deg, self._estimator.estimate().model)
+        result, model, target = plan.result, self._estimator.estimate().model, settings.runway_target
+        if target is not None and result.banks_deg is not None:
+            correction = runway_terminal_correction(sample.energy_ft, sample.banked_state, settings.final_energy_ft,
+                                                    settings.final_velocity_fps, target, result.node_energies_ft,
+                                                    result.deviations_deg, result.banks_deg, offset_deg, model)
+        else:
+            correction = terminal_correction(sample.energy_ft, sample.predictor_state, settings.final_energy_ft,
+                                             settings.final_velocity_fps, result.node_energies_ft,
+                                             result.deviations_deg, offset_deg, model)
         self._terminal = correction
         self._terminal_plan_id, self._terminal_offset_deg = plan.plan_id, correction.offset_deg
         velocity_fps, gamma_rad = plan.predicted_at(sample.energy_ft)
