@@ -182,10 +182,10 @@ def _miss_drivers(table: pa.Table, flown: np.ndarray, miss: np.ndarray) -> dict 
     for quantity in QUANTITIES:
         values = column_values(table, quantity.key, flown)
         if np.all(np.isfinite(values)) and np.ptp(values) > 0.0:
-            drivers.append((abs(float(spearmanr(values, miss).statistic)), quantity, values))
+            drivers.append((float(spearmanr(values, miss).statistic), quantity, values))
     if not drivers:
         return None
-    drivers.sort(key=lambda driver: -driver[0])
+    drivers.sort(key=lambda driver: -abs(driver[0]))
     _, strongest, values = drivers[0]
     edges = np.quantile(values, np.linspace(0.0, 1.0, 5))
     bands = []
@@ -193,9 +193,8 @@ def _miss_drivers(table: pa.Table, flown: np.ndarray, miss: np.ndarray) -> dict 
         inside = (values >= low) & ((values <= high) if k == 3 else (values < high))
         bands.append({"low": float(low), "high": float(high), "flights": int(inside.sum()),
                       "target_miss_ft": _percentiles(miss[inside], (50, 95))})
-    return {"correlations": [{"quantity": quantity.key, "unit": quantity.unit,
-                              "spearman": float(spearmanr(values, miss).statistic)}
-                             for _, quantity, values in drivers[:MISS_DRIVERS]],
+    return {"correlations": [{"quantity": quantity.key, "unit": quantity.unit, "spearman": rho}
+                             for rho, quantity, _ in drivers[:MISS_DRIVERS]],
             "strongest": strongest.key, "unit": strongest.unit, "quartiles": bands}
 
 

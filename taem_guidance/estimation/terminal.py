@@ -57,8 +57,8 @@ MAX_OFFSET_DEG = MAX_CORRECTION_DEG
 MIN_SLOPE_FPS_PER_DEG = 1e-3
 BACK_OFF_FRACTION = 0.5
 # To a runway: a 10 ft/s miss of the interface velocity weighs as 1,000 ft along the runway (the interface
-# box is 30 ft/s; 32 runway campaign flights of seed 2027 re-flown with this step against the velocity's
-# alone: 27 nearer the point, median 651 -> 528 ft, the same box; docs/footprint.md).
+# box is 30 ft/s). 500 runway flights of seed 2027 against the velocity's step alone: the miss of the targets
+# in reach p95 824 -> 654 ft, the box 499 -> 497 (20 ft/s: no better on 32 of them; docs/footprint.md).
 RUNWAY_VELOCITY_SCALE_FPS = 10.0
 RUNWAY_ALONG_SCALE_FT = 1000.0
 # Below this squared norm of the scaled misses' derivative the offset moves neither: it is held.
