@@ -86,7 +86,7 @@ def terminal_correction(energy_ft: float, state: np.ndarray, final_energy_ft: fl
     final_velocity_fps = float(trajectory.velocity_fps[-1, 0])
     slope = float(np.sum(sensitivities.velocity_fps[-1]))
     if not (math.isfinite(final_velocity_fps) and math.isfinite(slope)):
-        return TerminalCorrection(offset_deg, final_velocity_fps, abs(offset_deg) >= MAX_OFFSET_DEG)
+        return _held(offset_deg, final_velocity_fps)
     if slope > -MIN_SLOPE_FPS_PER_DEG:
         # Past the extremum of V_f(c) (a push-over so hard that the dive ends slower): Newton would
         # push on, so back off toward the profile instead.
@@ -105,7 +105,7 @@ def runway_terminal_correction(energy_ft: float, state: np.ndarray, final_energy
     flying ``banks_deg`` too, predicted from the banked ``state`` (V ft/s, gamma rad, psi rad, x ft, y ft,
     t s) at ``energy_ft`` with ``model``; a state or a prediction that is not finite holds the offset."""
     if not np.all(np.isfinite(state)):   # the banked predictor refuses it
-        return TerminalCorrection(offset_deg, math.nan, abs(offset_deg) >= MAX_OFFSET_DEG)
+        return _held(offset_deg, math.nan)
     trajectory, sensitivities = predict_banked(energy_ft, final_energy_ft, state, node_energies_ft,
                                                deviations_deg + offset_deg, banks_deg, model=model)
     alpha_nodes = slice(0, node_energies_ft.size)
@@ -120,8 +120,13 @@ def runway_terminal_correction(energy_ft: float, state: np.ndarray, final_energy
                          past_slope / RUNWAY_ALONG_SCALE_FT])
     norm = float(gradient @ gradient)
     if not (np.all(np.isfinite(residual)) and math.isfinite(norm) and norm > MIN_GRADIENT_NORM):
-        return TerminalCorrection(offset_deg, final_velocity_fps, abs(offset_deg) >= MAX_OFFSET_DEG)
+        return _held(offset_deg, final_velocity_fps)
     return _limited(offset_deg - float(gradient @ residual) / norm, final_velocity_fps)
+
+
+def _held(offset_deg: float, final_velocity_fps: float) -> TerminalCorrection:
+    """The offset ``offset_deg`` kept as it is (no step could be taken), saturated if it is at its limit."""
+    return TerminalCorrection(offset_deg, final_velocity_fps, abs(offset_deg) >= MAX_OFFSET_DEG)
 
 
 def _limited(wanted_deg: float, final_velocity_fps: float) -> TerminalCorrection:
