@@ -12,7 +12,9 @@ import pytest
 
 from taem_guidance import guidance
 from taem_guidance.estimation.estimate import PRIOR_ESTIMATE
-from taem_guidance.estimation.terminal import DEFAULT_TERMINAL_SPAN_FT, runway_terminal_correction, terminal_correction
+from taem_guidance.estimation.terminal import (
+    DEFAULT_TERMINAL_SPAN_FT, RUNWAY_CORRECTION_MAX_PLAN_MISS_FT, runway_terminal_correction, terminal_correction,
+)
 from taem_guidance.guidance import (
     DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER, HANDOVER_MAX_FLIGHT_PATH_ANGLE_RATE_DEG_S, MAX_INTERFACE_RESERVE_FPS,
     PARAMETERS, CommandSource, FallbackLaw,
@@ -610,13 +612,15 @@ class WingsLevelSolver(FakeSolver):
         return replace(result, banks_deg=np.zeros(result.node_energies_ft.size))
 
 
-def test_to_a_runway_the_terminal_span_weighs_the_point_along_the_runway_with_the_velocity():
+@pytest.mark.parametrize("target_downrange_ft", [54000.0, 70000.0])
+def test_to_a_runway_the_terminal_span_weighs_the_point_along_the_runway_with_the_velocity(target_downrange_ft):
     """To a runway the offset is runway_terminal_correction's (the point ahead on the runway and the interface
-    velocity, from the banked state), not the velocity's alone: here the point is ~4,000 ft beyond where the
-    plan ends."""
+    velocity, from the banked state), not the velocity's alone, where the plan ends within
+    RUNWAY_CORRECTION_MAX_PLAN_MISS_FT of the point (here ~4,000 ft short of it); a plan ~20,000 ft short has
+    the velocity's step alone."""
     core = accepted_core(WingsLevelSolver(), plan_max_age_s=3600.0, replan_period_s=3600.0,
                          plan_envelope_velocity_mps=300.0, plan_envelope_flight_path_angle_rad=1.0,
-                         target_downrange_m=54000.0 * FT_TO_M, target_crossrange_m=0.0)
+                         target_downrange_m=target_downrange_ft * FT_TO_M, target_crossrange_m=0.0)
     core.on_state(terminal_sample(701.0, 1500.0, velocity_fps=520.0, range_ft=50000.0), 0.1)
     run_until(core, new_plan, wall_s=0.1)   # a terminal span's solve, from this state, flown from its offset
     plan, offset = core.plan, core.status().terminal_offset_deg
@@ -629,11 +633,14 @@ def test_to_a_runway_the_terminal_span_weighs_the_point_along_the_runway_with_th
     velocity_only = terminal_correction(sample.energy_ft, sample.predictor_state, final_energy_ft,
                                         INTERFACE_VELOCITY_FPS, plan.result.node_energies_ft,
                                         plan.result.deviations_deg, offset, model)
+    in_reach = core.status().target_plan_miss_ft <= RUNWAY_CORRECTION_MAX_PLAN_MISS_FT
+    assert in_reach == (target_downrange_ft < 60000.0)
+    flown = expected if in_reach else velocity_only
     update = core.on_state(sample, 0.2)
     assert core.plan is plan and update.command.source is CommandSource.OPTIMAL_PLAN
-    assert update.command.alpha_deg == pytest.approx(limit_alpha_deg(plan.alpha_deg(sample) + expected.offset_deg),
+    assert update.command.alpha_deg == pytest.approx(limit_alpha_deg(plan.alpha_deg(sample) + flown.offset_deg),
                                                      abs=1e-9)
-    assert core.status().terminal_offset_deg == pytest.approx(expected.offset_deg, abs=1e-9)
+    assert core.status().terminal_offset_deg == pytest.approx(flown.offset_deg, abs=1e-9)
     assert abs(expected.offset_deg - velocity_only.offset_deg) > 0.05   # the two steps differ
 
 

@@ -30,7 +30,9 @@ velocity's in RUNWAY_VELOCITY_SCALE_FPS and the distance past the point along th
 RUNWAY_ALONG_SCALE_FT, and moves c by one Gauss-Newton step on both (one control, two misses: their
 weighted least squares), predicted with the banked predictor flying the plan's bank profile (its
 closure on the ground track is not predicted). Less alpha is less drag: the energy lasts longer and
-the glide ends farther, and faster.
+the glide ends farther, and faster. A plan that ends more than RUNWAY_CORRECTION_MAX_PLAN_MISS_FT from the
+point (flying to the nearest it can reach) has the velocity's step alone: no offset of the last
+seconds brings the point nearer.
 
 Units: ft, ft/s, rad for gamma, deg for alpha.
 """
@@ -61,6 +63,11 @@ BACK_OFF_FRACTION = 0.5
 # in reach p95 824 -> 654 ft, the box 499 -> 497 (20 ft/s: no better on 32 of them; docs/footprint.md).
 RUNWAY_VELOCITY_SCALE_FPS = 10.0
 RUNWAY_ALONG_SCALE_FT = 1000.0
+# A plan that ends farther than this from its point (the point out of reach) has the velocity's step alone:
+# over the terminal span the offset's limit moves the glide's end a few thousand feet at most, and
+# 77fdf8d's campaign chased points 5-100 kft off for nothing (their misses within 1 %) at 6-69 ft/s
+# of interface velocity (one flight left the box), where plans 1-3 kft off were brought nearer.
+RUNWAY_CORRECTION_MAX_PLAN_MISS_FT = 5000.0
 # Below this squared norm of the scaled misses' derivative the offset moves neither: it is held.
 MIN_GRADIENT_NORM = 1e-12
 

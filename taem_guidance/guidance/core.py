@@ -7,7 +7,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from taem_guidance.estimation.estimate import Estimator, ModelEstimate, ModelEstimator
-from taem_guidance.estimation.terminal import TerminalCorrection, runway_terminal_correction, terminal_correction
+from taem_guidance.estimation.terminal import (
+    RUNWAY_CORRECTION_MAX_PLAN_MISS_FT, TerminalCorrection, runway_terminal_correction, terminal_correction,
+)
 from taem_guidance.estimation.tracking import (
     DEFAULT_TRACKING_FREQUENCY_RAD_S, tracked_command_point, tracking_gains,
 )
@@ -239,11 +241,13 @@ class GuidanceCore:
     def _terminal_command(self, plan: Plan, sample: VehicleSample) -> TrackedCommand:
         """The plan's profile at ``sample`` with the terminal correction (``terminal``), its offset carried
         from the last command of the same plan (a new plan aims at the interface itself: from zero),
-        predicted with what the guidance has learnt by now."""
+        predicted with what the guidance has learnt by now; to a runway, toward its point as well unless the
+        plan ends out of the correction's reach of it."""
         settings = self._settings
         offset_deg = self._terminal_offset_deg if self._terminal_plan_id == plan.plan_id else 0.0
         result, model, target = plan.result, self._estimator.estimate().model, settings.runway_target
-        if target is not None and result.banks_deg is not None:
+        if (target is not None and result.banks_deg is not None
+                and not self._target_plan_miss_ft > RUNWAY_CORRECTION_MAX_PLAN_MISS_FT):
             correction = runway_terminal_correction(sample.energy_ft, sample.banked_state, settings.final_energy_ft,
                                                     settings.final_velocity_fps, target, result.node_energies_ft,
                                                     result.deviations_deg, result.banks_deg, offset_deg, model)
