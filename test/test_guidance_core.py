@@ -560,13 +560,11 @@ def test_in_the_terminal_span_no_solve_starts_while_a_plan_flies_and_one_does_wi
 def test_to_a_runway_the_terminal_span_is_solved_every_few_seconds_down_to_a_few_hundred_feet(runway):
     """Maximum range: no solve starts within MIN_PLANNING_SPAN_FT, none sooner than replan_period_s. To a
     runway, within the terminal span: one every RUNWAY_TERMINAL_REPLAN_PERIOD_S down to
-    RUNWAY_MIN_PLANNING_SPAN_FT (above the span the period is replan_period_s, RUNWAY_REPLAN_PERIOD_S at most)."""
+    RUNWAY_MIN_PLANNING_SPAN_FT (above the span the period is replan_period_s)."""
     target = {"target_downrange_m": 60000.0, "target_crossrange_m": 0.0} if runway else {}
     chosen = settings(replan_period_s=60.0, **target)
     span = chosen.terminal_span_ft
-    above = guidance.RUNWAY_REPLAN_PERIOD_S if runway else 60.0
-    assert chosen.replan_schedule(1.1 * span) == (above, guidance.MIN_PLANNING_SPAN_FT)
-    assert settings(replan_period_s=10.0, **target).replan_schedule(1.1 * span) == (10.0, guidance.MIN_PLANNING_SPAN_FT)
+    assert chosen.replan_schedule(1.1 * span) == (60.0, guidance.MIN_PLANNING_SPAN_FT)
     expected = ((guidance.RUNWAY_TERMINAL_REPLAN_PERIOD_S, guidance.RUNWAY_MIN_PLANNING_SPAN_FT) if runway
                 else (60.0, guidance.MIN_PLANNING_SPAN_FT))
     assert chosen.replan_schedule(0.5 * span) == expected

@@ -5,9 +5,8 @@ The node (``ros/guidance_node.py``) only translates messages; this package decid
 * which states to trust (``state_problem``): finite, inside the model's flight envelope;
 * when to plan: from the first valid state, then every ``replan_period_s`` of sim time, once
   the energy to go has halved since the last solve (ENERGY_TO_GO_REPLAN_FRACTION: fresh plans
-  toward the interface), and at once when the active plan is dropped (to a runway, every
-  RUNWAY_REPLAN_PERIOD_S at most and the terminal span every RUNWAY_TERMINAL_REPLAN_PERIOD_S:
-  ``GuidanceSettings.replan_schedule``); a solve runs
+  toward the interface), and at once when the active plan is dropped (to a runway, the terminal
+  span every RUNWAY_TERMINAL_REPLAN_PERIOD_S: ``GuidanceSettings.replan_schedule``); a solve runs
   in a worker (``SolveWorker``'s thread, or the process of ``solve_process.SolveProcess`` in the
   node: one at a time, a cancel, a wall-clock watchdog, late results discarded), warm-started from
   the last good plan, so the command path never waits for the optimizer;
@@ -59,12 +58,13 @@ from taem_guidance.guidance.sample import (  # noqa: F401
 from taem_guidance.guidance.settings import (  # noqa: F401
     CommandSource, DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER, ENERGY_TO_GO_REPLAN_FRACTION,
     FallbackLaw, GuidanceSettings, HANDOVER_MAX_FLIGHT_PATH_ANGLE_RATE_DEG_S, HANG_FAULT_LIMITS, InjectedSolverFault,
-    InterfaceMode, MAX_INTERFACE_RESERVE_FPS, MAX_SATURATED_S, MIN_PLANNING_SPAN_FT, PARAMETERS, PARAMETER_DEFAULTS,
+    InterfaceMode,
+    MAX_INTERFACE_RESERVE_FPS, MAX_SATURATED_S, MIN_PLANNING_SPAN_FT, PARAMETERS, PARAMETER_DEFAULTS,
     PLAN_TOP_MARGIN_FT, RANGE_MARGIN_FT, REPLAN_ENVELOPE_FRACTION, RUNWAY_MIN_PLANNING_SPAN_FT,
-    RUNWAY_REPLAN_PERIOD_S, RUNWAY_TERMINAL_REPLAN_PERIOD_S, RUNWAY_WIND_DEPARTURE_DEPTH_FT,
-    STATE_FLIGHT_PATH_ANGLE_DEG, STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG, SettingsError, in_terminal_correction,
-    SolvePriority, SolveWorkerKind, SolverFault, WARM_UP_FLIGHT_PATH_ANGLE_RAD, WARM_UP_SPAN_FT,
-    WARM_UP_TIME_LIMIT_S, WARM_UP_VELOCITY_FPS, WATCHDOG_GRACE_S, default_settings,
+    RUNWAY_TERMINAL_REPLAN_PERIOD_S, RUNWAY_WIND_DEPARTURE_DEPTH_FT, STATE_FLIGHT_PATH_ANGLE_DEG,
+    STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG, SettingsError, in_terminal_correction, SolvePriority, SolveWorkerKind,
+    SolverFault, WARM_UP_FLIGHT_PATH_ANGLE_RAD, WARM_UP_SPAN_FT, WARM_UP_TIME_LIMIT_S,
+    WARM_UP_VELOCITY_FPS, WATCHDOG_GRACE_S, default_settings,
 )
 from taem_guidance.guidance.solving import (  # noqa: F401
     Finished, OutcomeKind, PlanCheck, SolveLedger, SolveOutcome, SolveRequest, SolveWorker, Solver,

@@ -45,11 +45,6 @@ MIN_PLANNING_SPAN_FT = 1000.0
 # moves with the wind of the last seconds, and only a plan solved from nearer sees where it went
 # (100 runway flights, seed 2027: reachable misses p95 1,027 -> 650 ft; docs/footprint.md).
 RUNWAY_TERMINAL_REPLAN_PERIOD_S = 2.0
-# Above it, to a runway, a solve every RUNWAY_REPLAN_PERIOD_S at most: as the estimates settle in the
-# first minutes, a plan flown for a minute with the prior vehicle spends energy a worse one needed
-# (runway flights of seed 2027: flight 92, lift -4 %, drag +4 %, ended 3,895 ft short with plans every
-# 60 s and 195 ft from the point with plans every 20 s).
-RUNWAY_REPLAN_PERIOD_S = 20.0
 RUNWAY_MIN_PLANNING_SPAN_FT = 300.0
 # To a runway the wind's departure from its fitted line at the vehicle is carried on this deep below it
 # (parameter wind_departure_depth_m): the correlation length of the documented wind-profile error
@@ -431,13 +426,10 @@ class GuidanceSettings:
 
     def replan_schedule(self, energy_to_go_ft: float) -> tuple[float, float]:
         """(sim time between solves s, the least energy to go a solve starts from ft) at ``energy_to_go_ft``
-        above the interface energy: ``replan_period_s`` and MIN_PLANNING_SPAN_FT, but to a runway no longer
-        than RUNWAY_REPLAN_PERIOD_S, and within the terminal span RUNWAY_TERMINAL_REPLAN_PERIOD_S (if shorter)
-        down to RUNWAY_MIN_PLANNING_SPAN_FT."""
-        if self.runway_target is None:
+        above the interface energy: ``replan_period_s`` and MIN_PLANNING_SPAN_FT, but to a runway within
+        the terminal span RUNWAY_TERMINAL_REPLAN_PERIOD_S (if shorter) down to RUNWAY_MIN_PLANNING_SPAN_FT."""
+        if self.runway_target is None or not energy_to_go_ft < self.terminal_span_ft:
             return self.replan_period_s, MIN_PLANNING_SPAN_FT
-        if not energy_to_go_ft < self.terminal_span_ft:
-            return min(self.replan_period_s, RUNWAY_REPLAN_PERIOD_S), MIN_PLANNING_SPAN_FT
         return min(self.replan_period_s, RUNWAY_TERMINAL_REPLAN_PERIOD_S), RUNWAY_MIN_PLANNING_SPAN_FT
 
     @property
