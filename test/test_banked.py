@@ -12,7 +12,6 @@ from taem_guidance.prediction.optimize import (
 from taem_guidance.prediction.predict import PredictionModel, predict_sensitivities
 from taem_guidance.prediction.profile import node_energies_ft
 from taem_guidance.prediction import optimize as optimize_module, runway
-from taem_guidance.guidance.settings import TARGET_REACHED_MISS_FT
 from taem_guidance.prediction.runway import FINAL_APPROACH_SPAN_FT, GLIDE_BAND_DEG, GLIDE_SCALE_DEG, runway_objective
 from taem_sim.case import FlightCase
 
@@ -281,40 +280,3 @@ def test_a_warm_runway_solve_held_in_a_loop_s_basin_restarts_from_max_ld_wings_l
                             model=model)
     assert result.status == OptimizationStatus.CONVERGED
     assert target.miss_ft(result.range_ft, result.final_crossrange_ft) < 100.0
-
-
-def test_a_runway_solve_stopped_near_the_point_by_the_iteration_limit_wins_over_one_converged_far_short():
-    """Runway campaign flight 331 (seed 2027, solves every 20 s), its second solve as the guidance asked it:
-    warm-started from the first plan, SLSQP stopped at the iteration limit a few hundred feet from the point,
-    and of the restarts only one converged, 146 kft short. The solve returns the stopped one
-    (UNCONVERGED_MISS_PENALTY_FT), and solved on from it, as the guidance does, it converges at the point."""
-    state = np.array([1395.6501241463234, -0.30999101227025611, -0.23398811913326778, 29029.023583138711,
-                      -2481.0135069000130, 20.000000000000004])
-    target = Target(-252986.1717217912, -147620.43122496636, -2.5963870422993187)
-    terminal = TerminalConstraints(altitude_ft=10000.0, flight_path_angle_deg=-8.0,
-                                   flight_path_angle_tolerance_deg=3.0000000000000004,
-                                   max_flight_path_angle_rate_deg_s=0.1)
-    options = OptimizerOptions(target=target, terminal=terminal, time_limit_s=60.0)
-    model = PredictionModel(lift_scale=1.0180747633238223, drag_scale=1.002571046381949,
-                            density_scale=0.9988994598201661, tailwind_fps=93.5573981441741,
-                            tailwind_shear_per_s=-0.00019508978726840543)
-    nodes = np.linspace(14514.841176104928, 103933.53367429847, 17)
-    deviations = np.array([-3.62453512433012, -3.1171121046308086, -0.7601916395128309, 1.1641686935604838,
-                           -0.7288312959073071, -0.26606217466547477, 3.536270183346665, 3.0942601480442775,
-                           3.1812015453677387, 10.462627545527758, 5.372198968518468, 0.7929386848040098,
-                           -1.5300972415850305, -2.967466110402128, -5.449948131522689, -5.88823884526134,
-                           -5.234097038645978])
-    banks = np.array([0.022059161543515411, -0.11543768607380768, -4.5225783757569991, 0.63865549330322668,
-                      3.5479532176593720, -6.8495059675572652, -0.44852706178225477, 13.507825022861285,
-                      -3.4640105437309243, 43.940694163687681, 43.311414949848441, 33.459786205300716,
-                      27.516234678478167, 25.489830390776266, 28.834448830264698, 44.077302747045700,
-                      41.654552859812213])
-    energy_ft, final_energy_ft = 93169.37057545206, 14514.841176104928
-    stopped = optimize_range(energy_ft, state, final_energy_ft, options, warm_start=(nodes, deviations, banks),
-                             model=model)
-    assert stopped.status == OptimizationStatus.ITERATION_LIMIT
-    assert target.miss_ft(stopped.range_ft, stopped.final_crossrange_ft) < 1000.0
-    solved_on = optimize_range(energy_ft, state, final_energy_ft, options, model=model,
-                               warm_start=(stopped.node_energies_ft, stopped.deviations_deg, stopped.banks_deg))
-    assert solved_on.status == OptimizationStatus.CONVERGED
-    assert target.miss_ft(solved_on.range_ft, solved_on.final_crossrange_ft) < TARGET_REACHED_MISS_FT

@@ -77,8 +77,7 @@ from taem_guidance.prediction.predict import (
 )
 from taem_guidance.prediction.profile import node_energies_ft, resample
 from taem_guidance.prediction.runway import (
-    FINAL_APPROACH_SPAN_FT, REACHED_MISS_FT, UNCONVERGED_MISS_PENALTY_FT, final_miss_ft, nearest_branch_rad,
-    runway_objective, s_turn_starts,
+    FINAL_APPROACH_SPAN_FT, REACHED_MISS_FT, final_miss_ft, nearest_branch_rad, runway_objective, s_turn_starts,
 )
 from taem_sim.aero import MACH_NODES, alpha_star_deg
 from taem_sim.case import FlightCase
@@ -538,17 +537,11 @@ def optimize_range(energy_height_ft: float, state: np.ndarray, final_energy_ft: 
 
 
 def _target_miss_ft(result: OptimizationResult, target: Target, initial_heading_rad: float) -> float:
-    """``runway.final_miss_ft`` of a converged runway solve's plan, plus UNCONVERGED_MISS_PENALTY_FT for one
-    the iteration limit stopped with a finite profile; inf for a plan not to fly."""
-    if result.converged:
-        penalty_ft = 0.0
-    elif (result.status is OptimizationStatus.ITERATION_LIMIT and result.banks_deg is not None
-          and np.all(np.isfinite(result.deviations_deg)) and np.all(np.isfinite(result.banks_deg))):
-        penalty_ft = UNCONVERGED_MISS_PENALTY_FT
-    else:
+    """``runway.final_miss_ft`` of a converged runway solve's plan; inf for a plan not to fly."""
+    if not result.converged:
         return math.inf
-    return penalty_ft + final_miss_ft(result.range_ft, result.final_crossrange_ft, result.final_heading_rad, target,
-                                      initial_heading_rad)
+    return final_miss_ft(result.range_ft, result.final_crossrange_ft, result.final_heading_rad, target,
+                         initial_heading_rad)
 
 
 def _solve(problem: _RangeProblem, x0: np.ndarray, options: OptimizerOptions, started_s: float

@@ -68,11 +68,6 @@ FINAL_APPROACH_SPAN_FT = 2000.0
 PLAN_MAX_BANK_DEG = 45.0
 # A runway solve that ends farther than this from its point tries the S-turn starts (``s_turn_starts``).
 REACHED_MISS_FT = 100.0
-# Of a runway solve's starts, one the iteration limit stopped ranks as if it ended this much farther than it
-# does: it is chosen over converged ones ending farther still, and the guidance solves on from it at once
-# (its retry). Ranked as unusable, a start that stopped 250 ft from the point lost to the one that
-# converged, 146 kft short, and that plan was flown (runway campaign flight 331, solves every 20 s).
-UNCONVERGED_MISS_PENALTY_FT = 5000.0
 S_TURN_BANK_DEG = 30.0
 S_TURN_REVERSALS = (1, 2, 3)
 
