@@ -66,7 +66,9 @@ RUNWAY_ALONG_SCALE_FT = 1000.0
 # A plan that ends farther than this from its point (the point out of reach) has the velocity's step alone:
 # over the terminal span the offset's limit moves the glide's end a few thousand feet at most, and
 # 77fdf8d's campaign chased points 5-100 kft off for nothing (their misses within 1 %) at 6-69 ft/s
-# of interface velocity (one flight left the box), where plans 1-3 kft off were brought nearer.
+# of interface velocity (one flight left the box), where plans 1-3 kft off were brought nearer. With
+# it, on the same 500 draws, those flights' velocity error 6.2 -> 0.7 ft/s at the median, the box
+# 497 -> 498, every other flight the same (docs/footprint.md).
 RUNWAY_CORRECTION_MAX_PLAN_MISS_FT = 5000.0
 # Below this squared norm of the scaled misses' derivative the offset moves neither: it is held.
 MIN_GRADIENT_NORM = 1e-12
