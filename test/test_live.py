@@ -228,14 +228,14 @@ def test_fly_live_streams_every_recorded_message_and_play_live_streams_the_recor
     # The stalled client did not hold anything up; it lost what did not fit its queue, oldest first.
     stalled.communicate(timeout=CLIENT_TIMEOUT_S)
 
-    # The recording, streamed by taem play --live at 5x, reaches a client whole. (At 20x, about 1,000
-    # messages a second, a Node client beside a second test worker once got 1,533 of 1,601 states: a
-    # client that falls a queue of 1,024 behind loses the oldest, as a live view should. 5x and a 3 s
-    # tail leave seconds of slack.)
+    # The recording, streamed by taem play --live at 2x, reaches a client whole. (A client that falls a
+    # queue of 1,024 behind loses the oldest, as a live view should: beside a second test worker a Node
+    # client once got 1,533 of 1,601 states at 20x, about 1,000 messages a second, and 1,548 of 1,602 at
+    # 5x on a clean clone's `make test`. 2x, ~80 messages a second, leaves the queue 13 s of slack.)
     player_port = free_port()
     replay = start_client(f"ws://127.0.0.1:{player_port}", tmp_path / "replay.jsonl", watched)
     played = subprocess.run([ros_env.bin("taem"), "play", str(out / "flight"), "--live", "--live-port",
-                             str(player_port), "--rate", "5", "--delay", "3", "--wait-for-subscribers", "30"],
+                             str(player_port), "--rate", "2", "--delay", "3", "--wait-for-subscribers", "30"],
                             env=ros_env, capture_output=True, text=True, timeout=FLY_TIMEOUT_S)
     assert played.returncode == 0, played.stderr
     assert f"streaming live on ws://127.0.0.1:{player_port}" in played.stdout
