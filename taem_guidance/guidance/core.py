@@ -247,7 +247,7 @@ class GuidanceCore:
         offset_deg = self._terminal_offset_deg if self._terminal_plan_id == plan.plan_id else 0.0
         result, model, target = plan.result, self._estimator.estimate().model, settings.runway_target
         if (target is not None and result.banks_deg is not None
-                and not self._target_plan_miss_ft > RUNWAY_CORRECTION_MAX_PLAN_MISS_FT):
+                and self._plan_ends_within(RUNWAY_CORRECTION_MAX_PLAN_MISS_FT)):
             correction = runway_terminal_correction(sample.energy_ft, sample.banked_state, settings.final_energy_ft,
                                                     settings.final_velocity_fps, target, result.node_energies_ft,
                                                     result.deviations_deg, result.banks_deg, offset_deg, model)
@@ -276,7 +276,7 @@ class GuidanceCore:
                               terminal.offset_deg if terminal else math.nan,
                               terminal.predicted_final_velocity_fps if terminal else math.nan,
                               self._settings.interface_reserve_fps(estimate), self._target_plan_miss_ft,
-                              not self._target_plan_miss_ft > TARGET_REACHED_MISS_FT)
+                              self._plan_ends_within(TARGET_REACHED_MISS_FT))
 
     def estimate(self) -> ModelEstimate:
         """What the guidance has learnt about the vehicle and its air so far."""
@@ -472,16 +472,20 @@ class GuidanceCore:
         self._retry_start = result
         self._replan_now = True
 
+    def _plan_ends_within(self, distance_ft: float) -> bool:
+        """Whether the runway plan flown ends within ``distance_ft`` of its point (true without one: NaN)."""
+        return not self._target_plan_miss_ft > distance_ft
+
     def _note_target_reach(self, pending: _Pending, plan: Plan) -> None:
         """A runway plan's miss of its point; a warning when the point goes out of reach (the plan then flies
         to the nearest point it can reach) and a note when it comes back."""
         target = self._settings.runway_target
         if target is None or plan.result.banks_deg is None:
             return
-        was_reachable = not self._target_plan_miss_ft > TARGET_REACHED_MISS_FT
+        was_reachable = self._plan_ends_within(TARGET_REACHED_MISS_FT)
         prediction = plan.prediction
         self._target_plan_miss_ft = target.miss_ft(prediction.range_ft, prediction.final_crossrange_ft)
-        reachable = not self._target_plan_miss_ft > TARGET_REACHED_MISS_FT
+        reachable = self._plan_ends_within(TARGET_REACHED_MISS_FT)
         if was_reachable and not reachable:
             self._emit(pending, f"target out of reach: plan {plan.plan_id} flies to the nearest point it can reach, "
                                 f"{self._target_plan_miss_ft * FT_TO_M:.0f} m from the target", warning=True)
