@@ -43,7 +43,8 @@ import numpy as np
 from taem_guidance.estimation.estimate import Estimator, ModelEstimate
 from taem_guidance.guidance import (
     WATCHDOG_GRACE_S, CommandSource, FallbackLaw, GuidanceCore, GuidanceSettings, OutcomeKind, PlanCheck,
-    SolveOutcome, SolveRequest, Solver, Update, VehicleSample, check_plan, default_settings, run_solver, state_problem,
+    SolveOutcome, SolveRequest, Solver, SolverFault, Update, VehicleSample, check_plan, default_settings, run_solver,
+    state_problem,
 )
 from taem_guidance.prediction.optimize import OptimizationResult, optimize_range
 from taem_sim.case import FlightCase
@@ -85,10 +86,23 @@ def _kth_latency_s(values: tuple[float | None, ...], k: int, measured_s: float) 
     return measured_s if latency_s is None else latency_s
 
 
+def _without_wall_clock_limit(request: SolveRequest) -> SolveRequest:
+    """``request`` with no wall-clock limit on its solve: the iteration limit alone bounds it. An injected
+    hang keeps its request: it sleeps its time limit's multiple."""
+    if request.fault is SolverFault.HANG:
+        return request
+    return replace(request, options=replace(request.options, time_limit_s=math.inf))
+
+
 class DelayedSolveWorker:
     """Runs each solve at once in the caller's thread; its outcome becomes visible to ``poll``
     ``latency_s`` (``PlanLatency``) later on the caller's clock, and the check of its plan
     ``check_latency_s`` after that (0: ``check`` returns it at once).
+
+    A solve with a fixed latency has no wall-clock limit (the iteration limit bounds it): its plan arrives
+    after that latency however long it ran, so the flight is the same on a machine of any speed and load
+    (with the limit, a rerun starved of CPU beside a two-worker campaign had a solve stopped at 10 s and
+    its range 160 ft off). A measured latency keeps the limit, as the node's solves have it.
 
     The watchdog of ``SolveWorker`` is kept: a latency beyond the time limit plus
     ``WATCHDOG_GRACE_S`` gives a TIMED_OUT outcome at that deadline and the result LATE after it.
@@ -118,9 +132,11 @@ class DelayedSolveWorker:
         self._now_s = wall_now_s
         if self.busy:
             return False
+        fixed = self._latencies_s[min(len(self.solve_times_s) + 1, len(self._latencies_s)) - 1] is not None
         started = time.perf_counter()
         try:
-            result, error = self._job(request, threading.Event()), ""
+            result, error = self._job(_without_wall_clock_limit(request) if fixed else request,
+                                      threading.Event()), ""
         except Exception as exception:  # noqa: BLE001 -- as SolveWorker: a solver failure is an outcome
             result, error = None, f"{type(exception).__name__}: {exception}"
         elapsed_s = time.perf_counter() - started

@@ -41,7 +41,7 @@ line says nothing about the point); the oracle guidance flies to it closed loop.
 The reference solves once, from the dispersed initial state, with the terminal conditions of
 the guidance's interface mode (``GuidanceSettings.optimizer_options``: the interface energy, and
 in ``state`` mode its altitude; a flight-path angle when one is set) and the guidance's node
-count and limits, but REFERENCE_MAX_ITERATIONS. Units: ft, ft/s, deg for alpha, s.
+count, but REFERENCE_MAX_ITERATIONS and no wall-clock limit. Units: ft, ft/s, deg for alpha, s.
 """
 
 import math
@@ -66,9 +66,10 @@ from taem_sim.truth import DEFAULT_STEP_S, EndReason, TruthState, TruthVehicle, 
 WIND_FIT_SPACING_FT = 100.0
 # The glide may climb above its initial altitude at first: the fit reaches this much higher.
 WIND_FIT_MARGIN_FT = 5000.0
-# The reference's solve, bound by no real time, may take this many SLSQP iterations (the guidance's 200 would
-# stop a runway solve from wings level to a point far to the side, which needs 500-1,500, and call the point
-# out of reach). Maximum-range solves converge in tens either way.
+# The reference's solve, bound by no real time (nor by a wall-clock limit, which a loaded machine would meet
+# first), may take this many SLSQP iterations (the guidance's 200 would stop a runway solve from wings level
+# to a point far to the side, which needs 500-1,500, and call the point out of reach). Maximum-range solves
+# converge in tens either way.
 REFERENCE_MAX_ITERATIONS = 1000
 
 
@@ -170,16 +171,16 @@ def perfect_knowledge(case: FlightCase, dispersions: Dispersions, guidance: Guid
                       step_s: float = DEFAULT_STEP_S, max_ld_ft: float | None = None) -> PerfectKnowledge:
     """PERFECT KNOWLEDGE reference of ``case`` flown on ``dispersions``: optimize on the truth, fly open loop.
 
-    ``guidance`` gives the node count, the time limit, the interface mode and a runway target (the node
-    defaults when None; the iteration limit is REFERENCE_MAX_ITERATIONS); the interface itself is the
+    ``guidance`` gives the node count, the interface mode and a runway target (the node defaults when None;
+    the iteration limit is REFERENCE_MAX_ITERATIONS, and no wall-clock limit); the interface itself is the
     case's, as in ``flight.fly_closed_loop``.
     ``max_ld_ft`` is max L/D's range on the same truth when already known (flown here otherwise).
     """
     guidance = default_settings() if guidance is None else guidance
     guidance = replace(guidance, final_energy_ft=case.final_energy_ft, final_altitude_ft=case.final_altitude_ft)
     model = truth_model(case, dispersions)
-    plan = optimize_case(case, replace(guidance.optimizer_options, max_iterations=REFERENCE_MAX_ITERATIONS),
-                         model=model)
+    plan = optimize_case(case, replace(guidance.optimizer_options, max_iterations=REFERENCE_MAX_ITERATIONS,
+                                       time_limit_s=math.inf), model=model)
     if max_ld_ft is None:
         max_ld_ft = max_ld_range_ft(case, dispersions, step_s)
     target = guidance.runway_target

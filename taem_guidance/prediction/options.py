@@ -137,9 +137,10 @@ class OptimizerOptions:
         if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, (int, np.integer)) \
                 or self.max_iterations < 1:
             raise ValueError(f"max_iterations must be an integer >= 1, got {self.max_iterations!r}")
-        _require_finite("time_limit_s", self.time_limit_s)
-        if self.time_limit_s <= 0.0:
-            raise ValueError(f"time_limit_s must be > 0 s, got {self.time_limit_s:g}")
+        # math.inf: no wall-clock limit, the iteration limit alone bounds the solve (a campaign's, whose sim
+        # time stands still while it runs).
+        if not self.time_limit_s > 0.0:
+            raise ValueError(f"time_limit_s must be > 0 s (inf: none), got {self.time_limit_s:g}")
         _require_finite("max_step_ft", self.max_step_ft)
         if self.max_step_ft <= 0.0:
             raise ValueError(f"max_step_ft must be > 0 ft, got {self.max_step_ft:g}")
