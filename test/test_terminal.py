@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from taem_guidance.estimation.terminal import (
-    BACK_OFF_FRACTION, MAX_OFFSET_DEG, RUNWAY_ALONG_SCALE_FT, RUNWAY_HOLD_SPAN_FT, RUNWAY_VELOCITY_SCALE_FPS,
-    runway_terminal_correction,
+    BACK_OFF_FRACTION, MAX_OFFSET_DEG, RUNWAY_ALONG_SCALE_FT, RUNWAY_VELOCITY_SCALE_FPS, runway_terminal_correction,
     terminal_correction,
 )
 from taem_guidance.prediction.banked import Target, predict_banked
@@ -162,19 +161,3 @@ def test_to_a_runway_a_state_that_is_not_finite_holds_the_offset():
                                             Target(1.0e4, 0.0, 0.0), RUNWAY_NODES_FT, DEVIATIONS_DEG, BANKS_DEG, 1.5)
     assert correction.offset_deg == 1.5 and not correction.saturated
     assert math.isnan(correction.predicted_final_velocity_fps)
-
-
-def test_to_a_runway_the_offset_is_held_in_the_last_seconds():
-    """Within RUNWAY_HOLD_SPAN_FT of the interface energy no step is taken (the misses' derivatives vanish
-    with the energy to go): the offset stays and the interface velocity is still predicted; above it the
-    step is taken."""
-    for energy_to_go_ft, steps in ((0.9 * RUNWAY_HOLD_SPAN_FT, False), (1.5 * RUNWAY_HOLD_SPAN_FT, True)):
-        energy = FINAL_ENERGY_FT + energy_to_go_ft
-        nodes = np.linspace(FINAL_ENERGY_FT, energy, 4)
-        state = np.array([540.0, math.radians(-8.0), 0.0, 0.0, 0.0, 0.0])
-        flown, _ = predict_banked(energy, FINAL_ENERGY_FT, state, nodes, DEVIATIONS_DEG + 0.5, BANKS_DEG)
-        target = Target(float(flown.range_ft[-1, 0]) + 400.0, 0.0, 0.0)
-        correction = runway_terminal_correction(energy, state, FINAL_ENERGY_FT, INTERFACE_VELOCITY_FPS, target,
-                                                nodes, DEVIATIONS_DEG, BANKS_DEG, 0.5)
-        assert (correction.offset_deg != 0.5) == steps
-        assert correction.predicted_final_velocity_fps == pytest.approx(float(flown.velocity_fps[-1, 0]))

@@ -70,10 +70,6 @@ RUNWAY_ALONG_SCALE_FT = 1000.0
 # it, on the same 500 draws, those flights' velocity error 6.2 -> 0.7 ft/s at the median, the box
 # 497 -> 498, every other flight the same (docs/footprint.md).
 RUNWAY_CORRECTION_MAX_PLAN_MISS_FT = 5000.0
-# To a runway, below this energy above the interface (~2 s out) the offset is held: the misses' derivatives
-# vanish with the energy to go, and a Gauss-Newton step there is large and buys little (runway campaign flight 0:
-# -3.8 to +5 deg in its last second, a pull-up through the hand-over at 5.3 deg/s).
-RUNWAY_HOLD_SPAN_FT = 300.0
 # Below this squared norm of the scaled misses' derivative the offset moves neither: it is held.
 MIN_GRADIENT_NORM = 1e-12
 
@@ -132,8 +128,7 @@ def runway_terminal_correction(energy_ft: float, state: np.ndarray, final_energy
     gradient = np.array([np.sum(sensitivities.velocity_fps[-1, alpha_nodes]) / RUNWAY_VELOCITY_SCALE_FPS,
                          past_slope / RUNWAY_ALONG_SCALE_FT])
     norm = float(gradient @ gradient)
-    if (energy_ft - final_energy_ft < RUNWAY_HOLD_SPAN_FT
-            or not (np.all(np.isfinite(residual)) and math.isfinite(norm) and norm > MIN_GRADIENT_NORM)):
+    if not (np.all(np.isfinite(residual)) and math.isfinite(norm) and norm > MIN_GRADIENT_NORM):
         return _held(offset_deg, final_velocity_fps)
     return _limited(offset_deg - float(gradient @ residual) / norm, final_velocity_fps)
 
