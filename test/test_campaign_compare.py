@@ -7,6 +7,8 @@ on two small real campaigns on the same draws.
 
 import json
 import math
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -15,7 +17,9 @@ from scipy.stats import binomtest
 
 from taem_guidance.campaign.compare import COMPARISON_FIGURE, compare_campaigns, comparison_markdown
 from taem_guidance.campaign.report import summarize, summary_markdown
-from taem_guidance.campaign.runner import RESULTS_FILE, ROW_SCHEMA, CampaignSettings, rows_table, write_campaign_files
+from taem_guidance.campaign.runner import (
+    RESULTS_FILE, ROW_SCHEMA, CampaignSettings, campaign_code, rows_table, write_campaign_files,
+)
 from taem_guidance.campaign.spec import DispersionSpec
 from taem_guidance.campaign.statistics import (
     bootstrap_interval, clopper_pearson, flights_needed, lower_bound, mcnemar_exact,
@@ -243,3 +247,20 @@ def test_the_runway_summary_judges_the_out_of_reach_flag_against_perfect_knowled
     assert known["oracle_target_miss_reachable_ft"]["p50"] == pytest.approx(125.0)
     assert "flagged out of reach by the guidance: 1 of the 1 unreachable and 1 of the 4 reachable" in \
         summary_markdown(summarize(rows_table(rows), 10.0, 6, False), "t")
+
+
+def test_a_campaign_records_the_commit_it_was_flown_with_and_compare_names_both(before_after, tmp_path):
+    a, b = before_after
+    head = subprocess.run(["git", "-C", str(Path(__file__).resolve().parent), "rev-parse", "HEAD"],
+                          capture_output=True, text=True, check=True).stdout.strip()
+    assert campaign_code(a)["commit"] == head and isinstance(campaign_code(a)["modified"], bool)
+    recorded = json.loads((b / "campaign.json").read_text())
+    recorded["code"] = {"commit": "0123456789abcdef0123456789abcdef01234567", "modified": True}
+    (b / "campaign.json").write_text(json.dumps(recorded))
+    summary = compare_campaigns(a, b)
+    assert summary["code_b"] == recorded["code"]
+    assert f"- code (A -> B): {head[:7]}" in comparison_markdown(summary)
+    assert "-> 0123456 with changes" in comparison_markdown(summary)
+    del recorded["code"]   # a campaign flown before campaign.json recorded its code
+    (b / "campaign.json").write_text(json.dumps(recorded))
+    assert comparison_markdown(compare_campaigns(a, b)).count("-> unknown") == 1

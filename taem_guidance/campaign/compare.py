@@ -11,7 +11,8 @@ truth, and their differences are paired. ``compare_campaigns`` gives, over the f
   move none, a refactor or a speed-up, shows that it moved none);
 * the flights that joined and left the interface box (success, |dh| <= 500 ft and |dV| <= 30
   ft/s), and McNemar's exact test on them; the same for success;
-* what differs between the two campaigns' settings (the change being judged).
+* what differs between the two campaigns' settings, and the code each was flown with (the commits
+  ``campaign.json`` records: the change being judged).
 
 A is the "before", B the "after". No ROS; the command is ``taem campaign compare A B``.
 """
@@ -27,7 +28,7 @@ from taem_guidance.campaign.report import (
     BOX_CRITERIA, INTERFACE_ALTITUDE_WINDOW_FT, INTERFACE_VELOCITY_WINDOW_FPS, column_values, in_box, save_figure,
     success_mask,
 )
-from taem_guidance.campaign.runner import UNREPEATABLE_COLUMNS, load_campaign, read_results
+from taem_guidance.campaign.runner import UNREPEATABLE_COLUMNS, campaign_code, load_campaign, read_results
 from taem_guidance.campaign.statistics import CONFIDENCE, bootstrap_interval, mcnemar_exact
 from taem_guidance.guidance import PARAMETER_DEFAULTS
 
@@ -133,6 +134,7 @@ def compare_campaigns(a_dir: Path, b_dir: Path) -> dict:
         "a": str(a_dir), "b": str(b_dir),
         "flights": n,
         "settings_changes": changes,
+        "code_a": campaign_code(a_dir), "code_b": campaign_code(b_dir),
         "identical_flights": len(identical_flights(table_a, table_b)),
         "box_criteria": BOX_CRITERIA,
         "box_a": int(box_a.sum()), "box_b": int(box_b.sum()),
@@ -163,12 +165,20 @@ def _flights(numbers: list[int]) -> str:
         if numbers else "none"
 
 
+def _code(code: dict) -> str:
+    """A campaign's ``code_version``, short: the commit's first 7 digits, and whether its sources differed."""
+    if code["commit"] is None:
+        return "unknown"
+    return code["commit"][:7] + (" with changes" if code["modified"] else "")
+
+
 def comparison_markdown(summary: dict) -> str:
     n = summary["flights"]
     lines = [f"# Campaign comparison: B = `{summary['b']}` against A = `{summary['a']}`", "",
              f"- paired flights (same draws): {n}",
              "- what differs (A -> B): " + (", ".join(f"{k} {v[0]} -> {v[1]}"
                                                       for k, v in summary["settings_changes"].items()) or "nothing"),
+             f"- code (A -> B): {_code(summary['code_a'])} -> {_code(summary['code_b'])}",
              f"- flights equal in every result column (the machine's timings aside): {summary['identical_flights']} "
              f"of {n}",
              f"- interface box ({summary['box_criteria']}): A {summary['box_a']}/{n}, B {summary['box_b']}/{n}; "

@@ -11,13 +11,15 @@ A part is written under a temporary name and renamed whole, so a SIGKILL mid-wri
 ``.tmp`` file that a resume drops (its flights are flown again), never half a part.
 
 A campaign folder holds ``campaign.json`` (seed, flight count, loop and guidance settings, the
-dispersion spec: everything ``rerun_flight`` needs), ``dispersions.yaml`` (the spec as flown),
+dispersion spec: everything ``rerun_flight`` needs; and the code that flew it, ``code_version``),
+``dispersions.yaml`` (the spec as flown),
 ``flights.parquet``, and what ``campaign.report`` adds (summary and figures).
 """
 
 import json
 import math
 import os
+import subprocess
 import time
 import warnings
 from collections.abc import Callable, Iterable, Mapping
@@ -346,11 +348,37 @@ def _one_row_per_flight(table: pa.Table) -> pa.Table:
     return table if len(first) == len(flights) else table.take(first)
 
 
+def code_version() -> dict:
+    """The code flying the flights: the git commit of the checkout this package is loaded from, and whether its
+    packages' tracked files differ from it (both None outside such a checkout, e.g. installed from a wheel)."""
+    root = Path(__file__).resolve().parents[2]
+
+    def git(*args: str) -> str:
+        return subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True, timeout=10,
+                              check=True).stdout
+
+    try:
+        top, commit = git("rev-parse", "--show-toplevel", "HEAD").split()
+        if Path(top).resolve() != root:   # an installed copy inside someone else's repository
+            raise ValueError(top)
+        modified = bool(git("status", "--porcelain", "--untracked-files=no", "--", "taem_guidance", "taem_sim").strip())
+    except (OSError, ValueError, subprocess.SubprocessError):
+        return {"commit": None, "modified": None}
+    return {"commit": commit, "modified": modified}
+
+
 def write_campaign_files(out: Path, spec: DispersionSpec, settings: CampaignSettings) -> None:
-    """``campaign.json`` and ``dispersions.yaml`` in ``out``: everything a rerun needs."""
+    """``campaign.json`` and ``dispersions.yaml`` in ``out``: everything a rerun needs, and the code's version."""
     (out / SPEC_FILE).write_text(yaml.safe_dump(spec.to_mapping(), sort_keys=False))
     (out / CAMPAIGN_FILE).write_text(json.dumps({"format": CAMPAIGN_FORMAT, "settings": settings.to_mapping(),
-                                                 "dispersions": spec.to_mapping()}, indent=2) + "\n")
+                                                 "dispersions": spec.to_mapping(), "code": code_version()},
+                                                indent=2) + "\n")
+
+
+def campaign_code(out: Path) -> dict:
+    """``code_version`` as the campaign in ``out`` recorded it (both None for a campaign flown before it did)."""
+    data = json.loads((Path(out) / CAMPAIGN_FILE).read_text())
+    return data.get("code") or {"commit": None, "modified": None}
 
 
 def load_campaign(out: Path) -> tuple[DispersionSpec, CampaignSettings]:
