@@ -18,7 +18,7 @@ from scipy.stats import binomtest
 from taem_guidance.campaign.compare import COMPARISON_FIGURE, compare_campaigns, comparison_markdown
 from taem_guidance.campaign.report import summarize, summary_markdown
 from taem_guidance.campaign.runner import (
-    RESULTS_FILE, ROW_SCHEMA, CampaignSettings, campaign_code, rows_table, write_campaign_files,
+    RESULTS_FILE, ROW_SCHEMA, CampaignSettings, campaign_code, code_change, rows_table, write_campaign_files,
 )
 from taem_guidance.campaign.spec import DispersionSpec
 from taem_guidance.campaign.statistics import (
@@ -264,3 +264,16 @@ def test_a_campaign_records_the_commit_it_was_flown_with_and_compare_names_both(
     del recorded["code"]   # a campaign flown before campaign.json recorded its code
     (b / "campaign.json").write_text(json.dumps(recorded))
     assert comparison_markdown(compare_campaigns(a, b)).count("-> unknown") == 1
+
+
+def test_a_resume_is_told_when_the_code_is_not_the_campaign_s(before_after):
+    a, _ = before_after
+    recorded = json.loads((a / "campaign.json").read_text())
+    # Flown by this checkout just now: the same code, unless its files differ from their commit (then no one can tell).
+    assert (code_change(a) is None) == (not recorded["code"]["modified"])
+    recorded["code"] = {"commit": "0123456789abcdef0123456789abcdef01234567", "modified": False}
+    (a / "campaign.json").write_text(json.dumps(recorded))
+    head = subprocess.run(["git", "-C", str(Path(__file__).resolve().parent), "rev-parse", "HEAD"],
+                          capture_output=True, text=True, check=True).stdout.strip()
+    assert code_change(a).startswith(f"the campaign in {a} was started with commit 0123456 and goes on with "
+                                     f"{head[:7]}")

@@ -381,6 +381,20 @@ def campaign_code(out: Path) -> dict:
     return data.get("code") or {"commit": None, "modified": None}
 
 
+def code_change(out: Path) -> str | None:
+    """What a resume of the campaign in ``out`` should be told: that the code now is not the code it was started
+    with (another commit, or files changed since, which a recorded commit cannot tell apart); None if it is the
+    same, or unknown."""
+    then, now = campaign_code(out), code_version()
+    if then["commit"] is None or now["commit"] is None:
+        return None
+    if then["commit"] == now["commit"] and not then["modified"] and not now["modified"]:
+        return None
+    return (f"the campaign in {out} was started with commit {then['commit'][:7]}"
+            f"{' with changes' if then['modified'] else ''} and goes on with {now['commit'][:7]}"
+            f"{' with changes' if now['modified'] else ''}: its rows mix the two")
+
+
 def load_campaign(out: Path) -> tuple[DispersionSpec, CampaignSettings]:
     """The spec and settings of the campaign in ``out``; ValueError says what is missing or wrong."""
     path = Path(out) / CAMPAIGN_FILE

@@ -165,7 +165,7 @@ _RESUME_OPTIONS = {"resume", "workers", "scheduler", "json"}
 def _resumed(args: argparse.Namespace, parser_defaults: dict):
     """The spec and settings of the campaign ``--resume`` continues; UsageError for an option that
     would change it, or a folder that holds no campaign."""
-    from taem_guidance.campaign.runner import load_campaign
+    from taem_guidance.campaign.runner import code_change, load_campaign
 
     given = sorted(f"--{name.replace('_', '-')}" for name, value in vars(args).items()
                    if name in parser_defaults and name not in _RESUME_OPTIONS and value != parser_defaults[name])
@@ -173,9 +173,13 @@ def _resumed(args: argparse.Namespace, parser_defaults: dict):
         raise UsageError(f"--resume continues the campaign as it was started: {', '.join(given)} cannot go with it "
                          f"(allowed: --workers, --scheduler, --json)")
     try:
-        return load_campaign(args.resume)
+        resumed = load_campaign(args.resume)
     except ValueError as error:
         raise UsageError(f"--resume {error}") from None
+    change = code_change(args.resume)
+    if change is not None:
+        print(f"warning: {change}", file=sys.stderr)
+    return resumed
 
 
 def run(args: argparse.Namespace) -> int:
@@ -326,8 +330,8 @@ def rerun(args: argparse.Namespace) -> int:
     row = fly_flight(spec, settings, args.flight)
     before, now = recorded["range_ft"], row["range_ft"]
     difference = None if before is None or now is None else now - before
-    agrees = (difference is not None and abs(difference) <= RERUN_TOLERANCE_FT) or (before is None and now is None
-                                                                                    and row["error"] == recorded["error"])
+    agrees = ((difference is not None and abs(difference) <= RERUN_TOLERANCE_FT)
+              or (before is None and now is None and row["error"] == recorded["error"]))
     result = {**row, "recorded_range_ft": before, "range_difference_ft": difference, "agrees": agrees}
     if args.json:
         print(json.dumps(result))
