@@ -249,10 +249,15 @@ def test_the_runway_summary_judges_the_out_of_reach_flag_against_perfect_knowled
         summary_markdown(summarize(rows_table(rows), 10.0, 6, False), "t")
 
 
+def _head() -> str:
+    """The commit of this checkout."""
+    return subprocess.run(["git", "-C", str(Path(__file__).resolve().parent), "rev-parse", "HEAD"],
+                          capture_output=True, text=True, check=True).stdout.strip()
+
+
 def test_a_campaign_records_the_commit_it_was_flown_with_and_compare_names_both(before_after, tmp_path):
     a, b = before_after
-    head = subprocess.run(["git", "-C", str(Path(__file__).resolve().parent), "rev-parse", "HEAD"],
-                          capture_output=True, text=True, check=True).stdout.strip()
+    head = _head()
     assert campaign_code(a)["commit"] == head and isinstance(campaign_code(a)["modified"], bool)
     recorded = json.loads((b / "campaign.json").read_text())
     recorded["code"] = {"commit": "0123456789abcdef0123456789abcdef01234567", "modified": True}
@@ -273,7 +278,6 @@ def test_a_resume_is_told_when_the_code_is_not_the_campaign_s(before_after):
     assert (code_change(a) is None) == (not recorded["code"]["modified"])
     recorded["code"] = {"commit": "0123456789abcdef0123456789abcdef01234567", "modified": False}
     (a / "campaign.json").write_text(json.dumps(recorded))
-    head = subprocess.run(["git", "-C", str(Path(__file__).resolve().parent), "rev-parse", "HEAD"],
-                          capture_output=True, text=True, check=True).stdout.strip()
+    head = _head()
     assert code_change(a).startswith(f"the campaign in {a} was started with commit 0123456 and goes on with "
                                      f"{head[:7]}")

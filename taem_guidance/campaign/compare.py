@@ -28,7 +28,9 @@ from taem_guidance.campaign.report import (
     BOX_CRITERIA, INTERFACE_ALTITUDE_WINDOW_FT, INTERFACE_VELOCITY_WINDOW_FPS, column_values, in_box, save_figure,
     success_mask,
 )
-from taem_guidance.campaign.runner import UNREPEATABLE_COLUMNS, campaign_code, load_campaign, read_results
+from taem_guidance.campaign.runner import (
+    UNREPEATABLE_COLUMNS, campaign_code, describe_code, load_campaign, read_results,
+)
 from taem_guidance.campaign.statistics import CONFIDENCE, bootstrap_interval, mcnemar_exact
 from taem_guidance.guidance import PARAMETER_DEFAULTS
 
@@ -165,20 +167,13 @@ def _flights(numbers: list[int]) -> str:
         if numbers else "none"
 
 
-def _code(code: dict) -> str:
-    """A campaign's ``code_version``, short: the commit's first 7 digits, and whether its sources differed."""
-    if code["commit"] is None:
-        return "unknown"
-    return code["commit"][:7] + (" with changes" if code["modified"] else "")
-
-
 def comparison_markdown(summary: dict) -> str:
     n = summary["flights"]
     lines = [f"# Campaign comparison: B = `{summary['b']}` against A = `{summary['a']}`", "",
              f"- paired flights (same draws): {n}",
              "- what differs (A -> B): " + (", ".join(f"{k} {v[0]} -> {v[1]}"
                                                       for k, v in summary["settings_changes"].items()) or "nothing"),
-             f"- code (A -> B): {_code(summary['code_a'])} -> {_code(summary['code_b'])}",
+             f"- code (A -> B): {describe_code(summary['code_a'])} -> {describe_code(summary['code_b'])}",
              f"- flights equal in every result column (the machine's timings aside): {summary['identical_flights']} "
              f"of {n}",
              f"- interface box ({summary['box_criteria']}): A {summary['box_a']}/{n}, B {summary['box_b']}/{n}; "

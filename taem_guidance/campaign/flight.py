@@ -80,9 +80,14 @@ def _latency_values(latency_s: PlanLatency, name: str) -> tuple[float | None, ..
     return values
 
 
+def _kth_latency(values: tuple[float | None, ...], k: int) -> float | None:
+    """The k-th (from 1) latency of ``values``, whose last one repeats (None: measured)."""
+    return values[min(k, len(values)) - 1]
+
+
 def _kth_latency_s(values: tuple[float | None, ...], k: int, measured_s: float) -> float:
-    """The k-th (from 1) latency of ``values``, whose last one repeats; None: ``measured_s``."""
-    latency_s = values[min(k, len(values)) - 1]
+    """``_kth_latency``, ``measured_s`` for a measured one."""
+    latency_s = _kth_latency(values, k)
     return measured_s if latency_s is None else latency_s
 
 
@@ -132,7 +137,7 @@ class DelayedSolveWorker:
         self._now_s = wall_now_s
         if self.busy:
             return False
-        fixed = self._latencies_s[min(len(self.solve_times_s) + 1, len(self._latencies_s)) - 1] is not None
+        fixed = _kth_latency(self._latencies_s, len(self.solve_times_s) + 1) is not None
         started = time.perf_counter()
         try:
             result, error = self._job(_without_wall_clock_limit(request) if fixed else request,

@@ -348,6 +348,10 @@ def _one_row_per_flight(table: pa.Table) -> pa.Table:
     return table if len(first) == len(flights) else table.take(first)
 
 
+# A campaign's code when no checkout tells it (installed from a wheel, or flown before campaign.json recorded it).
+UNKNOWN_CODE = {"commit": None, "modified": None}
+
+
 def code_version() -> dict:
     """The code flying the flights: the git commit of the checkout this package is loaded from, and whether its
     packages' tracked files differ from it (both None outside such a checkout, e.g. installed from a wheel)."""
@@ -363,8 +367,15 @@ def code_version() -> dict:
             raise ValueError(top)
         modified = bool(git("status", "--porcelain", "--untracked-files=no", "--", "taem_guidance", "taem_sim").strip())
     except (OSError, ValueError, subprocess.SubprocessError):
-        return {"commit": None, "modified": None}
+        return dict(UNKNOWN_CODE)
     return {"commit": commit, "modified": modified}
+
+
+def describe_code(code: dict) -> str:
+    """A ``code_version``, short: the commit's first 7 digits and whether its files differed, or "unknown"."""
+    if code["commit"] is None:
+        return "unknown"
+    return code["commit"][:7] + (" with changes" if code["modified"] else "")
 
 
 def write_campaign_files(out: Path, spec: DispersionSpec, settings: CampaignSettings) -> None:
@@ -378,7 +389,7 @@ def write_campaign_files(out: Path, spec: DispersionSpec, settings: CampaignSett
 def campaign_code(out: Path) -> dict:
     """``code_version`` as the campaign in ``out`` recorded it (both None for a campaign flown before it did)."""
     data = json.loads((Path(out) / CAMPAIGN_FILE).read_text())
-    return data.get("code") or {"commit": None, "modified": None}
+    return data.get("code") or dict(UNKNOWN_CODE)
 
 
 def code_change(out: Path) -> str | None:
@@ -390,9 +401,8 @@ def code_change(out: Path) -> str | None:
         return None
     if then["commit"] == now["commit"] and not then["modified"] and not now["modified"]:
         return None
-    return (f"the campaign in {out} was started with commit {then['commit'][:7]}"
-            f"{' with changes' if then['modified'] else ''} and goes on with {now['commit'][:7]}"
-            f"{' with changes' if now['modified'] else ''}: its rows mix the two")
+    return (f"the campaign in {out} was started with commit {describe_code(then)} and goes on with "
+            f"{describe_code(now)}: its rows mix the two")
 
 
 def load_campaign(out: Path) -> tuple[DispersionSpec, CampaignSettings]:
