@@ -84,3 +84,12 @@ def test_the_summary_names_the_interface_mode_flown_also_when_it_is_the_default(
     nodes, _ = node_processes(build_parser().parse_args(["fly", *options]), tmp_path)
     assert interface_mode(nodes) == mode
     assert guidance.PARAMETER_DEFAULTS["interface_mode"] == "state"
+
+
+@pytest.mark.parametrize("options, priority", [([], "normal"), (["--real-time-factor", "1"], None)])
+def test_a_lockstep_flight_solves_at_normal_priority_and_a_paced_one_at_the_nodes_default(options, priority, tmp_path):
+    """In lockstep the nodes take every cycle they can, and a solve at idle priority waited behind them (plans
+    flown 70 s of sim time after their state); paced in real time the command path's deadline rules: idle."""
+    (_, guidance_node, _), _ = node_processes(build_parser().parse_args(["fly", *options]), tmp_path)
+    assert guidance_node.parameters.get("solve_priority") == priority
+    assert guidance.PARAMETER_DEFAULTS["solve_priority"] == "idle"

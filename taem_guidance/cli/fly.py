@@ -153,6 +153,10 @@ def node_processes(args: argparse.Namespace, out: Path) -> tuple[list[NodeProces
            "lockstep": args.real_time_factor is None, "start_subscribers": START_SUBSCRIBERS, "exit_on_finish": True}
     sim |= _atmosphere_parameters(args)
     guidance_parameters = node_parameters(args, "guidance_node", guidance.PARAMETERS, GUIDANCE_OPTIONS)
+    if sim["lockstep"]:
+        # No command has a wall-clock deadline in lockstep, and the three nodes take every cycle they can:
+        # a solve at idle priority waited behind them, its plan flown tens of seconds of sim time late.
+        guidance_parameters.setdefault("solve_priority", guidance.SolvePriority.NORMAL.value)
     if args.from_campaign is not None:
         campaign_sim, campaign_guidance = _campaign_parameters(args)
         sim.update(campaign_sim)

@@ -267,7 +267,8 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   "commands; -1: any CPU", -1, 1023, read_only=True),
     ParameterSpec("solve_priority", SolvePriority.IDLE.value, "", "CPU priority of the solve process (solve_worker "
                   "process): idle (the kernel's SCHED_IDLE, the lowest: a solve runs on what the command path "
-                  "leaves of the CPUs, so it never delays a command) or normal (the node's own priority)",
+                  "leaves of the CPUs, so it never delays a command) or normal (the node's own priority; taem fly in "
+                  "lockstep, where no command has a wall-clock deadline and the nodes take every cycle they can)",
                   choices=tuple(priority.value for priority in SolvePriority), read_only=True),
 )
 PARAMETER_DEFAULTS: dict[str, object] = {spec.name: spec.default for spec in PARAMETERS}
