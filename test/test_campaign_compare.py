@@ -212,7 +212,7 @@ def test_the_runway_summary_says_which_drawn_quantity_moves_the_miss():
         row = _row(i, True, 2.0, 0.0, 0.0)
         row.update(target_downrange_ft=1.0e5, target_crossrange_ft=0.0, target_heading_deg=0.0,
                    target_miss_ft=100.0 * (i + 1), target_miss_along_ft=-100.0, target_miss_left_ft=0.0,
-                   heading_error_deg=1.0, target_reachable=True, wind_noise_sigma_fps=2.5 * i, drag_scale=1.0,
+                   heading_error_deg=1.0, target_reachable=i != 7, wind_noise_sigma_fps=2.5 * i, drag_scale=1.0,
                    lift_scale=1.0 - 0.01 * (i % 4))
         rows.append(row)
     summary = summarize(rows_table(rows), 10.0, 8, False)
@@ -223,6 +223,10 @@ def test_the_runway_summary_says_which_drawn_quantity_moves_the_miss():
     assert drivers["strongest"] == "wind_noise_sigma_fps" and [b["flights"] for b in drivers["quartiles"]] == [2] * 4
     assert drivers["quartiles"][0]["target_miss_ft"]["p50"] == pytest.approx(150.0)
     assert drivers["quartiles"][3]["target_miss_ft"]["p50"] == pytest.approx(750.0)
+    # The targets in reach alone: flight 7 (800 ft) flagged out of it leaves flight 6 the top quartile's.
+    assert drivers["quartiles"][3]["in_reach_flights"] == 1
+    assert drivers["quartiles"][3]["target_miss_in_reach_ft"] == {"p50": 700.0, "p95": 700.0, "max": 700.0}
+    assert drivers["quartiles"][0]["target_miss_in_reach_ft"]["max"] == pytest.approx(200.0)
     assert "what moves the miss (Spearman's rank correlation with it, of the drawn quantities): " \
         "wind_noise_sigma_fps +1.00, lift_scale" in summary_markdown(summary, "t")
 

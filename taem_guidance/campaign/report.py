@@ -168,14 +168,16 @@ def _runway_summary(table: pa.Table, success: np.ndarray) -> dict | None:
                                                   (50, 95, 99)),
             "reached_miss_ft": TARGET_REACHED_MISS_FT, "flagged_unreachable": int(flagged.sum()),
             "flagged_and_missed": int((flagged & missed).sum()), "missed_unflagged": int((missed & ~flagged).sum()),
-            "miss_drivers": _miss_drivers(table, flown, miss),
+            "miss_drivers": _miss_drivers(table, flown, miss, ~flagged),
             "perfect_knowledge": _reachability_summary(table, flown, miss, flagged)}
 
 
-def _miss_drivers(table: pa.Table, flown: np.ndarray, miss: np.ndarray) -> dict | None:
+def _miss_drivers(table: pa.Table, flown: np.ndarray, miss: np.ndarray, in_reach: np.ndarray) -> dict | None:
     """The MISS_DRIVERS drawn quantities (``spec.QUANTITIES`` that vary) with the largest Spearman rank
     correlation with the miss, strongest first, and the strongest one's quartiles: their bounds, flights and
-    miss p50 / p95; None with fewer than MISS_DRIVER_MIN_FLIGHTS flights or no varying quantity."""
+    miss p50 / p95, and the same of the targets ``in_reach`` (the guidance's word) with their largest miss:
+    where a tail of those comes from; None with fewer than MISS_DRIVER_MIN_FLIGHTS flights or no varying
+    quantity."""
     if miss.size < MISS_DRIVER_MIN_FLIGHTS:
         return None
     drivers = []
@@ -191,8 +193,11 @@ def _miss_drivers(table: pa.Table, flown: np.ndarray, miss: np.ndarray) -> dict 
     bands = []
     for k, (low, high) in enumerate(zip(edges[:-1], edges[1:])):
         inside = (values >= low) & ((values <= high) if k == 3 else (values < high))
+        reached = miss[inside & in_reach]
         bands.append({"low": float(low), "high": float(high), "flights": int(inside.sum()),
-                      "target_miss_ft": _percentiles(miss[inside], (50, 95))})
+                      "target_miss_ft": _percentiles(miss[inside], (50, 95)), "in_reach_flights": int(reached.size),
+                      "target_miss_in_reach_ft": {**_percentiles(reached, (50, 95)),
+                                                  "max": float(reached.max()) if reached.size else None}})
     return {"correlations": [{"quantity": quantity.key, "unit": quantity.unit, "spearman": rho}
                              for rho, quantity, _ in drivers[:MISS_DRIVERS]],
             "strongest": strongest.key, "unit": strongest.unit, "quartiles": bands}
@@ -322,12 +327,17 @@ def _driver_lines(drivers: dict | None) -> list[str]:
     if drivers is None:
         return []
     unit = f" {drivers['unit']}" if drivers["unit"] else ""
-    quartiles = "; ".join(f"{band['low']:.3g} .. {band['high']:.3g}{unit}: {band['flights']} flights, "
-                          f"{fmt(band['target_miss_ft']['p50'], ',.0f')} / {fmt(band['target_miss_ft']['p95'], ',.0f')}"
-                          for band in drivers["quartiles"])
+    def band_text(band: dict) -> str:
+        reached = " / ".join(fmt(band["target_miss_in_reach_ft"][key], ",.0f") for key in ("p50", "p95", "max"))
+        return (f"{band['low']:.3g} .. {band['high']:.3g}{unit}: {band['flights']} flights, "
+                f"{fmt(band['target_miss_ft']['p50'], ',.0f')} / {fmt(band['target_miss_ft']['p95'], ',.0f')} "
+                f"(in reach {band['in_reach_flights']}, {reached})")
+
+    quartiles = "; ".join(band_text(band) for band in drivers["quartiles"])
     return ["- what moves the miss (Spearman's rank correlation with it, of the drawn quantities): " +
             ", ".join(f"{c['quantity']} {c['spearman']:+.2f}" for c in drivers["correlations"]) +
-            f"; by quartile of {drivers['strongest']}, the miss p50 / p95 (ft): {quartiles}"]
+            f"; by quartile of {drivers['strongest']}, the miss p50 / p95 (ft), and of the targets in reach "
+            f"p50 / p95 / max: {quartiles}"]
 
 
 def _reachability_lines(runway: dict) -> list[str]:
