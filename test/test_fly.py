@@ -168,6 +168,12 @@ def test_fly_to_a_runway_inside_the_footprint_meets_it_and_records_the_footprint
     assert min(banks) < -0.01   # the plans bank left, towards the target
     plans = recorded["/taem/plan"]
     assert plans and all(len(plan.bank_nodes) == len(plan.energy_nodes) for plan in plans)
+    # How late the plans flew (sim time from their state to their anchor), as the summary says.
+    latencies = [(plan.anchor_stamp.sec - plan.state_stamp.sec) + (plan.anchor_stamp.nanosec
+                                                                  - plan.state_stamp.nanosec) * 1e-9
+                 for plan in plans]
+    assert summary["plan_latency_s"]["max"] == pytest.approx(max(latencies))
+    assert 0.0 <= summary["plan_latency_s"]["median"] <= summary["plan_latency_s"]["max"]
     statuses = recorded["/taem/guidance_status"]
     assert statuses[-1].target_reachable and 0.0 <= statuses[-1].target_plan_miss * M_TO_FT <= 500.0
 

@@ -82,7 +82,8 @@ def write_synthetic_flight(path, with_summary=True, with_states=True) -> None:
             {"x": 160000.0, "y": 20000.0, "z": 0.0}]}})
         for plan_id, (t, status, solve) in enumerate(PLANS, start=1):
             write(PLAN, t, {"header": header(t), "plan_id": plan_id, "status": status, "message": "",
-                            "state_stamp": stamp(t - 1), "energy_nodes": [4424.0, 32000.0],
+                            "state_stamp": stamp(t - 1), "anchor_stamp": stamp(t - 1 + 2.0 * solve),
+                            "energy_nodes": [4424.0, 32000.0],
                             "alpha_deviation_nodes": [0.0, 0.0], "predicted_range": 151000.0,
                             "predicted_final_velocity": 164.0, "predicted_final_altitude": 3048.0,
                             "predicted_final_flight_path_angle": -0.1, "predicted_flight_time": 200.0,
@@ -142,6 +143,8 @@ def test_summary_numbers_come_from_the_messages(tmp_path, capsys):
     assert summary["states"] == 200 and summary["footprints"] == 1
     assert summary["plans"] == {"count": 3, "replans": 2, "by_status": {"CONVERGED": 2, "ITERATION_LIMIT": 1}}
     assert summary["solve_time_s"] == {"min": 0.1, "median": 0.25, "max": 0.4}
+    # Each plan flew twice its solve time after its state (sim time): 0.2, 0.5 and 0.8 s.
+    assert summary["plan_latency_s"] == {"median": pytest.approx(0.5), "max": pytest.approx(0.8)}
     # Each command holds until the next; the last (t = 198.5 s) until the flight ends at 199 s.
     assert summary["time_on_law_s"] == {"MAX_LD": pytest.approx(10.0), "OPTIMAL_PLAN": pytest.approx(140.0),
                                         "CVQEG": pytest.approx(49.0)}
@@ -149,6 +152,7 @@ def test_summary_numbers_come_from_the_messages(tmp_path, capsys):
     assert (summary["steps"], summary["command_timeouts"]) == (3980, 3)
     markdown = (tmp_path / "report" / "summary.md").read_text()
     assert "Range: **492,126.0 ft** (150,000.0 m)" in markdown and "3 (2 replans)" in markdown
+    assert "Plan latency (sim time from a plan's state to its first command): median 0.50 s, max 0.80 s" in markdown
     # Each diagnostic status holds until the next; the last until the flight ends.
     assert summary["diagnostics"] == {"guidance_node: guidance": {
         "worst": "ERROR",

@@ -372,6 +372,7 @@ def flight_report(out: Path, case: FlightCase, dispersions: Dispersions, wall_ti
         "time_s": report["flight_time_s"],
         "replans": report["plans"]["replans"],
         "plans": report["plans"]["count"],
+        "plan_latency_s": report["plan_latency_s"],
         "max_ld_range_ft": max_ld_range_ft,
         "gain_over_max_ld_pct": 100.0 * (range_ft / max_ld_range_ft - 1.0),
         "time_on_law_s": report["time_on_law_s"],
@@ -415,6 +416,12 @@ def target_summary(nodes: list[NodeProcess], case: FlightCase, summary: dict) ->
             "target_reachable": reach.reaches(target.downrange_ft, target.crossrange_ft)}
 
 
+def _latency_text(summary: dict) -> str:
+    latency = summary["plan_latency_s"]
+    return "" if latency is None else (f"; flown {latency['median']:.1f} s after their state at the median, "
+                                       f"{latency['max']:.1f} s at most")
+
+
 def summary_text(summary: dict) -> str:
     final, target = summary["final"], summary["target"] or {}
     laws = ", ".join(f"{name} {seconds:.0f} s" for name, seconds in summary["time_on_law_s"].items())
@@ -423,7 +430,7 @@ def summary_text(summary: dict) -> str:
         f"vs max-L/D     {summary['gain_over_max_ld_pct']:+11.2f} %  (max-L/D only, same truth: "
         f"{summary['max_ld_range_ft']:,.0f} ft)",
         f"flight time    {summary['time_s']:12.1f} s   (wall {summary['wall_time_s']:.0f} s)",
-        f"plans          {summary['plans']:12d}     ({summary['replans']} replans)",
+        f"plans          {summary['plans']:12d}     ({summary['replans']} replans{_latency_text(summary)})",
         f"time on laws   {laws}",
         f"end            {summary['end_reason']}",
         f"atmosphere     truth: {summary['atmosphere']}; guidance model: {summary['guidance_atmosphere']}",

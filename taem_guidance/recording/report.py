@@ -124,6 +124,9 @@ class PlanHistory:
     status: np.ndarray
     solve_time_s: np.ndarray
     predicted_range_ft: np.ndarray
+    # Sim time from the state a plan was solved from to the state it began to fly from (its anchor): in
+    # lockstep whole seconds when the solve waited for the CPU (NaN: a recording without the stamps).
+    latency_s: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -250,7 +253,9 @@ def flight_data(messages: Iterable[tuple[str, object]], definitions: dict[str, s
         plan_id=np.array([p.plan_id for p in plans], dtype=int),
         status=np.array([p.status for p in plans], dtype=int),
         solve_time_s=column(plans, lambda p: p.solve_time),
-        predicted_range_ft=column(plans, lambda p: p.predicted_range, M_TO_FT))
+        predicted_range_ft=column(plans, lambda p: p.predicted_range, M_TO_FT),
+        latency_s=column(plans, lambda p: _stamp_s(p.anchor_stamp) - _stamp_s(p.state_stamp)
+                         if hasattr(p, "anchor_stamp") else math.nan))
 
     # Statuses of recordings made before the estimator have no estimate fields: no estimates then.
     statuses = [status for status in by_type[STATUS_TYPE] if hasattr(status, "lift_scale")]
@@ -393,6 +398,7 @@ def flight_summary(data: FlightData) -> dict:
 
     range_ft = end.range_ft if end else float(states.downrange_ft[-1])
     solve = plans.solve_time_s
+    latency = plans.latency_s[np.isfinite(plans.latency_s)]
     by_status: dict[str, int] = {}
     for status in plans.status:
         name = data.status_names.get(int(status), str(status))
@@ -416,6 +422,8 @@ def flight_summary(data: FlightData) -> dict:
                   "by_status": by_status},
         "solve_time_s": {"min": float(solve.min()), "median": float(np.median(solve)), "max": float(solve.max())}
         if solve.size else None,
+        "plan_latency_s": {"median": float(np.median(latency)), "max": float(latency.max())}
+        if latency.size else None,
         "time_on_law_s": time_on_each_law_s(data),
         "commands": {"count": int(data.commands.source.size), "by_source": by_source},
         "steps": end.steps if end else None,
@@ -438,6 +446,10 @@ def summary_markdown(summary: dict, title: str) -> str:
     if summary["solve_time_s"]:
         solve = summary["solve_time_s"]
         lines.append(f"- Solve time: min {solve['min']:.3f} s, median {solve['median']:.3f} s, max {solve['max']:.3f} s")
+    if summary["plan_latency_s"]:
+        latency = summary["plan_latency_s"]
+        lines.append(f"- Plan latency (sim time from a plan's state to its first command): median "
+                     f"{latency['median']:.2f} s, max {latency['max']:.2f} s")
     lines.append(f"- Commands: {summary['commands']['count']}; time on each law: "
                  + (", ".join(f"{k} {v:.2f} s" for k, v in summary["time_on_law_s"].items()) or "none"))
     lines += ["", "| | velocity (ft/s) | altitude (ft) | energy height (ft) | flight-path angle (deg) |",
