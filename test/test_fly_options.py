@@ -93,3 +93,23 @@ def test_a_lockstep_flight_solves_at_normal_priority_and_a_paced_one_at_the_node
     (_, guidance_node, _), _ = node_processes(build_parser().parse_args(["fly", *options]), tmp_path)
     assert guidance_node.parameters.get("solve_priority") == priority
     assert guidance.PARAMETER_DEFAULTS["solve_priority"] == "idle"
+
+
+def test_a_runway_campaign_flight_flown_by_taem_fly_has_its_drawn_target(tmp_path):
+    """--from-campaign of a campaign whose dispersion file draws targets: the guidance is given flight I's
+    target (before, it flew that flight's truth to maximum range), the one its settings read back."""
+    from taem_guidance.campaign.runner import CampaignSettings, campaign_flight, write_campaign_files
+    from taem_guidance.campaign.spec import DispersionSpec
+
+    campaign = tmp_path / "campaign"
+    campaign.mkdir()
+    write_campaign_files(campaign, DispersionSpec.load(REPO / "config" / "dispersions_runway.yaml"),
+                         CampaignSettings(flights=3, seed=2027))
+    args = build_parser().parse_args(["fly", "--from-campaign", str(campaign), "--flight", "2"])
+    (_, guidance_node, _), _ = node_processes(args, tmp_path / "fly")
+    target = campaign_flight(campaign, 2)[2].target
+    assert target is not None and guidance_node.parameters["target_downrange_m"] == target.downrange_ft * FT_TO_M
+    settings = guidance.GuidanceSettings.from_parameters({**guidance.PARAMETER_DEFAULTS, **guidance_node.parameters})
+    assert settings.runway_target.downrange_ft == pytest.approx(target.downrange_ft, rel=1e-12)
+    assert settings.runway_target.crossrange_ft == pytest.approx(target.crossrange_ft, rel=1e-12)
+    assert settings.runway_target.heading_rad == target.heading_rad

@@ -143,7 +143,9 @@ def _campaign_parameters(args: argparse.Namespace) -> tuple[dict, dict]:
 
     sim = sim_settings.parameters_of(draw.case, draw.dispersions)
     interface = {name: value for name, value in sim.items() if name.startswith("interface_")}
-    return sim, {**settings.guidance_parameters, **interface}
+    # A runway campaign draws each flight's target (its dispersion file's target section).
+    target = {} if draw.target is None else guidance.target_parameters(draw.target)
+    return sim, {**settings.guidance_parameters, **interface, **target}
 
 
 def node_processes(args: argparse.Namespace, out: Path) -> tuple[list[NodeProcess], sim_settings.SimSettings]:

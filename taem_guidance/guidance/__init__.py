@@ -64,7 +64,7 @@ from taem_guidance.guidance.settings import (  # noqa: F401
     RUNWAY_TERMINAL_REPLAN_PERIOD_S, RUNWAY_WIND_DEPARTURE_DEPTH_FT, STATE_FLIGHT_PATH_ANGLE_DEG,
     STATE_FLIGHT_PATH_ANGLE_WINDOW_DEG, SettingsError, in_terminal_correction, SolvePriority, SolveWorkerKind,
     SolverFault, WARM_UP_FLIGHT_PATH_ANGLE_RAD, WARM_UP_SPAN_FT, WARM_UP_TIME_LIMIT_S,
-    WARM_UP_VELOCITY_FPS, WATCHDOG_GRACE_S, default_settings,
+    WARM_UP_VELOCITY_FPS, WATCHDOG_GRACE_S, default_settings, target_parameters,
 )
 from taem_guidance.guidance.solving import (  # noqa: F401
     Finished, OutcomeKind, PlanCheck, SolveLedger, SolveOutcome, SolveRequest, SolveWorker, Solver,

@@ -476,6 +476,13 @@ class GuidanceSettings:
 def default_settings() -> GuidanceSettings:
     return GuidanceSettings.from_parameters(PARAMETER_DEFAULTS)
 
+
+def target_parameters(target: Target) -> dict[str, float]:
+    """guidance_node's parameters (SI) of a runway ``target``: what ``GuidanceSettings.from_parameters`` reads."""
+    return {"target_downrange_m": target.downrange_ft * FT_TO_M, "target_crossrange_m": target.crossrange_ft * FT_TO_M,
+            "target_heading_rad": target.heading_rad}
+
+
 def in_terminal_correction(sample: "VehicleSample", settings: GuidanceSettings) -> bool:
     """Within the terminal correction's span of the interface energy (``terminal``; state mode only)."""
     return sample.energy_ft - settings.final_energy_ft < settings.terminal_correction_span_ft
