@@ -17,7 +17,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from taem_guidance.campaign.flight import DelayedSolveWorker
+from taem_guidance.guidance.delayed_worker import DelayedSolveWorker
 from taem_guidance.guidance import PARAMETER_DEFAULTS, GuidanceCore, GuidanceSettings, VehicleSample, run_solver
 from taem_sim.case import FlightCase
 from taem_sim.constants import GRAVITY_FPS2

@@ -36,3 +36,4 @@ guidance_node:
     solve_worker: process            # process | thread (shares the GIL with the commands)
     solve_cpu: -1                    # CPU of the solve process (a core of its own); -1: any
     solve_priority: idle             # SCHED_IDLE: commands win the CPU; or normal
+    plan_latency_s: .nan             # lockstep simulation: plans fly this long after their state (taem fly: 0.5)

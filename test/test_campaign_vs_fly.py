@@ -1,8 +1,9 @@
 """The in-process closed loop of campaigns agrees with `taem fly` (the ROS nodes over the middleware, lockstep).
 
-Same case, same dispersions, same guidance settings, and the same timing: over the middleware a
-solve's result comes in, and its plan flies, after the solve's wall time times the lockstep's
-speed-up (seconds of sim time, varying with the machine's load). The in-process flight is given
+Same case, same dispersions, same guidance settings, and the same timing: `taem fly` in lockstep flies
+each plan 0.5 s of sim time after its state, as campaigns do (guidance_node's plan_latency_s; before it,
+a solve's plan flew after the solve's wall time times the lockstep's speed-up, seconds of sim time
+varying with the machine's load, and what follows replays either). The in-process flight is given
 what the recording shows of each plan: its result's latency (its anchor, the state it was checked
 against, minus its state) and its check's (the first state whose first answer it commands, minus
 its anchor). It then flies the same plans from the same states: through the first plan (to the

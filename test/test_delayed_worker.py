@@ -6,7 +6,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from taem_guidance.campaign.flight import DelayedSolveWorker, LoopSettings, fly_closed_loop
+from taem_guidance.campaign.flight import LoopSettings, fly_closed_loop
+from taem_guidance.guidance.delayed_worker import DelayedSolveWorker
 from taem_guidance.guidance import (OutcomeKind, PlanCheck, SolveRequest, SolverFault, VehicleSample,
                                     default_settings)
 from taem_guidance.prediction.optimize import OptimizationResult, OptimizationStatus, OptimizerOptions

@@ -109,6 +109,27 @@ def test_fly_json_summary_matches_the_recording(ros_env, tmp_path):
     assert processes_in_domain(ros_env.domain_id) == []
 
 
+def test_a_lockstep_flight_is_the_same_flight_every_time(ros_env, tmp_path):
+    """In lockstep each plan flies 0.5 s of sim time after its state (its solve run while the simulator waits),
+    and only states are answered: two flights of a glide through a noisy wind, in state mode with its terminal
+    correction, are the same to the bit, command for command. Before, plans flew whenever the solve process
+    got the CPU (a campaign's runway flight: 73 s late at most, 2,927 and 2,709 ft from its point), and the
+    control timer's commands (the correction stepped again) were flown in place of answers (2,273 and 2,364 ft)."""
+    flights = []
+    for run in range(2):
+        result = subprocess.run([ros_env.bin("taem"), "fly", "--json", "--out", str(tmp_path / f"flight{run}"),
+                                 "--wind-noise-fps", "10", "--seed", "3"],
+                                env=ros_env, capture_output=True, text=True, timeout=FLY_TIMEOUT_S)
+        assert result.returncode == 0, result.stderr
+        flights.append(json.loads(result.stdout))
+    first, second = flights
+    assert first["plan_latency_s"] == {"median": pytest.approx(0.5), "max": pytest.approx(0.5)}
+    assert (first["range_ft"], first["final"]) == (second["range_ft"], second["final"])
+    commands = [[(c.state_stamp.sec, c.state_stamp.nanosec, c.alpha, c.bank, c.source)
+                 for c in decoded_by_topic(Path(flight["mcap"]))["/taem/alpha_command"]] for flight in flights]
+    assert commands[0] == commands[1] and len(commands[0]) > 1000
+
+
 def test_fly_to_a_runway_target_reports_its_miss_heading_error_and_reachability(ros_env, tmp_path):
     """The heading-to-target bank law (the baseline of a runway guidance): the glide banks towards the
     target, and the summary says how far from it, at what heading, and whether it was reachable."""

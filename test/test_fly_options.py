@@ -86,13 +86,15 @@ def test_the_summary_names_the_interface_mode_flown_also_when_it_is_the_default(
     assert guidance.PARAMETER_DEFAULTS["interface_mode"] == "state"
 
 
-@pytest.mark.parametrize("options, priority", [([], "normal"), (["--real-time-factor", "1"], None)])
-def test_a_lockstep_flight_solves_at_normal_priority_and_a_paced_one_at_the_nodes_default(options, priority, tmp_path):
-    """In lockstep the nodes take every cycle they can, and a solve at idle priority waited behind them (plans
-    flown 70 s of sim time after their state); paced in real time the command path's deadline rules: idle."""
-    (_, guidance_node, _), _ = node_processes(build_parser().parse_args(["fly", *options]), tmp_path)
-    assert guidance_node.parameters.get("solve_priority") == priority
-    assert guidance.PARAMETER_DEFAULTS["solve_priority"] == "idle"
+@pytest.mark.parametrize("options, latency_s, timeout_s", [([], 0.5, 60.0), (["--real-time-factor", "1"], None, None)])
+def test_a_lockstep_flight_flies_its_plans_a_fixed_sim_time_after_their_state(options, latency_s, timeout_s, tmp_path):
+    """In lockstep each solve runs in the guidance node while the simulator waits (up to a minute of wall time)
+    and its plan flies 0.5 s of sim time after its state, as a campaign's; solved off the command path, plans
+    flew whenever the solve process got the CPU (70 s of sim time late). Paced in real time: the nodes' defaults."""
+    (_, guidance_node, sim), _ = node_processes(build_parser().parse_args(["fly", *options]), tmp_path)
+    assert guidance_node.parameters.get("plan_latency_s") == latency_s
+    assert sim.parameters.get("lockstep_timeout_s") == timeout_s
+    assert math.isnan(guidance.PARAMETER_DEFAULTS["plan_latency_s"])
 
 
 def test_a_runway_campaign_flight_flown_by_taem_fly_has_its_drawn_target(tmp_path):

@@ -56,7 +56,7 @@ from taem_guidance.guidance.sample import (  # noqa: F401
     VehicleSample, fallback_alpha_deg, state_problem,
 )
 from taem_guidance.guidance.settings import (  # noqa: F401
-    CommandSource, DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER, ENERGY_TO_GO_REPLAN_FRACTION,
+    CommandSource, DEFAULT_INTERFACE_RESERVE_PER_WIND_SCATTER, DEFAULT_PLAN_LATENCY_S, ENERGY_TO_GO_REPLAN_FRACTION,
     FallbackLaw, GuidanceSettings, HANDOVER_MAX_FLIGHT_PATH_ANGLE_RATE_DEG_S, HANG_FAULT_LIMITS, InjectedSolverFault,
     InterfaceMode,
     MAX_INTERFACE_RESERVE_FPS, MAX_SATURATED_S, MIN_PLANNING_SPAN_FT, PARAMETERS, PARAMETER_DEFAULTS,

@@ -67,6 +67,10 @@ RANGE_MARGIN_FT = 1.0
 # Beyond this fraction of its envelope a plan is drifting: a new solve starts at once, the plan
 # keeps flying (tracked) until it arrives.
 REPLAN_ENVELOPE_FRACTION = 0.5
+# Sim time from a solve's state to its plan where a solve runs while sim time stands still (campaigns'
+# flights, guidance_node's plan_latency_s in lockstep): a 17-node solve takes 13 ms on this project's quiet
+# machine and tens of ms under load (bench/optimizer_speed.py); the margin is for a slower flight computer.
+DEFAULT_PLAN_LATENCY_S = 0.5
 # A plan whose tracking correction stays at its limit this long (sim time) cannot recover: dropped.
 MAX_SATURATED_S = 10.0
 # A plan flies from energies up to this far above its top node (the profile holds its first node's
@@ -258,6 +262,12 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("solver_fault", SolverFault.NONE.value, "", "FAULT INJECTION FOR TESTS ONLY: none (flight), raise "
                   "(every solve raises), hang (every solve ignores cancel and overruns its time limit "
                   f"{HANG_FAULT_LIMITS:g}-fold)", choices=tuple(fault.value for fault in SolverFault)),
+    ParameterSpec("plan_latency_s", math.nan, "s", "FOR LOCKSTEP SIMULATION: sim time from a solve's state to its "
+                  "plan; each solve runs at once in the node while the lockstep simulator waits for the answer (its "
+                  "lockstep_timeout_s must outlast a solve), so that the flight is the same on any machine, as a "
+                  f"campaign's (taem fly in lockstep: {DEFAULT_PLAN_LATENCY_S:g} s); NaN: the default, solves run in "
+                  "solve_worker and their plans fly when they end (real time)", 0.0, 60.0, read_only=True,
+                  nan_means="plans fly when their solves end"),
     ParameterSpec("solve_worker", SolveWorkerKind.PROCESS.value, "", "where solves run: process (a worker process of "
                   "its own, restarted if it dies or hangs, so that a solve never delays a command) or thread (in the "
                   "node's process, sharing the GIL with the command callbacks; the baseline of "
@@ -267,8 +277,7 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   "commands; -1: any CPU", -1, 1023, read_only=True),
     ParameterSpec("solve_priority", SolvePriority.IDLE.value, "", "CPU priority of the solve process (solve_worker "
                   "process): idle (the kernel's SCHED_IDLE, the lowest: a solve runs on what the command path "
-                  "leaves of the CPUs, so it never delays a command) or normal (the node's own priority; taem fly in "
-                  "lockstep, where no command has a wall-clock deadline and the nodes take every cycle they can)",
+                  "leaves of the CPUs, so it never delays a command) or normal (the node's own priority)",
                   choices=tuple(priority.value for priority in SolvePriority), read_only=True),
 )
 PARAMETER_DEFAULTS: dict[str, object] = {spec.name: spec.default for spec in PARAMETERS}
@@ -306,6 +315,7 @@ class GuidanceSettings:
     solve_worker: SolveWorkerKind = SolveWorkerKind.PROCESS
     solve_cpu: int = -1  # -1: any
     solve_priority: SolvePriority = SolvePriority.IDLE
+    plan_latency_s: float = math.nan  # NaN: plans fly when their solves end (parameter plan_latency_s)
     model_air: ModelAir | None = None   # from atmosphere_file: the model atmosphere (None: the thesis's)
     density_memory_ft: float = math.inf
     # The parameter's value: NaN is the default (``wind_departure_depth_ft``).
@@ -370,6 +380,7 @@ class GuidanceSettings:
             solve_worker=SolveWorkerKind(values["solve_worker"]),
             solve_cpu=int(values["solve_cpu"]),
             solve_priority=SolvePriority(values["solve_priority"]),
+            plan_latency_s=float(values["plan_latency_s"]),
             model_air=model_atmosphere,
             density_memory_ft=float(values["density_memory_m"]) * M_TO_FT,
             wind_departure_depth_parameter_ft=float(values["wind_departure_depth_m"]) * M_TO_FT,

@@ -3,7 +3,8 @@
 Subscribes  /taem/state            VehicleState (SI)
 Publishes   /taem/alpha_command    AlphaCommand: at once for every state received (the simulator's
                                    lockstep waits for it) and at control_rate_hz on a steady (wall)
-                                   clock, so commands keep flowing when sim time stops
+                                   clock, so commands keep flowing when sim time stops (not with
+                                   plan_latency_s: lockstep simulation, where only states are answered)
             /taem/plan             GuidancePlan, each accepted plan (latched)
             /taem/footprint        geometry_msgs/PolygonStamped, the footprint of each accepted plan
                                    (latched; m, TAEM frame: taem_guidance.guidance.footprint_worker)
@@ -14,9 +15,12 @@ A managed node (``taem_sim.ros.lifecycle``): configure validates the parameters 
 numerical code; only an active node answers states and publishes. A thin translator: every decision (which states to trust, when to solve, which plan or fallback
 law commands) is made by ``taem_guidance.guidance.GuidanceCore``; this node converts messages and
 parameters (SI) to the core's units and back. Parameters: ``taem_guidance.guidance.PARAMETERS``
-(also config/guidance_node.yaml); ``use_sim_time`` is true unless set otherwise.
+(also config/guidance_node.yaml); ``use_sim_time`` is true unless set otherwise. With
+``plan_latency_s`` (lockstep simulation, as `taem fly` sets it) each solve runs in this node while the
+simulator waits, and its plan flies that long in sim time after its state: a flight reproducible to the bit.
 """
 
+import math
 import sys
 import time
 
@@ -25,7 +29,10 @@ from rclpy.parameter import Parameter
 from geometry_msgs.msg import PolygonStamped
 from taem_msgs.msg import AlphaCommand, GuidancePlan, GuidanceStatus, VehicleState
 
-from taem_guidance.guidance import PARAMETERS, GuidanceCore, GuidanceSettings, SolveWorkerKind, Update, VehicleSample
+from taem_guidance.guidance import (
+    PARAMETERS, GuidanceCore, GuidanceSettings, SolveWorkerKind, Update, VehicleSample, run_solver,
+)
+from taem_guidance.guidance.delayed_worker import DelayedSolveWorker
 from taem_guidance.guidance.diagnostics import guidance_diagnosis
 from taem_guidance.guidance.footprint_worker import FootprintWorker
 from taem_guidance.guidance.solve_process import SolveProcess
@@ -62,8 +69,16 @@ class GuidanceNode(ManagedNode):
 
     def configure(self) -> None:
         settings = GuidanceSettings.from_parameters(parameter_values(self, PARAMETERS))
-        # In a process of its own a solve cannot hold this process's GIL while a command waits.
-        worker = SolveProcess(settings.solve_cpu, settings.solve_priority) if settings.solve_worker is SolveWorkerKind.PROCESS else None
+        # Lockstep simulation with a plan latency: each solve runs here while sim time stands still, and the
+        # core's clock is sim time (each state's stamp), as in a campaign's flight.
+        self._sim_clock = math.isfinite(settings.plan_latency_s)
+        if self._sim_clock:
+            worker = DelayedSolveWorker(run_solver, settings.plan_latency_s)
+        elif settings.solve_worker is SolveWorkerKind.PROCESS:
+            # In a process of its own a solve cannot hold this process's GIL while a command waits.
+            worker = SolveProcess(settings.solve_cpu, settings.solve_priority)
+        else:
+            worker = None
         self._core = GuidanceCore(settings, worker=worker)
         started = time.monotonic()
         self._footprints = FootprintWorker()
@@ -82,6 +97,9 @@ class GuidanceNode(ManagedNode):
                         self.create_timer(STATUS_PERIOD_S, self._publish_status, clock=steady)]
         self._diagnostics = DiagnosticsPublisher(self, self._core.status, guidance_diagnosis)
         self.get_logger().info(f"guidance configured: {self._core.settings}")
+        if self._sim_clock:
+            self.get_logger().info(f"lockstep simulation: every plan flies {settings.plan_latency_s:g} s of sim time "
+                                   "after its state, its solve run in this node while the simulator waits")
 
     def activate(self) -> None:
         self._publish_status()
@@ -118,12 +136,16 @@ class GuidanceNode(ManagedNode):
         sample = VehicleSample(stamp_of(msg.header.stamp), state.velocity_fps, state.flight_path_angle_rad,
                                state.altitude_ft, state.range_ft, state.time_s, state.dynamic_pressure_psf,
                                state.alpha_deg, state.mach, state.heading_rad, state.crossrange_ft, state.bank_deg)
-        self._publish(self._core.on_state(sample, time.monotonic()))
+        self._publish(self._core.on_state(sample, sample.stamp_s if self._sim_clock else time.monotonic()))
 
     def _on_control_timer(self) -> None:
         if not self.active:
             return
-        self._publish(self._core.on_timer(time.monotonic()))
+        if not self._sim_clock:
+            # With the sim clock every state is answered at once and sim time stands still until the next: a
+            # timer's command (the last state's answer again, its terminal correction stepped once more) would
+            # be flown in place of the answer whenever the wall clock let it in first.
+            self._publish(self._core.on_timer(time.monotonic()))
         errors = self._footprints.errors
         for footprint in self._footprints.poll():
             self._footprint_pub.publish(footprint_message(footprint.points_ft, time_message(footprint.state_stamp_ns)))
