@@ -16,7 +16,7 @@ import pytest
 from scipy.stats import binomtest
 
 from taem_guidance.campaign.compare import COMPARISON_FIGURE, compare_campaigns, comparison_markdown
-from taem_guidance.campaign.report import summarize, summary_markdown
+from taem_guidance.campaign.report import _miss_claim, summarize, summary_markdown
 from taem_guidance.campaign.runner import (
     RESULTS_FILE, ROW_SCHEMA, CampaignSettings, campaign_code, code_change, rows_table, write_campaign_files,
 )
@@ -198,6 +198,10 @@ def test_the_runway_summary_splits_the_misses_by_the_guidance_s_flag_and_the_run
     runway = summarize(rows_table(rows), 10.0, 5, False)["runway"]
     assert runway["target_miss_in_reach_ft"]["p50"] == pytest.approx(250.0)
     assert runway["target_miss_in_reach_ft"]["p99"] < 400.0 < runway["target_miss_ft"]["p99"]
+    # None of the four in reach over 1,000 ft, but four flights show no p99: 230 without a miss over it would.
+    claim = runway["in_reach_claim"]
+    assert (claim["flights"], claim["over"], claim["shown"], claim["flights_needed"]) == (4, 0, False, 230)
+    assert claim["over_upper"] == pytest.approx(1.0 - 0.1 ** 0.25)
     assert runway["target_miss_along_ft"]["p50"] == pytest.approx(-200.0)
     assert runway["target_miss_left_abs_ft"]["p50"] == 0.0 and runway["target_miss_left_abs_ft"]["p95"] > 20000.0
     assert (runway["flagged_unreachable"], runway["flagged_and_missed"], runway["missed_unflagged"]) == (1, 1, 0)
@@ -285,3 +289,11 @@ def test_a_resume_is_told_when_the_code_is_not_the_campaign_s(before_after):
     head = _head()
     assert code_change(a).startswith(f"the campaign in {a} was started with commit 0123456 and goes on with "
                                      f"{head[:7]}")
+
+
+def test_the_in_reach_miss_claim_is_shown_by_enough_flights_within_it():
+    # 300 flights within 1,000 ft: their share over it is at most 1 - 0.1^(1/300) = 0.77 % at 90 %: shown.
+    claim = _miss_claim(np.full(300, 999.0))
+    assert claim["shown"] and claim["over"] == 0 and claim["over_upper"] == pytest.approx(1.0 - 0.1 ** (1 / 300))
+    one_over = _miss_claim(np.append(np.full(299, 999.0), 1001.0))
+    assert not one_over["shown"] and one_over["flights_needed"] == 388

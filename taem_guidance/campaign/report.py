@@ -43,6 +43,10 @@ SHARE_LINES = (1.0, 0.75, 0.5)
 # What moves a runway campaign's miss: the drawn quantities with the strongest rank correlation with it
 # (Spearman's: a monotone dependence, whatever its shape), and the strongest one's flights in quartiles.
 MISS_DRIVERS = 3
+# The runway guidance's claim on the targets it says it reaches: the miss within this at this quantile,
+# judged as the share of flights over it (its one-sided Clopper-Pearson bound at CLAIM_CONFIDENCE).
+MISS_CLAIM_FT = 1000.0
+MISS_CLAIM_QUANTILE = 0.99
 MISS_DRIVER_MIN_FLIGHTS = 8
 BOX_CRITERIA = (f"success, |h - h_interface| <= {INTERFACE_ALTITUDE_WINDOW_FT:g} ft and |V - V_interface| <= "
                 f"{INTERFACE_VELOCITY_WINDOW_FPS:g} ft/s at the interface energy; over all flights")
@@ -161,6 +165,7 @@ def _runway_summary(table: pa.Table, success: np.ndarray) -> dict | None:
             # Of the targets the guidance said it reaches, and in the runway's axes: past the point (+) or
             # short of it, and off the centreline.
             "target_miss_in_reach_ft": _percentiles(miss[~flagged], (50, 95, 99)),
+            "in_reach_claim": _miss_claim(miss[~flagged]),
             "target_miss_along_ft": _percentiles(column_values(table, "target_miss_along_ft", flown), (5, 50, 95)),
             "target_miss_left_abs_ft": _percentiles(np.abs(column_values(table, "target_miss_left_ft", flown)),
                                                     (50, 95)),
@@ -170,6 +175,18 @@ def _runway_summary(table: pa.Table, success: np.ndarray) -> dict | None:
             "flagged_and_missed": int((flagged & missed).sum()), "missed_unflagged": int((missed & ~flagged).sum()),
             "miss_drivers": _miss_drivers(table, flown, miss, ~flagged),
             "perfect_knowledge": _reachability_summary(table, flown, miss, flagged)}
+
+
+def _miss_claim(miss: np.ndarray) -> dict:
+    """Whether "the miss is within MISS_CLAIM_FT at MISS_CLAIM_QUANTILE" is shown with CLAIM_CONFIDENCE by the
+    flights ``miss``: the share over MISS_CLAIM_FT has its one-sided upper bound at 1 - MISS_CLAIM_QUANTILE or
+    below (distribution-free: a p99 from a few hundred flights is one of their few largest misses)."""
+    flights, over = int(miss.size), int((miss > MISS_CLAIM_FT).sum())
+    within_lower = lower_bound(flights - over, flights, CLAIM_CONFIDENCE)
+    return {"miss_ft": MISS_CLAIM_FT, "quantile": MISS_CLAIM_QUANTILE, "confidence": CLAIM_CONFIDENCE,
+            "flights": flights, "over": over, "over_upper": 1.0 - within_lower,
+            "shown": within_lower >= MISS_CLAIM_QUANTILE,
+            "flights_needed": flights_needed(MISS_CLAIM_QUANTILE, CLAIM_CONFIDENCE, over)}
 
 
 def _miss_drivers(table: pa.Table, flown: np.ndarray, miss: np.ndarray, in_reach: np.ndarray) -> dict | None:
@@ -319,8 +336,17 @@ def _runway_lines(runway: dict | None) -> list[str]:
             f"targets in reach p50 / p95 / p99 {fmt(in_reach['p50'], ',.0f')} / {fmt(in_reach['p95'], ',.0f')} / "
             f"{fmt(in_reach['p99'], ',.0f')} ft; past the point p5 / p50 / p95 {fmt(along['p5'], ',.0f')} / "
             f"{fmt(along['p50'], ',.0f')} / {fmt(along['p95'], ',.0f')} ft, off the centreline p50 / p95 "
-            f"{fmt(left['p50'], ',.0f')} / {fmt(left['p95'], ',.0f')} ft", *_driver_lines(runway["miss_drivers"]),
+            f"{fmt(left['p50'], ',.0f')} / {fmt(left['p95'], ',.0f')} ft", _claim_line(runway["in_reach_claim"]),
+            *_driver_lines(runway["miss_drivers"]),
             *_reachability_lines(runway)]
+
+
+def _claim_line(claim: dict) -> str:
+    verdict = ("shown" if claim["shown"]
+               else f"not shown (with {claim['over']} over, it needs {claim['flights_needed']:,} flights)")
+    return (f"- the miss of the targets in reach <= {claim['miss_ft']:,.0f} ft at p{claim['quantile'] * 100:g} with "
+            f"{claim['confidence']:.0%} confidence: {claim['over']} of {claim['flights']} over it, their share at "
+            f"most {claim['over_upper']:.2%} with that confidence: {verdict}")
 
 
 def _driver_lines(drivers: dict | None) -> list[str]:
