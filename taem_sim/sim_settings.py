@@ -71,6 +71,9 @@ def _si_range(bounds: tuple[float, float], unit: CoreUnit) -> dict:
 _POSITIVE = {"low": 0.0, "low_open": True}
 _DEFAULT_PERTURBATIONS = perturbations.Perturbations()
 
+# The longest lockstep wait for an answer (`taem fly` waits this long for a solve run while the simulator waits).
+MAX_LOCKSTEP_TIMEOUT_S = 60.0
+
 PARAMETERS: tuple[ParameterSpec, ...] = (
     # Flight case (thesis Table 3.1 by default): where TAEM starts and the A&L interface to reach.
     ParameterSpec("initial_velocity_mps", NOMINAL_VELOCITY_FPS * FEET_PER_S.to_si, "m/s", "airspeed at TAEM start",
@@ -98,7 +101,7 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   "for a /taem/state subscriber"),
     ParameterSpec("lockstep_timeout_s", 0.5, "s", "wall-clock wait for the command answering a state in lockstep; "
                   "then the held command is flown and the steps counted as command timeouts",
-                  high=60.0, **_POSITIVE),
+                  high=MAX_LOCKSTEP_TIMEOUT_S, **_POSITIVE),
     ParameterSpec("command_timeout_s", 1.0, "s", "sim time without a valid AlphaCommand after which the vehicle "
                   "flies its max-L/D backup alpha*(Mach)", high=3600.0, **_POSITIVE),
     ParameterSpec("paused", False, "", "true: sim time stands still (no steps, no states, no /clock)"),

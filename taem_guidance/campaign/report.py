@@ -160,20 +160,21 @@ def _runway_summary(table: pa.Table, success: np.ndarray) -> dict | None:
     miss = column_values(table, "target_miss_ft", flown)
     flagged = ~np.array([bool(value) for value in table["target_reachable"].to_pylist()], dtype=bool)[flown]
     missed = miss > TARGET_REACHED_MISS_FT
+    in_reach = ~flagged   # the guidance's word at the end of the flight
     return {"flights": int(targeted.sum()), "succeeded": int(flown.sum()),
             "target_miss_ft": _percentiles(miss, (50, 95, 99)),
             # Of the targets the guidance said it reaches, and in the runway's axes: past the point (+) or
             # short of it, and off the centreline.
-            "target_miss_in_reach_ft": _percentiles(miss[~flagged], (50, 95, 99)),
-            "in_reach_claim": _miss_claim(miss[~flagged]),
+            "target_miss_in_reach_ft": _percentiles(miss[in_reach], (50, 95, 99)),
+            "in_reach_claim": _miss_claim(miss[in_reach]),
             "target_miss_along_ft": _percentiles(column_values(table, "target_miss_along_ft", flown), (5, 50, 95)),
             "target_miss_left_abs_ft": _percentiles(np.abs(column_values(table, "target_miss_left_ft", flown)),
                                                     (50, 95)),
             "heading_error_abs_deg": _percentiles(np.abs(column_values(table, "heading_error_deg", flown)),
                                                   (50, 95, 99)),
             "reached_miss_ft": TARGET_REACHED_MISS_FT, "flagged_unreachable": int(flagged.sum()),
-            "flagged_and_missed": int((flagged & missed).sum()), "missed_unflagged": int((missed & ~flagged).sum()),
-            "miss_drivers": _miss_drivers(table, flown, miss, ~flagged),
+            "flagged_and_missed": int((flagged & missed).sum()), "missed_unflagged": int((missed & in_reach).sum()),
+            "miss_drivers": _miss_drivers(table, flown, miss, in_reach),
             "perfect_knowledge": _reachability_summary(table, flown, miss, flagged)}
 
 

@@ -42,8 +42,6 @@ START_SUBSCRIBERS = 3
 # Two processes can take one participant-announcement period (3 s in Fast DDS) to match after
 # both show in the graph: recorder and guidance get this long before the flight can start.
 DISCOVERY_SETTLE_S = 3.5
-# In lockstep the simulator waits this long (wall time) for an answer: a solve's, at most (sim_node's largest).
-LOCKSTEP_SOLVE_TIMEOUT_S = 60.0
 BAG_FOLDER = "flight"  # the recording: <out>/flight/ (flight_0.mcap, metadata.yaml)
 RECORDED_TOPICS = (qos.CLOCK_TOPIC, qos.STATE_TOPIC, qos.COMMAND_TOPIC, qos.PLAN_TOPIC, qos.STATUS_TOPIC,
                    qos.SUMMARY_TOPIC, qos.DIAGNOSTICS_TOPIC, qos.FOOTPRINT_TOPIC)
@@ -162,7 +160,7 @@ def node_processes(args: argparse.Namespace, out: Path) -> tuple[list[NodeProces
         # simulator waits, and its plan flies a fixed sim time after its state, as a campaign's. Solved off
         # the command path the plans flew whenever the machine let the solves end: tens of seconds late.
         guidance_parameters.setdefault("plan_latency_s", guidance.DEFAULT_PLAN_LATENCY_S)
-        sim["lockstep_timeout_s"] = LOCKSTEP_SOLVE_TIMEOUT_S
+        sim["lockstep_timeout_s"] = sim_settings.MAX_LOCKSTEP_TIMEOUT_S   # a solve's answer may take that long
     if args.from_campaign is not None:
         campaign_sim, campaign_guidance = _campaign_parameters(args)
         sim.update(campaign_sim)
